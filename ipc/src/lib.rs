@@ -1,0 +1,1 @@
+//! The sonnplan wire contract.

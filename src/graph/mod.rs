@@ -1,0 +1,9 @@
+//! The learned graph: neurons (joint configurations) and undirected edges.
+//!
+//! [`Graph`] is the in-memory form that every model produces and that
+//! metrics, connection reduction and planning consume. The memory-mapped
+//! `.sonn` file (the service's form) lives beside it in this module.
+
+mod memory;
+
+pub use memory::{Csr, Graph, GraphError};
