@@ -1,6 +1,7 @@
 //! The self-organizing networks, one file per model (SPEC §1–9), and the
 //! shared parts: distances and BMU blocking (§0.2), the [`Model`] interface.
 
+pub mod context;
 pub mod distance;
 
 use crate::graph::Graph;
