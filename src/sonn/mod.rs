@@ -98,3 +98,37 @@ pub trait Model {
     /// Global 1-based step counter `t` of the last presented sample (0 before training).
     fn steps(&self) -> u64;
 }
+
+/// What a model needs to initialise itself (SPEC §0.5).
+///
+/// Every model file offers `Model::new(params: &XParams, init: &Init) -> Result<Self, ParamError>`,
+/// where `XParams` is its serde parameter struct (`deny_unknown_fields`, `Default` = the
+/// paper's values). The model owns a `rand_chacha::ChaCha8Rng` seeded from `init.seed`, kept
+/// in its state so that a checkpoint resumes the same random sequence.
+#[derive(Debug, Clone, Copy)]
+pub struct Init<'a> {
+    /// The training data (initial weights are drawn from its samples).
+    pub data: &'a crate::data::Dataset,
+    /// Total adaptation steps `T = R·N` (schedules of SOM/NG-type models depend on it).
+    pub total_steps: u64,
+    /// Seed of the model's random generator.
+    pub seed: u64,
+}
+
+/// A parameter that is out of range or inconsistent.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum ParamError {
+    /// A value outside its allowed range.
+    #[error("parameter `{key}` = {value} is out of range: {expected}")]
+    OutOfRange {
+        /// The preset key.
+        key: &'static str,
+        /// The value given, formatted.
+        value: String,
+        /// What is allowed.
+        expected: &'static str,
+    },
+    /// The data set cannot initialise the model (too few samples, wrong dof).
+    #[error("the data set cannot initialise this model: {0}")]
+    Data(String),
+}
