@@ -5,6 +5,12 @@
 //! in-memory graph during evaluation and on the memory-mapped `.sonn` file in
 //! the service (where it must not allocate per request).
 
+pub mod reduction;
+pub mod wavefront;
+
+pub use reduction::{reduce, ReductionReport};
+pub use wavefront::{PlanError, PlanInfo, Wavefront};
+
 use crate::graph::{Csr, Graph};
 
 /// Read access to a planning graph: what the wavefront and NN lookup need.

@@ -1,8 +1,12 @@
 //! The self-organizing networks, one file per model (SPEC §1–9), and the
 //! shared parts: distances and BMU blocking (§0.2), the [`Model`] interface.
 
+pub mod checkpoint;
 pub mod context;
 pub mod distance;
+pub mod gng;
+pub mod preset;
+pub mod trainer;
 
 use crate::graph::Graph;
 
@@ -97,6 +101,19 @@ pub trait Model {
     fn graph(&self) -> Graph;
     /// Global 1-based step counter `t` of the last presented sample (0 before training).
     fn steps(&self) -> u64;
+    /// Joints per neuron (override: the default builds the whole graph).
+    fn dof(&self) -> usize {
+        self.graph().dof()
+    }
+    /// Euclidean distance of the last sample to its winner's (pre-update) weight, if known;
+    /// the trainer averages it into the progress bar's running QE estimate.
+    fn last_bmu_distance(&self) -> Option<f64> {
+        None
+    }
+    /// Neurons removed during training so far (growing models; 0 otherwise).
+    fn deleted_neurons(&self) -> u64 {
+        0
+    }
 }
 
 /// What a model needs to initialise itself (SPEC §0.5).

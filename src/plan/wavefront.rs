@@ -1,0 +1,289 @@
+//! Wavefront planning (SPEC §12) on any [`GraphView`], allocation-free per request.
+//!
+//! 1. Start and goal snap to their nearest neurons `b_s`, `b_g` (Euclidean, no context).
+//! 2. BFS from `b_g` labels hop distances, neighbours visited in ascending index order.
+//! 3. Descent from `b_s` to a neighbour with label − 1; ties: smallest Euclidean step,
+//!    then smallest index.
+//!
+//! The BFS stops as soon as `b_s` gets its label. That returns exactly the spec's
+//! path: when `b_s` is discovered at level L, every neuron of level < L is already
+//! labelled (BFS finishes a level before the next one is discovered), and the
+//! descent only ever looks at labels < L. Neurons left unlabelled have true level ≥ L
+//! and could never be chosen.
+//!
+//! Labels are validated by a per-request stamp, so nothing is cleared between
+//! requests: the cost is proportional to the part of the graph the wave covers.
+
+use thiserror::Error;
+
+use super::GraphView;
+
+/// Snap limit used when none is configured: 20° (twice the reduction threshold),
+/// in radians. A query farther than this from every neuron lies outside the learned
+/// space; planning from there would start with an unchecked jump.
+pub const DEFAULT_MAX_SNAP: f64 = std::f64::consts::PI / 9.0;
+
+/// Why no path was returned.
+#[derive(Debug, Clone, Copy, Error, PartialEq)]
+pub enum PlanError {
+    /// The graph has no neurons.
+    #[error("the graph has no neurons")]
+    EmptyGraph,
+    /// A query vector has the wrong length.
+    #[error("query has {found} joints, the graph has {expected}")]
+    Dof {
+        /// Graph dof.
+        expected: usize,
+        /// Query length.
+        found: usize,
+    },
+    /// The start is farther than the snap limit from every neuron.
+    #[error(
+        "start is {distance:.4} rad from the nearest neuron, more than the limit {limit:.4} rad"
+    )]
+    StartTooFar {
+        /// Distance to the nearest neuron.
+        distance: f64,
+        /// The limit.
+        limit: f64,
+    },
+    /// The goal is farther than the snap limit from every neuron.
+    #[error(
+        "goal is {distance:.4} rad from the nearest neuron, more than the limit {limit:.4} rad"
+    )]
+    GoalTooFar {
+        /// Distance to the nearest neuron.
+        distance: f64,
+        /// The limit.
+        limit: f64,
+    },
+    /// Start and goal neurons are in different components (with the exclusions applied).
+    #[error("no path from neuron {start} to neuron {goal}: they are not connected")]
+    NoPath {
+        /// Start neuron.
+        start: u32,
+        /// Goal neuron.
+        goal: u32,
+    },
+}
+
+/// A successful plan: which neurons the ends snapped to. The path itself is in `out`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlanInfo {
+    /// `b_s`.
+    pub start: u32,
+    /// `b_g`.
+    pub goal: u32,
+    /// Distance from the start query to `b_s`.
+    pub start_distance: f64,
+    /// Distance from the goal query to `b_g`.
+    pub goal_distance: f64,
+    /// Hops (path length − 1).
+    pub hops: u32,
+    /// Neurons the wave labelled (a cost measure).
+    pub visited: u32,
+}
+
+/// Planner with scratch buffers sized at construction (reused by every request).
+#[derive(Debug, Clone)]
+pub struct Wavefront {
+    label: Vec<u32>,
+    stamp: Vec<u32>,
+    cur: u32,
+    queue: Vec<u32>,
+    /// Snap limit (radians), see [`DEFAULT_MAX_SNAP`].
+    pub max_snap: f64,
+}
+
+impl Wavefront {
+    /// A planner for graphs of up to `n_neurons` neurons (larger graphs grow the buffers once).
+    pub fn new(n_neurons: usize) -> Self {
+        Wavefront {
+            label: vec![0; n_neurons],
+            stamp: vec![0; n_neurons],
+            cur: 0,
+            queue: Vec::with_capacity(n_neurons),
+            max_snap: DEFAULT_MAX_SNAP,
+        }
+    }
+
+    /// With another snap limit (radians; `f64::INFINITY` disables the check).
+    pub fn with_max_snap(mut self, max_snap: f64) -> Self {
+        self.max_snap = max_snap;
+        self
+    }
+
+    fn ensure(&mut self, n: usize) {
+        if self.label.len() < n {
+            self.label.resize(n, 0);
+            self.stamp.resize(n, 0);
+            self.queue.reserve(n);
+        }
+    }
+
+    fn next_stamp(&mut self) {
+        self.cur = self.cur.wrapping_add(1);
+        if self.cur == 0 {
+            self.stamp.iter_mut().for_each(|s| *s = 0);
+            self.cur = 1;
+        }
+    }
+
+    #[inline]
+    fn label_of(&self, i: usize) -> Option<u32> {
+        (self.stamp[i] == self.cur).then(|| self.label[i])
+    }
+
+    /// Plans from `start` to `goal`, skipping the undirected edges in `excluded`.
+    /// Writes the neuron sequence `b_s … b_g` into `out` (cleared first); no heap
+    /// allocation when `out` has capacity and the graph fits the buffers.
+    pub fn plan(
+        &mut self,
+        g: &impl GraphView,
+        start: &[f64],
+        goal: &[f64],
+        excluded: &[[u32; 2]],
+        out: &mut Vec<u32>,
+    ) -> Result<PlanInfo, PlanError> {
+        out.clear();
+        let n = g.n_neurons();
+        if n == 0 {
+            return Err(PlanError::EmptyGraph);
+        }
+        for q in [start, goal] {
+            if q.len() != g.dof() {
+                return Err(PlanError::Dof {
+                    expected: g.dof(),
+                    found: q.len(),
+                });
+            }
+        }
+        let (bs, ds) = g.nearest(start);
+        if ds > self.max_snap {
+            return Err(PlanError::StartTooFar {
+                distance: ds,
+                limit: self.max_snap,
+            });
+        }
+        let (bg, dg) = g.nearest(goal);
+        if dg > self.max_snap {
+            return Err(PlanError::GoalTooFar {
+                distance: dg,
+                limit: self.max_snap,
+            });
+        }
+        let visited = self.wave(g, bg, bs, excluded);
+        let Some(l0) = self.label_of(bs) else {
+            return Err(PlanError::NoPath {
+                start: bs as u32,
+                goal: bg as u32,
+            });
+        };
+        self.descend(g, bs, excluded, out);
+        Ok(PlanInfo {
+            start: bs as u32,
+            goal: bg as u32,
+            start_distance: ds,
+            goal_distance: dg,
+            hops: l0,
+            visited,
+        })
+    }
+
+    /// Plans between two neurons directly (no snapping).
+    pub fn plan_neurons(
+        &mut self,
+        g: &impl GraphView,
+        bs: u32,
+        bg: u32,
+        excluded: &[[u32; 2]],
+        out: &mut Vec<u32>,
+    ) -> Result<u32, PlanError> {
+        out.clear();
+        self.wave(g, bg as usize, bs as usize, excluded);
+        let Some(l0) = self.label_of(bs as usize) else {
+            return Err(PlanError::NoPath {
+                start: bs,
+                goal: bg,
+            });
+        };
+        self.descend(g, bs as usize, excluded, out);
+        Ok(l0)
+    }
+
+    /// BFS from `root`, stopping once `target` is labelled. Returns the labelled count.
+    fn wave(
+        &mut self,
+        g: &impl GraphView,
+        root: usize,
+        target: usize,
+        excluded: &[[u32; 2]],
+    ) -> u32 {
+        self.ensure(g.n_neurons());
+        self.next_stamp();
+        self.queue.clear();
+        self.stamp[root] = self.cur;
+        self.label[root] = 0;
+        self.queue.push(root as u32);
+        if root == target {
+            return 1;
+        }
+        let mut head = 0;
+        while head < self.queue.len() {
+            let v = self.queue[head] as usize;
+            head += 1;
+            let lv = self.label[v];
+            for &nb in g.neighbors(v) {
+                let nu = nb as usize;
+                if self.stamp[nu] == self.cur || is_excluded(excluded, v as u32, nb) {
+                    continue;
+                }
+                self.stamp[nu] = self.cur;
+                self.label[nu] = lv + 1;
+                self.queue.push(nb);
+                if nu == target {
+                    return self.queue.len() as u32;
+                }
+            }
+        }
+        self.queue.len() as u32
+    }
+
+    fn descend(&self, g: &impl GraphView, bs: usize, excluded: &[[u32; 2]], out: &mut Vec<u32>) {
+        let dof = g.dof();
+        let mut cur = bs;
+        out.push(cur as u32);
+        let mut l = self.label[cur];
+        while l > 0 {
+            let mut best = usize::MAX;
+            let mut best_d = f64::INFINITY;
+            for &nb in g.neighbors(cur) {
+                let nu = nb as usize;
+                if self.label_of(nu) != Some(l - 1) || is_excluded(excluded, cur as u32, nb) {
+                    continue;
+                }
+                let mut d = 0.0;
+                for k in 0..dof {
+                    let t = g.weight(nu, k) - g.weight(cur, k);
+                    d += t * t;
+                }
+                // Ascending neighbour order + strict `<`: equal steps keep the lower index.
+                if d < best_d || best == usize::MAX {
+                    best = nu;
+                    best_d = d;
+                }
+            }
+            debug_assert!(best != usize::MAX, "a labelled neuron has a parent");
+            cur = best;
+            out.push(cur as u32);
+            l -= 1;
+        }
+    }
+}
+
+#[inline]
+fn is_excluded(excluded: &[[u32; 2]], a: u32, b: u32) -> bool {
+    excluded
+        .iter()
+        .any(|e| (e[0] == a && e[1] == b) || (e[0] == b && e[1] == a))
+}
