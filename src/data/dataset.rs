@@ -80,7 +80,7 @@ impl Dataset {
         if flat.is_empty() {
             return Err(DatasetError::EmptyTrajectory { index });
         }
-        if flat.len() % self.dof != 0 {
+        if !flat.len().is_multiple_of(self.dof) {
             return Err(DatasetError::Ragged {
                 index,
                 len: flat.len(),

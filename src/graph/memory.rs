@@ -67,7 +67,7 @@ impl Csr {
 impl Graph {
     /// Builds a graph; edges may come in any order and orientation, duplicates are merged.
     pub fn new(dof: usize, weights: Vec<f64>, edges: Vec<[u32; 2]>) -> Result<Self, GraphError> {
-        if dof == 0 || weights.len() % dof != 0 {
+        if dof == 0 || !weights.len().is_multiple_of(dof) {
             return Err(GraphError::Ragged {
                 len: weights.len(),
                 dof,
