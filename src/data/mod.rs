@@ -2,8 +2,14 @@
 //!
 //! [`Dataset`] is the one in-memory form every other module consumes. Samples
 //! are stored flat (`n_samples × dof`, radians) so that trainers stream through
-//! them without pointer chasing.
+//! them without pointer chasing. [`csv`] reads and writes the interchange
+//! format, [`interpolate`] densifies, and [`generate`] simulates the paper's
+//! training trajectories.
 
+pub mod csv;
 mod dataset;
+pub mod interpolate;
 
+pub use csv::{parse_csv, read_csv, write_csv, CsvError};
 pub use dataset::{Dataset, DatasetError, Sample};
+pub use interpolate::interpolate;
