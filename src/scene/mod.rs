@@ -1,1 +1,424 @@
-//! (under construction)
+//! The table-and-barrier scene and collision queries (parry3d).
+//!
+//! Obstacles are boxes (parry `Cuboid`s) in the world (`base_link`) frame; the robot
+//! is its capsules ([`Robot::capsules`]). parry3d 0.31 works in `f32` on glam types:
+//! every geometric value crosses from the robot's `f64` world into parry through
+//! the one function [`to_parry`].
+//!
+//! Exemptions: the pairs listed under `[[exempt]]` in the scene file are not
+//! checked; the default exempts `base_link` vs `table` (the base stands on it).
+//! Self-collision between the arm's own links is not checked.
+
+use crate::robot::{Robot, WorldCapsule};
+use parry3d::math::{Pose, Vector};
+use parry3d::query;
+use parry3d::shape::{Capsule, Cuboid};
+use serde::Deserialize;
+use std::path::Path;
+use thiserror::Error;
+
+/// The default scene, embedded so [`Scene::table_and_barrier`] works from any directory.
+pub const DEFAULT_SCENE_TOML: &str = include_str!("../../configs/scene.toml");
+
+/// The one nalgebra/f64 → parry (glam, f32) conversion point.
+pub fn to_parry(p: [f64; 3]) -> Vector {
+    Vector::new(p[0] as f32, p[1] as f32, p[2] as f32)
+}
+
+/// Why a scene file could not be loaded.
+#[derive(Debug, Error)]
+pub enum SceneError {
+    /// The file could not be read.
+    #[error("cannot read scene {path}: {message}")]
+    Io {
+        /// File path.
+        path: String,
+        /// What the OS reported.
+        message: String,
+    },
+    /// Not valid TOML, an unknown key, or a value of the wrong type.
+    #[error("scene {path}: {message}; see configs/scene.toml for the format")]
+    Parse {
+        /// File path.
+        path: String,
+        /// What the TOML parser reported (names the key).
+        message: String,
+    },
+    /// A value of the right type but not usable.
+    #[error("scene {path}: `{key}` {why}")]
+    BadValue {
+        /// File path.
+        path: String,
+        /// The key, e.g. `obstacle[1].half_extents`.
+        key: String,
+        /// What is wrong and what is allowed.
+        why: String,
+    },
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SceneFile {
+    obstacle: Vec<ObstacleSpec>,
+    #[serde(default)]
+    exempt: Vec<ExemptSpec>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ObstacleSpec {
+    name: String,
+    center: [f64; 3],
+    half_extents: [f64; 3],
+}
+
+#[derive(Debug, Deserialize, Clone)]
+#[serde(deny_unknown_fields)]
+struct ExemptSpec {
+    link: String,
+    obstacle: String,
+}
+
+/// A box obstacle.
+#[derive(Debug, Clone)]
+pub struct Obstacle {
+    /// Name (unique in the scene).
+    pub name: String,
+    /// Box centre (m, world).
+    pub center: [f64; 3],
+    /// Half extents (m).
+    pub half_extents: [f64; 3],
+    shape: Cuboid,
+    pose: Pose,
+}
+
+impl Obstacle {
+    /// Axis-aligned bounds `(min, max)` (m).
+    pub fn aabb(&self) -> ([f64; 3], [f64; 3]) {
+        let c = self.center;
+        let h = self.half_extents;
+        (
+            [c[0] - h[0], c[1] - h[1], c[2] - h[2]],
+            [c[0] + h[0], c[1] + h[1], c[2] + h[2]],
+        )
+    }
+}
+
+/// The result of checking one configuration.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ConfigCheck {
+    /// At least one capsule penetrates an obstacle (the deepest contact is reported).
+    Colliding {
+        /// Link of the capsule.
+        link: String,
+        /// Obstacle name.
+        obstacle: String,
+        /// Penetration depth (m, ≥ 0).
+        depth: f64,
+    },
+    /// No contact; the smallest capsule–obstacle distance and where.
+    Free {
+        /// Minimum clearance (m).
+        clearance: f64,
+        /// Link of the closest capsule.
+        link: String,
+        /// The closest obstacle.
+        obstacle: String,
+    },
+}
+
+impl ConfigCheck {
+    /// True for [`ConfigCheck::Colliding`].
+    pub fn is_colliding(&self) -> bool {
+        matches!(self, ConfigCheck::Colliding { .. })
+    }
+}
+
+/// Where a joint-space segment was found in collision.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SegmentHit {
+    /// Position along the segment, 0 = `qa`, 1 = `qb`.
+    pub fraction: f64,
+    /// The configuration checked there.
+    pub q: Vec<f64>,
+    /// Link of the (inflated) capsule that hit.
+    pub link: String,
+    /// Obstacle hit.
+    pub obstacle: String,
+}
+
+impl std::fmt::Display for SegmentHit {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{} hits {} at {:.3} of the segment",
+            self.link, self.obstacle, self.fraction
+        )
+    }
+}
+
+/// Obstacles plus exempt link/obstacle pairs.
+#[derive(Debug, Clone)]
+pub struct Scene {
+    obstacles: Vec<Obstacle>,
+    exempt: Vec<(String, String)>,
+}
+
+impl Scene {
+    /// The embedded default: the table (top at z = 0) and the barrier.
+    pub fn table_and_barrier() -> Scene {
+        Scene::from_toml_str(DEFAULT_SCENE_TOML, "<embedded scene.toml>")
+            .expect("embedded scene.toml is valid")
+    }
+
+    /// Reads a scene file.
+    pub fn from_toml_file(path: &Path) -> Result<Scene, SceneError> {
+        let text = std::fs::read_to_string(path).map_err(|e| SceneError::Io {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        })?;
+        Scene::from_toml_str(&text, &path.display().to_string())
+    }
+
+    /// Parses scene TOML (`path` names the source in messages).
+    pub fn from_toml_str(text: &str, path: &str) -> Result<Scene, SceneError> {
+        let f: SceneFile = toml::from_str(text).map_err(|e| SceneError::Parse {
+            path: path.into(),
+            message: e.to_string(),
+        })?;
+        let bad = |key: String, why: &str| SceneError::BadValue {
+            path: path.into(),
+            key,
+            why: why.into(),
+        };
+        let mut obstacles: Vec<Obstacle> = Vec::new();
+        for (i, o) in f.obstacle.into_iter().enumerate() {
+            if o.name.is_empty() || obstacles.iter().any(|p| p.name == o.name) {
+                return Err(bad(
+                    format!("obstacle[{i}].name"),
+                    "must be a non-empty name used once",
+                ));
+            }
+            if !o.center.iter().all(|v| v.is_finite()) {
+                return Err(bad(format!("obstacle[{i}].center"), "must be finite"));
+            }
+            if !o.half_extents.iter().all(|v| v.is_finite() && *v > 0.0) {
+                return Err(bad(
+                    format!("obstacle[{i}].half_extents"),
+                    "must be finite and positive (metres)",
+                ));
+            }
+            let c = to_parry(o.center);
+            obstacles.push(Obstacle {
+                shape: Cuboid::new(to_parry(o.half_extents)),
+                pose: Pose::translation(c.x, c.y, c.z),
+                name: o.name,
+                center: o.center,
+                half_extents: o.half_extents,
+            });
+        }
+        let mut exempt = Vec::new();
+        for (i, e) in f.exempt.iter().enumerate() {
+            if !obstacles.iter().any(|o| o.name == e.obstacle) {
+                return Err(bad(
+                    format!("exempt[{i}].obstacle"),
+                    "must name an obstacle of this scene",
+                ));
+            }
+            exempt.push((e.link.clone(), e.obstacle.clone()));
+        }
+        Ok(Scene { obstacles, exempt })
+    }
+
+    /// The obstacles, in file order.
+    pub fn obstacles(&self) -> &[Obstacle] {
+        &self.obstacles
+    }
+
+    /// Link/obstacle pairs not checked.
+    pub fn exempt_pairs(&self) -> &[(String, String)] {
+        &self.exempt
+    }
+
+    fn is_exempt(&self, link: &str, obstacle: &str) -> bool {
+        self.exempt.iter().any(|(l, o)| l == link && o == obstacle)
+    }
+
+    fn capsule_shape(c: &WorldCapsule, inflate: f64) -> Capsule {
+        Capsule::new(to_parry(c.a), to_parry(c.b), (c.radius + inflate) as f32)
+    }
+
+    /// Classifies one configuration (capsules vs obstacles, exemptions skipped).
+    ///
+    /// # Panics
+    /// If `q.len() != robot.dof()`; validate user input with [`Robot::check_limits`].
+    pub fn check(&self, robot: &Robot, q: &[f64]) -> ConfigCheck {
+        let id = Pose::IDENTITY;
+        let mut deepest: Option<(f64, usize, usize)> = None;
+        let mut closest: Option<(f64, usize, usize)> = None;
+        let caps = robot.capsules(q);
+        for (ci, c) in caps.iter().enumerate() {
+            let shape = Self::capsule_shape(c, 0.0);
+            for (oi, o) in self.obstacles.iter().enumerate() {
+                if self.is_exempt(&c.link, &o.name) {
+                    continue;
+                }
+                let d = query::distance(&id, &shape, &o.pose, &o.shape)
+                    .map(|d| d.distance as f64)
+                    .unwrap_or(0.0);
+                if d > 0.0 {
+                    if closest.is_none_or(|(b, _, _)| d < b) {
+                        closest = Some((d, ci, oi));
+                    }
+                    continue;
+                }
+                let depth = query::contact(&id, &shape, &o.pose, &o.shape, 0.0)
+                    .ok()
+                    .flatten()
+                    .map(|k| (-k.dist as f64).max(0.0))
+                    .unwrap_or(0.0);
+                if deepest.is_none_or(|(b, _, _)| depth > b) {
+                    deepest = Some((depth, ci, oi));
+                }
+            }
+        }
+        match (deepest, closest) {
+            (Some((depth, ci, oi)), _) => ConfigCheck::Colliding {
+                link: caps[ci].link.clone(),
+                obstacle: self.obstacles[oi].name.clone(),
+                depth,
+            },
+            (None, Some((clearance, ci, oi))) => ConfigCheck::Free {
+                clearance,
+                link: caps[ci].link.clone(),
+                obstacle: self.obstacles[oi].name.clone(),
+            },
+            (None, None) => ConfigCheck::Free {
+                clearance: f64::INFINITY,
+                link: String::new(),
+                obstacle: String::new(),
+            },
+        }
+    }
+
+    /// First capsule/obstacle overlap of the capsules inflated by `inflate`, if any.
+    fn state_hit(&self, robot: &Robot, q: &[f64], inflate: f64) -> Option<(String, String)> {
+        let id = Pose::IDENTITY;
+        for c in robot.capsules(q) {
+            let shape = Self::capsule_shape(&c, inflate);
+            for o in &self.obstacles {
+                if self.is_exempt(&c.link, &o.name) {
+                    continue;
+                }
+                let hit = query::intersection_test(&id, &shape, &o.pose, &o.shape)
+                    .map(|r| r.intersecting)
+                    .unwrap_or(true); // unsupported pair: be conservative
+                if hit {
+                    return Some((c.link, o.name.clone()));
+                }
+            }
+        }
+        None
+    }
+
+    /// Checks the straight joint-space segment `qa → qb` conservatively.
+    ///
+    /// With `D = robot.max_point_displacement(qa, qb)` (an upper bound on the path length
+    /// of every capsule point), the segment is checked at `n = ⌈D / margin⌉` equal steps
+    /// (both ends included) with every capsule inflated by `margin`. Between two checked
+    /// states no point moves more than `D / n ≤ margin`, so every intermediate capsule
+    /// lies inside the inflated capsules of the nearest checked state: if no inflated
+    /// state touches an obstacle, the whole swept volume is free. The price is that
+    /// configurations closer than `margin` to an obstacle count as colliding.
+    ///
+    /// `margin` must be positive (a non-positive or NaN margin is treated as 1 mm).
+    pub fn segment_free(
+        &self,
+        robot: &Robot,
+        qa: &[f64],
+        qb: &[f64],
+        margin: f64,
+    ) -> Result<(), SegmentHit> {
+        let margin = if margin.is_finite() && margin > 0.0 {
+            margin
+        } else {
+            1e-3
+        };
+        let d = robot.max_point_displacement(qa, qb);
+        let n = ((d / margin).ceil() as usize).max(1);
+        let mut q = vec![0.0; qa.len()];
+        for i in 0..=n {
+            let s = i as f64 / n as f64;
+            for (k, v) in q.iter_mut().enumerate() {
+                *v = qa[k] + s * (qb[k] - qa[k]);
+            }
+            if let Some((link, obstacle)) = self.state_hit(robot, &q, margin) {
+                return Err(SegmentHit {
+                    fraction: s,
+                    q: q.clone(),
+                    link,
+                    obstacle,
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// True if a world capsule (segment `a`–`b`, `radius`) touches any obstacle
+    /// (no exemptions: used for tool sweep bounds).
+    pub fn capsule_hits(&self, a: [f64; 3], b: [f64; 3], radius: f64) -> bool {
+        let shape = Capsule::new(to_parry(a), to_parry(b), radius as f32);
+        self.obstacles.iter().any(|o| {
+            query::intersection_test(&Pose::IDENTITY, &shape, &o.pose, &o.shape)
+                .map(|r| r.intersecting)
+                .unwrap_or(true)
+        })
+    }
+
+    /// True if the axis-aligned box `[min, max]` touches any obstacle (no exemptions).
+    pub fn aabb_hits(&self, min: [f64; 3], max: [f64; 3]) -> bool {
+        self.obstacles.iter().any(|o| {
+            let (lo, hi) = o.aabb();
+            (0..3).all(|k| min[k] <= hi[k] && max[k] >= lo[k])
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bad_scene_files_name_the_key() {
+        let e = Scene::from_toml_str(
+            "[[obstacle]]\nname='a'\ncenter=[0,0,0]\nhalf_extents=[1,1,1]\ncolour='red'\n",
+            "t",
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("colour"), "{e}");
+        let e = Scene::from_toml_str(
+            "[[obstacle]]\nname='a'\ncenter=[0,0,0]\nhalf_extents=[1,-1,1]\n",
+            "t",
+        )
+        .unwrap_err();
+        assert!(
+            matches!(&e, SceneError::BadValue { key, .. } if key == "obstacle[0].half_extents")
+        );
+        let e = Scene::from_toml_str(
+            "[[obstacle]]\nname='a'\ncenter=[0,0,0]\nhalf_extents=[1,1,1]\n[[exempt]]\nlink='x'\nobstacle='b'\n",
+            "t",
+        )
+        .unwrap_err();
+        assert!(matches!(&e, SceneError::BadValue { key, .. } if key == "exempt[0].obstacle"));
+    }
+
+    #[test]
+    fn capsule_and_aabb_queries() {
+        let s = Scene::table_and_barrier();
+        assert!(s.capsule_hits([0.3, 0.0, 0.3], [0.3, 0.0, 0.1], 0.01)); // into the barrier
+        assert!(!s.capsule_hits([0.3, 0.2, 0.3], [0.3, 0.2, 0.1], 0.01));
+        assert!(s.capsule_hits([0.3, 0.2, 0.05], [0.3, 0.3, 0.05], 0.06)); // table
+        assert!(s.aabb_hits([0.25, -0.1, 0.1], [0.35, 0.1, 0.2]));
+        assert!(!s.aabb_hits([0.25, 0.1, 0.1], [0.35, 0.2, 0.2]));
+    }
+}
