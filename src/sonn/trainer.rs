@@ -84,31 +84,8 @@ pub enum TrainError {
     NoRuns,
 }
 
-/// The data set with `passes` midpoint-interpolation passes: length L → 2L−1 per pass.
-pub fn interpolate(data: &Dataset, passes: u32) -> Dataset {
-    let dof = data.dof();
-    let mut cur = data.clone();
-    for _ in 0..passes {
-        let mut next = Dataset::new(dof);
-        for i in 0..cur.n_trajectories() {
-            let t = cur.trajectory(i);
-            let l = cur.trajectory_len(i);
-            let mut flat = Vec::with_capacity((2 * l - 1) * dof);
-            for k in 0..l {
-                let a = &t[k * dof..(k + 1) * dof];
-                flat.extend_from_slice(a);
-                if k + 1 < l {
-                    let b = &t[(k + 1) * dof..(k + 2) * dof];
-                    flat.extend(a.iter().zip(b).map(|(x, y)| 0.5 * (x + y)));
-                }
-            }
-            next.push_trajectory(&flat)
-                .expect("midpoints of finite samples are finite");
-        }
-        cur = next;
-    }
-    cur
-}
+/// Midpoint interpolation (the foundation's, re-exported for trainer users).
+pub use crate::data::interpolate;
 
 /// Trains `model` on `data` (already interpolated) for `runs` runs, resuming at
 /// `model.steps()`; stops early at `opts.stop_at`.
@@ -182,20 +159,4 @@ pub fn train(
         qe_estimate: qe,
         elapsed: began.elapsed(),
     })
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn interpolation_lengths() {
-        let d =
-            Dataset::from_trajectories(1, &[vec![vec![0.0], vec![4.0]], vec![vec![1.0]]]).unwrap();
-        let one = interpolate(&d, 1);
-        assert_eq!(one.trajectory(0), &[0.0, 2.0, 4.0]);
-        assert_eq!(one.trajectory(1), &[1.0]);
-        let two = interpolate(&d, 2);
-        assert_eq!(two.trajectory(0), &[0.0, 1.0, 2.0, 3.0, 4.0]); // 4L − 3 = 5
-    }
 }
