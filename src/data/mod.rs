@@ -8,8 +8,10 @@
 
 pub mod csv;
 mod dataset;
+pub mod generate;
 pub mod interpolate;
 
 pub use csv::{parse_csv, read_csv, write_csv, CsvError};
 pub use dataset::{Dataset, DatasetError, Sample};
+pub use generate::{generate, GenerateConfig, GenerateError, GenerateReport};
 pub use interpolate::interpolate;

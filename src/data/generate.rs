@@ -1,0 +1,502 @@
+//! Simulated training trajectories in the paper's set-up.
+//!
+//! Start and target tool positions lie on a 5 cm lattice over the table, on the
+//! left (y > 0) and right (y < 0) of the barrier, inside the arm's comfortable reach
+//! (an annulus around the base), with the tool pointing straight down a few cm above
+//! the table. Each candidate trajectory joins one start to one target, over the
+//! barrier:
+//!
+//! 1. Five Cartesian waypoints: the start, a lift point above it, a via point above
+//!    the barrier (polar midpoint of start and target), a lift point above the target,
+//!    the target; all tool-down. Each is solved with the analytic IK nearest the
+//!    previous solution (the first nearest an elbow-up, wrist-down reference), so the
+//!    waypoints stay on one IK branch.
+//! 2. A C¹ Catmull–Rom spline (chord-length knots) through the five joint waypoints, timed with a
+//!    minimum-jerk law `s(τ) = 10τ³ − 15τ⁴ + 6τ⁵` (zero velocity and acceleration at
+//!    both ends) and sampled at a fixed time step.
+//! 3. Acceptance: every sample inside the URDF limits; no joint changes by more than
+//!    `max_step` rad between samples (the continuity bound) nor faster than its URDF
+//!    velocity limit; every segment between consecutive samples collision-free for
+//!    the whole arm by [`Scene::segment_free`] with `margin`.
+//!
+//! Candidates are evaluated in parallel (rayon) but each one depends only on the seed
+//! and its index, and results are collected in candidate order: the output is
+//! deterministic for a seed whatever the thread count.
+
+use super::Dataset;
+use crate::robot::{ik::tool_down_pose, Robot};
+use crate::scene::Scene;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::f64::consts::PI;
+use std::time::{Duration, Instant};
+use thiserror::Error;
+
+/// Parameters of the generator; the defaults reproduce the paper's scale
+/// (36 starts × 36 targets = 1,296 candidates; 21–81 samples each, about 46 on average).
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct GenerateConfig {
+    /// Seed of all random choices (direction, via height, order).
+    pub seed: u64,
+    /// Keep at most this many trajectories (a seeded subset); `None` = all feasible.
+    pub trajectories: Option<usize>,
+    /// Lattice spacing of start/target positions (m).
+    pub grid_spacing: f64,
+    /// Positions closer than this to the barrier plane y = 0 are not used (m).
+    pub min_abs_y: f64,
+    /// Smallest x of a position (m).
+    pub min_x: f64,
+    /// Inner radius of the reach annulus around the base axis (m).
+    pub min_radius: f64,
+    /// Outer radius of the reach annulus (m).
+    pub max_radius: f64,
+    /// Height of tool0 at start and target (m above the table top; the tool capsule
+    /// reaches 6 cm further down).
+    pub tool_height: f64,
+    /// Height of tool0 at the lift points above start and target (m).
+    pub lift_height: f64,
+    /// Height of tool0 at the via point above the barrier (m), before jitter.
+    pub via_height: f64,
+    /// Random extra via height, uniform in `[0, via_jitter]` (m).
+    pub via_jitter: f64,
+    /// Fewest samples per trajectory.
+    pub samples: usize,
+    /// Most samples per trajectory.
+    pub max_samples: usize,
+    /// Aimed-for largest joint change per step (rad): long motions get more samples.
+    pub step_target: f64,
+    /// Time step between samples (s).
+    pub dt: f64,
+    /// Largest allowed joint change between consecutive samples (rad).
+    pub max_step: f64,
+    /// Collision margin of the segment check (m).
+    pub margin: f64,
+}
+
+impl Default for GenerateConfig {
+    fn default() -> Self {
+        GenerateConfig {
+            seed: 1,
+            trajectories: None,
+            grid_spacing: 0.05,
+            min_abs_y: 0.10,
+            min_x: 0.05,
+            min_radius: 0.18,
+            max_radius: 0.42,
+            tool_height: 0.10,
+            lift_height: 0.20,
+            via_height: 0.26,
+            via_jitter: 0.04,
+            samples: 21,
+            max_samples: 81,
+            step_target: 0.14,
+            dt: 0.1,
+            max_step: 0.15,
+            margin: 0.01,
+        }
+    }
+}
+
+/// Why generation failed.
+#[derive(Debug, Error, PartialEq)]
+pub enum GenerateError {
+    /// A configuration value is out of its range.
+    #[error("generate config: `{key}` {why}")]
+    BadConfig {
+        /// The key.
+        key: &'static str,
+        /// What is allowed.
+        why: &'static str,
+    },
+    /// The grid settings leave no start or no target position.
+    #[error("the start/target grid is empty ({starts} starts, {targets} targets); widen min_radius..max_radius or lower min_abs_y/min_x")]
+    EmptyGrid {
+        /// Start positions.
+        starts: usize,
+        /// Target positions.
+        targets: usize,
+    },
+    /// Fewer feasible trajectories than requested (or none at all).
+    #[error("only {kept} of {candidates} candidates are feasible but {requested} were requested; ask for fewer trajectories or relax the scene")]
+    TooFew {
+        /// Trajectories requested.
+        requested: usize,
+        /// Trajectories found.
+        kept: usize,
+        /// Candidates tried.
+        candidates: usize,
+    },
+}
+
+/// What the generator did.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct GenerateReport {
+    /// Start positions on the left side.
+    pub starts: usize,
+    /// Target positions on the right side.
+    pub targets: usize,
+    /// Candidates evaluated.
+    pub candidates: usize,
+    /// Trajectories kept.
+    pub kept: usize,
+    /// Samples in the data set.
+    pub samples: usize,
+    /// Rejected: a waypoint has no IK solution within the limits.
+    pub rejected_ik: usize,
+    /// Rejected: a spline sample leaves the joint limits.
+    pub rejected_limits: usize,
+    /// Rejected: some segment collides (or comes closer than the margin).
+    pub rejected_collision: usize,
+    /// Rejected: a step exceeds `max_step` or a velocity limit.
+    pub rejected_too_fast: usize,
+    /// Largest per-step joint change in the kept data (rad).
+    pub max_step_seen: f64,
+    /// Wall-clock time.
+    pub elapsed: Duration,
+}
+
+impl GenerateReport {
+    /// Total rejected candidates.
+    pub fn rejected(&self) -> usize {
+        self.rejected_ik + self.rejected_limits + self.rejected_collision + self.rejected_too_fast
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Reject {
+    Ik,
+    Limits,
+    Collision,
+    TooFast,
+}
+
+/// Lattice positions on the left side (y > 0); the right side is its mirror image.
+pub fn grid_positions(cfg: &GenerateConfig) -> Vec<[f64; 2]> {
+    let h = cfg.grid_spacing;
+    let n = (cfg.max_radius / h).ceil() as i64 + 1;
+    let mut out = Vec::new();
+    for i in -n..=n {
+        for j in 0..=n {
+            let (x, y) = (i as f64 * h, j as f64 * h);
+            let r = x.hypot(y);
+            // Small tolerances so lattice points exactly on a bound are kept.
+            if y >= cfg.min_abs_y - 1e-9
+                && x >= cfg.min_x - 1e-9
+                && r >= cfg.min_radius - 1e-9
+                && r <= cfg.max_radius + 1e-9
+            {
+                out.push([x, y]);
+            }
+        }
+    }
+    out
+}
+
+fn validate(cfg: &GenerateConfig) -> Result<(), GenerateError> {
+    let pos = |v: f64| v.is_finite() && v > 0.0;
+    let checks: [(&'static str, bool, &'static str); 8] = [
+        (
+            "grid_spacing",
+            pos(cfg.grid_spacing),
+            "must be positive (m)",
+        ),
+        (
+            "samples",
+            cfg.samples >= 2 && cfg.max_samples >= cfg.samples,
+            "must be at least 2 and at most max_samples",
+        ),
+        (
+            "step_target",
+            pos(cfg.step_target),
+            "must be positive (rad)",
+        ),
+        ("dt", pos(cfg.dt), "must be positive (s)"),
+        ("max_step", pos(cfg.max_step), "must be positive (rad)"),
+        ("margin", pos(cfg.margin), "must be positive (m)"),
+        (
+            "max_radius",
+            cfg.max_radius.is_finite() && cfg.max_radius > cfg.min_radius,
+            "must exceed min_radius",
+        ),
+        (
+            "tool_height",
+            cfg.tool_height.is_finite()
+                && cfg.lift_height.is_finite()
+                && cfg.via_height.is_finite()
+                && cfg.via_jitter.is_finite()
+                && cfg.via_jitter >= 0.0,
+            "heights and jitter must be finite, jitter non-negative",
+        ),
+    ];
+    for (key, ok, why) in checks {
+        if !ok {
+            return Err(GenerateError::BadConfig { key, why });
+        }
+    }
+    if cfg.trajectories == Some(0) {
+        return Err(GenerateError::BadConfig {
+            key: "trajectories",
+            why: "must be at least 1",
+        });
+    }
+    Ok(())
+}
+
+/// Chord-length knots of a joint-space polyline: the parameter advances with the
+/// Euclidean joint distance, so the speed stays even along the path whatever the
+/// spacing of the waypoints.
+fn chord_knots(pts: &[Vec<f64>]) -> Vec<f64> {
+    let mut t = vec![0.0];
+    for w in pts.windows(2) {
+        let d: f64 = w[0].iter().zip(&w[1]).map(|(a, b)| (a - b).powi(2)).sum();
+        // A tiny floor keeps knots strictly increasing for repeated waypoints.
+        t.push(t.last().copied().unwrap_or(0.0) + d.sqrt().max(1e-6));
+    }
+    let total = *t.last().unwrap_or(&1.0);
+    t.iter().map(|v| v / total).collect()
+}
+
+/// Cubic Hermite spline through `pts` at knots `knots` (Catmull–Rom tangents by finite
+/// differences, one-sided at the ends), evaluated at `s ∈ [0, 1]`. C¹ continuous.
+fn catmull_rom(pts: &[Vec<f64>], knots: &[f64], s: f64, out: &mut [f64]) {
+    let n = pts.len() - 1;
+    let s = s.clamp(0.0, 1.0);
+    let i = (0..n).rev().find(|&i| knots[i] <= s).unwrap_or(0);
+    let h = knots[i + 1] - knots[i];
+    let t = ((s - knots[i]) / h).clamp(0.0, 1.0);
+    let (t2, t3) = (t * t, t * t * t);
+    let (h00, h10, h01, h11) = (
+        2.0 * t3 - 3.0 * t2 + 1.0,
+        t3 - 2.0 * t2 + t,
+        -2.0 * t3 + 3.0 * t2,
+        t3 - t2,
+    );
+    for (k, o) in out.iter_mut().enumerate() {
+        let p = |m: usize| pts[m][k];
+        let tangent = |m: usize| {
+            if m == 0 {
+                (p(1) - p(0)) / (knots[1] - knots[0])
+            } else if m == n {
+                (p(n) - p(n - 1)) / (knots[n] - knots[n - 1])
+            } else {
+                (p(m + 1) - p(m - 1)) / (knots[m + 1] - knots[m - 1])
+            }
+        };
+        *o = h00 * p(i) + h10 * h * tangent(i) + h01 * p(i + 1) + h11 * h * tangent(i + 1);
+    }
+}
+
+fn min_jerk(t: f64) -> f64 {
+    t * t * t * (10.0 + t * (-15.0 + 6.0 * t))
+}
+
+/// The elbow-up, wrist-down reference the first IK solution is chosen near.
+fn reference_for(x: f64, y: f64) -> [f64; 6] {
+    [y.atan2(x), -1.0, 1.9, -2.5, -PI / 2.0, 0.0]
+}
+
+/// Tool yaw pointing radially: wrist 3 then barely turns while the base pans.
+fn yaw_at(p: [f64; 3]) -> f64 {
+    p[1].atan2(p[0])
+}
+
+/// Builds and checks one candidate from `a` to `b` (tool0 xy positions).
+fn candidate(
+    cfg: &GenerateConfig,
+    robot: &Robot,
+    scene: &Scene,
+    a: [f64; 2],
+    b: [f64; 2],
+    via_extra: f64,
+) -> Result<(Vec<f64>, f64), Reject> {
+    let (ra, rb) = (a[0].hypot(a[1]), b[0].hypot(b[1]));
+    let (aa, ab) = (a[1].atan2(a[0]), b[1].atan2(b[0]));
+    let (rm, am) = (0.5 * (ra + rb), 0.5 * (aa + ab));
+    let way = [
+        [a[0], a[1], cfg.tool_height],
+        [a[0], a[1], cfg.lift_height],
+        [rm * am.cos(), rm * am.sin(), cfg.via_height + via_extra],
+        [b[0], b[1], cfg.lift_height],
+        [b[0], b[1], cfg.tool_height],
+    ];
+    let mut qs: Vec<Vec<f64>> = Vec::with_capacity(way.len());
+    let mut reference = reference_for(a[0], a[1]).to_vec();
+    for p in way {
+        let q = robot
+            .ik_nearest(&tool_down_pose(p, yaw_at(p)), &reference)
+            .ok_or(Reject::Ik)?;
+        reference = q.clone();
+        qs.push(q);
+    }
+    let dof = robot.dof();
+    let knots = chord_knots(&qs);
+    // Duration: enough samples that the fastest joint moves about `step_target` per
+    // step at its peak (measured on a fine evaluation of the timed spline).
+    let fine = 400;
+    let mut prev = qs[0].clone();
+    let mut cur = vec![0.0; dof];
+    let mut peak = 0.0f64; // max |dq_j/dτ|
+    for k in 1..=fine {
+        catmull_rom(&qs, &knots, min_jerk(k as f64 / fine as f64), &mut cur);
+        for j in 0..dof {
+            peak = peak.max((cur[j] - prev[j]).abs() * fine as f64);
+        }
+        std::mem::swap(&mut prev, &mut cur);
+    }
+    let n = ((peak / cfg.step_target).ceil() as usize + 1).clamp(cfg.samples, cfg.max_samples);
+    let mut flat = vec![0.0; n * dof];
+    for k in 0..n {
+        let s = min_jerk(k as f64 / (n - 1) as f64);
+        catmull_rom(&qs, &knots, s, &mut flat[k * dof..(k + 1) * dof]);
+    }
+    for q in flat.chunks_exact(dof) {
+        robot.check_limits(q).map_err(|_| Reject::Limits)?;
+    }
+    let mut max_step = 0.0f64;
+    for w in flat.windows(2 * dof).step_by(dof) {
+        for j in 0..dof {
+            let d = (w[dof + j] - w[j]).abs();
+            max_step = max_step.max(d);
+            if d > cfg.max_step || d / cfg.dt > robot.limits()[j].velocity {
+                return Err(Reject::TooFast);
+            }
+        }
+    }
+    for w in flat.windows(2 * dof).step_by(dof) {
+        scene
+            .segment_free(robot, &w[..dof], &w[dof..], cfg.margin)
+            .map_err(|_| Reject::Collision)?;
+    }
+    Ok((flat, max_step))
+}
+
+/// Generates the training set; see the module docs for the method.
+pub fn generate(
+    cfg: &GenerateConfig,
+    robot: &Robot,
+    scene: &Scene,
+) -> Result<(Dataset, GenerateReport), GenerateError> {
+    validate(cfg)?;
+    let t0 = Instant::now();
+    let left = grid_positions(cfg);
+    let right: Vec<[f64; 2]> = left.iter().map(|p| [p[0], -p[1]]).collect();
+    if left.is_empty() {
+        return Err(GenerateError::EmptyGrid {
+            starts: 0,
+            targets: 0,
+        });
+    }
+    // All (left, right) pairs; a seeded coin decides the direction of each, a seeded
+    // shuffle the presentation order (the order SONN trainers see).
+    let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed);
+    let mut pairs: Vec<([f64; 2], [f64; 2], f64)> = Vec::with_capacity(left.len() * right.len());
+    for l in &left {
+        for r in &right {
+            let extra = rng.random_range(0.0..=cfg.via_jitter);
+            if rng.random_bool(0.5) {
+                pairs.push((*l, *r, extra));
+            } else {
+                pairs.push((*r, *l, extra));
+            }
+        }
+    }
+    use rand::seq::SliceRandom;
+    pairs.shuffle(&mut rng);
+
+    let want = cfg.trajectories.unwrap_or(pairs.len());
+    let bar = crate::progress::bar(want.min(pairs.len()) as u64, "generate");
+    let mut report = GenerateReport {
+        starts: left.len(),
+        targets: right.len(),
+        ..Default::default()
+    };
+    let mut data = Dataset::new(robot.dof());
+    let mut next = 0;
+    // Evaluate in chunks so that a small subset does not pay for all candidates.
+    while data.n_trajectories() < want && next < pairs.len() {
+        let missing = want - data.n_trajectories();
+        let chunk = (missing + missing / 8 + 8).min(pairs.len() - next);
+        let results: Vec<Result<(Vec<f64>, f64), Reject>> = pairs[next..next + chunk]
+            .par_iter()
+            .map(|(a, b, extra)| {
+                let r = candidate(cfg, robot, scene, *a, *b, *extra);
+                if r.is_ok() {
+                    bar.inc(1);
+                }
+                r
+            })
+            .collect();
+        next += chunk;
+        for r in results {
+            report.candidates += 1;
+            match r {
+                Ok((flat, step)) if data.n_trajectories() < want => {
+                    report.max_step_seen = report.max_step_seen.max(step);
+                    data.push_trajectory(&flat)
+                        .expect("generated samples are finite and whole");
+                }
+                Ok(_) => report.candidates -= 1, // surplus of the last chunk: not used
+                Err(Reject::Ik) => report.rejected_ik += 1,
+                Err(Reject::Limits) => report.rejected_limits += 1,
+                Err(Reject::Collision) => report.rejected_collision += 1,
+                Err(Reject::TooFast) => report.rejected_too_fast += 1,
+            }
+        }
+    }
+    bar.finish_and_clear();
+    report.kept = data.n_trajectories();
+    report.samples = data.n_samples();
+    report.elapsed = t0.elapsed();
+    if report.kept == 0 || (cfg.trajectories.is_some() && report.kept < want) {
+        return Err(GenerateError::TooFew {
+            requested: want,
+            kept: report.kept,
+            candidates: report.candidates,
+        });
+    }
+    Ok((data, report))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn grid_has_paper_scale() {
+        let g = grid_positions(&GenerateConfig::default());
+        assert_eq!(g.len(), 36);
+        assert!(g.iter().all(|p| p[1] >= 0.1 - 1e-9));
+    }
+
+    #[test]
+    fn spline_interpolates_waypoints() {
+        let pts = vec![vec![0.0], vec![1.0], vec![3.0], vec![2.0], vec![0.0]];
+        let mut o = [0.0];
+        let knots = chord_knots(&pts);
+        for (k, w) in knots
+            .iter()
+            .zip([0.0, 1.0 / 6.0, 0.5, 4.0 / 6.0, 1.0])
+        {
+            assert!((k - w).abs() < 1e-12, "{knots:?}");
+        }
+        for (i, p) in pts.iter().enumerate() {
+            catmull_rom(&pts, &knots, knots[i], &mut o);
+            assert!((o[0] - p[0]).abs() < 1e-9, "{i}: {} vs {}", o[0], p[0]);
+        }
+    }
+
+    #[test]
+    fn bad_config_is_refused() {
+        let cfg = GenerateConfig {
+            dt: 0.0,
+            ..Default::default()
+        };
+        assert!(matches!(
+            generate(&cfg, &Robot::ur3(), &Scene::table_and_barrier()),
+            Err(GenerateError::BadConfig { key: "dt", .. })
+        ));
+    }
+}
