@@ -1,10 +1,100 @@
-//! `sonnplan check`.
+//! `sonnplan check`: validate a trajectory CSV and report collisions.
+
+use anyhow::bail;
+use sonnplan::data::read_csv;
+use sonnplan::robot::Robot;
+use sonnplan::scene::Scene;
+use std::path::PathBuf;
 
 /// Arguments of `sonnplan check`.
 #[derive(clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// Trajectory CSV (`trajectory,step,q0,...`).
+    #[arg(long)]
+    pub data: PathBuf,
+    /// Scene TOML (default: the embedded table and barrier).
+    #[arg(long)]
+    pub scene: Option<PathBuf>,
+    /// URDF (default: the embedded UR3; chain tip `tool0`).
+    #[arg(long)]
+    pub urdf: Option<PathBuf>,
+    /// Collision margin (m) of the segment check between consecutive samples.
+    #[arg(long, default_value_t = 0.002)]
+    pub margin: f64,
+    /// Print at most this many collisions.
+    #[arg(long, default_value_t = 20)]
+    pub max_report: usize,
+}
 
 /// Runs `sonnplan check`.
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("`sonnplan check` is not built yet in this version")
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let robot = match &args.urdf {
+        Some(p) => Robot::from_urdf_file(p, "tool0")?,
+        None => Robot::ur3(),
+    };
+    let scene = match &args.scene {
+        Some(p) => Scene::from_toml_file(p)?,
+        None => Scene::table_and_barrier(),
+    };
+    if !(args.margin.is_finite() && args.margin > 0.0) {
+        bail!("--margin must be a positive number of metres");
+    }
+    let data = read_csv(&args.data, Some(&robot))?;
+    let dof = data.dof();
+    let mut bad = 0usize;
+    let mut max_step = 0.0f64;
+    for t in 0..data.n_trajectories() {
+        let pts: Vec<&[f64]> = data.trajectory_points(t).collect();
+        let mut hit = None;
+        for (k, q) in pts.iter().enumerate() {
+            if let sonnplan::scene::ConfigCheck::Colliding {
+                link,
+                obstacle,
+                depth,
+            } = scene.check(&robot, q)
+            {
+                hit = Some(format!(
+                    "step {k}: {link} penetrates {obstacle} by {:.1} mm",
+                    depth * 1e3
+                ));
+                break;
+            }
+        }
+        for (k, w) in pts.windows(2).enumerate() {
+            for j in 0..dof {
+                max_step = max_step.max((w[1][j] - w[0][j]).abs());
+            }
+            if hit.is_none() {
+                if let Err(h) = scene.segment_free(&robot, w[0], w[1], args.margin) {
+                    hit = Some(format!("steps {k}->{}: {h}", k + 1));
+                }
+            }
+        }
+        if let Some(h) = hit {
+            bad += 1;
+            if bad <= args.max_report {
+                println!("trajectory {t}: collision at {h}");
+            }
+        }
+    }
+    println!(
+        "{}: {} trajectories, {} samples, {} joints; within URDF limits; largest joint step {:.4} rad",
+        args.data.display(),
+        data.n_trajectories(),
+        data.n_samples(),
+        dof,
+        max_step
+    );
+    if bad > 0 {
+        bail!(
+            "{bad} of {} trajectories collide with the scene (margin {} m)",
+            data.n_trajectories(),
+            args.margin
+        );
+    }
+    println!(
+        "collision-free: every sample and every segment between consecutive samples (margin {} m)",
+        args.margin
+    );
+    Ok(())
 }
