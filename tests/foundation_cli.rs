@@ -23,7 +23,10 @@ fn fk_json_prints_the_check_value() {
     }
     let q: Vec<f64> = serde_json::from_value(v["quaternion_xyzw"].clone()).unwrap();
     assert_eq!(q.len(), 4);
-    assert!((q[1].abs() - 0.70711).abs() < 1e-5 && (q[2].abs() - 0.70711).abs() < 1e-5);
+    assert!(
+        (q[1].abs() - std::f64::consts::FRAC_1_SQRT_2).abs() < 1e-6
+            && (q[2].abs() - std::f64::consts::FRAC_1_SQRT_2).abs() < 1e-6
+    );
 }
 
 #[test]

@@ -61,8 +61,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             }
         }
         for (k, w) in pts.windows(2).enumerate() {
-            for j in 0..dof {
-                max_step = max_step.max((w[1][j] - w[0][j]).abs());
+            for (a, b) in w[0].iter().zip(w[1]) {
+                max_step = max_step.max((b - a).abs());
             }
             if hit.is_none() {
                 if let Err(h) = scene.segment_free(&robot, w[0], w[1], args.margin) {
