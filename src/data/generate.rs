@@ -476,10 +476,7 @@ mod tests {
         let pts = vec![vec![0.0], vec![1.0], vec![3.0], vec![2.0], vec![0.0]];
         let mut o = [0.0];
         let knots = chord_knots(&pts);
-        for (k, w) in knots
-            .iter()
-            .zip([0.0, 1.0 / 6.0, 0.5, 4.0 / 6.0, 1.0])
-        {
+        for (k, w) in knots.iter().zip([0.0, 1.0 / 6.0, 0.5, 4.0 / 6.0, 1.0]) {
             assert!((k - w).abs() < 1e-12, "{knots:?}");
         }
         for (i, p) in pts.iter().enumerate() {
