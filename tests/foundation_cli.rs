@@ -109,3 +109,25 @@ fn check_exits_non_zero_on_a_colliding_trajectory_and_zero_on_generated_data() {
         String::from_utf8_lossy(&out.stderr)
     );
 }
+
+#[test]
+fn plot_data_writes_a_png_and_refuses_bad_joints() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("g.csv");
+    let png = dir.path().join("g.png");
+    let (csv, png) = (csv.to_str().unwrap(), png.to_str().unwrap());
+    let out = sonnplan(&["generate", "--trajectories", "4", "--out", csv]);
+    assert!(out.status.success());
+    let out = sonnplan(&["plot", "data", "--data", csv, "--out", png]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let bytes = std::fs::read(png).unwrap();
+    assert_eq!(&bytes[1..4], b"PNG");
+    let out = sonnplan(&[
+        "plot", "data", "--data", csv, "--out", png, "--joints", "0,1,9",
+    ]);
+    assert!(!out.status.success());
+}

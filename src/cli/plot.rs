@@ -1,5 +1,11 @@
 //! `sonnplan plot data|network|path`.
 
+use anyhow::{bail, Context};
+use sonnplan::data::read_csv;
+use sonnplan::robot::Robot;
+use sonnplan::scene::Scene;
+use std::path::PathBuf;
+
 /// What to draw.
 #[derive(clap::Subcommand)]
 pub enum Command {
@@ -9,11 +15,59 @@ pub enum Command {
 
 /// Arguments of `sonnplan plot data`.
 #[derive(clap::Args)]
-pub struct DataArgs {}
+pub struct DataArgs {
+    /// Trajectory CSV.
+    #[arg(long)]
+    pub data: PathBuf,
+    /// Output PNG.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// The three joints of the 3-D scatter, comma separated (0-based).
+    #[arg(long, default_value = "0,1,2")]
+    pub joints: String,
+    /// Scene TOML (default: the embedded table and barrier).
+    #[arg(long)]
+    pub scene: Option<PathBuf>,
+    /// URDF (default: the embedded UR3; chain tip `tool0`).
+    #[arg(long)]
+    pub urdf: Option<PathBuf>,
+}
 
 /// Runs `sonnplan plot ...`.
 pub fn run(cmd: Command) -> anyhow::Result<()> {
     match cmd {
-        Command::Data(_) => anyhow::bail!("`sonnplan plot data` is not built yet in this version"),
+        Command::Data(a) => data(a),
     }
+}
+
+fn data(a: DataArgs) -> anyhow::Result<()> {
+    let robot = match &a.urdf {
+        Some(p) => Robot::from_urdf_file(p, "tool0")?,
+        None => Robot::ur3(),
+    };
+    let scene = match &a.scene {
+        Some(p) => Scene::from_toml_file(p)?,
+        None => Scene::table_and_barrier(),
+    };
+    let joints: Vec<usize> = a
+        .joints
+        .split(',')
+        .map(|s| s.trim().parse::<usize>())
+        .collect::<Result<_, _>>()
+        .context("--joints must be three joint indices such as 0,1,2")?;
+    let [j0, j1, j2] = joints[..] else {
+        bail!(
+            "--joints needs exactly three joint indices, got {}",
+            joints.len()
+        );
+    };
+    let data = read_csv(&a.data, Some(&robot))?;
+    sonnplan::plot::data::plot_data(&a.out, &data, &robot, &scene, [j0, j1, j2])?;
+    println!(
+        "drew {} trajectories ({} samples): joints {j0},{j1},{j2} in 3-D, tool paths from above and the side -> {}",
+        data.n_trajectories(),
+        data.n_samples(),
+        a.out.display()
+    );
+    Ok(())
 }

@@ -1,1 +1,151 @@
-//! (under construction)
+//! Pictures of data, networks and paths (PNG, plotters bitmap backend).
+//!
+//! Shared helpers live here so every picture looks alike: [`register_fonts`]
+//! (an embedded DejaVu Sans, so text renders on machines without fonts),
+//! [`trajectory_color`], [`scatter3d`] (a 3-D scatter with labelled axes, the
+//! paper's coverage view) and [`PlotError`]. [`data`] draws training data.
+
+pub mod data;
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use plotters::style::FontStyle;
+use std::sync::Once;
+use thiserror::Error;
+
+/// Why a picture could not be drawn.
+#[derive(Debug, Error)]
+pub enum PlotError {
+    /// The drawing backend failed (usually: the output file cannot be written).
+    #[error("cannot draw {path}: {message}; check that the directory exists and is writable")]
+    Draw {
+        /// Output file.
+        path: String,
+        /// What plotters reported.
+        message: String,
+    },
+    /// The request cannot be drawn (e.g. a joint index beyond the data's joints).
+    #[error("{0}")]
+    Invalid(String),
+}
+
+/// The font family every picture uses.
+pub const FONT: &str = "sans-serif";
+
+/// Registers the embedded DejaVu Sans as [`FONT`] (once per process).
+pub fn register_fonts() {
+    static ONCE: Once = Once::new();
+    ONCE.call_once(|| {
+        // The bytes are a valid TTF shipped by the `dejavu` crate.
+        let _ = plotters::style::register_font(FONT, FontStyle::Normal, dejavu::sans::regular());
+        let _ = plotters::style::register_font(FONT, FontStyle::Bold, dejavu::sans::bold());
+    });
+}
+
+/// A distinct, saturated colour for trajectory `i` of `n` (hue walks the circle with
+/// the golden angle so neighbouring trajectories differ).
+pub fn trajectory_color(i: usize, n: usize) -> RGBColor {
+    let _ = n;
+    let h = (i as f64 * 0.618_033_988_75).fract();
+    hsl_to_rgb(h, 0.75, 0.45)
+}
+
+/// HSL (all in [0, 1]) to RGB.
+pub fn hsl_to_rgb(h: f64, s: f64, l: f64) -> RGBColor {
+    let c = (1.0 - (2.0 * l - 1.0).abs()) * s;
+    let hp = h * 6.0;
+    let x = c * (1.0 - (hp % 2.0 - 1.0).abs());
+    let (r, g, b) = match hp as u32 {
+        0 => (c, x, 0.0),
+        1 => (x, c, 0.0),
+        2 => (0.0, c, x),
+        3 => (0.0, x, c),
+        4 => (x, 0.0, c),
+        _ => (c, 0.0, x),
+    };
+    let m = l - c / 2.0;
+    let to = |v: f64| ((v + m).clamp(0.0, 1.0) * 255.0).round() as u8;
+    RGBColor(to(r), to(g), to(b))
+}
+
+/// Maps a plotters error to [`PlotError::Draw`].
+pub fn draw_err<E: std::fmt::Debug>(path: &str) -> impl Fn(E) -> PlotError + '_ {
+    move |e| PlotError::Draw {
+        path: path.to_string(),
+        message: format!("{e:?}"),
+    }
+}
+
+/// `(min, max)` of values, padded by 5 % (and at least 1e-3) so points sit inside.
+pub fn padded_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for v in values.filter(|v| v.is_finite()) {
+        lo = lo.min(v);
+        hi = hi.max(v);
+    }
+    if !lo.is_finite() {
+        return (-1.0, 1.0);
+    }
+    let pad = ((hi - lo) * 0.05).max(1e-3);
+    (lo - pad, hi + pad)
+}
+
+/// A 3-D scatter of coloured points with axis names, in `area`.
+///
+/// `ranges` are the axis ranges; points outside are clipped by plotters.
+pub fn scatter3d<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    title: &str,
+    axis_names: [&str; 3],
+    ranges: [(f64, f64); 3],
+    points: impl Iterator<Item = ([f64; 3], RGBColor)>,
+    point_size: u32,
+) -> Result<(), String> {
+    register_fonts();
+    let mut chart = ChartBuilder::on(area)
+        .caption(title, (FONT, 22))
+        .margin(10)
+        .build_cartesian_3d(
+            ranges[0].0..ranges[0].1,
+            ranges[2].0..ranges[2].1,
+            ranges[1].0..ranges[1].1,
+        )
+        .map_err(|e| format!("{e:?}"))?;
+    chart.with_projection(|mut p| {
+        p.yaw = 0.7;
+        p.pitch = 0.35;
+        p.scale = 0.75;
+        p.into_matrix()
+    });
+    chart
+        .configure_axes()
+        .label_style((FONT, 13))
+        .light_grid_style(BLACK.mix(0.12))
+        .max_light_lines(4)
+        .draw()
+        .map_err(|e| format!("{e:?}"))?;
+    // plotters' 3-D axes are (x, y = up, z = depth): the data's third axis goes up.
+    chart
+        .draw_series(
+            points.map(|(p, c)| Circle::new((p[0], p[2], p[1]), point_size, c.mix(0.7).filled())),
+        )
+        .map_err(|e| format!("{e:?}"))?;
+    // Axis names beside the edges that carry the tick labels (plotters draws x ticks
+    // along z = max, depth ticks along x = max, height ticks along x = min, z = max).
+    let style = (FONT, 17).into_font().color(&BLACK);
+    let (x, y, z) = (ranges[0], ranges[2], ranges[1]);
+    let below = y.0 - 0.16 * (y.1 - y.0);
+    let labels = [
+        (axis_names[0], (0.5 * (x.0 + x.1), below, z.1)),
+        (axis_names[1], (x.1, below, 0.5 * (z.0 + z.1))),
+        (axis_names[2], (x.0, y.1 + 0.06 * (y.1 - y.0), z.1)),
+    ];
+    chart
+        .draw_series(
+            labels
+                .into_iter()
+                .map(|(t, at)| Text::new(t.to_string(), at, style.clone())),
+        )
+        .map_err(|e| format!("{e:?}"))?;
+    Ok(())
+}
