@@ -599,6 +599,23 @@ impl Robot {
             .collect()
     }
 
+    /// The capsules' world segments and radii as `(a, b, radius)`, in the order of
+    /// [`Robot::capsules`], written into `out` without allocating names (hot loops).
+    pub fn capsule_segments_into(&self, q: &[f64], out: &mut Vec<([f64; 3], [f64; 3], f64)>) {
+        let frames = self.link_frames(q);
+        out.clear();
+        out.extend(self.capsules.iter().map(|c| {
+            let f = &frames[c.link_index];
+            let (a, b) = (f * c.a, f * c.b);
+            ([a.x, a.y, a.z], [b.x, b.y, b.z], c.radius)
+        }));
+    }
+
+    /// Link name of capsule `i` (order of [`Robot::capsules`]).
+    pub fn capsule_link(&self, i: usize) -> &str {
+        &self.capsules[i].link
+    }
+
     /// Number of capsules (tool included).
     pub fn n_capsules(&self) -> usize {
         self.capsules.len()

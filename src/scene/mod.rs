@@ -301,20 +301,37 @@ impl Scene {
         }
     }
 
-    /// First capsule/obstacle overlap of the capsules inflated by `inflate`, if any.
-    fn state_hit(&self, robot: &Robot, q: &[f64], inflate: f64) -> Option<(String, String)> {
+    /// `checked[c * n_obstacles + o]`: whether capsule `c` is tested against obstacle `o`.
+    fn pair_mask(&self, robot: &Robot) -> Vec<bool> {
+        (0..robot.n_capsules())
+            .flat_map(|c| {
+                self.obstacles
+                    .iter()
+                    .map(move |o| !self.is_exempt(robot.capsule_link(c), &o.name))
+            })
+            .collect()
+    }
+
+    /// First (capsule, obstacle) overlap of the capsules inflated by `inflate`, if any.
+    fn state_hit(
+        &self,
+        segs: &[([f64; 3], [f64; 3], f64)],
+        mask: &[bool],
+        inflate: f64,
+    ) -> Option<(usize, usize)> {
         let id = Pose::IDENTITY;
-        for c in robot.capsules(q) {
-            let shape = Self::capsule_shape(&c, inflate);
-            for o in &self.obstacles {
-                if self.is_exempt(&c.link, &o.name) {
+        let no = self.obstacles.len();
+        for (ci, (a, b, r)) in segs.iter().enumerate() {
+            let shape = Capsule::new(to_parry(*a), to_parry(*b), (r + inflate) as f32);
+            for (oi, o) in self.obstacles.iter().enumerate() {
+                if !mask[ci * no + oi] {
                     continue;
                 }
                 let hit = query::intersection_test(&id, &shape, &o.pose, &o.shape)
                     .map(|r| r.intersecting)
                     .unwrap_or(true); // unsupported pair: be conservative
                 if hit {
-                    return Some((c.link, o.name.clone()));
+                    return Some((ci, oi));
                 }
             }
         }
@@ -346,18 +363,21 @@ impl Scene {
         };
         let d = robot.max_point_displacement(qa, qb);
         let n = ((d / margin).ceil() as usize).max(1);
+        let mask = self.pair_mask(robot);
+        let mut segs = Vec::with_capacity(robot.n_capsules());
         let mut q = vec![0.0; qa.len()];
         for i in 0..=n {
             let s = i as f64 / n as f64;
             for (k, v) in q.iter_mut().enumerate() {
                 *v = qa[k] + s * (qb[k] - qa[k]);
             }
-            if let Some((link, obstacle)) = self.state_hit(robot, &q, margin) {
+            robot.capsule_segments_into(&q, &mut segs);
+            if let Some((ci, oi)) = self.state_hit(&segs, &mask, margin) {
                 return Err(SegmentHit {
                     fraction: s,
                     q: q.clone(),
-                    link,
-                    obstacle,
+                    link: robot.capsule_link(ci).to_string(),
+                    obstacle: self.obstacles[oi].name.clone(),
                 });
             }
         }
