@@ -486,6 +486,32 @@ mod tests {
     }
 
     #[test]
+    fn too_few_and_empty_grid_are_errors() {
+        let (r, s) = (Robot::ur3(), Scene::table_and_barrier());
+        let tiny = GenerateConfig {
+            min_radius: 0.40,
+            max_radius: 0.42,
+            trajectories: Some(1000),
+            ..Default::default()
+        };
+        assert!(matches!(
+            generate(&tiny, &r, &s),
+            Err(GenerateError::TooFew {
+                requested: 1000,
+                ..
+            })
+        ));
+        let none = GenerateConfig {
+            min_abs_y: 5.0,
+            ..Default::default()
+        };
+        assert!(matches!(
+            generate(&none, &r, &s),
+            Err(GenerateError::EmptyGrid { .. })
+        ));
+    }
+
+    #[test]
     fn bad_config_is_refused() {
         let cfg = GenerateConfig {
             dt: 0.0,
