@@ -42,11 +42,15 @@ pub fn register_fonts() {
     });
 }
 
-/// A distinct, saturated colour for trajectory `i` of `n` (hue walks the circle with
-/// the golden angle so neighbouring trajectories differ).
+/// A distinct, saturated colour for trajectory `i` of `n`: evenly spaced hues for a
+/// few trajectories, else the hue walks the circle by the golden angle so that
+/// neighbouring trajectories differ.
 pub fn trajectory_color(i: usize, n: usize) -> RGBColor {
-    let _ = n;
-    let h = (i as f64 * 0.618_033_988_75).fract();
+    let h = if n <= 12 {
+        i as f64 / n.max(1) as f64
+    } else {
+        (i as f64 * 0.618_033_988_75).fract()
+    };
     hsl_to_rgb(h, 0.75, 0.45)
 }
 

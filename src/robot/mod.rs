@@ -643,7 +643,7 @@ impl Robot {
         &self.reach
     }
 
-    /// Name of the chain joint at step `k` (for messages).
+    /// Names of all joints along the chain, fixed ones included (for messages).
     pub fn chain_joint_names(&self) -> Vec<&str> {
         self.steps.iter().map(|s| s.name.as_str()).collect()
     }
