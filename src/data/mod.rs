@@ -3,7 +3,7 @@
 //! [`Dataset`] is the one in-memory form every other module consumes. Samples
 //! are stored flat (`n_samples × dof`, radians) so that trainers stream through
 //! them without pointer chasing. [`csv`] reads and writes the interchange
-//! format, [`interpolate`] densifies, and [`generate`] simulates the paper's
+//! format, [`mod@interpolate`] densifies, and [`mod@generate`] simulates the paper's
 //! training trajectories.
 
 pub mod csv;
