@@ -5,7 +5,7 @@ use sonnplan::robot::Robot;
 use sonnplan::scene::Scene;
 
 /// The continuity bound the generator guarantees (rad per step, every joint).
-const MAX_STEP: f64 = 0.15;
+const MAX_STEP: f64 = 0.17;
 
 fn small(seed: u64) -> sonnplan::data::Dataset {
     let cfg = GenerateConfig {

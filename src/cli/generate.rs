@@ -9,7 +9,7 @@ use std::path::PathBuf;
 /// Arguments of `sonnplan generate`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// Keep this many trajectories (a seeded subset); default: every feasible one (~1,300).
+    /// Keep this many trajectories (a seeded subset); default 1,230, the paper's scale.
     #[arg(long)]
     pub trajectories: Option<usize>,
     /// Random seed (direction, via heights, order).

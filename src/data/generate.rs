@@ -35,7 +35,7 @@ use std::time::{Duration, Instant};
 use thiserror::Error;
 
 /// Parameters of the generator; the defaults reproduce the paper's scale
-/// (36 starts × 36 targets = 1,296 candidates; 21–81 samples each, about 46 on average).
+/// (36 starts × 36 targets = 1,296 candidates, 1,230 kept by default; 21–81 samples each, about 41 on average).
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct GenerateConfig {
@@ -80,7 +80,9 @@ impl Default for GenerateConfig {
     fn default() -> Self {
         GenerateConfig {
             seed: 1,
-            trajectories: None,
+            // The paper's scale: its GNG counts (4 + 4·N/20 = 10149) imply
+            // N ≈ 50,700 samples per run, ≈ 1,230 trajectories of ≈ 41 samples.
+            trajectories: Some(1230),
             grid_spacing: 0.05,
             min_abs_y: 0.10,
             min_x: 0.05,
@@ -92,9 +94,9 @@ impl Default for GenerateConfig {
             via_jitter: 0.04,
             samples: 21,
             max_samples: 81,
-            step_target: 0.14,
+            step_target: 0.157,
             dt: 0.1,
-            max_step: 0.15,
+            max_step: 0.17,
             margin: 0.01,
         }
     }
