@@ -4,6 +4,8 @@
 //! metrics, connection reduction and planning consume. The memory-mapped
 //! `.sonn` file (the service's form) lives beside it in this module.
 
+pub mod file;
 mod memory;
 
+pub use file::{GraphFile, OpenError};
 pub use memory::{Csr, Graph, GraphError};

@@ -1,0 +1,33 @@
+//! The `.sonn` reduced-graph file: versioned, validated once at open, then read
+//! in place from a memory map (zero copy). Written atomically.
+//!
+//! - [`format`]: header, section table, record types (the layout; prose in `docs/graph-format.md`)
+//! - [`write_graph`]: build the image and publish it (temp file, fsync, rename, fsync dir)
+//! - [`GraphFile`]: map, validate (one [`OpenError`] variant per defect class), read
+//! - [`kdtree`]: the flat nearest-neighbour index stored in the file
+
+pub mod format;
+pub mod kdtree;
+mod open;
+mod write;
+
+pub use format::{fingerprint, EdgeSweep, Header, SectionKind, ToolBall, FORMAT_VERSION};
+pub use open::{FileStats, GraphFile, OpenError, ReadOptions};
+pub use write::{
+    build_image, edge_sweep, point_segment_distance, publish_bytes, write_graph, GraphMeta,
+    SweepStats, WriteError, WriteOptions, WriteReport, F32_MARGIN_M,
+};
+
+/// The forward kinematics the writer needs to bound the tool's sweep along each
+/// edge. Implemented for the robot model; tests use simple closed-form arms.
+pub trait ToolFk {
+    /// Joint count.
+    fn dof(&self) -> usize;
+    /// The tool's reference point at `q` (a point of the tool body, metres, base
+    /// frame) and the radius of a ball around it that holds the tool's collision
+    /// shape.
+    fn tool_ball(&self, q: &[f64]) -> ([f64; 3], f64);
+    /// A conservative bound on how far any point of the tool (the reference point
+    /// included) moves along the straight joint segment `qa → qb`.
+    fn max_point_displacement(&self, qa: &[f64], qb: &[f64]) -> f64;
+}

@@ -1,0 +1,935 @@
+//! Opening a `.sonn` file: map it, validate it once, then read it in place.
+//!
+//! Every check that the accessors rely on happens in [`GraphFile::open`]; after
+//! it, slices are handed out without further checks beyond Rust's own bounds
+//! checks, which by construction never fire.
+
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+
+use super::format::{
+    header_crc, model_kind_str, EdgeSweep, Header, SectionEntry, SectionKind, ToolBall,
+    FLAGS_REQUIRED_KNOWN, FLAGS_REQUIRED_MASK, FLAG_REDUCED, HEADER_LEN, MAGIC, MAX_DOF,
+    MAX_READ_VERSION, MIN_READ_VERSION, SECTION_ALIGN, SECTION_ENTRY_LEN,
+};
+use super::kdtree::{self, KdError};
+
+/// Why a `.sonn` file was refused. One variant per defect class, so that the
+/// service and tests can tell them apart; every message says what to do.
+#[derive(Debug, thiserror::Error)]
+pub enum OpenError {
+    /// The file could not be opened, read or mapped.
+    #[error("cannot {op} {path}: {source}")]
+    Io {
+        /// What was being done.
+        op: &'static str,
+        /// The file.
+        path: PathBuf,
+        /// The OS error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The file is shorter than its header says (or than a header).
+    #[error("the file is truncated: {actual} bytes, but {expected} are needed; it was cut short, re-export it")]
+    Truncated {
+        /// Bytes needed.
+        expected: u64,
+        /// Bytes present.
+        actual: u64,
+    },
+    /// The file is longer than its header says.
+    #[error("the file has {actual} bytes but its header says {expected}; it was appended to or is not one file, re-export it")]
+    TrailingBytes {
+        /// Bytes the header declares.
+        expected: u64,
+        /// Bytes present.
+        actual: u64,
+    },
+    /// Not a `.sonn` file.
+    #[error("not a .sonn graph file (magic {found:02x?}, expected \"SONNGRPH\"); pass a file written by `sonnplan export`")]
+    BadMagic {
+        /// The first 8 bytes.
+        found: [u8; 8],
+    },
+    /// A format version this build cannot read.
+    #[error(
+        "format version {found} is not supported: this build reads versions {min}..={max}; {hint}"
+    )]
+    UnsupportedVersion {
+        /// The file's version.
+        found: u32,
+        /// Oldest readable.
+        min: u32,
+        /// Newest readable.
+        max: u32,
+        /// What to do.
+        hint: &'static str,
+    },
+    /// The header's own checksum does not match.
+    #[error("header checksum mismatch (stored {stored:#010x}, computed {computed:#010x}): the header is corrupted, re-export the file")]
+    HeaderChecksum {
+        /// Stored CRC.
+        stored: u32,
+        /// Computed CRC.
+        computed: u32,
+    },
+    /// The payload checksum does not match.
+    #[error("payload checksum mismatch (stored {stored:#010x}, computed {computed:#010x}): the file is corrupted, re-export it")]
+    PayloadChecksum {
+        /// Stored CRC.
+        stored: u32,
+        /// Computed CRC.
+        computed: u32,
+    },
+    /// A header field is out of its allowed range.
+    #[error("header field `{field}` = {value} is invalid: {expected}")]
+    BadHeader {
+        /// The field.
+        field: &'static str,
+        /// Its value.
+        value: u64,
+        /// What is allowed.
+        expected: &'static str,
+    },
+    /// The file needs a feature this build does not have.
+    #[error("the file needs features this build lacks (flags {flags:#x}); upgrade sonnplan")]
+    UnknownRequiredFlags {
+        /// The unknown required flags.
+        flags: u64,
+    },
+    /// A section reaches past the end of the file or overlaps the header/table.
+    #[error("section {kind} (offset {offset}, {len} bytes) lies outside the payload of a {file_len}-byte file")]
+    SectionOutOfBounds {
+        /// Section kind code or name.
+        kind: String,
+        /// Its offset.
+        offset: u64,
+        /// Its length.
+        len: u64,
+        /// File length.
+        file_len: u64,
+    },
+    /// A section does not start on a 64-byte boundary.
+    #[error("section {kind} starts at offset {offset}, not a multiple of {SECTION_ALIGN}")]
+    SectionMisaligned {
+        /// Section kind.
+        kind: String,
+        /// Its offset.
+        offset: u64,
+    },
+    /// Two sections share bytes.
+    #[error("sections {a} and {b} overlap")]
+    SectionOverlap {
+        /// One section.
+        a: String,
+        /// The other.
+        b: String,
+    },
+    /// A required section is absent.
+    #[error("required section {0} is missing")]
+    SectionMissing(SectionKind),
+    /// A section kind appears twice.
+    #[error("section {0} appears more than once")]
+    SectionDuplicate(SectionKind),
+    /// A section has the wrong element size, count or byte length.
+    #[error("section {kind} has {count} elements of {elem_size} bytes in {len} bytes, expected {expected} elements of {expected_elem_size} bytes")]
+    SectionSize {
+        /// Section kind.
+        kind: SectionKind,
+        /// Declared element count.
+        count: u64,
+        /// Declared element size.
+        elem_size: u32,
+        /// Declared byte length.
+        len: u64,
+        /// Expected element count.
+        expected: u64,
+        /// Expected element size.
+        expected_elem_size: u32,
+    },
+    /// CSR offsets do not start at 0, decrease, or do not end at `2m`.
+    #[error("CSR offsets are inconsistent at neuron {neuron}: {reason}")]
+    BadOffsets {
+        /// Where.
+        neuron: usize,
+        /// What is wrong.
+        reason: &'static str,
+    },
+    /// A neighbour or edge index names a neuron that does not exist.
+    #[error("{what} at entry {entry} names neuron {index}, but there are only {n}")]
+    IndexOutOfRange {
+        /// Which array.
+        what: &'static str,
+        /// Entry.
+        entry: usize,
+        /// The index.
+        index: u64,
+        /// Neuron count.
+        n: usize,
+    },
+    /// A neighbour list is not strictly ascending (unsorted or duplicate).
+    #[error("neighbour list of neuron {neuron} is not strictly ascending")]
+    NotAscending {
+        /// The neuron.
+        neuron: usize,
+    },
+    /// A neuron is its own neighbour.
+    #[error("neuron {neuron} is its own neighbour")]
+    SelfLoop {
+        /// The neuron.
+        neuron: usize,
+    },
+    /// The edge list, the CSR and the CSR→edge index disagree.
+    #[error("edge data is inconsistent at {what} {entry}: {reason}")]
+    EdgeMismatch {
+        /// Which array.
+        what: &'static str,
+        /// Entry.
+        entry: usize,
+        /// What is wrong.
+        reason: &'static str,
+    },
+    /// A value is NaN or infinite.
+    #[error("section {section} has a non-finite value at element {index}")]
+    NonFinite {
+        /// Section.
+        section: SectionKind,
+        /// Element index.
+        index: usize,
+    },
+    /// A length or radius is negative.
+    #[error("section {section} has a negative value at element {index}")]
+    Negative {
+        /// Section.
+        section: SectionKind,
+        /// Element index.
+        index: usize,
+    },
+    /// The nearest-neighbour index is not valid.
+    #[error("nearest-neighbour index invalid: {0}")]
+    KdTree(#[from] KdError),
+    /// The meta section is not UTF-8.
+    #[error("the meta-json section is not valid UTF-8")]
+    MetaNotUtf8,
+    /// The graph's joint count differs from the robot's.
+    #[error("the graph has {file} joints per neuron but the robot has {expected}: it was trained for another robot")]
+    DofMismatch {
+        /// The file's dof.
+        file: usize,
+        /// The robot's.
+        expected: usize,
+    },
+}
+
+/// What to check beyond the file itself.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct ReadOptions {
+    /// Refuse the file unless its dof equals this (the robot's joint count).
+    pub expect_dof: Option<usize>,
+}
+
+/// A 64-byte block: the owned backing of [`GraphFile::from_bytes`] is a
+/// `Vec<Block>` so that its sections are as aligned as in a mapped file.
+#[repr(C, align(64))]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct Block([u8; 64]);
+
+enum Backing {
+    Map(memmap2::Mmap),
+    Owned(Vec<Block>, usize),
+}
+
+impl Backing {
+    #[inline]
+    fn bytes(&self) -> &[u8] {
+        match self {
+            Backing::Map(m) => m,
+            Backing::Owned(v, len) => &bytemuck::cast_slice::<Block, u8>(v)[..*len],
+        }
+    }
+}
+
+#[derive(Debug, Clone, Default)]
+struct Sections {
+    weights: Range<usize>,
+    offsets: Range<usize>,
+    neighbors: Range<usize>,
+    csr_edge: Range<usize>,
+    edges: Range<usize>,
+    edge_length: Range<usize>,
+    edge_sweep: Range<usize>,
+    tool_ball: Range<usize>,
+    kd_perm: Range<usize>,
+    kd_split: Range<usize>,
+    kd_points: Range<usize>,
+    meta_json: Option<Range<usize>>,
+}
+
+/// A validated, memory-mapped `.sonn` graph. Cheap to query; `Send + Sync`.
+pub struct GraphFile {
+    buf: Backing,
+    header: Header,
+    sec: Sections,
+    unknown_sections: usize,
+    path: Option<PathBuf>,
+    dof: usize,
+    n: usize,
+}
+
+impl std::fmt::Debug for GraphFile {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("GraphFile")
+            .field("path", &self.path)
+            .field("dof", &self.dof)
+            .field("n_neurons", &self.n)
+            .field("n_edges", &self.header.n_edges)
+            .field("graph_version", &self.header.graph_version)
+            .finish()
+    }
+}
+
+impl GraphFile {
+    /// Maps and validates `path`.
+    pub fn open(path: impl AsRef<Path>) -> Result<GraphFile, OpenError> {
+        GraphFile::open_with(path, ReadOptions::default())
+    }
+
+    /// Maps and validates `path`, with extra expectations (the robot's dof).
+    pub fn open_with(path: impl AsRef<Path>, opts: ReadOptions) -> Result<GraphFile, OpenError> {
+        let path = path.as_ref();
+        let io = |op: &'static str| {
+            move |source| OpenError::Io {
+                op,
+                path: path.to_path_buf(),
+                source,
+            }
+        };
+        let file = std::fs::File::open(path).map_err(io("open"))?;
+        let len = file.metadata().map_err(io("stat"))?.len();
+        if len < HEADER_LEN as u64 {
+            return Err(OpenError::Truncated {
+                expected: HEADER_LEN as u64,
+                actual: len,
+            });
+        }
+        // SAFETY: the mapping is read-only and we only ever read it through
+        // `&[u8]`. The one hazard of a file mapping is another process changing
+        // or truncating the file while it is mapped (a truncation turns reads
+        // into SIGBUS). sonnplan never does that: the trainer writes every graph
+        // to a fresh temporary file and renames it into place (`write.rs`), so a
+        // published inode is never modified; a rename or unlink of the name keeps
+        // our inode alive. Files are 0600, so only the owning user could break
+        // this rule, by hand.
+        let map =
+            unsafe { memmap2::MmapOptions::new().populate().map(&file) }.map_err(io("map"))?;
+        GraphFile::validate(Backing::Map(map), Some(path.to_path_buf()), opts)
+    }
+
+    /// Validates an image held in memory (copied into an aligned buffer). For
+    /// tests, fuzzing, and images received other than as files.
+    pub fn from_bytes(bytes: &[u8], opts: ReadOptions) -> Result<GraphFile, OpenError> {
+        let mut blocks = vec![Block([0; 64]); bytes.len().div_ceil(64)];
+        bytemuck::cast_slice_mut::<Block, u8>(&mut blocks)[..bytes.len()].copy_from_slice(bytes);
+        GraphFile::validate(Backing::Owned(blocks, bytes.len()), None, opts)
+    }
+
+    fn validate(
+        buf: Backing,
+        path: Option<PathBuf>,
+        opts: ReadOptions,
+    ) -> Result<GraphFile, OpenError> {
+        let bytes = buf.bytes();
+        let file_len = bytes.len() as u64;
+        if bytes.len() < HEADER_LEN {
+            return Err(OpenError::Truncated {
+                expected: HEADER_LEN as u64,
+                actual: file_len,
+            });
+        }
+        let h: Header = bytemuck::pod_read_unaligned(&bytes[..HEADER_LEN]);
+        if h.magic != MAGIC {
+            return Err(OpenError::BadMagic { found: h.magic });
+        }
+        if !(MIN_READ_VERSION..=MAX_READ_VERSION).contains(&h.version) {
+            return Err(OpenError::UnsupportedVersion {
+                found: h.version,
+                min: MIN_READ_VERSION,
+                max: MAX_READ_VERSION,
+                hint: if h.version > MAX_READ_VERSION {
+                    "the file is newer than this build: upgrade sonnplan"
+                } else {
+                    "the file is too old: re-export it with this build"
+                },
+            });
+        }
+        let computed = header_crc(&h);
+        if computed != h.header_crc32 {
+            return Err(OpenError::HeaderChecksum {
+                stored: h.header_crc32,
+                computed,
+            });
+        }
+        if h.file_len > file_len {
+            return Err(OpenError::Truncated {
+                expected: h.file_len,
+                actual: file_len,
+            });
+        }
+        if h.file_len < file_len {
+            return Err(OpenError::TrailingBytes {
+                expected: h.file_len,
+                actual: file_len,
+            });
+        }
+        if h.header_len as usize != HEADER_LEN {
+            return Err(OpenError::BadHeader {
+                field: "header_len",
+                value: h.header_len as u64,
+                expected: "192 in version 1",
+            });
+        }
+        let unknown_required = h.flags & FLAGS_REQUIRED_MASK & !FLAGS_REQUIRED_KNOWN;
+        if unknown_required != 0 {
+            return Err(OpenError::UnknownRequiredFlags {
+                flags: unknown_required,
+            });
+        }
+        if h.dof == 0 || h.dof > MAX_DOF {
+            return Err(OpenError::BadHeader {
+                field: "dof",
+                value: h.dof as u64,
+                expected: "1..=64",
+            });
+        }
+        if h.n_neurons == 0 || h.n_neurons >= u32::MAX as u64 {
+            return Err(OpenError::BadHeader {
+                field: "n_neurons",
+                value: h.n_neurons,
+                expected: "1..2^32-1",
+            });
+        }
+        if h.n_edges >= (u32::MAX / 2) as u64 {
+            return Err(OpenError::BadHeader {
+                field: "n_edges",
+                value: h.n_edges,
+                expected: "< 2^31",
+            });
+        }
+        if h.section_table_offset != HEADER_LEN as u64 {
+            return Err(OpenError::BadHeader {
+                field: "section_table_offset",
+                value: h.section_table_offset,
+                expected: "192 (right after the header)",
+            });
+        }
+        if h.section_count > 1024 {
+            return Err(OpenError::BadHeader {
+                field: "section_count",
+                value: h.section_count as u64,
+                expected: "at most 1024",
+            });
+        }
+        let table_end = HEADER_LEN + h.section_count as usize * SECTION_ENTRY_LEN;
+        if table_end > bytes.len() {
+            return Err(OpenError::Truncated {
+                expected: table_end as u64,
+                actual: file_len,
+            });
+        }
+        let computed = crc32fast::hash(&bytes[HEADER_LEN..]);
+        if computed != h.payload_crc32 {
+            return Err(OpenError::PayloadChecksum {
+                stored: h.payload_crc32,
+                computed,
+            });
+        }
+
+        // Section table: bounds, alignment, no overlap, each known kind once.
+        let table: Vec<SectionEntry> = bytes[HEADER_LEN..table_end]
+            .chunks_exact(SECTION_ENTRY_LEN)
+            .map(bytemuck::pod_read_unaligned)
+            .collect();
+        let name = |e: &SectionEntry| match SectionKind::from_code(e.kind) {
+            Some(k) => k.name().to_string(),
+            None => format!("#{}", e.kind),
+        };
+        let mut spans: Vec<(u64, u64, String)> = Vec::with_capacity(table.len());
+        for e in &table {
+            if e.offset % SECTION_ALIGN as u64 != 0 {
+                return Err(OpenError::SectionMisaligned {
+                    kind: name(e),
+                    offset: e.offset,
+                });
+            }
+            let end = e.offset.checked_add(e.len);
+            if e.offset < table_end as u64 || end.is_none_or(|end| end > file_len) {
+                return Err(OpenError::SectionOutOfBounds {
+                    kind: name(e),
+                    offset: e.offset,
+                    len: e.len,
+                    file_len,
+                });
+            }
+            if e.len > 0 {
+                spans.push((e.offset, e.offset + e.len, name(e)));
+            }
+        }
+        spans.sort();
+        for w in spans.windows(2) {
+            if w[1].0 < w[0].1 {
+                return Err(OpenError::SectionOverlap {
+                    a: w[0].2.clone(),
+                    b: w[1].2.clone(),
+                });
+            }
+        }
+
+        let (n, m, dof) = (h.n_neurons, h.n_edges, h.dof as u64);
+        let mut found: [Option<Range<usize>>; SectionKind::ALL.len()] = Default::default();
+        let mut unknown_sections = 0;
+        for e in &table {
+            let Some(kind) = SectionKind::from_code(e.kind) else {
+                unknown_sections += 1; // a later version's optional data: skip it
+                continue;
+            };
+            let slot = SectionKind::ALL
+                .iter()
+                .position(|&k| k == kind)
+                .unwrap_or(0);
+            if found[slot].is_some() {
+                return Err(OpenError::SectionDuplicate(kind));
+            }
+            let expected = match kind {
+                SectionKind::Weights | SectionKind::KdPoints => n * dof,
+                SectionKind::CsrOffsets => n + 1,
+                SectionKind::CsrNeighbors | SectionKind::CsrEdge => 2 * m,
+                SectionKind::Edges | SectionKind::EdgeLength | SectionKind::EdgeSweep => m,
+                SectionKind::ToolBall | SectionKind::KdPerm | SectionKind::KdSplit => n,
+                SectionKind::MetaJson => e.count,
+            };
+            let es = kind.elem_size();
+            if e.elem_size != es || e.count != expected || e.len != expected * es as u64 {
+                return Err(OpenError::SectionSize {
+                    kind,
+                    count: e.count,
+                    elem_size: e.elem_size,
+                    len: e.len,
+                    expected,
+                    expected_elem_size: es,
+                });
+            }
+            found[slot] = Some(e.offset as usize..(e.offset + e.len) as usize);
+        }
+        let mut get = |k: SectionKind| -> Result<Range<usize>, OpenError> {
+            let slot = SectionKind::ALL.iter().position(|&x| x == k).unwrap_or(0);
+            found[slot].take().ok_or(OpenError::SectionMissing(k))
+        };
+        let sec = Sections {
+            weights: get(SectionKind::Weights)?,
+            offsets: get(SectionKind::CsrOffsets)?,
+            neighbors: get(SectionKind::CsrNeighbors)?,
+            csr_edge: get(SectionKind::CsrEdge)?,
+            edges: get(SectionKind::Edges)?,
+            edge_length: get(SectionKind::EdgeLength)?,
+            edge_sweep: get(SectionKind::EdgeSweep)?,
+            tool_ball: get(SectionKind::ToolBall)?,
+            kd_perm: get(SectionKind::KdPerm)?,
+            kd_split: get(SectionKind::KdSplit)?,
+            kd_points: get(SectionKind::KdPoints)?,
+            meta_json: get(SectionKind::MetaJson).ok(),
+        };
+
+        let gf = GraphFile {
+            header: h,
+            sec,
+            unknown_sections,
+            path,
+            dof: h.dof as usize,
+            n: h.n_neurons as usize,
+            buf,
+        };
+        gf.check_contents()?;
+        if let Some(d) = opts.expect_dof {
+            if d != gf.dof {
+                return Err(OpenError::DofMismatch {
+                    file: gf.dof,
+                    expected: d,
+                });
+            }
+        }
+        Ok(gf)
+    }
+
+    /// Content checks; sections are known to be in bounds, aligned and sized.
+    fn check_contents(&self) -> Result<(), OpenError> {
+        let n = self.n;
+        let w = self.weights();
+        if let Some(i) = w.iter().position(|v| !v.is_finite()) {
+            return Err(OpenError::NonFinite {
+                section: SectionKind::Weights,
+                index: i / self.dof,
+            });
+        }
+        let off = self.offsets();
+        let nb = self.all_neighbors();
+        if off[0] != 0 {
+            return Err(OpenError::BadOffsets {
+                neuron: 0,
+                reason: "the first offset is not 0",
+            });
+        }
+        if off[n] as usize != nb.len() {
+            return Err(OpenError::BadOffsets {
+                neuron: n,
+                reason: "the last offset is not the neighbour count 2m",
+            });
+        }
+        for i in 0..n {
+            if off[i + 1] < off[i] {
+                return Err(OpenError::BadOffsets {
+                    neuron: i,
+                    reason: "offsets decrease",
+                });
+            }
+        }
+        for i in 0..n {
+            let list = &nb[off[i] as usize..off[i + 1] as usize];
+            for (k, &j) in list.iter().enumerate() {
+                if j as usize >= n {
+                    return Err(OpenError::IndexOutOfRange {
+                        what: "neighbour",
+                        entry: off[i] as usize + k,
+                        index: j as u64,
+                        n,
+                    });
+                }
+                if j as usize == i {
+                    return Err(OpenError::SelfLoop { neuron: i });
+                }
+                if k > 0 && list[k - 1] >= j {
+                    return Err(OpenError::NotAscending { neuron: i });
+                }
+            }
+        }
+        let edges = self.edges();
+        for (e, &[a, b]) in edges.iter().enumerate() {
+            if a as usize >= n || b as usize >= n {
+                return Err(OpenError::IndexOutOfRange {
+                    what: "edge",
+                    entry: e,
+                    index: a.max(b) as u64,
+                    n,
+                });
+            }
+            if a >= b {
+                return Err(OpenError::EdgeMismatch {
+                    what: "edge",
+                    entry: e,
+                    reason: "not stored as [min, max] with min < max",
+                });
+            }
+            if e > 0 && edges[e - 1] >= [a, b] {
+                return Err(OpenError::EdgeMismatch {
+                    what: "edge",
+                    entry: e,
+                    reason: "edges not strictly ascending",
+                });
+            }
+        }
+        let ce = self.all_edge_ids();
+        for i in 0..n {
+            for k in off[i] as usize..off[i + 1] as usize {
+                let (j, e) = (nb[k], ce[k] as usize);
+                let key = [(i as u32).min(j), (i as u32).max(j)];
+                if e >= edges.len() || edges[e] != key {
+                    return Err(OpenError::EdgeMismatch {
+                        what: "csr-edge entry",
+                        entry: k,
+                        reason: "does not name the edge between its two neurons",
+                    });
+                }
+            }
+        }
+        // Each undirected edge is named by exactly two CSR entries: the CSR has 2m
+        // entries, all valid and distinct per list, so each edge appears at both ends.
+        for (i, &l) in self.edge_lengths().iter().enumerate() {
+            if !l.is_finite() {
+                return Err(OpenError::NonFinite {
+                    section: SectionKind::EdgeLength,
+                    index: i,
+                });
+            }
+            if l < 0.0 {
+                return Err(OpenError::Negative {
+                    section: SectionKind::EdgeLength,
+                    index: i,
+                });
+            }
+        }
+        for (i, s) in self.edge_sweeps().iter().enumerate() {
+            let all = s.a.iter().chain(&s.b).chain([&s.radius, &s.deviation]);
+            if all.into_iter().any(|v| !v.is_finite()) {
+                return Err(OpenError::NonFinite {
+                    section: SectionKind::EdgeSweep,
+                    index: i,
+                });
+            }
+            if s.radius < 0.0 || s.deviation < 0.0 {
+                return Err(OpenError::Negative {
+                    section: SectionKind::EdgeSweep,
+                    index: i,
+                });
+            }
+        }
+        for (i, t) in self.tool_balls().iter().enumerate() {
+            if t.p.iter().chain([&t.radius]).any(|v| !v.is_finite()) {
+                return Err(OpenError::NonFinite {
+                    section: SectionKind::ToolBall,
+                    index: i,
+                });
+            }
+            if t.radius < 0.0 {
+                return Err(OpenError::Negative {
+                    section: SectionKind::ToolBall,
+                    index: i,
+                });
+            }
+        }
+        kdtree::validate(
+            self.kd_perm(),
+            self.kd_split(),
+            self.kd_points(),
+            w,
+            self.dof,
+        )?;
+        if let Some(r) = &self.sec.meta_json {
+            std::str::from_utf8(&self.buf.bytes()[r.clone()])
+                .map_err(|_| OpenError::MetaNotUtf8)?;
+        }
+        Ok(())
+    }
+
+    #[inline]
+    fn slice<T: bytemuck::Pod>(&self, r: &Range<usize>) -> &[T] {
+        // Alignment and length were checked at open; this cannot fail.
+        bytemuck::cast_slice(&self.buf.bytes()[r.clone()])
+    }
+
+    /// The header.
+    pub fn header(&self) -> &Header {
+        &self.header
+    }
+    /// Where the file was opened from (`None` for [`GraphFile::from_bytes`]).
+    pub fn path(&self) -> Option<&Path> {
+        self.path.as_deref()
+    }
+    /// Joints per neuron.
+    pub fn dof(&self) -> usize {
+        self.dof
+    }
+    /// Number of neurons.
+    pub fn n_neurons(&self) -> usize {
+        self.n
+    }
+    /// Number of undirected edges.
+    pub fn n_edges(&self) -> usize {
+        self.header.n_edges as usize
+    }
+    /// File length in bytes.
+    pub fn file_len(&self) -> usize {
+        self.buf.bytes().len()
+    }
+    /// The trainer's graph version number.
+    pub fn graph_version(&self) -> u64 {
+        self.header.graph_version
+    }
+    /// Model kind name from the header.
+    pub fn model_kind(&self) -> String {
+        model_kind_str(&self.header.model_kind)
+    }
+    /// Whether connection reduction was applied.
+    pub fn reduced(&self) -> bool {
+        self.header.flags & FLAG_REDUCED != 0
+    }
+    /// Sections of kinds this build does not know (skipped).
+    pub fn unknown_sections(&self) -> usize {
+        self.unknown_sections
+    }
+    /// All weights, `n × dof`, row-major, f32.
+    #[inline]
+    pub fn weights(&self) -> &[f32] {
+        self.slice(&self.sec.weights)
+    }
+    /// Weight vector of neuron `i`.
+    #[inline]
+    pub fn weight_f32(&self, i: usize) -> &[f32] {
+        &self.weights()[i * self.dof..(i + 1) * self.dof]
+    }
+    /// CSR offsets (`n + 1`).
+    #[inline]
+    pub fn offsets(&self) -> &[u32] {
+        self.slice(&self.sec.offsets)
+    }
+    /// The concatenated neighbour lists (`2m`).
+    #[inline]
+    pub fn all_neighbors(&self) -> &[u32] {
+        self.slice(&self.sec.neighbors)
+    }
+    /// Edge id of every CSR entry (`2m`, parallel to [`GraphFile::all_neighbors`]).
+    #[inline]
+    pub fn all_edge_ids(&self) -> &[u32] {
+        self.slice(&self.sec.csr_edge)
+    }
+    /// Neighbours of `i`, strictly ascending.
+    #[inline]
+    pub fn neighbors_of(&self, i: usize) -> &[u32] {
+        let off = self.offsets();
+        &self.all_neighbors()[off[i] as usize..off[i + 1] as usize]
+    }
+    /// Edge ids of `i`'s neighbour list, parallel to [`GraphFile::neighbors_of`].
+    #[inline]
+    pub fn edge_ids_of(&self, i: usize) -> &[u32] {
+        let off = self.offsets();
+        &self.all_edge_ids()[off[i] as usize..off[i + 1] as usize]
+    }
+    /// Undirected edges `[min, max]`, ascending; the index is the edge id.
+    #[inline]
+    pub fn edges(&self) -> &[[u32; 2]] {
+        self.slice(&self.sec.edges)
+    }
+    /// Chebyshev length per edge id (radians).
+    #[inline]
+    pub fn edge_lengths(&self) -> &[f32] {
+        self.slice(&self.sec.edge_length)
+    }
+    /// Tool swept-volume bound per edge id.
+    #[inline]
+    pub fn edge_sweeps(&self) -> &[EdgeSweep] {
+        self.slice(&self.sec.edge_sweep)
+    }
+    /// Tool swept-volume bound of edge `e`.
+    #[inline]
+    pub fn edge_sweep(&self, e: usize) -> &EdgeSweep {
+        &self.edge_sweeps()[e]
+    }
+    /// Tool position and bounding radius per neuron.
+    #[inline]
+    pub fn tool_balls(&self) -> &[ToolBall] {
+        self.slice(&self.sec.tool_ball)
+    }
+    /// Tool position and bounding radius at neuron `i`.
+    #[inline]
+    pub fn tool_ball(&self, i: usize) -> &ToolBall {
+        &self.tool_balls()[i]
+    }
+    /// kd-tree position → neuron.
+    pub fn kd_perm(&self) -> &[u32] {
+        self.slice(&self.sec.kd_perm)
+    }
+    /// kd-tree split dimensions.
+    pub fn kd_split(&self) -> &[u8] {
+        self.slice(&self.sec.kd_split)
+    }
+    /// Weights in kd-tree order.
+    pub fn kd_points(&self) -> &[f32] {
+        self.slice(&self.sec.kd_points)
+    }
+    /// The optional JSON metadata.
+    pub fn meta_json(&self) -> Option<&str> {
+        // Checked to be UTF-8 at open.
+        let r = self.sec.meta_json.as_ref()?;
+        std::str::from_utf8(&self.buf.bytes()[r.clone()]).ok()
+    }
+
+    /// Nearest neuron to `q` (`dof` values) through the kd-tree: `(neuron,
+    /// Euclidean distance)`, ties to the lowest index. Panics if `q.len() != dof`.
+    #[inline]
+    pub fn nearest_neuron(&self, q: &[f64]) -> (usize, f64) {
+        assert_eq!(q.len(), self.dof, "query has the wrong number of joints");
+        let (i, d2) = kdtree::nearest(
+            self.kd_perm(),
+            self.kd_split(),
+            self.kd_points(),
+            self.dof,
+            q,
+        );
+        (i, d2.sqrt())
+    }
+
+    /// The same answer as [`GraphFile::nearest_neuron`] by brute force (for tests and benchmarks).
+    pub fn nearest_brute(&self, q: &[f64]) -> (usize, f64) {
+        assert_eq!(q.len(), self.dof, "query has the wrong number of joints");
+        let (i, d2) = kdtree::nearest_brute(self.weights(), self.dof, q);
+        (i, d2.sqrt())
+    }
+
+    /// Summary figures for `inspect`.
+    pub fn stats(&self) -> FileStats {
+        let off = self.offsets();
+        let degs = off.windows(2).map(|w| (w[1] - w[0]) as usize);
+        let (mut min_deg, mut max_deg, mut isolated) = (usize::MAX, 0, 0);
+        for d in degs {
+            min_deg = min_deg.min(d);
+            max_deg = max_deg.max(d);
+            isolated += (d == 0) as usize;
+        }
+        let lens = self.edge_lengths();
+        let sw = self.edge_sweeps();
+        FileStats {
+            mean_degree: 2.0 * self.n_edges() as f64 / self.n as f64,
+            min_degree: min_deg,
+            max_degree: max_deg,
+            isolated,
+            max_edge_length: lens.iter().fold(0.0f32, |a, &b| a.max(b)) as f64,
+            mean_edge_length: if lens.is_empty() {
+                0.0
+            } else {
+                lens.iter().map(|&l| l as f64).sum::<f64>() / lens.len() as f64
+            },
+            max_sweep_radius: sw.iter().fold(0.0f32, |a, s| a.max(s.radius)) as f64,
+            max_sweep_deviation: sw.iter().fold(0.0f32, |a, s| a.max(s.deviation)) as f64,
+        }
+    }
+}
+
+/// Summary figures of a graph file.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct FileStats {
+    /// `2m / n`.
+    pub mean_degree: f64,
+    /// Smallest degree.
+    pub min_degree: usize,
+    /// Largest degree.
+    pub max_degree: usize,
+    /// Neurons without edges.
+    pub isolated: usize,
+    /// Longest edge (Chebyshev, radians).
+    pub max_edge_length: f64,
+    /// Mean edge length (radians).
+    pub mean_edge_length: f64,
+    /// Largest sweep radius (metres).
+    pub max_sweep_radius: f64,
+    /// Largest deviation part of a sweep radius (metres).
+    pub max_sweep_deviation: f64,
+}
+
+impl crate::plan::GraphView for GraphFile {
+    fn dof(&self) -> usize {
+        self.dof
+    }
+    fn n_neurons(&self) -> usize {
+        self.n
+    }
+    #[inline]
+    fn neighbors(&self, i: usize) -> &[u32] {
+        self.neighbors_of(i)
+    }
+    #[inline]
+    fn weight(&self, i: usize, k: usize) -> f64 {
+        self.weights()[i * self.dof + k] as f64
+    }
+    #[inline]
+    fn nearest(&self, q: &[f64]) -> (usize, f64) {
+        self.nearest_neuron(q)
+    }
+}
