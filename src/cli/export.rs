@@ -1,10 +1,111 @@
-//! `sonnplan export`.
+//! `sonnplan export`: a trained checkpoint → a memory-mappable `.sonn` graph file.
+
+use std::path::PathBuf;
+
+use anyhow::Context;
+use sonnplan::graph::file::{fingerprint, write_graph, GraphMeta, WriteOptions};
+use sonnplan::robot::Robot;
+use sonnplan::sonn::checkpoint::{AnyModel, Checkpoint};
 
 /// Arguments of `sonnplan export`.
 #[derive(clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// Checkpoint written by `sonnplan train`.
+    #[arg(long)]
+    pub model_file: PathBuf,
+    /// The `.sonn` file to publish (written atomically, replacing an older one).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Apply connection reduction (SPEC §11) before export.
+    #[arg(long)]
+    pub reduce: bool,
+    /// Reduction threshold in degrees (Chebyshev edge length).
+    #[arg(long, default_value_t = 10.0)]
+    pub threshold_deg: f64,
+    /// Graph version number stored in the file (the trainer's counter).
+    #[arg(long, default_value_t = 1)]
+    pub version: u64,
+    /// File permissions, octal (default: owner read/write only).
+    #[arg(long, default_value = "600", value_parser = parse_mode)]
+    pub mode: u32,
+    /// Robot URDF (default: the built-in UR3).
+    #[arg(long)]
+    pub urdf: Option<PathBuf>,
+    /// Tip frame of the URDF chain.
+    #[arg(long, default_value = "tool0")]
+    pub tip: String,
+}
+
+fn parse_mode(s: &str) -> Result<u32, String> {
+    u32::from_str_radix(s, 8)
+        .ok()
+        .filter(|m| *m <= 0o777)
+        .ok_or_else(|| format!("`{s}` is not an octal permission mode like 600"))
+}
 
 /// Runs `sonnplan export`.
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("`sonnplan export` is not built yet in this version")
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let ck = Checkpoint::load(&args.model_file, None)
+        .with_context(|| format!("loading checkpoint {}", args.model_file.display()))?;
+    let robot = match &args.urdf {
+        Some(p) => Robot::from_urdf_file(p, &args.tip)
+            .with_context(|| format!("loading robot {}", p.display()))?,
+        None => Robot::ur3(),
+    };
+    let mut graph = ck.model.model().graph();
+    let before = graph.n_edges();
+    if args.reduce {
+        let (g, rep) = sonnplan::plan::reduction::reduce(&graph, args.threshold_deg.to_radians());
+        println!(
+            "reduced: {} → {} edges ({} of {} long edges removed)",
+            before,
+            g.n_edges(),
+            rep.removed,
+            rep.candidates
+        );
+        graph = g;
+    }
+    let params_json = match &ck.model {
+        AnyModel::Gng(m) => serde_json::to_value(m.params())?,
+    };
+    let meta_json = serde_json::json!({
+        "model": ck.kind.name(),
+        "params": params_json,
+        "train": { "runs": ck.train.runs, "interpolate": ck.train.interpolate, "seed": ck.train.seed },
+        "data_digest_u64": format!("{:016x}", ck.data_digest),
+        "steps": ck.model.model().steps(),
+        "reduced": args.reduce,
+        "reduction_threshold_deg": if args.reduce { Some(args.threshold_deg) } else { None },
+        "checkpoint": args.model_file.display().to_string(),
+    });
+    let mut data_digest = [0u8; 32];
+    data_digest[..8].copy_from_slice(&ck.data_digest.to_le_bytes());
+    let meta = GraphMeta {
+        model_kind: ck.kind.name().to_string(),
+        params_digest: fingerprint(serde_json::to_string(&meta_json["params"])?.as_bytes()),
+        data_digest,
+        graph_version: args.version,
+        reduced: args.reduce,
+        created_unix_ms: None,
+        meta_json: Some(meta_json.to_string()),
+    };
+    let opts = WriteOptions {
+        mode: args.mode,
+        ..WriteOptions::default()
+    };
+    let rep = write_graph(&args.out, &graph, &meta, &robot, &opts)
+        .with_context(|| format!("writing {}", args.out.display()))?;
+    println!(
+        "wrote {} ({} bytes, mode {:o}): {} {} neurons, {} edges, graph version {}, max sweep radius {:.4} m, in {:.1} ms",
+        rep.path.display(),
+        rep.bytes,
+        args.mode,
+        ck.kind,
+        rep.n_neurons,
+        rep.n_edges,
+        args.version,
+        rep.max_sweep_radius,
+        rep.elapsed.as_secs_f64() * 1e3
+    );
+    Ok(())
 }

@@ -31,3 +31,26 @@ pub trait ToolFk {
     /// included) moves along the straight joint segment `qa → qb`.
     fn max_point_displacement(&self, qa: &[f64], qb: &[f64]) -> f64;
 }
+
+/// The robot's tool: the reference point is the midpoint of the tool capsule's
+/// axis (a point of the tool body, so [`crate::robot::Robot::max_point_displacement`]
+/// bounds its motion), the ball radius the capsule radius plus half its axis.
+impl ToolFk for crate::robot::Robot {
+    fn dof(&self) -> usize {
+        crate::robot::Robot::dof(self)
+    }
+    fn tool_ball(&self, q: &[f64]) -> ([f64; 3], f64) {
+        let caps = self.capsules(q);
+        let t = caps
+            .last()
+            .expect("the robot model always has a tool capsule");
+        let c = std::array::from_fn(|k| 0.5 * (t.a[k] + t.b[k]));
+        let half = 0.5
+            * ((t.a[0] - t.b[0]).powi(2) + (t.a[1] - t.b[1]).powi(2) + (t.a[2] - t.b[2]).powi(2))
+                .sqrt();
+        (c, t.radius + half)
+    }
+    fn max_point_displacement(&self, qa: &[f64], qb: &[f64]) -> f64 {
+        crate::robot::Robot::max_point_displacement(self, qa, qb)
+    }
+}
