@@ -48,8 +48,9 @@ impl Lcg {
     }
 }
 
-/// A GNG-like graph: `n` neurons along random-walk "trajectories" in 6-D
-/// (step ≈ 0.05 rad), each joined to the next one of its trajectory and to its
+/// A GNG-like connected graph: `n` neurons along random-walk "trajectories" in
+/// 6-D (step ≈ 0.05 rad, each trajectory branching off an earlier neuron), each
+/// joined to the next one of its trajectory and to its
 /// `k` nearest neurons (brute force, so keep `n` small in debug tests). Mean
 /// degree ≈ 5 for `k = 2`.
 pub fn synth_graph(n: usize, k: usize, seed: u64) -> Graph {
@@ -60,10 +61,18 @@ pub fn synth_graph(n: usize, k: usize, seed: u64) -> Graph {
     let traj_len = 50;
     let mut cur = [0.0f64; 6];
     for i in 0..n {
-        if i % traj_len == 0 {
+        if i == 0 {
             for c in cur.iter_mut() {
                 *c = (rng.next_f64() * 2.0 - 1.0) * 2.5;
             }
+        } else if i % traj_len == 0 {
+            // A new trajectory branches off a random earlier neuron: the graph stays
+            // connected, as a GNG trained on overlapping trajectories is.
+            let from = rng.below(i);
+            for (d, c) in cur.iter_mut().enumerate() {
+                *c = w[from * dof + d] + (rng.next_f64() * 2.0 - 1.0) * 0.05;
+            }
+            edges.push([from as u32, i as u32]);
         } else {
             for c in cur.iter_mut() {
                 *c += (rng.next_f64() * 2.0 - 1.0) * 0.05;

@@ -228,27 +228,6 @@ pub struct ReadOptions {
     pub expect_dof: Option<usize>,
 }
 
-/// A 64-byte block: the owned backing of [`GraphFile::from_bytes`] is a
-/// `Vec<Block>` so that its sections are as aligned as in a mapped file.
-#[repr(C, align(64))]
-#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-struct Block([u8; 64]);
-
-enum Backing {
-    Map(memmap2::Mmap),
-    Owned(Vec<Block>, usize),
-}
-
-impl Backing {
-    #[inline]
-    fn bytes(&self) -> &[u8] {
-        match self {
-            Backing::Map(m) => m,
-            Backing::Owned(v, len) => &bytemuck::cast_slice::<Block, u8>(v)[..*len],
-        }
-    }
-}
-
 #[derive(Debug, Clone, Default)]
 struct Sections {
     weights: Range<usize>,
@@ -267,7 +246,13 @@ struct Sections {
 
 /// A validated, memory-mapped `.sonn` graph. Cheap to query; `Send + Sync`.
 pub struct GraphFile {
-    buf: Backing,
+    /// The file (or, for [`GraphFile::from_bytes`], an anonymous copy): page-aligned.
+    map: memmap2::Mmap,
+    /// Hot-path section starts in 4-byte words of the whole mapping.
+    off32: usize,
+    nb32: usize,
+    ce32: usize,
+    w32: usize,
     header: Header,
     sec: Sections,
     unknown_sections: usize,
@@ -322,23 +307,38 @@ impl GraphFile {
         // this rule, by hand.
         let map =
             unsafe { memmap2::MmapOptions::new().populate().map(&file) }.map_err(io("map"))?;
-        GraphFile::validate(Backing::Map(map), Some(path.to_path_buf()), opts)
+        GraphFile::validate(map, Some(path.to_path_buf()), opts)
     }
 
     /// Validates an image held in memory (copied into an aligned buffer). For
     /// tests, fuzzing, and images received other than as files.
     pub fn from_bytes(bytes: &[u8], opts: ReadOptions) -> Result<GraphFile, OpenError> {
-        let mut blocks = vec![Block([0; 64]); bytes.len().div_ceil(64)];
-        bytemuck::cast_slice_mut::<Block, u8>(&mut blocks)[..bytes.len()].copy_from_slice(bytes);
-        GraphFile::validate(Backing::Owned(blocks, bytes.len()), None, opts)
+        if bytes.len() < HEADER_LEN {
+            return Err(OpenError::Truncated {
+                expected: HEADER_LEN as u64,
+                actual: bytes.len() as u64,
+            });
+        }
+        // An anonymous mapping: page-aligned like a file mapping, so one code path reads both.
+        let io = |op: &'static str| {
+            move |source| OpenError::Io {
+                op,
+                path: PathBuf::from("<memory>"),
+                source,
+            }
+        };
+        let mut m = memmap2::MmapMut::map_anon(bytes.len()).map_err(io("map anonymous memory"))?;
+        m.copy_from_slice(bytes);
+        let map = m.make_read_only().map_err(io("protect anonymous memory"))?;
+        GraphFile::validate(map, None, opts)
     }
 
     fn validate(
-        buf: Backing,
+        map: memmap2::Mmap,
         path: Option<PathBuf>,
         opts: ReadOptions,
     ) -> Result<GraphFile, OpenError> {
-        let bytes = buf.bytes();
+        let bytes: &[u8] = &map;
         let file_len = bytes.len() as u64;
         if bytes.len() < HEADER_LEN {
             return Err(OpenError::Truncated {
@@ -379,6 +379,13 @@ impl GraphFile {
             return Err(OpenError::TrailingBytes {
                 expected: h.file_len,
                 actual: file_len,
+            });
+        }
+        if !h.file_len.is_multiple_of(SECTION_ALIGN as u64) {
+            return Err(OpenError::BadHeader {
+                field: "file_len",
+                value: h.file_len,
+                expected: "a multiple of 64 (the last section is padded)",
             });
         }
         if h.header_len as usize != HEADER_LEN {
@@ -540,13 +547,17 @@ impl GraphFile {
         };
 
         let gf = GraphFile {
+            off32: sec.offsets.start / 4,
+            nb32: sec.neighbors.start / 4,
+            ce32: sec.csr_edge.start / 4,
+            w32: sec.weights.start / 4,
             header: h,
             sec,
             unknown_sections,
             path,
             dof: h.dof as usize,
             n: h.n_neurons as usize,
-            buf,
+            map,
         };
         gf.check_contents()?;
         if let Some(d) = opts.expect_dof {
@@ -703,8 +714,7 @@ impl GraphFile {
             self.dof,
         )?;
         if let Some(r) = &self.sec.meta_json {
-            std::str::from_utf8(&self.buf.bytes()[r.clone()])
-                .map_err(|_| OpenError::MetaNotUtf8)?;
+            std::str::from_utf8(&self.map[r.clone()]).map_err(|_| OpenError::MetaNotUtf8)?;
         }
         Ok(())
     }
@@ -712,7 +722,7 @@ impl GraphFile {
     #[inline]
     fn slice<T: bytemuck::Pod>(&self, r: &Range<usize>) -> &[T] {
         // Alignment and length were checked at open; this cannot fail.
-        bytemuck::cast_slice(&self.buf.bytes()[r.clone()])
+        bytemuck::cast_slice(&self.map[r.clone()])
     }
 
     /// The header.
@@ -737,7 +747,7 @@ impl GraphFile {
     }
     /// File length in bytes.
     pub fn file_len(&self) -> usize {
-        self.buf.bytes().len()
+        self.map[..].len()
     }
     /// The trainer's graph version number.
     pub fn graph_version(&self) -> u64 {
@@ -780,17 +790,34 @@ impl GraphFile {
     pub fn all_edge_ids(&self) -> &[u32] {
         self.slice(&self.sec.csr_edge)
     }
-    /// Neighbours of `i`, strictly ascending.
+    /// The whole mapping as words (file length is a multiple of 64, base page-aligned).
+    #[inline]
+    fn words(&self) -> &[u32] {
+        bytemuck::cast_slice(&self.map[..])
+    }
+    /// Neighbours of `i`, strictly ascending. Panics if `i >= n`.
     #[inline]
     pub fn neighbors_of(&self, i: usize) -> &[u32] {
-        let off = self.offsets();
-        &self.all_neighbors()[off[i] as usize..off[i + 1] as usize]
+        // One view of the whole mapping and three bounds checks: this is the BFS inner loop.
+        assert!(i < self.n, "neuron {i} out of range (n = {})", self.n);
+        let w = self.words();
+        let (a, b) = (w[self.off32 + i] as usize, w[self.off32 + i + 1] as usize);
+        &w[self.nb32 + a..self.nb32 + b]
     }
-    /// Edge ids of `i`'s neighbour list, parallel to [`GraphFile::neighbors_of`].
+    /// Edge ids of `i`'s neighbour list, parallel to [`GraphFile::neighbors_of`]. Panics if `i >= n`.
     #[inline]
     pub fn edge_ids_of(&self, i: usize) -> &[u32] {
-        let off = self.offsets();
-        &self.all_edge_ids()[off[i] as usize..off[i + 1] as usize]
+        assert!(i < self.n, "neuron {i} out of range (n = {})", self.n);
+        let w = self.words();
+        let (a, b) = (w[self.off32 + i] as usize, w[self.off32 + i + 1] as usize);
+        &w[self.ce32 + a..self.ce32 + b]
+    }
+    /// Joint `k` of neuron `i` as stored (f32). Panics if out of range.
+    #[inline]
+    pub fn weight_at(&self, i: usize, k: usize) -> f32 {
+        assert!(i < self.n && k < self.dof, "weight ({i}, {k}) out of range");
+        let f: &[f32] = bytemuck::cast_slice(&self.map[..]);
+        f[self.w32 + i * self.dof + k]
     }
     /// Undirected edges `[min, max]`, ascending; the index is the edge id.
     #[inline]
@@ -838,7 +865,7 @@ impl GraphFile {
     pub fn meta_json(&self) -> Option<&str> {
         // Checked to be UTF-8 at open.
         let r = self.sec.meta_json.as_ref()?;
-        std::str::from_utf8(&self.buf.bytes()[r.clone()]).ok()
+        std::str::from_utf8(&self.map[r.clone()]).ok()
     }
 
     /// Nearest neuron to `q` (`dof` values) through the kd-tree: `(neuron,
@@ -926,7 +953,7 @@ impl crate::plan::GraphView for GraphFile {
     }
     #[inline]
     fn weight(&self, i: usize, k: usize) -> f64 {
-        self.weights()[i * self.dof + k] as f64
+        self.weight_at(i, k) as f64
     }
     #[inline]
     fn nearest(&self, q: &[f64]) -> (usize, f64) {
