@@ -34,7 +34,7 @@ struct Fixture {
 
 fn fixture() -> Fixture {
     let t = Instant::now();
-    let g = synth_graph(N, 2, 1);
+    let g = synth_graph(N, 4, 1);
     // The f32-rounded geometry, so file and memory graphs are the same graph.
     let w = g.weights().iter().map(|&v| v as f32 as f64).collect();
     let graph = Graph::new(6, w, g.edges().to_vec()).unwrap();
@@ -138,6 +138,14 @@ fn benches(c: &mut Criterion) {
             })
         });
         let mut k = 0;
+        let limit = sonnplan::plan::wavefront::DEFAULT_MAX_SNAP;
+        g.bench_function(format!("kd-tree within 20°/{name}"), |b| {
+            b.iter(|| {
+                k = (k + 1) % qs.len();
+                black_box(fx.file.nearest_within(black_box(&qs[k]), limit))
+            })
+        });
+        let mut k = 0;
         g.bench_function(format!("brute/{name}"), |b| {
             b.iter(|| {
                 k = (k + 1) % qs.len();
@@ -156,6 +164,15 @@ fn benches(c: &mut Criterion) {
             k = (k + 1) % fx.pairs.len();
             let (s, t) = fx.pairs[k];
             black_box(wf.plan_neurons(&fx.file, s, t, &[], &mut out).unwrap())
+        })
+    });
+    let view = fx.file.view();
+    let mut k = 0;
+    g.bench_function("bfs/file-view", |b| {
+        b.iter(|| {
+            k = (k + 1) % fx.pairs.len();
+            let (s, t) = fx.pairs[k];
+            black_box(wf.plan_neurons(&view, s, t, &[], &mut out).unwrap())
         })
     });
     let mut k = 0;
@@ -185,6 +202,13 @@ fn benches(c: &mut Criterion) {
                 wf.plan(&fx.file, &ends[k].0, &ends[k].1, &[], &mut out)
                     .ok(),
             )
+        })
+    });
+    let mut k = 0;
+    g.bench_function("plan/file-view", |b| {
+        b.iter(|| {
+            k = (k + 1) % ends.len();
+            black_box(wf.plan(&view, &ends[k].0, &ends[k].1, &[], &mut out).ok())
         })
     });
     let mut k = 0;

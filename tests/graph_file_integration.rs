@@ -97,6 +97,9 @@ fn wavefront_plans_are_identical_on_file_and_memory() {
         let rb = wf.plan(&f, &pair[0], &pair[1], &[], &mut b);
         assert_eq!(ra, rb);
         assert_eq!(a, b);
+        let rc = wf.plan(&f.view(), &pair[0], &pair[1], &[], &mut b);
+        assert_eq!(ra, rc);
+        assert_eq!(a, b);
         found += ra.is_ok() as usize;
     }
     assert!(found > 10, "too few plans succeeded ({found}) to compare");

@@ -61,6 +61,8 @@ fn round_trip_preserves_graph() {
             assert_eq!(GraphView::weight(&f, i, k), g.weight(i)[k] as f32 as f64);
         }
     }
+    assert_eq!(f.edge_id(0, 0), None);
+    assert_eq!(f.edge_id(u32::MAX, 0), None);
     for (e, &[a, b]) in g.edges().iter().enumerate() {
         let want = sonnplan::sonn::distance::chebyshev(g.weight(a as usize), g.weight(b as usize));
         assert_eq!(f.edge_lengths()[e], want as f32);
@@ -79,8 +81,15 @@ fn nearest_matches_brute_force() {
     for i in [0usize, 17, 399] {
         qs.push(std::array::from_fn(|k| f.weight_f32(i)[k] as f64));
     }
+    let v = f.view();
     for q in &qs {
-        assert_eq!(f.nearest_neuron(q), f.nearest_brute(q), "query {q:?}");
+        let brute = f.nearest_brute(q);
+        assert_eq!(f.nearest_neuron(q), brute, "query {q:?}");
+        assert_eq!(GraphView::nearest(&v, q), brute);
+        assert_eq!(f.nearest_within(q, brute.1 * (1.0 + 1e-12)), Some(brute));
+        if brute.1 > 0.0 {
+            assert_eq!(f.nearest_within(q, brute.1 * 0.999), None);
+        }
     }
     for i in [0usize, 17, 399] {
         let q: Vec<f64> = f.weight_f32(i).iter().map(|&v| v as f64).collect();

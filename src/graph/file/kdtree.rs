@@ -144,51 +144,97 @@ pub fn nearest_brute(weights: &[f32], dof: usize, q: &[f64]) -> (usize, f64) {
     best
 }
 
+/// Ranges of at most this many points are scanned linearly (fewer, better
+/// predicted branches than descending to single points).
+const LEAF: usize = 8;
+
+/// Relative slack on the pruning bound: the cell lower bound is computed in
+/// floating point and may round up; the slack keeps pruning strictly
+/// conservative, so results equal brute force exactly.
+const PRUNE_SLACK: f64 = 1e-9;
+
 /// Nearest neuron to `q` through the tree: `(neuron, squared distance)`, ties to
 /// the lowest neuron index; `(usize::MAX, inf)` for an empty tree. `q` has `dof`
-/// values. No allocation: recursion depth is `⌈log2 n⌉`.
+/// (≤ 64) values. No allocation: recursion depth is about `log2(n / 8)`.
 #[inline]
 pub fn nearest(perm: &[u32], split: &[u8], points: &[f32], dof: usize, q: &[f64]) -> (usize, f64) {
-    let mut best = (usize::MAX, f64::INFINITY);
-    search(perm, split, points, dof, q, 0, perm.len(), &mut best);
-    best
+    nearest_within(perm, split, points, dof, q, f64::INFINITY)
 }
 
-#[allow(clippy::too_many_arguments)]
-fn search(
+/// Like [`nearest`], but only among neurons with squared distance `≤ max_d2`:
+/// `(usize::MAX, max_d2)` if there is none. A far query (which the planner
+/// refuses anyway) then costs a few node visits, not a scan of the tree.
+pub fn nearest_within(
     perm: &[u32],
     split: &[u8],
     points: &[f32],
     dof: usize,
     q: &[f64],
-    lo: usize,
-    hi: usize,
-    best: &mut (usize, f64),
-) {
-    if lo >= hi {
-        return;
-    }
-    let mid = lo + (hi - lo) / 2;
-    let p = &points[mid * dof..(mid + 1) * dof];
-    let d = dist2(q, p);
-    let idx = perm[mid] as usize;
-    if d < best.1 || (d == best.1 && idx < best.0) {
-        *best = (idx, d);
-    }
-    if hi - lo == 1 {
-        return;
-    }
-    let dim = split[mid] as usize;
-    let diff = q[dim] - p[dim] as f64;
-    let (near, far) = if diff < 0.0 {
-        ((lo, mid), (mid + 1, hi))
-    } else {
-        ((mid + 1, hi), (lo, mid))
+    max_d2: f64,
+) -> (usize, f64) {
+    let mut s = Search {
+        perm,
+        split,
+        points,
+        dof,
+        q,
+        best: (usize::MAX, max_d2),
+        off: [0.0; super::format::MAX_DOF as usize],
     };
-    search(perm, split, points, dof, q, near.0, near.1, best);
-    // `<=`: a point at exactly the best distance may have a lower index.
-    if diff * diff <= best.1 {
-        search(perm, split, points, dof, q, far.0, far.1, best);
+    s.go(0, perm.len(), 0.0);
+    s.best
+}
+
+struct Search<'a> {
+    perm: &'a [u32],
+    split: &'a [u8],
+    points: &'a [f32],
+    dof: usize,
+    q: &'a [f64],
+    best: (usize, f64),
+    /// Per-dimension distance from `q` to the current cell (Arya & Mount's incremental bound).
+    off: [f64; super::format::MAX_DOF as usize],
+}
+
+impl Search<'_> {
+    #[inline]
+    fn visit(&mut self, pos: usize) {
+        let p = &self.points[pos * self.dof..(pos + 1) * self.dof];
+        let d = dist2(self.q, p);
+        let idx = self.perm[pos] as usize;
+        if d < self.best.1 || (d == self.best.1 && idx < self.best.0) {
+            self.best = (idx, d);
+        }
+    }
+
+    /// Searches positions `lo..hi`, whose cell is at squared distance ≥ `rd` from `q`.
+    fn go(&mut self, lo: usize, hi: usize, rd: f64) {
+        if hi - lo <= LEAF {
+            for pos in lo..hi {
+                self.visit(pos);
+            }
+            return;
+        }
+        let mid = lo + (hi - lo) / 2;
+        self.visit(mid);
+        let dim = self.split[mid] as usize;
+        let diff = self.q[dim] - self.points[mid * self.dof + dim] as f64;
+        let (near, far) = if diff < 0.0 {
+            ((lo, mid), (mid + 1, hi))
+        } else {
+            ((mid + 1, hi), (lo, mid))
+        };
+        self.go(near.0, near.1, rd);
+        // The far cell lies beyond the split plane: its distance along `dim` is at
+        // least |diff| (and at least the parent's, which |diff| then exceeds).
+        let old = self.off[dim];
+        let rd_far = rd - old * old + diff * diff;
+        // Not `<`: a point at exactly the best distance may have a lower index.
+        if rd_far <= self.best.1 * (1.0 + PRUNE_SLACK) {
+            self.off[dim] = diff;
+            self.go(far.0, far.1, rd_far);
+            self.off[dim] = old;
+        }
     }
 }
 
@@ -303,6 +349,23 @@ mod tests {
         }
         let q: Vec<f64> = dup.iter().map(|&v| v as f64).collect();
         assert_eq!(nearest(&t.perm, &t.split, &t.points, dof, &q).0, 5);
+    }
+
+    #[test]
+    fn nearest_within_limits_the_radius() {
+        let dof = 3;
+        let w = lcg_points(200, dof, 5);
+        let t = build(&w, dof);
+        let q = [10.0, 10.0, 10.0];
+        let (i, d2) = nearest_brute(&w, dof, &q);
+        assert_eq!(
+            nearest_within(&t.perm, &t.split, &t.points, dof, &q, d2 * 0.999).0,
+            usize::MAX
+        );
+        assert_eq!(
+            nearest_within(&t.perm, &t.split, &t.points, dof, &q, d2),
+            (i, d2)
+        );
     }
 
     #[test]

@@ -12,7 +12,7 @@ mod open;
 mod write;
 
 pub use format::{fingerprint, EdgeSweep, Header, SectionKind, ToolBall, FORMAT_VERSION};
-pub use open::{FileStats, GraphFile, OpenError, ReadOptions};
+pub use open::{FileStats, FileView, GraphFile, OpenError, ReadOptions};
 pub use write::{
     build_image, edge_sweep, point_segment_distance, publish_bytes, write_graph, GraphMeta,
     SweepStats, WriteError, WriteOptions, WriteReport, F32_MARGIN_M,

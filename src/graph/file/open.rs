@@ -639,7 +639,8 @@ impl GraphFile {
                     reason: "not stored as [min, max] with min < max",
                 });
             }
-            if e > 0 && edges[e - 1] >= [a, b] {
+            let key = |[a, b]: [u32; 2]| ((a as u64) << 32) | b as u64;
+            if e > 0 && key(edges[e - 1]) >= key([a, b]) {
                 return Err(OpenError::EdgeMismatch {
                     what: "edge",
                     entry: e,
@@ -651,8 +652,8 @@ impl GraphFile {
         for i in 0..n {
             for k in off[i] as usize..off[i + 1] as usize {
                 let (j, e) = (nb[k], ce[k] as usize);
-                let key = [(i as u32).min(j), (i as u32).max(j)];
-                if e >= edges.len() || edges[e] != key {
+                let key = ((i as u32).min(j) as u64) << 32 | (i as u32).max(j) as u64;
+                if e >= edges.len() || (((edges[e][0] as u64) << 32) | edges[e][1] as u64) != key {
                     return Err(OpenError::EdgeMismatch {
                         what: "csr-edge entry",
                         entry: k,
@@ -663,48 +664,49 @@ impl GraphFile {
         }
         // Each undirected edge is named by exactly two CSR entries: the CSR has 2m
         // entries, all valid and distinct per list, so each edge appears at both ends.
-        for (i, &l) in self.edge_lengths().iter().enumerate() {
-            if !l.is_finite() {
-                return Err(OpenError::NonFinite {
-                    section: SectionKind::EdgeLength,
-                    index: i,
-                });
-            }
-            if l < 0.0 {
-                return Err(OpenError::Negative {
-                    section: SectionKind::EdgeLength,
-                    index: i,
-                });
-            }
+        // Finite / non-negative checks run over the flat f32 views (vectorisable).
+        let lens = self.edge_lengths();
+        if let Some(i) = lens.iter().position(|l| !l.is_finite()) {
+            return Err(OpenError::NonFinite {
+                section: SectionKind::EdgeLength,
+                index: i,
+            });
         }
-        for (i, s) in self.edge_sweeps().iter().enumerate() {
-            let all = s.a.iter().chain(&s.b).chain([&s.radius, &s.deviation]);
-            if all.into_iter().any(|v| !v.is_finite()) {
-                return Err(OpenError::NonFinite {
-                    section: SectionKind::EdgeSweep,
-                    index: i,
-                });
-            }
-            if s.radius < 0.0 || s.deviation < 0.0 {
-                return Err(OpenError::Negative {
-                    section: SectionKind::EdgeSweep,
-                    index: i,
-                });
-            }
+        if let Some(i) = lens.iter().position(|&l| l < 0.0) {
+            return Err(OpenError::Negative {
+                section: SectionKind::EdgeLength,
+                index: i,
+            });
         }
-        for (i, t) in self.tool_balls().iter().enumerate() {
-            if t.p.iter().chain([&t.radius]).any(|v| !v.is_finite()) {
-                return Err(OpenError::NonFinite {
-                    section: SectionKind::ToolBall,
-                    index: i,
-                });
-            }
-            if t.radius < 0.0 {
-                return Err(OpenError::Negative {
-                    section: SectionKind::ToolBall,
-                    index: i,
-                });
-            }
+        let sweeps: &[f32] = bytemuck::cast_slice(self.edge_sweeps());
+        if let Some(i) = sweeps.iter().position(|v| !v.is_finite()) {
+            return Err(OpenError::NonFinite {
+                section: SectionKind::EdgeSweep,
+                index: i / 8,
+            });
+        }
+        if let Some(i) = self
+            .edge_sweeps()
+            .iter()
+            .position(|s| s.radius < 0.0 || s.deviation < 0.0)
+        {
+            return Err(OpenError::Negative {
+                section: SectionKind::EdgeSweep,
+                index: i,
+            });
+        }
+        let balls: &[f32] = bytemuck::cast_slice(self.tool_balls());
+        if let Some(i) = balls.iter().position(|v| !v.is_finite()) {
+            return Err(OpenError::NonFinite {
+                section: SectionKind::ToolBall,
+                index: i / 4,
+            });
+        }
+        if let Some(i) = self.tool_balls().iter().position(|t| t.radius < 0.0) {
+            return Err(OpenError::Negative {
+                section: SectionKind::ToolBall,
+                index: i,
+            });
         }
         kdtree::validate(
             self.kd_perm(),
@@ -812,6 +814,15 @@ impl GraphFile {
         let (a, b) = (w[self.off32 + i] as usize, w[self.off32 + i + 1] as usize);
         &w[self.ce32 + a..self.ce32 + b]
     }
+    /// Edge id of the edge between `a` and `b`, if there is one (binary search in `a`'s list).
+    #[inline]
+    pub fn edge_id(&self, a: u32, b: u32) -> Option<u32> {
+        if a as usize >= self.n {
+            return None;
+        }
+        let k = self.neighbors_of(a as usize).binary_search(&b).ok()?;
+        Some(self.edge_ids_of(a as usize)[k])
+    }
     /// Joint `k` of neuron `i` as stored (f32). Panics if out of range.
     #[inline]
     pub fn weight_at(&self, i: usize, k: usize) -> f32 {
@@ -890,6 +901,31 @@ impl GraphFile {
         (i, d2.sqrt())
     }
 
+    /// Typed slices for fast repeated access (see [`FileView`]).
+    pub fn view(&self) -> FileView<'_> {
+        FileView {
+            dof: self.dof,
+            n: self.n,
+            weights: self.weights(),
+            offsets: self.offsets(),
+            neighbors: self.all_neighbors(),
+            edge_ids: self.all_edge_ids(),
+            edges: self.edges(),
+            edge_lengths: self.edge_lengths(),
+            edge_sweeps: self.edge_sweeps(),
+            tool_balls: self.tool_balls(),
+            kd_perm: self.kd_perm(),
+            kd_split: self.kd_split(),
+            kd_points: self.kd_points(),
+        }
+    }
+
+    /// Nearest neuron within Euclidean distance `max_dist` (kd-tree), `None` if
+    /// there is none: what the service needs for its snap limit, and cheap for far queries.
+    pub fn nearest_within(&self, q: &[f64], max_dist: f64) -> Option<(usize, f64)> {
+        self.view().nearest_within(q, max_dist)
+    }
+
     /// Summary figures for `inspect`.
     pub fn stats(&self) -> FileStats {
         let off = self.offsets();
@@ -916,6 +952,87 @@ impl GraphFile {
             max_sweep_radius: sw.iter().fold(0.0f32, |a, s| a.max(s.radius)) as f64,
             max_sweep_deviation: sw.iter().fold(0.0f32, |a, s| a.max(s.deviation)) as f64,
         }
+    }
+}
+
+/// Typed slices of a validated file, made once (a handful of casts) and then
+/// used without any per-access conversion: the fast path for the service, which
+/// takes one view per request. Same answers as the [`GraphFile`] accessors.
+#[derive(Debug, Clone, Copy)]
+pub struct FileView<'a> {
+    /// Joints per neuron.
+    pub dof: usize,
+    /// Neurons.
+    pub n: usize,
+    /// Weights, `n × dof`.
+    pub weights: &'a [f32],
+    /// CSR offsets, `n + 1`.
+    pub offsets: &'a [u32],
+    /// Neighbour lists, `2m`.
+    pub neighbors: &'a [u32],
+    /// Edge id per CSR entry, `2m`.
+    pub edge_ids: &'a [u32],
+    /// Undirected edges `[min, max]` by edge id.
+    pub edges: &'a [[u32; 2]],
+    /// Chebyshev length by edge id.
+    pub edge_lengths: &'a [f32],
+    /// Tool sweep bound by edge id.
+    pub edge_sweeps: &'a [EdgeSweep],
+    /// Tool position and radius per neuron.
+    pub tool_balls: &'a [ToolBall],
+    kd_perm: &'a [u32],
+    kd_split: &'a [u8],
+    kd_points: &'a [f32],
+}
+
+impl<'a> FileView<'a> {
+    /// Neighbours of `i`, ascending.
+    #[inline]
+    pub fn neighbors_of(&self, i: usize) -> &'a [u32] {
+        &self.neighbors[self.offsets[i] as usize..self.offsets[i + 1] as usize]
+    }
+    /// Edge ids parallel to [`FileView::neighbors_of`].
+    #[inline]
+    pub fn edge_ids_of(&self, i: usize) -> &'a [u32] {
+        &self.edge_ids[self.offsets[i] as usize..self.offsets[i + 1] as usize]
+    }
+    /// Nearest neuron within Euclidean distance `max_dist`: `Some((neuron, distance))`.
+    #[inline]
+    pub fn nearest_within(&self, q: &[f64], max_dist: f64) -> Option<(usize, f64)> {
+        assert_eq!(q.len(), self.dof, "query has the wrong number of joints");
+        let (i, d2) = kdtree::nearest_within(
+            self.kd_perm,
+            self.kd_split,
+            self.kd_points,
+            self.dof,
+            q,
+            max_dist * max_dist,
+        );
+        (i != usize::MAX).then(|| (i, d2.sqrt()))
+    }
+}
+
+impl crate::plan::GraphView for FileView<'_> {
+    fn dof(&self) -> usize {
+        self.dof
+    }
+    fn n_neurons(&self) -> usize {
+        self.n
+    }
+    #[inline]
+    fn neighbors(&self, i: usize) -> &[u32] {
+        self.neighbors_of(i)
+    }
+    #[inline]
+    fn weight(&self, i: usize, k: usize) -> f64 {
+        assert!(k < self.dof);
+        self.weights[i * self.dof + k] as f64
+    }
+    #[inline]
+    fn nearest(&self, q: &[f64]) -> (usize, f64) {
+        assert_eq!(q.len(), self.dof, "query has the wrong number of joints");
+        let (i, d2) = kdtree::nearest(self.kd_perm, self.kd_split, self.kd_points, self.dof, q);
+        (i, d2.sqrt())
     }
 }
 
