@@ -98,6 +98,19 @@ fn benches(c: &mut Criterion) {
     let fx = fixture();
     let mem = IndexedGraph::new(fx.graph.clone());
 
+    // Preemption-robust figure for shared machines: min and median of single opens.
+    let mut ts: Vec<f64> = (0..300)
+        .map(|_| {
+            let t = Instant::now();
+            black_box(GraphFile::open(&fx.path).unwrap());
+            t.elapsed().as_secs_f64() * 1e3
+        })
+        .collect();
+    ts.sort_by(f64::total_cmp);
+    eprintln!(
+        "open+validate 10k, 300 single opens: min {:.3} ms, median {:.3} ms, p90 {:.3} ms",
+        ts[0], ts[150], ts[270]
+    );
     let mut g = c.benchmark_group("open 10k");
     g.bench_function("open+validate", |b| {
         b.iter(|| black_box(GraphFile::open(black_box(&fx.path)).unwrap()))
