@@ -32,10 +32,12 @@ fn as_f32(g: &Graph) -> Graph {
 #[test]
 fn ur3_sweeps_contain_every_tool_capsule_point() {
     let robot = Robot::ur3();
-    // Small joint values: a graph around the home pose, edges up to ~0.3 rad.
-    let g = synth_graph(60, 2, 8);
-    let w: Vec<f64> = g.weights().iter().map(|v| v * 0.3).collect();
-    let g = Graph::new(6, w, g.edges().to_vec()).unwrap();
+    // Random configurations and long edges (up to ~1.5 rad per joint), where the
+    // tool path bends well away from the straight capsule axis.
+    let mut rng = graph_file_common::Lcg(8);
+    let w: Vec<f64> = (0..40 * 6).map(|_| (rng.next_f64() - 0.5) * 1.5).collect();
+    let edges: Vec<[u32; 2]> = (0..39u32).map(|i| [i, i + 1]).collect();
+    let g = Graph::new(6, w, edges).unwrap();
     let dir = tempfile::tempdir().unwrap();
     let p = dir.path().join("ur3.sonn");
     write_graph(&p, &g, &meta(), &robot, &WriteOptions::default()).unwrap();

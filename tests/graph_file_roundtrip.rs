@@ -77,6 +77,15 @@ fn nearest_matches_brute_force() {
     write_graph(&path, &g, &meta(), &TestArm, &WriteOptions::default()).unwrap();
     let f = GraphFile::open(&path).unwrap();
     let mut qs = queries(500, 3);
+    // Queries near neurons (where competitors sit across split planes) and exactly at them.
+    let mut rng = graph_file_common::Lcg(31);
+    for _ in 0..2000 {
+        let i = rng.below(400);
+        let scale = [0.01, 0.05, 0.2][rng.below(3)];
+        qs.push(std::array::from_fn(|k| {
+            f.weight_f32(i)[k] as f64 + (rng.next_f64() - 0.5) * scale
+        }));
+    }
     // Queries exactly at neurons must find those neurons.
     for i in [0usize, 17, 399] {
         qs.push(std::array::from_fn(|k| f.weight_f32(i)[k] as f64));
