@@ -1077,3 +1077,10 @@ impl crate::plan::GraphView for GraphFile {
         self.nearest_neuron(q)
     }
 }
+
+// The service shares one validated file between threads.
+const _: fn() = || {
+    fn send_sync<T: Send + Sync>() {}
+    send_sync::<GraphFile>();
+    send_sync::<FileView<'static>>();
+};
