@@ -186,8 +186,6 @@ pub struct Gng {
     /// Scratch: distances of the current sample (not state; skipped in checkpoints).
     #[serde(skip)]
     scratch: Vec<f64>,
-    #[serde(skip)]
-    scratch2: Vec<f64>,
 }
 
 impl Gng {
@@ -256,7 +254,6 @@ impl Gng {
             last_dist: f64::NAN,
             rng,
             scratch: Vec::new(),
-            scratch2: Vec::new(),
         };
         for wi in w {
             g.push_neuron(wi, 0.0);
@@ -337,66 +334,115 @@ impl Gng {
         self.wnorm[i] = nn.sqrt();
     }
 
-    /// Distances `Dw(x, w_i)` of all neurons into `scratch` (vectorised over i).
-    fn distances(&mut self, x: &[f64]) {
-        let n = self.n();
-        self.scratch.clear();
-        self.scratch.resize(n, 0.0);
-        let d = &mut self.scratch[..];
+    /// Full `Dw(x, w_i)`, the same formula as `Norm::dw` (on the SoA layout).
+    #[inline]
+    fn dw_full(&self, i: usize, x: &[f64], nx: f64) -> f64 {
+        let mut d2 = 0.0;
+        let mut dot = 0.0;
         for (c, &xv) in self.cols.iter().zip(x) {
-            for (di, &wi) in d.iter_mut().zip(&c[..n]) {
-                let t = xv - wi;
-                *di += t * t;
-            }
+            let t = xv - c[i];
+            d2 += t * t;
+            dot += xv * c[i];
         }
         match self.params.norm {
-            Norm::Euclid => d.iter_mut().for_each(|v| *v = v.sqrt()),
+            Norm::Euclid => d2.sqrt(),
             Norm::EuclidCos => {
-                // Dot products in a second pass; same formula as `Norm::dw`.
-                let nx = x.iter().map(|v| v * v).sum::<f64>().sqrt();
-                let mut dot = std::mem::take(&mut self.scratch2);
-                dot.clear();
-                dot.resize(n, 0.0);
-                for (c, &xv) in self.cols.iter().zip(x) {
-                    for (p, &wi) in dot.iter_mut().zip(&c[..n]) {
-                        *p += xv * wi;
-                    }
-                }
-                for ((di, &p), &nw) in d.iter_mut().zip(&dot).zip(&self.wnorm) {
-                    let cos_term = if nx < 1e-12 || nw < 1e-12 {
-                        0.0
-                    } else {
-                        1.0 - p / (nx * nw)
-                    };
-                    *di = di.sqrt() + cos_term;
-                }
-                self.scratch2 = dot;
+                let nw = self.wnorm[i];
+                let cos_term = if nx < 1e-12 || nw < 1e-12 {
+                    0.0
+                } else {
+                    1.0 - dot / (nx * nw)
+                };
+                d2.sqrt() + cos_term
             }
         }
     }
 
     /// `(s1, s2, Dw(x, w_s1))` with blocking: s1 skips the recent winners, s2 does not.
+    ///
+    /// Exact, in three passes: (1) squared Euclidean distances of all neurons,
+    /// vectorised over the SoA columns; (2) the two unblocked neurons nearest in that
+    /// distance give an upper bound `U` on both `Dw(s1)` and `Dw(s2)`; (3) since
+    /// `Dw ≥ ‖x − w‖` for both norms, only neurons with `‖x − w‖ ≤ U` can win, and
+    /// only they get the full `Dw`, compared in index order (ties: lowest index).
     fn bmu2(&mut self, x: &[f64]) -> (usize, usize, f64) {
-        self.distances(x);
+        let n = self.n();
+        self.scratch.clear();
+        self.scratch.resize(n, 0.0);
+        {
+            let d = &mut self.scratch[..];
+            for (c, &xv) in self.cols.iter().zip(x) {
+                for (di, &wi) in d.iter_mut().zip(&c[..n]) {
+                    let t = xv - wi;
+                    *di += t * t;
+                }
+            }
+        }
+        let blocked = |i: usize| !self.recent.is_empty() && self.recent.contains(&(i as u32));
         let d = &self.scratch;
-        let mut s1 = usize::MAX;
-        let mut d1 = f64::INFINITY;
+        // Pass 2: two smallest squared distances among unblocked neurons.
+        let (mut a, mut da, mut b, mut db) = (usize::MAX, f64::INFINITY, usize::MAX, f64::INFINITY);
         for (i, &v) in d.iter().enumerate() {
-            if v < d1 && !self.recent.contains(&(i as u32)) {
+            if v < db && !blocked(i) {
+                if v < da {
+                    b = a;
+                    db = da;
+                    a = i;
+                    da = v;
+                } else {
+                    b = i;
+                    db = v;
+                }
+            }
+        }
+        let nx = x.iter().map(|v| v * v).sum::<f64>().sqrt();
+        let bound = if a != usize::MAX && b != usize::MAX {
+            let u = self.dw_full(a, x, nx).max(self.dw_full(b, x, nx));
+            // Slack for rounding between `sqrt(d2)` and `d2 ≤ U²`.
+            u * u * (1.0 + 1e-9) + 1e-300
+        } else {
+            f64::INFINITY // fewer than two unblocked neurons (or NaN data): check all
+        };
+        // Pass 3: exact selection among the candidates.
+        let (mut s1, mut d1) = (usize::MAX, f64::INFINITY);
+        let (mut s2, mut d2) = (usize::MAX, f64::INFINITY);
+        let mut cand: [(usize, f64); 64] = [(0, 0.0); 64];
+        let mut nc = 0;
+        let mut overflow = false;
+        for (i, &v) in d.iter().enumerate() {
+            if v <= bound {
+                if nc < cand.len() {
+                    cand[nc] = (i, self.dw_full(i, x, nx));
+                    nc += 1;
+                } else {
+                    overflow = true;
+                    break;
+                }
+            }
+        }
+        let mut all: Vec<(usize, f64)>;
+        let list: &[(usize, f64)] = if overflow {
+            all = Vec::with_capacity(n);
+            for (i, &v) in d.iter().enumerate() {
+                if v <= bound {
+                    all.push((i, self.dw_full(i, x, nx)));
+                }
+            }
+            &all
+        } else {
+            &cand[..nc]
+        };
+        for &(i, v) in list {
+            if v < d1 && !blocked(i) {
                 d1 = v;
                 s1 = i;
             }
         }
         if s1 == usize::MAX {
-            // Only when every distance is NaN/inf: fall back to the first unblocked neuron.
-            s1 = (0..d.len())
-                .find(|i| !self.recent.contains(&(*i as u32)))
-                .unwrap_or(0);
-            d1 = d[s1];
+            s1 = (0..n).find(|&i| !blocked(i)).unwrap_or(0);
+            d1 = self.dw_full(s1, x, nx);
         }
-        let mut s2 = usize::MAX;
-        let mut d2 = f64::INFINITY;
-        for (i, &v) in d.iter().enumerate() {
+        for &(i, v) in list {
             if i != s1 && v < d2 {
                 d2 = v;
                 s2 = i;
@@ -667,5 +713,66 @@ impl Model for Gng {
 
     fn deleted_neurons(&self) -> u64 {
         self.deleted
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::Rng;
+
+    /// The reference: `Norm::dw` on every neuron, strict `<` in index order.
+    fn brute(g: &Gng, x: &[f64]) -> (usize, usize, f64) {
+        let d: Vec<f64> = (0..g.n())
+            .map(|i| g.params.norm.dw(x, &g.weight(i)))
+            .collect();
+        let mut s1 = usize::MAX;
+        for i in 0..d.len() {
+            if !g.recent.contains(&(i as u32)) && (s1 == usize::MAX || d[i] < d[s1]) {
+                s1 = i;
+            }
+        }
+        let mut s2 = usize::MAX;
+        for i in 0..d.len() {
+            if i != s1 && (s2 == usize::MAX || d[i] < d[s2]) {
+                s2 = i;
+            }
+        }
+        (s1, s2, d[s1])
+    }
+
+    #[test]
+    fn pruned_bmu_search_equals_brute_force() {
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        for norm in [Norm::Euclid, Norm::EuclidCos] {
+            for blocked in [0usize, 2] {
+                let p = GngParams {
+                    norm,
+                    blocked,
+                    ..GngParams::default()
+                };
+                let mut w: Vec<Vec<f64>> = (0..300)
+                    .map(|_| (0..6).map(|_| rng.random_range(-2.0..2.0)).collect())
+                    .collect();
+                // Exact duplicates and a zero vector exercise ties and the cos guard.
+                w[17] = w[3].clone();
+                w[40] = vec![0.0; 6];
+                let mut g = Gng::with_weights(&p, &w, 1).unwrap();
+                g.recent.extend([5u32, 3]);
+                g.recent.truncate(blocked);
+                for k in 0..2000 {
+                    let x: Vec<f64> = if k % 7 == 0 {
+                        w[3].clone()
+                    } else {
+                        (0..6).map(|_| rng.random_range(-2.0..2.0)).collect()
+                    };
+                    let want = brute(&g, &x);
+                    let got = g.bmu2(&x);
+                    assert_eq!(got.0, want.0, "{norm:?} B={blocked}");
+                    assert_eq!(got.1, want.1, "{norm:?} B={blocked}");
+                    assert_eq!(got.2.to_bits(), want.2.to_bits());
+                }
+            }
+        }
     }
 }
