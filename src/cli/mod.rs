@@ -9,6 +9,7 @@ pub mod fk;
 pub mod generate;
 pub mod inspect;
 pub mod plot;
+pub mod plot_network;
 pub mod publish;
 pub mod retrain;
 pub mod serve;

@@ -1,0 +1,286 @@
+//! `sonnplan plot network` and `sonnplan plot path` (the GNG engineer's arms of `plot`).
+
+use std::path::PathBuf;
+
+use anyhow::{bail, Context};
+use plotters::prelude::*;
+
+use sonnplan::data::read_csv;
+use sonnplan::graph::Graph;
+use sonnplan::metrics::Query;
+use sonnplan::plan::reduction::{reduce, DEFAULT_THRESHOLD};
+use sonnplan::plan::{IndexedGraph, Wavefront};
+use sonnplan::sonn::checkpoint::Checkpoint;
+
+/// Arguments of `sonnplan plot network`.
+#[derive(clap::Args)]
+pub struct NetworkArgs {
+    /// Checkpoint written by `sonnplan train`.
+    #[arg(long)]
+    pub model_file: PathBuf,
+    /// Training samples to draw in blue (CSV).
+    #[arg(long)]
+    pub data: Option<PathBuf>,
+    /// Three joint indices for the axes.
+    #[arg(long, default_value = "0,1,2", value_delimiter = ',')]
+    pub joints: Vec<usize>,
+    /// Draw the graph after connection reduction.
+    #[arg(long)]
+    pub reduced: bool,
+    /// Output PNG.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// Arguments of `sonnplan plot path`.
+#[derive(clap::Args)]
+pub struct PathArgs {
+    /// Checkpoint written by `sonnplan train`.
+    #[arg(long)]
+    pub model_file: PathBuf,
+    /// Trajectories to draw a query from (first sample of one → last of another).
+    #[arg(long)]
+    pub data: PathBuf,
+    /// Which seeded query (`eval`'s query set, seed 7).
+    #[arg(long, default_value_t = 0)]
+    pub query: usize,
+    /// Plan on the unreduced graph.
+    #[arg(long)]
+    pub unreduced: bool,
+    /// Output PNG.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// Registers DejaVu Sans as "sans-serif" (plotters' ab_glyph backend has no system fonts).
+fn fonts() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        // Registration only fails for unparsable bytes; the embedded font parses.
+        let _ = plotters::style::register_font(
+            "sans-serif",
+            plotters::style::FontStyle::Normal,
+            dejavu::sans::regular(),
+        );
+    });
+}
+
+fn bounds(points: impl Iterator<Item = [f64; 3]>) -> [(f64, f64); 3] {
+    let mut b = [(f64::INFINITY, f64::NEG_INFINITY); 3];
+    for p in points {
+        for k in 0..3 {
+            b[k].0 = b[k].0.min(p[k]);
+            b[k].1 = b[k].1.max(p[k]);
+        }
+    }
+    for r in &mut b {
+        if !(r.1 > r.0) {
+            *r = (r.0 - 1.0, r.0 + 1.0);
+        }
+    }
+    b
+}
+
+/// Draws neurons (red), edges (grey) and samples (blue) over three joints.
+pub fn network(a: NetworkArgs) -> anyhow::Result<()> {
+    if a.joints.len() != 3 {
+        bail!("--joints needs three indices, e.g. 0,1,2");
+    }
+    let ck = Checkpoint::load(&a.model_file, None)?;
+    let mut g: Graph = ck.model.model().graph();
+    if a.reduced {
+        g = reduce(&g, DEFAULT_THRESHOLD).0;
+    }
+    let j = [a.joints[0], a.joints[1], a.joints[2]];
+    if j.iter().any(|&k| k >= g.dof()) {
+        bail!("joint index out of range: the model has {} joints", g.dof());
+    }
+    let pick = |w: &[f64]| [w[j[0]], w[j[1]], w[j[2]]];
+    let data = match &a.data {
+        Some(p) => Some(read_csv(p, None).with_context(|| format!("reading {}", p.display()))?),
+        None => None,
+    };
+    let mut pts: Vec<[f64; 3]> = (0..g.n_neurons()).map(|i| pick(g.weight(i))).collect();
+    if let Some(d) = &data {
+        pts.extend(d.flat().chunks_exact(d.dof()).map(pick));
+    }
+    let b = bounds(pts.into_iter());
+    fonts();
+    let root = BitMapBackend::new(&a.out, (1400, 1200)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let title = format!(
+        "{} — {} neurons, {} edges{}",
+        ck.kind,
+        g.n_neurons(),
+        g.n_edges(),
+        if a.reduced { " (reduced)" } else { "" }
+    );
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 28))
+        .margin(20)
+        .build_cartesian_3d(b[0].0..b[0].1, b[1].0..b[1].1, b[2].0..b[2].1)?;
+    chart.with_projection(|mut p| {
+        p.pitch = 0.45;
+        p.yaw = 0.6;
+        p.scale = 0.85;
+        p.into_matrix()
+    });
+    chart
+        .configure_axes()
+        .x_formatter(&|v| format!("q{} {v:.1}", j[0]))
+        .y_formatter(&|v| format!("q{} {v:.1}", j[1]))
+        .z_formatter(&|v| format!("q{} {v:.1}", j[2]))
+        .draw()?;
+    if let Some(d) = &data {
+        chart.draw_series(d.flat().chunks_exact(d.dof()).map(|q| {
+            let p = pick(q);
+            Circle::new((p[0], p[1], p[2]), 1, BLUE.mix(0.35).filled())
+        }))?;
+    }
+    let grey = RGBColor(60, 60, 60).mix(0.5);
+    chart.draw_series(g.edges().iter().map(|&[u, v]| {
+        let p = pick(g.weight(u as usize));
+        let q = pick(g.weight(v as usize));
+        PathElement::new(vec![(p[0], p[1], p[2]), (q[0], q[1], q[2])], grey)
+    }))?;
+    chart.draw_series((0..g.n_neurons()).map(|i| {
+        let p = pick(g.weight(i));
+        Circle::new((p[0], p[1], p[2]), 2, RED.filled())
+    }))?;
+    root.present()?;
+    println!("wrote {}", a.out.display());
+    Ok(())
+}
+
+/// Draws the tool's Cartesian path for one planned query, with table and barrier.
+pub fn path(a: PathArgs) -> anyhow::Result<()> {
+    let ck = Checkpoint::load(&a.model_file, None)?;
+    let data = read_csv(&a.data, None).with_context(|| format!("reading {}", a.data.display()))?;
+    ck.check_data(&data)?;
+    let g = ck.model.model().graph();
+    let g = if a.unreduced {
+        g
+    } else {
+        reduce(&g, DEFAULT_THRESHOLD).0
+    };
+    let ig = IndexedGraph::new(g);
+    let queries = Query::from_trajectories(&data, a.query + 1, 7);
+    let q = queries.last().context("the data set has no trajectories")?;
+    let mut wf = Wavefront::new(ig.graph.n_neurons());
+    let mut out = Vec::new();
+    let info = wf.plan(&ig, &q.start, &q.goal, &[], &mut out)?;
+    let robot = sonnplan::robot::Robot::ur3();
+    let scene = sonnplan::scene::Scene::table_and_barrier();
+    let tool = |w: &[f64]| {
+        let t = robot.tool_pose(w).translation.vector;
+        [t.x, t.y, t.z]
+    };
+    let path: Vec<[f64; 3]> = out
+        .iter()
+        .map(|&i| tool(ig.graph.weight(i as usize)))
+        .collect();
+    // Scene extent: the obstacles' boxes and the path.
+    let mut pts = path.clone();
+    for o in scene.obstacles() {
+        let (lo, hi) = o.aabb();
+        pts.push(lo);
+        pts.push(hi);
+    }
+    let mut b = bounds(pts.into_iter());
+    // The table is large: clip the view to the arm's reach.
+    for r in b.iter_mut().take(2) {
+        r.0 = r.0.max(-0.6);
+        r.1 = r.1.min(0.6);
+    }
+    b[2].1 = b[2].1.min(0.8);
+    fonts();
+    let root = BitMapBackend::new(&a.out, (1400, 1200)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            format!(
+                "tool path, query {}: {} neurons, {} hops{}",
+                a.query,
+                out.len(),
+                info.hops,
+                if a.unreduced {
+                    " (unreduced graph)"
+                } else {
+                    " (reduced graph)"
+                }
+            ),
+            ("sans-serif", 28),
+        )
+        .margin(20)
+        .build_cartesian_3d(b[0].0..b[0].1, b[2].0..b[2].1, b[1].0..b[1].1)?;
+    chart.with_projection(|mut p| {
+        p.pitch = 0.4;
+        p.yaw = 0.7;
+        p.scale = 0.85;
+        p.into_matrix()
+    });
+    chart
+        .configure_axes()
+        .x_formatter(&|v| format!("x {v:.2}"))
+        .y_formatter(&|v| format!("z {v:.2}"))
+        .z_formatter(&|v| format!("y {v:.2}"))
+        .draw()?;
+    let clamp = |p: [f64; 3]| {
+        [
+            p[0].clamp(b[0].0, b[0].1),
+            p[1].clamp(b[1].0, b[1].1),
+            p[2].clamp(b[2].0, b[2].1),
+        ]
+    };
+    for (k, o) in scene.obstacles().iter().enumerate() {
+        let (lo, hi) = o.aabb();
+        let (lo, hi) = (clamp(lo), clamp(hi));
+        let c = [
+            (lo[0], lo[1]),
+            (hi[0], lo[1]),
+            (hi[0], hi[1]),
+            (lo[0], hi[1]),
+        ];
+        let color = if k == 0 {
+            RGBColor(150, 110, 60)
+        } else {
+            RGBColor(90, 90, 90)
+        };
+        for z in [lo[2], hi[2]] {
+            let ring: Vec<(f64, f64, f64)> = c
+                .iter()
+                .chain(std::iter::once(&c[0]))
+                .map(|&(x, y)| (x, z, y))
+                .collect();
+            chart.draw_series(std::iter::once(PathElement::new(
+                ring,
+                color.stroke_width(2),
+            )))?;
+        }
+        for &(x, y) in &c {
+            chart.draw_series(std::iter::once(PathElement::new(
+                vec![(x, lo[2], y), (x, hi[2], y)],
+                color.stroke_width(2),
+            )))?;
+        }
+    }
+    let xyz: Vec<(f64, f64, f64)> = path.iter().map(|p| (p[0], p[2], p[1])).collect();
+    chart.draw_series(std::iter::once(PathElement::new(
+        xyz.clone(),
+        RED.stroke_width(3),
+    )))?;
+    chart.draw_series(xyz.iter().map(|&p| Circle::new(p, 3, RED.filled())))?;
+    let s = tool(&q.start);
+    let e = tool(&q.goal);
+    chart.draw_series([
+        Circle::new((s[0], s[2], s[1]), 7, GREEN.filled()),
+        Circle::new((e[0], e[2], e[1]), 7, BLUE.filled()),
+    ])?;
+    root.present()?;
+    println!(
+        "wrote {} ({} neurons; start green, goal blue)",
+        a.out.display(),
+        out.len()
+    );
+    Ok(())
+}
