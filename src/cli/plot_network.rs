@@ -74,7 +74,7 @@ fn bounds(points: impl Iterator<Item = [f64; 3]>) -> [(f64, f64); 3] {
         }
     }
     for r in &mut b {
-        if !(r.1 > r.0) {
+        if r.1.partial_cmp(&r.0) != Some(std::cmp::Ordering::Greater) {
             *r = (r.0 - 1.0, r.0 + 1.0);
         }
     }
