@@ -105,6 +105,80 @@ proptest! {
     }
 }
 
+/// The spec's wavefront written out plainly: full BFS from the goal (ascending
+/// neighbours), then descent to label − 1, ties by smallest Euclidean step, then index.
+fn spec_path(g: &Graph, s: usize, t: usize, excluded: &[[u32; 2]]) -> Option<Vec<u32>> {
+    let n = g.n_neurons();
+    let skip = |a: usize, b: usize| {
+        excluded.iter().any(|e| {
+            (e[0] as usize, e[1] as usize) == (a, b) || (e[1] as usize, e[0] as usize) == (a, b)
+        })
+    };
+    let csr = g.csr();
+    let mut label = vec![u32::MAX; n];
+    label[t] = 0;
+    let mut q = VecDeque::from([t]);
+    while let Some(v) = q.pop_front() {
+        for &u in csr.neighbors(v) {
+            let u = u as usize;
+            if label[u] == u32::MAX && !skip(v, u) {
+                label[u] = label[v] + 1;
+                q.push_back(u);
+            }
+        }
+    }
+    if label[s] == u32::MAX {
+        return None;
+    }
+    let mut path = vec![s as u32];
+    let mut cur = s;
+    while label[cur] > 0 {
+        let mut best: Option<(f64, usize)> = None;
+        for &u in csr.neighbors(cur) {
+            let u = u as usize;
+            if label[u] != u32::MAX && label[u] + 1 == label[cur] && !skip(cur, u) {
+                let d = sonnplan::sonn::distance::dist2(g.weight(cur), g.weight(u));
+                if best.is_none_or(|(bd, bi)| d < bd || (d == bd && u < bi)) {
+                    best = Some((d, u));
+                }
+            }
+        }
+        cur = best.unwrap().1;
+        path.push(cur as u32);
+    }
+    Some(path)
+}
+
+proptest! {
+    #[test]
+    fn wavefront_equals_spec_reference(
+        g in random_graph(), s in 0usize..25, t in 0usize..25, ex in prop::collection::vec((0u32..25, 0u32..25), 0..4),
+        snap in any::<bool>(),
+    ) {
+        let n = g.n_neurons();
+        let (s, t) = (s % n, t % n);
+        // Coarse weights make equal-length steps (tie-breaks) common.
+        let w: Vec<f64> = g.weights().iter().map(|v| (v * 2.0).round()).collect();
+        let g = Graph::new(2, w, g.edges().to_vec()).unwrap();
+        let excluded: Vec<[u32; 2]> = ex.into_iter().map(|(a, b)| [a % n as u32, b % n as u32]).collect();
+        let ig = IndexedGraph::new(g.clone());
+        let mut wf = Wavefront::new(1).with_max_snap(f64::INFINITY);
+        let mut out = Vec::new();
+        let want = spec_path(&g, s, t, &excluded);
+        let got = if snap {
+            // Through snapping: query exactly at the weights (nearest = lowest index at that point).
+            let (bs, bg) = (ig.nearest(g.weight(s)).0, ig.nearest(g.weight(t)).0);
+            let want = spec_path(&g, bs, bg, &excluded);
+            let r = wf.plan(&ig, g.weight(s), g.weight(t), &excluded, &mut out).ok().map(|_| out.clone());
+            prop_assert_eq!(r, want);
+            return Ok(());
+        } else {
+            wf.plan_neurons(&ig, s as u32, t as u32, &excluded, &mut out).ok().map(|_| out.clone())
+        };
+        prop_assert_eq!(got, want);
+    }
+}
+
 #[test]
 fn removes_longest_first() {
     // Triangle 0-1-2 plus a long parallel route: weights on a line.
