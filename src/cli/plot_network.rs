@@ -52,19 +52,6 @@ pub struct PathArgs {
     pub out: PathBuf,
 }
 
-/// Registers DejaVu Sans as "sans-serif" (plotters' ab_glyph backend has no system fonts).
-fn fonts() {
-    static ONCE: std::sync::Once = std::sync::Once::new();
-    ONCE.call_once(|| {
-        // Registration only fails for unparsable bytes; the embedded font parses.
-        let _ = plotters::style::register_font(
-            "sans-serif",
-            plotters::style::FontStyle::Normal,
-            dejavu::sans::regular(),
-        );
-    });
-}
-
 fn bounds(points: impl Iterator<Item = [f64; 3]>) -> [(f64, f64); 3] {
     let mut b = [(f64::INFINITY, f64::NEG_INFINITY); 3];
     for p in points {
@@ -105,7 +92,7 @@ pub fn network(a: NetworkArgs) -> anyhow::Result<()> {
         pts.extend(d.flat().chunks_exact(d.dof()).map(pick));
     }
     let b = bounds(pts.into_iter());
-    fonts();
+    sonnplan::plot::register_fonts();
     let root = BitMapBackend::new(&a.out, (1400, 1200)).into_drawing_area();
     root.fill(&WHITE)?;
     let title = format!(
@@ -193,7 +180,7 @@ pub fn path(a: PathArgs) -> anyhow::Result<()> {
         r.1 = r.1.min(0.6);
     }
     b[2].1 = b[2].1.min(0.8);
-    fonts();
+    sonnplan::plot::register_fonts();
     let root = BitMapBackend::new(&a.out, (1400, 1200)).into_drawing_area();
     root.fill(&WHITE)?;
     let mut chart = ChartBuilder::on(&root)
