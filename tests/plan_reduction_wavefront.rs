@@ -150,6 +150,7 @@ fn spec_path(g: &Graph, s: usize, t: usize, excluded: &[[u32; 2]]) -> Option<Vec
 }
 
 proptest! {
+    #![proptest_config(ProptestConfig::with_cases(3000))]
     #[test]
     fn wavefront_equals_spec_reference(
         g in random_graph(), s in 0usize..25, t in 0usize..25, ex in prop::collection::vec((0u32..25, 0u32..25), 0..4),
@@ -175,7 +176,12 @@ proptest! {
         } else {
             wf.plan_neurons(&ig, s as u32, t as u32, &excluded, &mut out).ok().map(|_| out.clone())
         };
-        prop_assert_eq!(got, want);
+        prop_assert_eq!(&got, &want);
+        // The bidirectional planner returns the same path.
+        let mut bi = sonnplan::plan::BiWavefront::new(1).with_max_snap(f64::INFINITY);
+        let mut out2 = Vec::new();
+        let got2 = bi.plan_neurons(&ig, s as u32, t as u32, &excluded, &mut out2).ok().map(|_| out2.clone());
+        prop_assert_eq!(got2, want);
     }
 }
 

@@ -9,7 +9,7 @@ use serde_json::json;
 use sonnplan::data::read_csv;
 use sonnplan::metrics::{c_measure, path_metrics, quantization_error, topographic_error, Query};
 use sonnplan::plan::reduction::{reduce, DEFAULT_THRESHOLD};
-use sonnplan::plan::{IndexedGraph, Wavefront};
+use sonnplan::plan::{BiWavefront, IndexedGraph, Wavefront};
 use sonnplan::sonn::checkpoint::Checkpoint;
 
 /// Arguments of `sonnplan eval`.
@@ -57,6 +57,33 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let mut wf = Wavefront::new(g.n_neurons()).with_max_snap(a.max_snap);
     let paths = path_metrics(&ig_red, &queries, &mut wf);
     let paths_unreduced = path_metrics(&ig, &queries, &mut wf);
+    // The bidirectional planner on the reduced graph: same paths, timed.
+    let (bidir_same, bidir_us) = {
+        let mut bi = BiWavefront::new(g.n_neurons()).with_max_snap(a.max_snap);
+        let (mut p1, mut p2) = (Vec::new(), Vec::new());
+        let mut same = 0usize;
+        let mut t_ref = Vec::new();
+        let mut t_bi = Vec::new();
+        for q in &queries {
+            let t0 = Instant::now();
+            let r1 = wf.plan(&ig_red, &q.start, &q.goal, &[], &mut p1).is_ok();
+            t_ref.push(t0.elapsed().as_secs_f64() * 1e6);
+            let t0 = Instant::now();
+            let r2 = bi.plan(&ig_red, &q.start, &q.goal, &[], &mut p2).is_ok();
+            t_bi.push(t0.elapsed().as_secs_f64() * 1e6);
+            same += usize::from(r1 == r2 && (!r1 || p1 == p2));
+        }
+        t_bi.sort_by(f64::total_cmp);
+        t_ref.sort_by(f64::total_cmp);
+        let med = |v: &[f64]| {
+            if v.is_empty() {
+                f64::NAN
+            } else {
+                v[v.len() / 2]
+            }
+        };
+        (same, (med(&t_ref), med(&t_bi)))
+    };
     let comps = sonnplan::metrics::components(&g.csr()).1;
     let out = json!({
         "model": m.kind().name(),
@@ -82,6 +109,12 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         "unreachable_pairs": cm.map(|c| c.unreachable_pairs),
         "paths": paths,
         "paths_unreduced": paths_unreduced,
+        "bidirectional": {
+            "same_paths": bidir_same,
+            "queries": queries.len(),
+            "reference_us_median": bidir_us.0,
+            "bidirectional_us_median": bidir_us.1,
+        },
         "eval_seconds": t0.elapsed().as_secs_f64(),
     });
     if a.json {

@@ -5,9 +5,11 @@
 //! in-memory graph during evaluation and on the memory-mapped `.sonn` file in
 //! the service (where it must not allocate per request).
 
+pub mod bidir;
 pub mod reduction;
 pub mod wavefront;
 
+pub use bidir::BiWavefront;
 pub use reduction::{reduce, ReductionReport};
 pub use wavefront::{PlanError, PlanInfo, Wavefront};
 
