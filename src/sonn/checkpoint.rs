@@ -1,8 +1,9 @@
 //! Checkpoints: the full training state of any model, saved atomically to a file.
 //!
 //! # Adding a model (h/som, h/grow)
-//! 1. Make the model struct and its params `Serialize + Deserialize` (keep the RNG
-//!    `ChaCha8Rng` inside the struct; `#[serde(skip)]` scratch buffers only).
+//! 1. Derive `Debug, Clone, PartialEq, Serialize, Deserialize` on the model struct and its
+//!    params (keep the RNG `ChaCha8Rng` inside the struct; `#[serde(skip)]` scratch buffers
+//!    only, so a resumed model continues bit-identically).
 //! 2. Add one variant to [`AnyModel`], e.g. `Som(super::som::Som)`.
 //! 3. Add one arm to each `match` in this file's `impl AnyModel` (`model`, `model_mut`,
 //!    `check_params`, `build`) — the compiler lists them — and one line in
