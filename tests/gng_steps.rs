@@ -19,6 +19,7 @@ fn small(variant: GngVariant) -> GngParams {
         max_nodes: None,
         norm: Norm::Euclid,
         blocked: 0,
+        block_second: false,
     }
 }
 
@@ -233,4 +234,23 @@ fn params_out_of_range_name_the_key() {
     };
     let e = p.validate().unwrap_err().to_string();
     assert!(e.contains("eta_bmu"), "{e}");
+}
+
+#[test]
+fn block_second_option_bars_blocked_from_s2() {
+    // As above with block_second: the second time 0 is blocked for both roles,
+    // so s1 = 1 and s2 = 2 (d 5) instead of 0.
+    let p = GngParams {
+        norm: Norm::Euclid,
+        blocked: 1,
+        block_second: true,
+        start_size: 3,
+        lambda: 1000,
+        error_decay: 1.0,
+        ..GngParams::default()
+    };
+    let mut g = Gng::with_weights(&p, &[vec![0.0], vec![1.0], vec![5.0]], 0).unwrap();
+    g.present(&[0.0], true);
+    g.present(&[0.0], false);
+    assert_eq!(g.edges_with_ages(), vec![(0, 1, 1), (1, 2, 0)]);
 }

@@ -55,6 +55,9 @@ pub struct GngParams {
     pub norm: Norm,
     /// #B: number of recent winners barred from being BMU (§0.2).
     pub blocked: usize,
+    /// Experiment (not the spec): blocked neurons may not be the second BMU either.
+    /// Default false = SPEC §0.2 (they may be s2).
+    pub block_second: bool,
 }
 
 impl Default for GngParams {
@@ -71,6 +74,7 @@ impl Default for GngParams {
             max_nodes: None,
             norm: Norm::EuclidCos,
             blocked: 0,
+            block_second: false,
         }
     }
 }
@@ -443,7 +447,7 @@ impl Gng {
             d1 = self.dw_full(s1, x, nx);
         }
         for &(i, v) in list {
-            if i != s1 && v < d2 {
+            if i != s1 && v < d2 && !(self.params.block_second && blocked(i)) {
                 d2 = v;
                 s2 = i;
             }
