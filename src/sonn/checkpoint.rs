@@ -26,7 +26,7 @@ use super::trainer::TrainConfig;
 use super::{Init, Model, ModelKind, ParamError};
 
 /// Current checkpoint format version; bump when [`Checkpoint`] or a model's state changes.
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2;
 const MAGIC: &[u8; 8] = b"SONNCKPT";
 
 /// One trained (or partly trained) network of any of the nine kinds.
