@@ -166,24 +166,31 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             ],
             "network.png: neurons (red), edges and samples (blue), three joints",
         ),
-        (
-            vec![
-                "plot".into(),
-                "path".into(),
-                "--model-file".into(),
-                s(&ckpt),
-                "--data".into(),
-                s(&data),
-                "--queries".into(),
-                "4".into(),
-                "--out".into(),
-                s(&a.out.join("paths.png")),
-            ],
-            "paths.png: the tool's path for planned queries, with table and barrier",
-        ),
     ];
     for (i, (args, what)) in pictures.iter().enumerate() {
         step(7 + i, what, args)?;
+    }
+    let mut path_pngs = Vec::new();
+    for q in 0..3 {
+        let png = a.out.join(format!("path-{q}.png"));
+        let args = vec![
+            "plot".into(),
+            "path".into(),
+            "--model-file".into(),
+            s(&ckpt),
+            "--data".into(),
+            s(&data),
+            "--query".into(),
+            q.to_string(),
+            "--out".into(),
+            s(&png),
+        ];
+        step(
+            9,
+            &format!("path-{q}.png: the tool's path for planned query {q}, with table and barrier"),
+            &args,
+        )?;
+        path_pngs.push(png);
     }
 
     // A prefix of our own so that the demo never talks to (or disturbs) a
@@ -235,7 +242,11 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         "  pictures: {}, {}, {}",
         a.out.join("data.png").display(),
         a.out.join("network.png").display(),
-        a.out.join("paths.png").display()
+        path_pngs
+            .iter()
+            .map(|p| p.display().to_string())
+            .collect::<Vec<_>>()
+            .join(", ")
     );
     Ok(())
 }
