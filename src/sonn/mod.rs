@@ -3,6 +3,10 @@
 
 pub mod context;
 pub mod distance;
+pub mod gamma_gng;
+pub mod growing;
+pub mod mgng;
+pub mod sgng;
 
 use crate::graph::Graph;
 

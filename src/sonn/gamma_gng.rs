@@ -1,0 +1,159 @@
+//! γ-GNG (SPEC §6; Estévez & Vergara 2013): MGNG's growth with the merge context
+//! replaced by a γ-context of depth K. With K = 1 it is MGNG step by step (same code,
+//! [`super::growing::ContextGng`]).
+
+use serde::{Deserialize, Serialize};
+
+use super::context::ContextReset;
+use super::distance::Norm;
+use super::growing::{ContextGng, EntropyAlpha, GrowthConfig, Insertion};
+use super::{Init, Model, ModelKind, ParamError};
+use crate::graph::Graph;
+
+/// γ-GNG parameters. `Default` is the paper run with depth K = 3 [D].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct GammaGngParams {
+    /// Winner learning rate ε_w (weights and contexts).
+    pub eps_w: f64,
+    /// Neighbour learning rate ε_n.
+    pub eps_n: f64,
+    /// Insertion every λ steps.
+    pub lambda: u64,
+    /// Counter (or error) decay η per step.
+    pub eta: f64,
+    /// δ with the insertion rule's semantics: transferred fraction (win counter) or
+    /// multiplier (GNG error).
+    pub delta: f64,
+    /// Edges older than this are removed.
+    pub max_age: u32,
+    /// Size cap θ; absent = unlimited.
+    pub max_neurons: Option<usize>,
+    /// Start size n0.
+    pub n_start: usize,
+    /// Weight-term norm.
+    pub norm: Norm,
+    /// Total context weight α (split α_k = α(K−k+1)/Σj).
+    pub alpha: f64,
+    /// γ-memory β.
+    pub beta: f64,
+    /// Memory depth K.
+    pub depth: usize,
+    /// Global contexts at trajectory starts.
+    pub context_reset: ContextReset,
+    /// Number of blocked winners #B.
+    pub blocked: usize,
+    /// `win-counter` (MGNG, default) or `gng-error` (Fritzke errors, option `GngErrorInsertion`).
+    pub insertion: Insertion,
+    /// Entropy-controlled α (off by default).
+    pub entropy_alpha: Option<EntropyAlpha>,
+}
+
+impl Default for GammaGngParams {
+    fn default() -> Self {
+        GammaGngParams {
+            eps_w: 0.06,
+            eps_n: 0.005,
+            lambda: 20,
+            eta: 0.995,
+            delta: 0.3,
+            max_age: 100,
+            max_neurons: None,
+            n_start: 4,
+            norm: Norm::EuclidCos,
+            alpha: 0.3,
+            beta: 0.7,
+            depth: 3,
+            context_reset: ContextReset::First,
+            blocked: 0,
+            insertion: Insertion::WinCounter,
+            entropy_alpha: None,
+        }
+    }
+}
+
+impl GammaGngParams {
+    /// The shared growth configuration.
+    pub fn growth_config(&self) -> GrowthConfig {
+        GrowthConfig {
+            eps_w: self.eps_w,
+            eps_n: self.eps_n,
+            lambda: self.lambda,
+            eta: self.eta,
+            delta: self.delta,
+            max_age: self.max_age,
+            max_neurons: self.max_neurons.unwrap_or(usize::MAX),
+            n_start: self.n_start,
+            norm: self.norm,
+            blocked: self.blocked,
+            insertion: self.insertion,
+            depth: self.depth,
+            alpha: self.alpha,
+            beta: self.beta,
+            reset: self.context_reset,
+            entropy_alpha: self.entropy_alpha.clone(),
+        }
+    }
+}
+
+/// A γ-GNG network.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct GammaGng {
+    params: GammaGngParams,
+    core: ContextGng,
+}
+
+impl GammaGng {
+    /// A new network: n0 neurons at random distinct samples (all contexts = weight), no edges.
+    pub fn new(params: &GammaGngParams, init: &Init) -> Result<GammaGng, ParamError> {
+        Ok(GammaGng {
+            params: params.clone(),
+            core: ContextGng::new(params.growth_config(), init)?,
+        })
+    }
+
+    /// A network with the given start neurons (contexts flat `K × dof`) and no edges,
+    /// for hand-computed examples; `n_start` is taken from `weights.len()`.
+    pub fn with_neurons(
+        params: &GammaGngParams,
+        dof: usize,
+        weights: &[Vec<f64>],
+        contexts: &[Vec<f64>],
+    ) -> Result<GammaGng, ParamError> {
+        Ok(GammaGng {
+            params: params.clone(),
+            core: ContextGng::with_neurons(params.growth_config(), dof, weights, contexts, 0)?,
+        })
+    }
+
+    /// The parameters it was built with.
+    pub fn params(&self) -> &GammaGngParams {
+        &self.params
+    }
+
+    /// The shared growth state (neurons, edges, contexts).
+    pub fn core(&self) -> &ContextGng {
+        &self.core
+    }
+}
+
+impl Model for GammaGng {
+    fn kind(&self) -> ModelKind {
+        ModelKind::GammaGng
+    }
+    fn present(&mut self, x: &[f64], trajectory_start: bool) {
+        self.core.present(x, trajectory_start)
+    }
+    fn n_neurons(&self) -> usize {
+        self.core.neurons().len()
+    }
+    fn n_edges(&self) -> usize {
+        self.core.edges().count()
+    }
+    fn graph(&self) -> Graph {
+        self.core.graph()
+    }
+    fn steps(&self) -> u64 {
+        self.core.steps()
+    }
+}

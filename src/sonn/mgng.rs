@@ -1,0 +1,170 @@
+//! Merge Growing Neural Gas, MGNG (SPEC §5; Andreakis et al. 2009).
+//!
+//! MGNG is the depth-1 case of the shared growing context network
+//! ([`super::growing::ContextGng`]): merge context `C = (1−β)w + βc`, win counters
+//! with entropy-maximising insertion, `e_l = δ(e_q+e_f)`, `(1−δ)` reduction, η decay.
+
+use serde::{Deserialize, Serialize};
+
+use super::context::ContextReset;
+use super::distance::Norm;
+use super::growing::{ContextGng, EntropyAlpha, GrowthConfig, Insertion};
+use super::{Init, Model, ModelKind, ParamError};
+use crate::graph::Graph;
+
+/// MGNG parameters. `Default` is the paper run (SPEC §5 "Paper run").
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MgngParams {
+    /// Winner learning rate ε_w (weights and context).
+    pub eps_w: f64,
+    /// Neighbour learning rate ε_n.
+    pub eps_n: f64,
+    /// Insertion every λ steps.
+    pub lambda: u64,
+    /// Win-counter decay η per step.
+    pub eta: f64,
+    /// Fraction δ of e_q + e_f given to a new neuron; q and f keep (1−δ).
+    pub delta: f64,
+    /// Edges older than this are removed (the listing's γ).
+    pub max_age: u32,
+    /// Size cap θ; absent = unlimited (the paper's 10149 neurons contradict θ = 100).
+    pub max_neurons: Option<usize>,
+    /// Start size n0.
+    pub n_start: usize,
+    /// Weight-term norm.
+    pub norm: Norm,
+    /// Context weight α in the distance.
+    pub alpha: f64,
+    /// Context memory β.
+    pub beta: f64,
+    /// Global context at trajectory starts.
+    pub context_reset: ContextReset,
+    /// Number of blocked winners #B.
+    pub blocked: usize,
+    /// Entropy-controlled α (off by default: MGNG's "entropy" is its insertion rule).
+    pub entropy_alpha: Option<EntropyAlpha>,
+}
+
+impl Default for MgngParams {
+    fn default() -> Self {
+        MgngParams {
+            eps_w: 0.06,
+            eps_n: 0.005,
+            lambda: 20,
+            eta: 0.995,
+            delta: 0.3,
+            max_age: 100,
+            max_neurons: None,
+            n_start: 4,
+            norm: Norm::EuclidCos,
+            alpha: 0.3,
+            beta: 0.7,
+            context_reset: ContextReset::First,
+            blocked: 0,
+            entropy_alpha: None,
+        }
+    }
+}
+
+impl MgngParams {
+    /// The literature defaults (Tambos / Andreakis experiments), θ kept unlimited.
+    pub fn literature() -> Self {
+        MgngParams {
+            eps_w: 0.05,
+            eps_n: 0.0006,
+            lambda: 600,
+            eta: 0.9995,
+            delta: 0.5,
+            max_age: 88,
+            alpha: 0.5,
+            beta: 0.75,
+            norm: Norm::Euclid,
+            ..Default::default()
+        }
+    }
+
+    /// The shared growth configuration: depth 1, win counters.
+    pub fn growth_config(&self) -> GrowthConfig {
+        GrowthConfig {
+            eps_w: self.eps_w,
+            eps_n: self.eps_n,
+            lambda: self.lambda,
+            eta: self.eta,
+            delta: self.delta,
+            max_age: self.max_age,
+            max_neurons: self.max_neurons.unwrap_or(usize::MAX),
+            n_start: self.n_start,
+            norm: self.norm,
+            blocked: self.blocked,
+            insertion: Insertion::WinCounter,
+            depth: 1,
+            alpha: self.alpha,
+            beta: self.beta,
+            reset: self.context_reset,
+            entropy_alpha: self.entropy_alpha.clone(),
+        }
+    }
+}
+
+/// An MGNG network.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Mgng {
+    params: MgngParams,
+    core: ContextGng,
+}
+
+impl Mgng {
+    /// A new network: n0 neurons at random distinct samples, no edges.
+    pub fn new(params: &MgngParams, init: &Init) -> Result<Mgng, ParamError> {
+        Ok(Mgng {
+            params: params.clone(),
+            core: ContextGng::new(params.growth_config(), init)?,
+        })
+    }
+
+    /// A network with the given start neurons (contexts flat `K × dof`) and no edges,
+    /// for hand-computed examples; `n_start` is taken from `weights.len()`.
+    pub fn with_neurons(
+        params: &MgngParams,
+        dof: usize,
+        weights: &[Vec<f64>],
+        contexts: &[Vec<f64>],
+    ) -> Result<Mgng, ParamError> {
+        Ok(Mgng {
+            params: params.clone(),
+            core: ContextGng::with_neurons(params.growth_config(), dof, weights, contexts, 0)?,
+        })
+    }
+
+    /// The parameters it was built with.
+    pub fn params(&self) -> &MgngParams {
+        &self.params
+    }
+
+    /// The shared growth state (neurons, edges, context).
+    pub fn core(&self) -> &ContextGng {
+        &self.core
+    }
+}
+
+impl Model for Mgng {
+    fn kind(&self) -> ModelKind {
+        ModelKind::Mgng
+    }
+    fn present(&mut self, x: &[f64], trajectory_start: bool) {
+        self.core.present(x, trajectory_start)
+    }
+    fn n_neurons(&self) -> usize {
+        self.core.neurons().len()
+    }
+    fn n_edges(&self) -> usize {
+        self.core.edges().count()
+    }
+    fn graph(&self) -> Graph {
+        self.core.graph()
+    }
+    fn steps(&self) -> u64 {
+        self.core.steps()
+    }
+}

@@ -1,0 +1,1 @@
+//! SGNG (placeholder)
