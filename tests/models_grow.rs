@@ -27,12 +27,12 @@ macro_rules! assert_close {
 /// 1-D hand example: α = β = ½, ε_w = ½, ε_n = 0.1, η = ½, Euclid, no insertion.
 fn hand_params() -> MgngParams {
     MgngParams {
-        eps_w: 0.5,
-        eps_n: 0.1,
+        eta_bmu: 0.5,
+        eta_n: 0.1,
         lambda: 1000,
-        eta: 0.5,
+        counter_decay: 0.5,
         delta: 0.3,
-        max_age: 100,
+        max_edge_age: 100,
         norm: Norm::Euclid,
         alpha: 0.5,
         beta: 0.5,
@@ -164,7 +164,7 @@ fn mgng_insertion_at_t_mod_lambda() {
 #[test]
 fn mgng_deletes_neurons_that_lost_their_last_edge() {
     let p = MgngParams {
-        max_age: 0,
+        max_edge_age: 0,
         ..hand_params()
     };
     let mut m = hand_net(&p);
@@ -296,7 +296,7 @@ fn mgng_neuron_count_formula_without_deletion() {
     // 10 trajectories × 15 samples, R = 2: T = 300, λ = 20 → 4 + 15 = 19 neurons.
     let data = synthetic(10, 15, 3);
     let p = MgngParams {
-        max_age: 1_000_000,
+        max_edge_age: 1_000_000,
         ..Default::default()
     };
     let init = Init {
@@ -322,13 +322,13 @@ fn gamma_gng_depth_one_is_mgng_step_by_step() {
     // Small λ and max age so that insertions and deletions both happen.
     let mp = MgngParams {
         lambda: 7,
-        max_age: 6,
+        max_edge_age: 6,
         ..Default::default()
     };
     let gp = GammaGngParams {
         depth: 1,
         lambda: 7,
-        max_age: 6,
+        max_edge_age: 6,
         ..Default::default()
     };
     let init = Init {
@@ -368,10 +368,10 @@ fn gamma_gng_depth_two_context_by_hand() {
         depth: 2,
         alpha: 0.3,
         beta: 0.5,
-        eps_w: 0.5,
-        eps_n: 0.1,
+        eta_bmu: 0.5,
+        eta_n: 0.1,
         lambda: 1000,
-        eta: 0.5,
+        counter_decay: 0.5,
         norm: Norm::Euclid,
         ..Default::default()
     };
@@ -407,10 +407,10 @@ fn gamma_gng_error_insertion_uses_fritzke_rule() {
         depth: 1,
         alpha: 0.5,
         beta: 0.5,
-        eps_w: 0.5,
-        eps_n: 0.1,
+        eta_bmu: 0.5,
+        eta_n: 0.1,
         lambda: 3,
-        eta: 0.5,
+        counter_decay: 0.5,
         delta: 0.3,
         norm: Norm::Euclid,
         insertion: Insertion::GngError,
@@ -442,11 +442,11 @@ fn params_out_of_range_name_the_key() {
         seed: 0,
     };
     let p = MgngParams {
-        eta: 1.5,
+        counter_decay: 1.5,
         ..Default::default()
     };
     match Mgng::new(&p, &init) {
-        Err(ParamError::OutOfRange { key, .. }) => assert_eq!(key, "eta"),
+        Err(ParamError::OutOfRange { key, .. }) => assert_eq!(key, "counter_decay"),
         other => panic!("expected OutOfRange, got {other:?}"),
     }
     let p = GammaGngParams {

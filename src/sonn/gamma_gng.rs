@@ -15,22 +15,22 @@ use crate::graph::Graph;
 #[serde(deny_unknown_fields, default)]
 pub struct GammaGngParams {
     /// Winner learning rate ε_w (weights and contexts).
-    pub eps_w: f64,
+    pub eta_bmu: f64,
     /// Neighbour learning rate ε_n.
-    pub eps_n: f64,
+    pub eta_n: f64,
     /// Insertion every λ steps.
     pub lambda: u64,
     /// Counter (or error) decay η per step.
-    pub eta: f64,
+    pub counter_decay: f64,
     /// δ with the insertion rule's semantics: transferred fraction (win counter) or
     /// multiplier (GNG error).
     pub delta: f64,
     /// Edges older than this are removed.
-    pub max_age: u32,
+    pub max_edge_age: u32,
     /// Size cap θ; absent = unlimited.
-    pub max_neurons: Option<usize>,
+    pub max_nodes: Option<usize>,
     /// Start size n0.
-    pub n_start: usize,
+    pub start_size: usize,
     /// Weight-term norm.
     pub norm: Norm,
     /// Total context weight α (split α_k = α(K−k+1)/Σj).
@@ -52,14 +52,14 @@ pub struct GammaGngParams {
 impl Default for GammaGngParams {
     fn default() -> Self {
         GammaGngParams {
-            eps_w: 0.06,
-            eps_n: 0.005,
+            eta_bmu: 0.06,
+            eta_n: 0.005,
             lambda: 20,
-            eta: 0.995,
+            counter_decay: 0.995,
             delta: 0.3,
-            max_age: 100,
-            max_neurons: None,
-            n_start: 4,
+            max_edge_age: 100,
+            max_nodes: None,
+            start_size: 4,
             norm: Norm::EuclidCos,
             alpha: 0.3,
             beta: 0.7,
@@ -76,14 +76,14 @@ impl GammaGngParams {
     /// The shared growth configuration.
     pub fn growth_config(&self) -> GrowthConfig {
         GrowthConfig {
-            eps_w: self.eps_w,
-            eps_n: self.eps_n,
+            eta_bmu: self.eta_bmu,
+            eta_n: self.eta_n,
             lambda: self.lambda,
-            eta: self.eta,
+            counter_decay: self.counter_decay,
             delta: self.delta,
-            max_age: self.max_age,
-            max_neurons: self.max_neurons.unwrap_or(usize::MAX),
-            n_start: self.n_start,
+            max_edge_age: self.max_edge_age,
+            max_nodes: self.max_nodes.unwrap_or(usize::MAX),
+            start_size: self.start_size,
             norm: self.norm,
             blocked: self.blocked,
             insertion: self.insertion,
@@ -113,7 +113,7 @@ impl GammaGng {
     }
 
     /// A network with the given start neurons (contexts flat `K × dof`) and no edges,
-    /// for hand-computed examples; `n_start` is taken from `weights.len()`.
+    /// for hand-computed examples; `start_size` is taken from `weights.len()`.
     pub fn with_neurons(
         params: &GammaGngParams,
         dof: usize,

@@ -120,13 +120,13 @@ impl Edges {
         }
     }
 
-    /// Removes the edges at `i` older than `max_age` (age > max_age) and returns the
+    /// Removes the edges at `i` older than `max_edge_age` (age > max_edge_age) and returns the
     /// nodes (endpoints of removed edges, `i` included) left without any edge, ascending.
     /// Only the winner's edges age, so only they can expire.
-    pub fn expire_incident(&mut self, i: usize, max_age: u32) -> Vec<usize> {
+    pub fn expire_incident(&mut self, i: usize, max_edge_age: u32) -> Vec<usize> {
         let old: Vec<usize> = self.adj[i]
             .iter()
-            .filter(|(_, a)| *a > max_age)
+            .filter(|(_, a)| *a > max_edge_age)
             .map(|(j, _)| *j as usize)
             .collect();
         let mut lost = Vec::new();
@@ -499,21 +499,21 @@ struct EntropyState {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct GrowthConfig {
     /// Winner learning rate ε_w.
-    pub eps_w: f64,
+    pub eta_bmu: f64,
     /// Neighbour learning rate ε_n.
-    pub eps_n: f64,
+    pub eta_n: f64,
     /// Insertion interval λ.
     pub lambda: u64,
     /// Counter decay η.
-    pub eta: f64,
+    pub counter_decay: f64,
     /// Counter transfer δ (win counter) or multiplier (GNG error).
     pub delta: f64,
     /// Maximum edge age.
-    pub max_age: u32,
+    pub max_edge_age: u32,
     /// Network size cap θ (`usize::MAX` = none).
-    pub max_neurons: usize,
+    pub max_nodes: usize,
     /// Start size n0.
-    pub n_start: usize,
+    pub start_size: usize,
     /// Weight-term norm.
     pub norm: Norm,
     /// Blocked winners #B.
@@ -572,33 +572,43 @@ impl GrowthConfig {
     /// Checks every value; the error names the preset key.
     pub fn validate(&self) -> Result<(), ParamError> {
         let unit = |v: f64| (0.0..=1.0).contains(&v);
-        check_range("eps_w", self.eps_w, unit(self.eps_w), "0 <= eps_w <= 1")?;
-        check_range("eps_n", self.eps_n, unit(self.eps_n), "0 <= eps_n <= 1")?;
+        check_range(
+            "eta_bmu",
+            self.eta_bmu,
+            unit(self.eta_bmu),
+            "0 <= eta_bmu <= 1",
+        )?;
+        check_range("eta_n", self.eta_n, unit(self.eta_n), "0 <= eta_n <= 1")?;
         check_range(
             "lambda",
             self.lambda as f64,
             self.lambda >= 1,
             "an integer >= 1",
         )?;
-        check_range("eta", self.eta, unit(self.eta), "0 <= eta <= 1")?;
+        check_range(
+            "counter_decay",
+            self.counter_decay,
+            unit(self.counter_decay),
+            "0 <= counter_decay <= 1",
+        )?;
         check_range("delta", self.delta, unit(self.delta), "0 <= delta <= 1")?;
         check_range(
-            "n_start",
-            self.n_start as f64,
-            self.n_start >= 2,
+            "start_size",
+            self.start_size as f64,
+            self.start_size >= 2,
             "an integer >= 2 (BMU and second BMU)",
         )?;
         check_range(
-            "max_neurons",
-            self.max_neurons as f64,
-            self.max_neurons >= self.n_start,
-            ">= n_start, or absent for no cap",
+            "max_nodes",
+            self.max_nodes as f64,
+            self.max_nodes >= self.start_size,
+            ">= start_size, or absent for no cap",
         )?;
         check_range(
             "blocked",
             self.blocked as f64,
-            self.blocked < self.n_start,
-            "an integer < n_start, so that an unblocked winner exists",
+            self.blocked < self.start_size,
+            "an integer < start_size, so that an unblocked winner exists",
         )?;
         check_range(
             "depth",
@@ -628,15 +638,15 @@ impl ContextGng {
         cfg.validate()?;
         let data = init.data;
         let dof = data.dof();
-        if data.n_samples() < cfg.n_start {
+        if data.n_samples() < cfg.start_size {
             return Err(ParamError::Data(format!(
-                "{} samples, but n_start = {} distinct samples are needed: give more data or lower n_start",
+                "{} samples, but start_size = {} distinct samples are needed: give more data or lower start_size",
                 data.n_samples(),
-                cfg.n_start
+                cfg.start_size
             )));
         }
         let mut rng = ChaCha8Rng::seed_from_u64(init.seed);
-        let picks = rand::seq::index::sample(&mut rng, data.n_samples(), cfg.n_start);
+        let picks = rand::seq::index::sample(&mut rng, data.n_samples(), cfg.start_size);
         let mut neurons = Neurons::new(dof, cfg.depth);
         for k in picks.iter() {
             let w = data.sample(k);
@@ -655,7 +665,7 @@ impl ContextGng {
             EntropyState {
                 cfg: e,
                 window,
-                wins: vec![0; cfg.n_start],
+                wins: vec![0; cfg.start_size],
                 in_window: 0,
                 h_prev: 0.0,
                 delta: 0.0,
@@ -663,7 +673,7 @@ impl ContextGng {
         });
         let ctx = GammaContext::new(cfg.depth, alpha, cfg.beta, cfg.reset, dof);
         Ok(ContextGng {
-            edges: Edges::new(cfg.n_start),
+            edges: Edges::new(cfg.start_size),
             cfg,
             dof,
             neurons,
@@ -687,8 +697,8 @@ impl ContextGng {
     ) -> Result<Self, ParamError> {
         let n = weights.len();
         let cfg = GrowthConfig {
-            n_start: n,
-            max_neurons: cfg.max_neurons.max(n),
+            start_size: n,
+            max_nodes: cfg.max_nodes.max(n),
             ..cfg
         };
         cfg.validate()?;
@@ -808,26 +818,26 @@ impl ContextGng {
             es.wins[r] += 1;
         }
         // (11) adapt r and its neighbours (s included) toward x and C_t.
-        self.neurons.adapt(r, self.cfg.eps_w, x, &c_t);
+        self.neurons.adapt(r, self.cfg.eta_bmu, x, &c_t);
         for k in 0..self.edges.degree(r) {
             let n = self.edges.neighbors(r)[k].0 as usize;
-            self.neurons.adapt(n, self.cfg.eps_n, x, &c_t);
+            self.neurons.adapt(n, self.cfg.eta_n, x, &c_t);
         }
         // (12) age r's other edges; (r, s) stays at 0 [D].
         self.edges.age_incident(r, Some(s));
         // (13–14) expire old edges, delete neurons that lost their last edge (highest first,
         // so the lower indices stay valid).
-        let lost = self.edges.expire_incident(r, self.cfg.max_age);
+        let lost = self.edges.expire_incident(r, self.cfg.max_edge_age);
         for &i in lost.iter().rev() {
             self.remove_neuron(i);
         }
         // (15) insertion.
-        if self.t.is_multiple_of(self.cfg.lambda) && self.neurons.len() < self.cfg.max_neurons {
+        if self.t.is_multiple_of(self.cfg.lambda) && self.neurons.len() < self.cfg.max_nodes {
             self.insert();
         }
         // (16) decay.
-        let eta = self.cfg.eta;
-        self.neurons.e.iter_mut().for_each(|e| *e *= eta);
+        let counter_decay = self.cfg.counter_decay;
+        self.neurons.e.iter_mut().for_each(|e| *e *= counter_decay);
         self.entropy_step();
     }
 

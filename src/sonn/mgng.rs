@@ -17,21 +17,21 @@ use crate::graph::Graph;
 #[serde(deny_unknown_fields, default)]
 pub struct MgngParams {
     /// Winner learning rate ε_w (weights and context).
-    pub eps_w: f64,
+    pub eta_bmu: f64,
     /// Neighbour learning rate ε_n.
-    pub eps_n: f64,
+    pub eta_n: f64,
     /// Insertion every λ steps.
     pub lambda: u64,
     /// Win-counter decay η per step.
-    pub eta: f64,
+    pub counter_decay: f64,
     /// Fraction δ of e_q + e_f given to a new neuron; q and f keep (1−δ).
     pub delta: f64,
     /// Edges older than this are removed (the listing's γ).
-    pub max_age: u32,
+    pub max_edge_age: u32,
     /// Size cap θ; absent = unlimited (the paper's 10149 neurons contradict θ = 100).
-    pub max_neurons: Option<usize>,
+    pub max_nodes: Option<usize>,
     /// Start size n0.
-    pub n_start: usize,
+    pub start_size: usize,
     /// Weight-term norm.
     pub norm: Norm,
     /// Context weight α in the distance.
@@ -49,14 +49,14 @@ pub struct MgngParams {
 impl Default for MgngParams {
     fn default() -> Self {
         MgngParams {
-            eps_w: 0.06,
-            eps_n: 0.005,
+            eta_bmu: 0.06,
+            eta_n: 0.005,
             lambda: 20,
-            eta: 0.995,
+            counter_decay: 0.995,
             delta: 0.3,
-            max_age: 100,
-            max_neurons: None,
-            n_start: 4,
+            max_edge_age: 100,
+            max_nodes: None,
+            start_size: 4,
             norm: Norm::EuclidCos,
             alpha: 0.3,
             beta: 0.7,
@@ -71,12 +71,12 @@ impl MgngParams {
     /// The literature defaults (Tambos / Andreakis experiments), θ kept unlimited.
     pub fn literature() -> Self {
         MgngParams {
-            eps_w: 0.05,
-            eps_n: 0.0006,
+            eta_bmu: 0.05,
+            eta_n: 0.0006,
             lambda: 600,
-            eta: 0.9995,
+            counter_decay: 0.9995,
             delta: 0.5,
-            max_age: 88,
+            max_edge_age: 88,
             alpha: 0.5,
             beta: 0.75,
             norm: Norm::Euclid,
@@ -87,14 +87,14 @@ impl MgngParams {
     /// The shared growth configuration: depth 1, win counters.
     pub fn growth_config(&self) -> GrowthConfig {
         GrowthConfig {
-            eps_w: self.eps_w,
-            eps_n: self.eps_n,
+            eta_bmu: self.eta_bmu,
+            eta_n: self.eta_n,
             lambda: self.lambda,
-            eta: self.eta,
+            counter_decay: self.counter_decay,
             delta: self.delta,
-            max_age: self.max_age,
-            max_neurons: self.max_neurons.unwrap_or(usize::MAX),
-            n_start: self.n_start,
+            max_edge_age: self.max_edge_age,
+            max_nodes: self.max_nodes.unwrap_or(usize::MAX),
+            start_size: self.start_size,
             norm: self.norm,
             blocked: self.blocked,
             insertion: Insertion::WinCounter,
@@ -124,7 +124,7 @@ impl Mgng {
     }
 
     /// A network with the given start neurons (contexts flat `K × dof`) and no edges,
-    /// for hand-computed examples; `n_start` is taken from `weights.len()`.
+    /// for hand-computed examples; `start_size` is taken from `weights.len()`.
     pub fn with_neurons(
         params: &MgngParams,
         dof: usize,
