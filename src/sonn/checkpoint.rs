@@ -20,7 +20,9 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
+use super::gamma_gng::{GammaGng, GammaGngParams};
 use super::gng::{Gng, GngParams};
+use super::mgng::{Mgng, MgngParams};
 use super::trainer::TrainConfig;
 use super::{Init, Model, ModelKind, ParamError};
 
@@ -33,6 +35,10 @@ const MAGIC: &[u8; 8] = b"SONNCKPT";
 pub enum AnyModel {
     /// Growing Neural Gas (§4).
     Gng(Gng),
+    /// Merge Growing Neural Gas (§5).
+    Mgng(Mgng),
+    /// γ-GNG (§6).
+    GammaGng(GammaGng),
 }
 
 impl AnyModel {
@@ -40,6 +46,8 @@ impl AnyModel {
     pub fn model(&self) -> &dyn Model {
         match self {
             AnyModel::Gng(m) => m,
+            AnyModel::Mgng(m) => m,
+            AnyModel::GammaGng(m) => m,
         }
     }
 
@@ -47,6 +55,8 @@ impl AnyModel {
     pub fn model_mut(&mut self) -> &mut dyn Model {
         match self {
             AnyModel::Gng(m) => m,
+            AnyModel::Mgng(m) => m,
+            AnyModel::GammaGng(m) => m,
         }
     }
 
@@ -59,6 +69,8 @@ impl AnyModel {
     pub fn check_params(kind: ModelKind, params: &toml::Table) -> Result<(), BuildError> {
         match kind {
             ModelKind::Gng => Ok(parse::<GngParams>(params)?.validate()?),
+            ModelKind::Mgng => Ok(parse::<MgngParams>(params)?.validate()?),
+            ModelKind::GammaGng => Ok(parse::<GammaGngParams>(params)?.validate()?),
             other => Err(BuildError::NotBuilt(other)),
         }
     }
@@ -77,6 +89,14 @@ impl AnyModel {
         }
         match kind {
             ModelKind::Gng => Ok(AnyModel::Gng(Gng::new(&parse::<GngParams>(params)?, init)?)),
+            ModelKind::Mgng => Ok(AnyModel::Mgng(Mgng::new(
+                &parse::<MgngParams>(params)?,
+                init,
+            )?)),
+            ModelKind::GammaGng => Ok(AnyModel::GammaGng(GammaGng::new(
+                &parse::<GammaGngParams>(params)?,
+                init,
+            )?)),
             other => Err(BuildError::NotBuilt(other)),
         }
     }

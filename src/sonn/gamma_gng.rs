@@ -73,6 +73,11 @@ impl Default for GammaGngParams {
 }
 
 impl GammaGngParams {
+    /// Checks every value's range; the error names the preset key.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        self.growth_config().validate()
+    }
+
     /// The shared growth configuration.
     pub fn growth_config(&self) -> GrowthConfig {
         GrowthConfig {
@@ -155,5 +160,14 @@ impl Model for GammaGng {
     }
     fn steps(&self) -> u64 {
         self.core.steps()
+    }
+    fn dof(&self) -> usize {
+        self.core.dof()
+    }
+    fn last_bmu_distance(&self) -> Option<f64> {
+        self.core.last_bmu_distance()
+    }
+    fn deleted_neurons(&self) -> u64 {
+        self.core.deleted()
     }
 }

@@ -546,6 +546,10 @@ pub struct ContextGng {
     recent: std::collections::VecDeque<usize>,
     rng: ChaCha8Rng,
     entropy: Option<EntropyState>,
+    /// Neurons deleted so far (they lost their last edge).
+    deleted: u64,
+    /// Euclidean distance of the last sample to its winner's pre-update weight.
+    last_dist: Option<f64>,
     #[serde(skip)]
     scratch: Vec<f64>,
 }
@@ -682,6 +686,8 @@ impl ContextGng {
             recent: Default::default(),
             rng,
             entropy,
+            deleted: 0,
+            last_dist: None,
             scratch: Vec::new(),
         })
     }
@@ -726,6 +732,8 @@ impl ContextGng {
             t: 0,
             recent: Default::default(),
             rng: ChaCha8Rng::seed_from_u64(seed),
+            deleted: 0,
+            last_dist: None,
             scratch: Vec::new(),
         })
     }
@@ -753,6 +761,21 @@ impl ContextGng {
     /// Global step counter t.
     pub fn steps(&self) -> u64 {
         self.t
+    }
+
+    /// Joints per neuron.
+    pub fn dof(&self) -> usize {
+        self.dof
+    }
+
+    /// Neurons deleted so far.
+    pub fn deleted(&self) -> u64 {
+        self.deleted
+    }
+
+    /// `‖x − w_r‖` of the last step (winner's weight before the update).
+    pub fn last_bmu_distance(&self) -> Option<f64> {
+        self.last_dist
     }
 
     /// The random generator (kept for checkpoints; growth itself is deterministic).
@@ -806,6 +829,7 @@ impl ContextGng {
         let c_t = self.ctx.global.clone();
         let w_r = self.neurons.weight(r);
         let c_r = self.neurons.contexts(r);
+        self.last_dist = Some(super::distance::dist2(x, &w_r).sqrt());
         self.ctx.advance(&w_r, &c_r);
         // (8–9) create or refresh (r, s) at age 0.
         self.edges.connect(r, s);
@@ -842,6 +866,7 @@ impl ContextGng {
     }
 
     fn remove_neuron(&mut self, i: usize) {
+        self.deleted += 1;
         self.edges.remove_node(i);
         self.neurons.remove(i);
         if let Some(es) = &mut self.entropy {

@@ -84,6 +84,11 @@ impl MgngParams {
         }
     }
 
+    /// Checks every value's range; the error names the preset key.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        self.growth_config().validate()
+    }
+
     /// The shared growth configuration: depth 1, win counters.
     pub fn growth_config(&self) -> GrowthConfig {
         GrowthConfig {
@@ -166,5 +171,14 @@ impl Model for Mgng {
     }
     fn steps(&self) -> u64 {
         self.core.steps()
+    }
+    fn dof(&self) -> usize {
+        self.core.dof()
+    }
+    fn last_bmu_distance(&self) -> Option<f64> {
+        self.core.last_bmu_distance()
+    }
+    fn deleted_neurons(&self) -> u64 {
+        self.core.deleted()
     }
 }

@@ -93,6 +93,8 @@ pub enum PresetError {
 pub fn default_preset_text(kind: ModelKind) -> Option<&'static str> {
     match kind {
         ModelKind::Gng => Some(include_str!("../../configs/presets/gng-paper.toml")),
+        ModelKind::Mgng => Some(include_str!("../../configs/presets/mgng-paper.toml")),
+        ModelKind::GammaGng => Some(include_str!("../../configs/presets/gamma-gng-paper.toml")),
         _ => None,
     }
 }

@@ -1,0 +1,86 @@
+//! MGNG, γ-GNG and SGNG in the shared framework: paper presets, checkpoints, bad params.
+
+mod common;
+
+use sonnplan::data::Dataset;
+use sonnplan::sonn::checkpoint::{AnyModel, Checkpoint};
+use sonnplan::sonn::gamma_gng::GammaGngParams;
+use sonnplan::sonn::mgng::MgngParams;
+use sonnplan::sonn::preset::{Preset, PresetError};
+use sonnplan::sonn::trainer::{train, TrainConfig, TrainOptions};
+use sonnplan::sonn::{Init, ModelKind};
+
+const KINDS: [ModelKind; 2] = [ModelKind::Mgng, ModelKind::GammaGng];
+
+fn fresh(data: &Dataset, preset: &Preset) -> AnyModel {
+    let init = Init {
+        data,
+        total_steps: 0,
+        seed: preset.train.seed,
+    };
+    AnyModel::build(preset.model.kind, &preset.params, &init).unwrap()
+}
+
+fn ckpt(data: &Dataset, model: AnyModel) -> Checkpoint {
+    Checkpoint {
+        kind: model.kind(),
+        data_digest: data.digest(),
+        dof: data.dof(),
+        train: TrainConfig::default(),
+        model,
+    }
+}
+
+#[test]
+fn paper_presets_are_the_param_defaults() {
+    let p = Preset::paper(ModelKind::Mgng).unwrap();
+    assert_eq!(p.train.runs, 4);
+    let parsed: MgngParams = p.params.clone().try_into().unwrap();
+    assert_eq!(parsed, MgngParams::default());
+    let p = Preset::paper(ModelKind::GammaGng).unwrap();
+    let parsed: GammaGngParams = p.params.clone().try_into().unwrap();
+    assert_eq!(parsed, GammaGngParams::default());
+    assert_eq!(parsed.depth, 3);
+}
+
+#[test]
+fn unknown_and_out_of_range_keys_are_named() {
+    for kind in KINDS {
+        let text = format!("[model]\nkind = \"{kind}\"\n[params]\nlamda = 20\n");
+        let e = Preset::parse(&text, "x").unwrap_err();
+        assert!(matches!(e, PresetError::Params { .. }), "{e}");
+        assert!(e.to_string().contains("lamda"), "{e}");
+        let text = format!("[model]\nkind = \"{kind}\"\n[params]\nalpha = 2.0\n");
+        let e = Preset::parse(&text, "x").unwrap_err();
+        assert!(e.to_string().contains("alpha"), "{e}");
+    }
+}
+
+#[test]
+fn resume_is_bit_identical() {
+    let data = common::synthetic(30, 20, 3); // N = 600
+    for kind in KINDS {
+        let preset = Preset::paper(kind).unwrap();
+        let opts = |s| TrainOptions {
+            stop_at: Some(s),
+            progress: false,
+        };
+        let mut straight = fresh(&data, &preset);
+        train(straight.model_mut(), &data, 2, &opts(1100)).unwrap();
+        let mut half = fresh(&data, &preset);
+        train(half.model_mut(), &data, 2, &opts(500)).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("m.ckpt");
+        ckpt(&data, half).save(&path).unwrap();
+        let mut resumed = Checkpoint::load(&path, Some(kind)).unwrap().model;
+        train(resumed.model_mut(), &data, 2, &opts(1100)).unwrap();
+        assert_eq!(resumed.model().steps(), 1100);
+        assert_eq!(resumed.kind(), kind);
+        let a = ckpt(&data, straight).to_bytes().unwrap();
+        let b = ckpt(&data, resumed).to_bytes().unwrap();
+        assert!(
+            a == b,
+            "{kind}: resumed state differs from straight training"
+        );
+    }
+}
