@@ -7,10 +7,11 @@ use sonnplan::sonn::checkpoint::{AnyModel, Checkpoint};
 use sonnplan::sonn::gamma_gng::GammaGngParams;
 use sonnplan::sonn::mgng::MgngParams;
 use sonnplan::sonn::preset::{Preset, PresetError};
+use sonnplan::sonn::sgng::SgngParams;
 use sonnplan::sonn::trainer::{train, TrainConfig, TrainOptions};
 use sonnplan::sonn::{Init, ModelKind};
 
-const KINDS: [ModelKind; 2] = [ModelKind::Mgng, ModelKind::GammaGng];
+const KINDS: [ModelKind; 3] = [ModelKind::Mgng, ModelKind::GammaGng, ModelKind::Sgng];
 
 fn fresh(data: &Dataset, preset: &Preset) -> AnyModel {
     let init = Init {
@@ -41,6 +42,9 @@ fn paper_presets_are_the_param_defaults() {
     let parsed: GammaGngParams = p.params.clone().try_into().unwrap();
     assert_eq!(parsed, GammaGngParams::default());
     assert_eq!(parsed.depth, 3);
+    let p = Preset::paper(ModelKind::Sgng).unwrap();
+    let parsed: SgngParams = p.params.clone().try_into().unwrap();
+    assert_eq!(parsed, SgngParams::default());
 }
 
 #[test]
@@ -50,9 +54,9 @@ fn unknown_and_out_of_range_keys_are_named() {
         let e = Preset::parse(&text, "x").unwrap_err();
         assert!(matches!(e, PresetError::Params { .. }), "{e}");
         assert!(e.to_string().contains("lamda"), "{e}");
-        let text = format!("[model]\nkind = \"{kind}\"\n[params]\nalpha = 2.0\n");
+        let text = format!("[model]\nkind = \"{kind}\"\n[params]\neta_n = 2.0\n");
         let e = Preset::parse(&text, "x").unwrap_err();
-        assert!(e.to_string().contains("alpha"), "{e}");
+        assert!(e.to_string().contains("eta_n"), "{e}");
     }
 }
 

@@ -23,6 +23,7 @@ use thiserror::Error;
 use super::gamma_gng::{GammaGng, GammaGngParams};
 use super::gng::{Gng, GngParams};
 use super::mgng::{Mgng, MgngParams};
+use super::sgng::{Sgng, SgngParams};
 use super::trainer::TrainConfig;
 use super::{Init, Model, ModelKind, ParamError};
 
@@ -39,6 +40,8 @@ pub enum AnyModel {
     Mgng(Mgng),
     /// γ-GNG (§6).
     GammaGng(GammaGng),
+    /// Segment Growing Neural Gas (§7, reconstructed).
+    Sgng(Sgng),
 }
 
 impl AnyModel {
@@ -48,6 +51,7 @@ impl AnyModel {
             AnyModel::Gng(m) => m,
             AnyModel::Mgng(m) => m,
             AnyModel::GammaGng(m) => m,
+            AnyModel::Sgng(m) => m,
         }
     }
 
@@ -57,6 +61,7 @@ impl AnyModel {
             AnyModel::Gng(m) => m,
             AnyModel::Mgng(m) => m,
             AnyModel::GammaGng(m) => m,
+            AnyModel::Sgng(m) => m,
         }
     }
 
@@ -71,6 +76,7 @@ impl AnyModel {
             ModelKind::Gng => Ok(parse::<GngParams>(params)?.validate()?),
             ModelKind::Mgng => Ok(parse::<MgngParams>(params)?.validate()?),
             ModelKind::GammaGng => Ok(parse::<GammaGngParams>(params)?.validate()?),
+            ModelKind::Sgng => Ok(parse::<SgngParams>(params)?.validate()?),
             other => Err(BuildError::NotBuilt(other)),
         }
     }
@@ -95,6 +101,10 @@ impl AnyModel {
             )?)),
             ModelKind::GammaGng => Ok(AnyModel::GammaGng(GammaGng::new(
                 &parse::<GammaGngParams>(params)?,
+                init,
+            )?)),
+            ModelKind::Sgng => Ok(AnyModel::Sgng(Sgng::new(
+                &parse::<SgngParams>(params)?,
                 init,
             )?)),
             other => Err(BuildError::NotBuilt(other)),

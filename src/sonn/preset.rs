@@ -95,6 +95,7 @@ pub fn default_preset_text(kind: ModelKind) -> Option<&'static str> {
         ModelKind::Gng => Some(include_str!("../../configs/presets/gng-paper.toml")),
         ModelKind::Mgng => Some(include_str!("../../configs/presets/mgng-paper.toml")),
         ModelKind::GammaGng => Some(include_str!("../../configs/presets/gamma-gng-paper.toml")),
+        ModelKind::Sgng => Some(include_str!("../../configs/presets/sgng-paper.toml")),
         _ => None,
     }
 }

@@ -1,1 +1,734 @@
-//! SGNG (placeholder)
+//! Segment Growing Neural Gas, SGNG (SPEC §7; Vergara, Estévez, Serrano 2016/2017).
+//!
+//! **Reconstructed, low confidence**: no public implementation or full text was
+//! available. The unit is a linear segment `(a, b)` between two nodes; the input is a
+//! trajectory portion `x_{t−τ} → x_t` chosen by a chord/arc linearity test; the Best
+//! Matching Linear Segment (BMLS) minimises midpoint distance plus a directed
+//! parallelism term. Topological edges join the 1st and 2nd BMLS, temporal edges
+//! join the BMLS of consecutive steps. Every open choice is a documented option in
+//! [`SgngParams`] (see `docs/models-grow.md`).
+//!
+//! Each segment owns its two nodes: segment i has nodes `2i` (a) and `2i + 1` (b)
+//! in [`Model::graph`]. Removal is order-preserving, as in the other growing models.
+
+use std::collections::VecDeque;
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use super::distance::{dist2, norm};
+use super::growing::{argmax, check_range, two_best, Edges};
+use super::{Init, Model, ModelKind, ParamError};
+use crate::graph::Graph;
+
+/// When the temporal edges at the BMLS age.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum TemporalAging {
+    /// Only when a temporal link `s_prev → s1` is created or refreshed (SPEC §7 step 4, literal).
+    #[default]
+    OnNewLink,
+    /// Whenever s1 wins, like the topological edges.
+    EveryWin,
+}
+
+/// SGNG parameters. `Default` = the GNG paper run (test 9.4) plus §7's reconstruction.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SgngParams {
+    /// Start size in nodes; ⌊start_size/2⌋ segments are created (paper: 4 → 2 segments).
+    pub start_size: usize,
+    /// ε_b for the BMLS's two nodes.
+    pub eta_bmu: f64,
+    /// ε_n for the nodes of topological neighbour segments.
+    pub eta_n: f64,
+    /// Insertion every λ steps.
+    pub lambda: u64,
+    /// ζ: segment error decay per step.
+    pub error_decay: f64,
+    /// δ: error multiplier of q and f at insertion (Fritzke semantics).
+    pub delta: f64,
+    /// Edges (topological and temporal) older than this are removed.
+    pub max_edge_age: u32,
+    /// Cap on nodes; absent = unlimited.
+    pub max_nodes: Option<usize>,
+    /// ρ: a portion is linear while chord ≥ ρ·arc length.
+    pub rho: f64,
+    /// τ_max: longest portion, in steps back.
+    pub tau_max: usize,
+    /// Weight of `d_par` in the distance; absent = ½‖u‖ (the portion's half chord, so
+    /// both terms are in radians).
+    pub parallel_scale: Option<f64>,
+    /// Directed cosine `1 − cos∠(v, u)` (default) or undirected `1 − |cos|`.
+    pub directed: bool,
+    /// When temporal edges age.
+    pub temporal_aging: TemporalAging,
+    /// Put temporal links `(b_i, a_j)` into the planning graph.
+    pub graph_temporal: bool,
+}
+
+impl Default for SgngParams {
+    fn default() -> Self {
+        SgngParams {
+            start_size: 4,
+            eta_bmu: 0.06,
+            eta_n: 0.005,
+            lambda: 20,
+            error_decay: 0.995,
+            delta: 0.3,
+            max_edge_age: 100,
+            max_nodes: None,
+            rho: 0.99,
+            tau_max: 8,
+            parallel_scale: None,
+            directed: true,
+            temporal_aging: TemporalAging::OnNewLink,
+            graph_temporal: true,
+        }
+    }
+}
+
+impl SgngParams {
+    /// Checks every value's range; the error names the preset key.
+    pub fn validate(&self) -> Result<(), ParamError> {
+        let unit = |v: f64| (0.0..=1.0).contains(&v);
+        check_range(
+            "start_size",
+            self.start_size as f64,
+            self.start_size >= 4,
+            ">= 4 (two segments: a BMLS and a second BMLS)",
+        )?;
+        check_range("eta_bmu", self.eta_bmu, unit(self.eta_bmu), "in [0, 1]")?;
+        check_range("eta_n", self.eta_n, unit(self.eta_n), "in [0, 1]")?;
+        check_range("lambda", self.lambda as f64, self.lambda >= 1, ">= 1")?;
+        check_range(
+            "error_decay",
+            self.error_decay,
+            unit(self.error_decay),
+            "in [0, 1]",
+        )?;
+        check_range("delta", self.delta, unit(self.delta), "in [0, 1]")?;
+        check_range(
+            "rho",
+            self.rho,
+            self.rho > 0.0 && self.rho <= 1.0,
+            "in (0, 1]",
+        )?;
+        check_range(
+            "tau_max",
+            self.tau_max as f64,
+            (1..=1000).contains(&self.tau_max),
+            "an integer in 1..=1000",
+        )?;
+        if let Some(s) = self.parallel_scale {
+            check_range("parallel_scale", s, s >= 0.0, ">= 0, or absent for ½‖u‖")?;
+        }
+        if let Some(m) = self.max_nodes {
+            check_range("max_nodes", m as f64, m >= self.start_size, ">= start_size")?;
+        }
+        Ok(())
+    }
+}
+
+/// Directed temporal edges with ages, stored at both ends: `(other, age, outgoing)`.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Arcs {
+    adj: Vec<Vec<(u32, u32, bool)>>,
+    count: usize,
+}
+
+impl Arcs {
+    fn new(n: usize) -> Self {
+        Arcs {
+            adj: vec![Vec::new(); n],
+            count: 0,
+        }
+    }
+
+    fn push_node(&mut self) {
+        self.adj.push(Vec::new());
+    }
+
+    /// Number of directed edges.
+    pub fn count(&self) -> usize {
+        self.count
+    }
+
+    /// Number of arcs (in or out) at `i`.
+    pub fn degree(&self, i: usize) -> usize {
+        self.adj[i].len()
+    }
+
+    fn find(&mut self, i: usize, j: usize, out: bool) -> Option<&mut (u32, u32, bool)> {
+        self.adj[i]
+            .iter_mut()
+            .find(|(n, _, o)| *n as usize == j && *o == out)
+    }
+
+    /// Creates `i → j` at age 0 or resets its age.
+    pub fn connect(&mut self, i: usize, j: usize) {
+        if let Some(e) = self.find(i, j, true) {
+            e.1 = 0;
+            self.find(j, i, false).expect("stored at both ends").1 = 0;
+        } else {
+            self.adj[i].push((j as u32, 0, true));
+            self.adj[j].push((i as u32, 0, false));
+            self.count += 1;
+        }
+    }
+
+    fn remove(&mut self, i: usize, j: usize) {
+        // Removes i → j.
+        self.adj[i].retain(|&(n, _, o)| !(n as usize == j && o));
+        self.adj[j].retain(|&(n, _, o)| n as usize != i || o);
+        self.count -= 1;
+    }
+
+    /// Adds 1 to the age of every arc at `i` except `except = (from, to)`.
+    fn age_incident(&mut self, i: usize, except: Option<(usize, usize)>) {
+        for k in 0..self.adj[i].len() {
+            let (j, _, out) = self.adj[i][k];
+            let (from, to) = if out {
+                (i, j as usize)
+            } else {
+                (j as usize, i)
+            };
+            if Some((from, to)) == except {
+                continue;
+            }
+            self.adj[i][k].1 += 1;
+            let a = self.adj[i][k].1;
+            self.find(j as usize, i, !out)
+                .expect("stored at both ends")
+                .1 = a;
+        }
+    }
+
+    /// Removes arcs at `i` with age > `max_age`; returns the other ends.
+    fn expire_incident(&mut self, i: usize, max_age: u32) -> Vec<usize> {
+        let old: Vec<(usize, bool)> = self.adj[i]
+            .iter()
+            .filter(|(_, a, _)| *a > max_age)
+            .map(|&(j, _, o)| (j as usize, o))
+            .collect();
+        for &(j, out) in &old {
+            if out {
+                self.remove(i, j);
+            } else {
+                self.remove(j, i);
+            }
+        }
+        old.into_iter().map(|(j, _)| j).collect()
+    }
+
+    fn remove_node(&mut self, i: usize) {
+        let all: Vec<(usize, bool)> = self.adj[i]
+            .iter()
+            .map(|&(j, _, o)| (j as usize, o))
+            .collect();
+        for (j, out) in all {
+            if out {
+                self.remove(i, j);
+            } else {
+                self.remove(j, i);
+            }
+        }
+        self.adj.remove(i);
+        let iu = i as u32;
+        for list in &mut self.adj {
+            for e in list.iter_mut() {
+                if e.0 > iu {
+                    e.0 -= 1;
+                }
+            }
+        }
+    }
+
+    /// Every arc as `(from, to, age)`, sorted.
+    pub fn arcs(&self) -> Vec<(u32, u32, u32)> {
+        let mut v: Vec<(u32, u32, u32)> = self
+            .adj
+            .iter()
+            .enumerate()
+            .flat_map(|(i, l)| {
+                l.iter()
+                    .filter(|e| e.2)
+                    .map(move |&(j, a, _)| (i as u32, j, a))
+            })
+            .collect();
+        v.sort_unstable();
+        v
+    }
+}
+
+/// The portion length τ for the last sample of `hist` (oldest first, current last):
+/// grow τ = 1, 2, … while `‖x_t − x_{t−τ}‖ ≥ ρ·Σ‖x_{j+1} − x_j‖`, up to `tau_max` and the
+/// history length; τ = 1 always passes. Needs `hist.len() >= 2`.
+pub fn portion_tau(hist: &[&[f64]], rho: f64, tau_max: usize) -> usize {
+    let m = hist.len() - 1;
+    let x = hist[m];
+    let mut arc = dist2(hist[m], hist[m - 1]).sqrt();
+    let mut tau = 1;
+    while tau < tau_max.min(m) {
+        let next = tau + 1;
+        arc += dist2(hist[m - tau], hist[m - next]).sqrt();
+        let chord = dist2(x, hist[m - next]).sqrt();
+        if chord < rho * arc {
+            break;
+        }
+        tau = next;
+    }
+    tau
+}
+
+/// Planning-graph edges of §7 over nodes `2i` (a_i), `2i+1` (b_i): each segment,
+/// the closest endpoint pair of each topological edge (ties in the order aa, ab, ba, bb),
+/// and `(b_i, a_j)` for each temporal arc `i → j`. Duplicates are merged by [`Graph`].
+pub fn planning_edges(
+    a: &[Vec<f64>],
+    b: &[Vec<f64>],
+    topo: &[[u32; 2]],
+    temporal: &[(u32, u32)],
+) -> Vec<[u32; 2]> {
+    let mut out = Vec::with_capacity(a.len() + topo.len() + temporal.len());
+    for i in 0..a.len() as u32 {
+        out.push([2 * i, 2 * i + 1]);
+    }
+    for &[i, j] in topo {
+        let (iu, ju) = (i as usize, j as usize);
+        let cands = [
+            (dist2(&a[iu], &a[ju]), [2 * i, 2 * j]),
+            (dist2(&a[iu], &b[ju]), [2 * i, 2 * j + 1]),
+            (dist2(&b[iu], &a[ju]), [2 * i + 1, 2 * j]),
+            (dist2(&b[iu], &b[ju]), [2 * i + 1, 2 * j + 1]),
+        ];
+        let mut best = cands[0];
+        for c in &cands[1..] {
+            if c.0 < best.0 {
+                best = *c;
+            }
+        }
+        out.push(best.1);
+    }
+    for &(i, j) in temporal {
+        out.push([2 * i + 1, 2 * j]);
+    }
+    out
+}
+
+/// An SGNG network.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Sgng {
+    params: SgngParams,
+    dof: usize,
+    /// Start nodes a: `dof` columns over segments.
+    a: Vec<Vec<f64>>,
+    /// End nodes b.
+    b: Vec<Vec<f64>>,
+    /// Segment errors.
+    err: Vec<f64>,
+    topo: Edges,
+    temporal: Arcs,
+    t: u64,
+    /// The current trajectory's last `tau_max + 1` samples, oldest first.
+    hist: VecDeque<Vec<f64>>,
+    /// BMLS of the previous step of the same trajectory.
+    prev: Option<usize>,
+    deleted: u64,
+    last_dist: Option<f64>,
+    last_tau: usize,
+    rng: ChaCha8Rng,
+    #[serde(skip)]
+    scratch: Vec<f64>,
+}
+
+impl Sgng {
+    /// ⌊start_size/2⌋ segments from random distinct pairs of consecutive samples
+    /// (inside one trajectory), no edges.
+    pub fn new(params: &SgngParams, init: &Init) -> Result<Sgng, ParamError> {
+        params.validate()?;
+        let data = init.data;
+        let pairs: Vec<usize> = (0..data.n_trajectories())
+            .flat_map(|t| {
+                let start: usize = (0..t).map(|k| data.trajectory_len(k)).sum();
+                (start..start + data.trajectory_len(t).saturating_sub(1)).collect::<Vec<_>>()
+            })
+            .collect();
+        let n_seg = params.start_size / 2;
+        if pairs.len() < n_seg {
+            return Err(ParamError::Data(format!(
+                "{} pairs of consecutive samples, but {n_seg} start segments need distinct pairs: give longer trajectories",
+                pairs.len()
+            )));
+        }
+        let mut rng = ChaCha8Rng::seed_from_u64(init.seed);
+        let picks = rand::seq::index::sample(&mut rng, pairs.len(), n_seg);
+        let segs: Vec<(Vec<f64>, Vec<f64>)> = picks
+            .iter()
+            .map(|p| {
+                let k = pairs[p];
+                (data.sample(k).to_vec(), data.sample(k + 1).to_vec())
+            })
+            .collect();
+        let mut s = Self::empty(params, data.dof(), rng);
+        for (a, b) in &segs {
+            s.push_segment(a, b, 0.0);
+        }
+        Ok(s)
+    }
+
+    /// A network with the given segments `(a, b)` and no edges (pins hand-computed cases).
+    pub fn with_segments(
+        params: &SgngParams,
+        dof: usize,
+        segments: &[(Vec<f64>, Vec<f64>)],
+    ) -> Result<Sgng, ParamError> {
+        let p = SgngParams {
+            start_size: 2 * segments.len(),
+            ..params.clone()
+        };
+        p.validate()?;
+        if segments
+            .iter()
+            .any(|(a, b)| a.len() != dof || b.len() != dof)
+        {
+            return Err(ParamError::Data(format!(
+                "every segment end needs {dof} values"
+            )));
+        }
+        let mut s = Self::empty(&p, dof, ChaCha8Rng::seed_from_u64(0));
+        for (a, b) in segments {
+            s.push_segment(a, b, 0.0);
+        }
+        Ok(s)
+    }
+
+    fn empty(params: &SgngParams, dof: usize, rng: ChaCha8Rng) -> Sgng {
+        Sgng {
+            params: params.clone(),
+            dof,
+            a: vec![Vec::new(); dof],
+            b: vec![Vec::new(); dof],
+            err: Vec::new(),
+            topo: Edges::new(0),
+            temporal: Arcs::new(0),
+            t: 0,
+            hist: VecDeque::new(),
+            prev: None,
+            deleted: 0,
+            last_dist: None,
+            last_tau: 0,
+            rng,
+            scratch: Vec::new(),
+        }
+    }
+
+    fn push_segment(&mut self, a: &[f64], b: &[f64], e: f64) {
+        for (c, v) in self.a.iter_mut().zip(a) {
+            c.push(*v);
+        }
+        for (c, v) in self.b.iter_mut().zip(b) {
+            c.push(*v);
+        }
+        self.err.push(e);
+        self.topo.push_node();
+        self.temporal.push_node();
+    }
+
+    fn remove_segment(&mut self, i: usize) {
+        for c in self.a.iter_mut().chain(self.b.iter_mut()) {
+            c.remove(i);
+        }
+        self.err.remove(i);
+        self.topo.remove_node(i);
+        self.temporal.remove_node(i);
+        self.deleted += 1;
+        self.prev = match self.prev {
+            Some(p) if p == i => None,
+            Some(p) if p > i => Some(p - 1),
+            other => other,
+        };
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &SgngParams {
+        &self.params
+    }
+
+    /// Number of segments.
+    pub fn n_segments(&self) -> usize {
+        self.err.len()
+    }
+
+    /// Start node of segment i.
+    pub fn a(&self, i: usize) -> Vec<f64> {
+        self.a.iter().map(|c| c[i]).collect()
+    }
+
+    /// End node of segment i.
+    pub fn b(&self, i: usize) -> Vec<f64> {
+        self.b.iter().map(|c| c[i]).collect()
+    }
+
+    /// Segment errors.
+    pub fn errors(&self) -> &[f64] {
+        &self.err
+    }
+
+    /// Topological edges between segments, `(min, max, age)`.
+    pub fn topological(&self) -> Vec<(u32, u32, u32)> {
+        self.topo.pairs_with_ages()
+    }
+
+    /// Temporal arcs `(from, to, age)`.
+    pub fn temporal(&self) -> Vec<(u32, u32, u32)> {
+        self.temporal.arcs()
+    }
+
+    /// τ of the last portion (0 if the last sample had none).
+    pub fn last_tau(&self) -> usize {
+        self.last_tau
+    }
+
+    /// `d(S, P)` of every segment for the portion `p_minus → p_plus`.
+    pub fn distances(&self, p_minus: &[f64], p_plus: &[f64]) -> Vec<f64> {
+        let mut out = Vec::new();
+        self.distances_into(p_minus, p_plus, &mut out);
+        out
+    }
+
+    fn distances_into(&self, p_minus: &[f64], p_plus: &[f64], out: &mut Vec<f64>) {
+        let n = self.n_segments();
+        let u: Vec<f64> = p_plus.iter().zip(p_minus).map(|(p, m)| p - m).collect();
+        let mp: Vec<f64> = p_plus
+            .iter()
+            .zip(p_minus)
+            .map(|(p, m)| 0.5 * (p + m))
+            .collect();
+        let nu = norm(&u);
+        let scale = self.params.parallel_scale.unwrap_or(0.5 * nu);
+        // Three accumulators per segment, one column at a time (vectorises over segments).
+        let mut close = vec![0.0; n];
+        let mut dot = vec![0.0; n];
+        let mut vv = vec![0.0; n];
+        for d in 0..self.dof {
+            let (ca, cb) = (&self.a[d][..n], &self.b[d][..n]);
+            let (m, ud) = (mp[d], u[d]);
+            for ((((c, p), q), &av), &bv) in close
+                .iter_mut()
+                .zip(dot.iter_mut())
+                .zip(vv.iter_mut())
+                .zip(ca)
+                .zip(cb)
+            {
+                let diff = 0.5 * (av + bv) - m;
+                let v = bv - av;
+                *c += diff * diff;
+                *p += v * ud;
+                *q += v * v;
+            }
+        }
+        out.clear();
+        out.resize(n, 0.0);
+        let directed = self.params.directed;
+        for (((o, &c), &p), &q) in out.iter_mut().zip(&close).zip(&dot).zip(&vv) {
+            let nv = q.sqrt();
+            let par = if nv < 1e-12 || nu < 1e-12 {
+                0.0
+            } else {
+                let cos = p / (nv * nu);
+                if directed {
+                    1.0 - cos
+                } else {
+                    1.0 - cos.abs()
+                }
+            };
+            *o = c.sqrt() + scale * par;
+        }
+    }
+
+    fn adapt(&mut self, i: usize, eps: f64, p_minus: &[f64], p_plus: &[f64]) {
+        for (c, v) in self.a.iter_mut().zip(p_minus) {
+            c[i] += eps * (v - c[i]);
+        }
+        for (c, v) in self.b.iter_mut().zip(p_plus) {
+            c[i] += eps * (v - c[i]);
+        }
+    }
+
+    fn step(&mut self, x: &[f64]) {
+        let hist: Vec<&[f64]> = self.hist.iter().map(|v| v.as_slice()).collect();
+        let tau = portion_tau(&hist, self.params.rho, self.params.tau_max);
+        self.last_tau = tau;
+        let p_minus = hist[hist.len() - 1 - tau].to_vec();
+        let p_plus = x.to_vec();
+        let mut dist = std::mem::take(&mut self.scratch);
+        self.distances_into(&p_minus, &p_plus, &mut dist);
+        let (s1, s2) = two_best(&dist, &[]);
+        let d1 = dist[s1];
+        self.scratch = dist;
+        self.last_dist = Some(dist2(x, &self.b(s1)).sqrt());
+        // 1. adaptation of the BMLS and its topological neighbours.
+        self.adapt(s1, self.params.eta_bmu, &p_minus, &p_plus);
+        for k in 0..self.topo.degree(s1) {
+            let n = self.topo.neighbors(s1)[k].0 as usize;
+            self.adapt(n, self.params.eta_n, &p_minus, &p_plus);
+        }
+        // 2. error.
+        self.err[s1] += d1 * d1;
+        // 3. topological edges: age, then create/refresh (s1, s2) at 0.
+        self.topo.age_incident(s1, None);
+        self.topo.connect(s1, s2);
+        // 4. temporal edges.
+        let link = self.prev.filter(|&p| p != s1);
+        if let Some(p) = link {
+            self.temporal.connect(p, s1);
+        }
+        if link.is_some() || self.params.temporal_aging == TemporalAging::EveryWin {
+            self.temporal.age_incident(s1, link.map(|p| (p, s1)));
+        }
+        // 5. expiry; segments that lost their last connection of either kind go.
+        let max = self.params.max_edge_age;
+        let mut touched = self.topo.expire_incident(s1, max);
+        touched.extend(self.temporal.expire_incident(s1, max));
+        touched.push(s1);
+        touched.sort_unstable();
+        touched.dedup();
+        let lost: Vec<usize> = touched
+            .into_iter()
+            .filter(|&i| self.topo.degree(i) == 0 && self.temporal.degree(i) == 0)
+            .collect();
+        self.prev = Some(s1);
+        for &i in lost.iter().rev() {
+            self.remove_segment(i);
+        }
+    }
+
+    fn insert(&mut self) {
+        let Some(q) = argmax(&self.err) else {
+            return;
+        };
+        let mut f: Option<usize> = None;
+        for &(n, _) in self.topo.neighbors(q) {
+            let n = n as usize;
+            let e = self.err[n];
+            if f.is_none_or(|b| e > self.err[b] || (e == self.err[b] && n < b)) {
+                f = Some(n);
+            }
+        }
+        let Some(f) = f else {
+            return;
+        };
+        let mid = |x: Vec<f64>, y: Vec<f64>| -> Vec<f64> {
+            x.iter().zip(&y).map(|(p, q)| 0.5 * (p + q)).collect()
+        };
+        let al = mid(self.a(q), self.a(f));
+        let bl = mid(self.b(q), self.b(f));
+        self.err[q] *= self.params.delta;
+        self.err[f] *= self.params.delta;
+        let el = self.err[q];
+        self.push_segment(&al, &bl, el);
+        let l = self.n_segments() - 1;
+        self.topo.disconnect(q, f);
+        self.topo.connect(q, l);
+        self.topo.connect(l, f);
+    }
+
+    fn planning_graph_edges(&self) -> Vec<[u32; 2]> {
+        let n = self.n_segments();
+        let a: Vec<Vec<f64>> = (0..n).map(|i| self.a(i)).collect();
+        let b: Vec<Vec<f64>> = (0..n).map(|i| self.b(i)).collect();
+        let temporal: Vec<(u32, u32)> = if self.params.graph_temporal {
+            self.temporal
+                .arcs()
+                .iter()
+                .map(|&(i, j, _)| (i, j))
+                .collect()
+        } else {
+            Vec::new()
+        };
+        planning_edges(&a, &b, &self.topo.pairs(), &temporal)
+    }
+
+    /// The random generator (kept for checkpoints).
+    pub fn rng(&self) -> &ChaCha8Rng {
+        &self.rng
+    }
+}
+
+impl Model for Sgng {
+    fn kind(&self) -> ModelKind {
+        ModelKind::Sgng
+    }
+
+    /// A trajectory's first sample has no portion: it only starts the history. The global
+    /// step counter, the insertion schedule and the decay still advance [D].
+    fn present(&mut self, x: &[f64], trajectory_start: bool) {
+        assert_eq!(x.len(), self.dof, "sample has the wrong number of joints");
+        self.t += 1;
+        if trajectory_start {
+            self.hist.clear();
+            self.prev = None;
+        }
+        self.hist.push_back(x.to_vec());
+        while self.hist.len() > self.params.tau_max + 1 {
+            self.hist.pop_front();
+        }
+        if self.hist.len() >= 2 {
+            self.step(x);
+        } else {
+            self.last_tau = 0;
+            self.last_dist = None;
+        }
+        // 6. insertion (two new nodes).
+        let cap = self.params.max_nodes.unwrap_or(usize::MAX);
+        if self.t.is_multiple_of(self.params.lambda) && 2 * self.n_segments() + 2 <= cap {
+            self.insert();
+        }
+        // 7. decay.
+        let z = self.params.error_decay;
+        self.err.iter_mut().for_each(|e| *e *= z);
+    }
+
+    fn n_neurons(&self) -> usize {
+        2 * self.n_segments()
+    }
+
+    fn n_edges(&self) -> usize {
+        let mut e = self.planning_graph_edges();
+        for p in e.iter_mut() {
+            *p = [p[0].min(p[1]), p[0].max(p[1])];
+        }
+        e.sort_unstable();
+        e.dedup();
+        e.len()
+    }
+
+    fn graph(&self) -> Graph {
+        let n = self.n_segments();
+        let mut w = Vec::with_capacity(2 * n * self.dof);
+        for i in 0..n {
+            w.extend(self.a(i));
+            w.extend(self.b(i));
+        }
+        Graph::new(self.dof, w, self.planning_graph_edges())
+            .expect("segments own distinct nodes: no self-loops")
+    }
+
+    fn steps(&self) -> u64 {
+        self.t
+    }
+
+    fn dof(&self) -> usize {
+        self.dof
+    }
+
+    fn last_bmu_distance(&self) -> Option<f64> {
+        self.last_dist
+    }
+
+    fn deleted_neurons(&self) -> u64 {
+        2 * self.deleted
+    }
+}
