@@ -369,6 +369,140 @@ impl Neurons {
     }
 }
 
+impl Neurons {
+    /// Exact distance of neuron `i`, with the same operations in the same order as
+    /// [`Neurons::distances`] (so both give bit-identical values).
+    #[inline]
+    pub fn distance_one(
+        &self,
+        i: usize,
+        norm: Norm,
+        x: &[f64],
+        xinv: f64,
+        g: &[f64],
+        a: &[f64],
+    ) -> f64 {
+        let (mut s, mut p) = (0.0, 0.0);
+        for (col, &xv) in self.w.iter().zip(x) {
+            let wv = col[i];
+            let diff = xv - wv;
+            s += diff * diff;
+            p += xv * wv;
+        }
+        let dof = self.dof;
+        let mut cx = 0.0;
+        for k in 0..self.depth {
+            let mut part = 0.0;
+            for d in 0..dof {
+                let diff = g[k * dof + d] - self.c[k * dof + d][i];
+                part += diff * diff;
+            }
+            cx += a[k + 1] * part;
+        }
+        match norm {
+            Norm::Euclid => a[0] * s + cx,
+            Norm::EuclidCos => {
+                let wi = self.winv[i];
+                let cos = if wi == 0.0 || xinv == 0.0 {
+                    0.0
+                } else {
+                    1.0 - p * xinv * wi
+                };
+                let dw = s.sqrt() + cos;
+                a[0] * dw * dw + cx
+            }
+        }
+    }
+
+    /// `‖x − w_i‖²` of every neuron (a vectorised pass over the weight columns only).
+    pub fn weight_d2(&self, x: &[f64], out: &mut Vec<f64>) {
+        let n = self.len();
+        out.clear();
+        out.resize(n, 0.0);
+        for (col, &xv) in self.w.iter().zip(x) {
+            for (o, &wv) in out.iter_mut().zip(&col[..n]) {
+                let diff = xv - wv;
+                *o += diff * diff;
+            }
+        }
+    }
+
+    /// Exact `(s1, s2, d_s1)` without blocking, by pruning: the context distance is at
+    /// least `α_0·‖x − w‖²` (Dw ≥ ‖x − w‖, context terms ≥ 0). The exact distances of a few
+    /// likely neurons (the two weight-nearest and `hints`) bound the second-best value `U`;
+    /// only neurons with `α_0·‖x − w‖² ≤ U` can be s1 or s2, and only they are evaluated,
+    /// in index order, so ties and results equal the full scan's. `hints` only affect speed.
+    pub fn best_two(
+        &self,
+        norm: Norm,
+        x: &[f64],
+        g: &[f64],
+        a: &[f64],
+        hints: &[usize],
+        lb: &mut Vec<f64>,
+    ) -> (usize, usize, f64) {
+        let n = self.len();
+        let xinv = inv_norm(x);
+        if a[0] <= 0.0 {
+            // No weight term, no bound: full scan.
+            let d: Vec<f64> = (0..n)
+                .map(|i| self.distance_one(i, norm, x, xinv, g, a))
+                .collect();
+            let (s1, s2) = two_best(&d, &[]);
+            return (s1, s2, d[s1]);
+        }
+        self.weight_d2(x, lb);
+        let (i1, i2) = two_best(lb, &[]);
+        let (mut u1, mut u2) = (f64::INFINITY, f64::INFINITY);
+        let mut seen = [usize::MAX; 2];
+        for (k, &i) in [i1, i2].iter().chain(hints).enumerate() {
+            if i >= n || (k >= 2 && seen.contains(&i)) {
+                continue;
+            }
+            if k < 2 {
+                seen[k] = i;
+            }
+            let d = self.distance_one(i, norm, x, xinv, g, a);
+            if d < u1 {
+                u2 = u1;
+                u1 = d;
+            } else if d < u2 {
+                u2 = d;
+            }
+        }
+        // Slack for rounding between the bound and the exact formula.
+        let thr = u2 / a[0] * (1.0 + 1e-9) + 1e-300;
+        let (mut b1, mut b2) = (usize::MAX, usize::MAX);
+        let (mut v1, mut v2) = (f64::INFINITY, f64::INFINITY);
+        for (i, &l) in lb.iter().enumerate() {
+            if l > thr {
+                continue;
+            }
+            let v = self.distance_one(i, norm, x, xinv, g, a);
+            if v < v2 {
+                if v < v1 {
+                    b2 = b1;
+                    v2 = v1;
+                    b1 = i;
+                    v1 = v;
+                } else {
+                    b2 = i;
+                    v2 = v;
+                }
+            }
+        }
+        if b1 == usize::MAX || b2 == usize::MAX || !thr.is_finite() {
+            // NaN/inf data: fall back to the full scan.
+            let d: Vec<f64> = (0..n)
+                .map(|i| self.distance_one(i, norm, x, xinv, g, a))
+                .collect();
+            let (s1, s2) = two_best(&d, &[]);
+            return (s1, s2, d[s1]);
+        }
+        (b1, b2, v1)
+    }
+}
+
 /// Winner `s1` (not in `blocked`) and second winner `s2 = argmin_{i≠s1}` of `d`;
 /// ties → lowest index (SPEC §0.2). Needs at least two entries and one unblocked.
 pub fn two_best(d: &[f64], blocked: &[usize]) -> (usize, usize) {
@@ -552,6 +686,9 @@ pub struct ContextGng {
     last_dist: Option<f64>,
     #[serde(skip)]
     scratch: Vec<f64>,
+    /// Last step's (r, s): search hints only (any value gives the same result).
+    #[serde(skip)]
+    hint: Option<(usize, usize)>,
 }
 
 /// Range checks shared by MGNG and γ-GNG params.
@@ -689,6 +826,7 @@ impl ContextGng {
             deleted: 0,
             last_dist: None,
             scratch: Vec::new(),
+            hint: None,
         })
     }
 
@@ -735,6 +873,7 @@ impl ContextGng {
             deleted: 0,
             last_dist: None,
             scratch: Vec::new(),
+            hint: None,
         })
     }
 
@@ -803,6 +942,33 @@ impl ContextGng {
             .expect("edge store holds valid, loop-free indices")
     }
 
+    /// Winner, second winner and the winner's distance for `x` under the current global
+    /// context (exact; blocking applies to the winner only). Changes no state.
+    pub fn select(&mut self, x: &[f64]) -> (usize, usize, f64) {
+        let a: Vec<f64> = (0..=self.cfg.depth).map(|k| self.ctx.alpha_k(k)).collect();
+        let mut buf = std::mem::take(&mut self.scratch);
+        let out = if self.recent.is_empty() {
+            let mut hints = Vec::with_capacity(16);
+            if let Some((r, s)) = self.hint {
+                hints.push(r);
+                hints.push(s);
+                if r < self.edges.n_nodes() {
+                    hints.extend(self.edges.neighbors(r).iter().map(|&(n, _)| n as usize));
+                }
+            }
+            self.neurons
+                .best_two(self.cfg.norm, x, &self.ctx.global, &a, &hints, &mut buf)
+        } else {
+            self.neurons
+                .distances(self.cfg.norm, x, &self.ctx.global, &a, &mut buf);
+            let blocked: Vec<usize> = self.recent.iter().copied().collect();
+            let (r, s) = two_best(&buf, &blocked);
+            (r, s, buf[r])
+        };
+        self.scratch = buf;
+        out
+    }
+
     /// One step of the listing with sample `x` (SPEC §5 lines 6–16).
     pub fn present(&mut self, x: &[f64], trajectory_start: bool) {
         assert_eq!(x.len(), self.dof, "sample has the wrong number of joints");
@@ -811,14 +977,8 @@ impl ContextGng {
             self.ctx.reset_at_trajectory_start(x);
         }
         // (6) winner r and second winner s by the context distance.
-        let a: Vec<f64> = (0..=self.cfg.depth).map(|k| self.ctx.alpha_k(k)).collect();
-        let mut dist = std::mem::take(&mut self.scratch);
-        self.neurons
-            .distances(self.cfg.norm, x, &self.ctx.global, &a, &mut dist);
-        let blocked: Vec<usize> = self.recent.iter().copied().collect();
-        let (r, s) = two_best(&dist, &blocked);
-        let d_r = dist[r];
-        self.scratch = dist;
+        let (r, s, d_r) = self.select(x);
+        self.hint = Some((r, s));
         if self.cfg.blocked > 0 {
             self.recent.push_back(r);
             while self.recent.len() > self.cfg.blocked {
@@ -981,6 +1141,62 @@ mod tests {
                     assert!((d - r).abs() < 1e-12, "neuron {i}: {d} vs {r}");
                 }
             }
+        }
+    }
+
+    /// The pruned search picks exactly what the full scan picks, at every step of a
+    /// training run (both norms, K = 1 and 3), with its hints.
+    #[test]
+    fn pruned_search_equals_full_scan() {
+        let mut d = crate::data::Dataset::new(6);
+        for t in 0..40 {
+            let flat: Vec<f64> = (0..30 * 6)
+                .map(|k| ((t * 13 + k % 6) as f64 * 0.7).sin() + (k / 6) as f64 * 0.01)
+                .collect();
+            d.push_trajectory(&flat).unwrap();
+        }
+        for (depth, norm) in [
+            (1, Norm::EuclidCos),
+            (3, Norm::EuclidCos),
+            (3, Norm::Euclid),
+        ] {
+            let cfg = GrowthConfig {
+                eta_bmu: 0.06,
+                eta_n: 0.005,
+                lambda: 5,
+                counter_decay: 0.995,
+                delta: 0.3,
+                max_edge_age: 30,
+                max_nodes: usize::MAX,
+                start_size: 4,
+                norm,
+                blocked: 0,
+                insertion: Insertion::WinCounter,
+                depth,
+                alpha: 0.3,
+                beta: 0.7,
+                reset: ContextReset::First,
+                entropy_alpha: None,
+            };
+            let init = Init {
+                data: &d,
+                total_steps: 0,
+                seed: 5,
+            };
+            let mut m = ContextGng::new(cfg, &init).unwrap();
+            let mut checked = 0;
+            for s in d.iter() {
+                if !s.is_trajectory_start() {
+                    let full = m.distances(s.q);
+                    let (r, q) = two_best(&full, &[]);
+                    let (pr, pq, pd) = m.select(s.q);
+                    assert_eq!((pr, pq), (r, q), "step {}", m.steps() + 1);
+                    assert_eq!(pd.to_bits(), full[r].to_bits());
+                    checked += 1;
+                }
+                m.present(s.q, s.is_trajectory_start());
+            }
+            assert!(checked > 1000 && m.neurons().len() > 200);
         }
     }
 
