@@ -454,14 +454,17 @@ impl Neurons {
         self.weight_d2(x, lb);
         let (i1, i2) = two_best(lb, &[]);
         let (mut u1, mut u2) = (f64::INFINITY, f64::INFINITY);
-        let mut seen = [usize::MAX; 2];
-        for (k, &i) in [i1, i2].iter().chain(hints).enumerate() {
-            if i >= n || (k >= 2 && seen.contains(&i)) {
-                continue;
-            }
-            if k < 2 {
-                seen[k] = i;
-            }
+        // The bound must come from distinct neurons: a neuron counted twice would make U
+        // its own distance and cut off the true second winner.
+        let mut probe: Vec<usize> = [i1, i2]
+            .iter()
+            .chain(hints)
+            .copied()
+            .filter(|&i| i < n)
+            .collect();
+        probe.sort_unstable();
+        probe.dedup();
+        for &i in &probe {
             let d = self.distance_one(i, norm, x, xinv, g, a);
             if d < u1 {
                 u2 = u1;
@@ -689,6 +692,9 @@ pub struct ContextGng {
     /// Last step's (r, s): search hints only (any value gives the same result).
     #[serde(skip)]
     hint: Option<(usize, usize)>,
+    /// Force the full scan (reference for tests of the pruned search).
+    #[serde(skip)]
+    exhaustive: bool,
 }
 
 /// Range checks shared by MGNG and γ-GNG params.
@@ -827,6 +833,7 @@ impl ContextGng {
             last_dist: None,
             scratch: Vec::new(),
             hint: None,
+            exhaustive: false,
         })
     }
 
@@ -874,6 +881,7 @@ impl ContextGng {
             last_dist: None,
             scratch: Vec::new(),
             hint: None,
+            exhaustive: false,
         })
     }
 
@@ -942,12 +950,18 @@ impl ContextGng {
             .expect("edge store holds valid, loop-free indices")
     }
 
+    /// Use the full scan instead of the pruned search (same results, slower): the
+    /// reference the pruned search is tested against.
+    pub fn set_exhaustive_search(&mut self, on: bool) {
+        self.exhaustive = on;
+    }
+
     /// Winner, second winner and the winner's distance for `x` under the current global
     /// context (exact; blocking applies to the winner only). Changes no state.
     pub fn select(&mut self, x: &[f64]) -> (usize, usize, f64) {
         let a: Vec<f64> = (0..=self.cfg.depth).map(|k| self.ctx.alpha_k(k)).collect();
         let mut buf = std::mem::take(&mut self.scratch);
-        let out = if self.recent.is_empty() {
+        let out = if self.recent.is_empty() && !self.exhaustive {
             let mut hints = Vec::with_capacity(16);
             if let Some((r, s)) = self.hint {
                 hints.push(r);
@@ -1186,6 +1200,7 @@ mod tests {
             let mut m = ContextGng::new(cfg, &init).unwrap();
             let mut checked = 0;
             for s in d.iter() {
+                // Hints that repeat neurons (s is also a neighbour of r) must not matter.
                 if !s.is_trajectory_start() {
                     let full = m.distances(s.q);
                     let (r, q) = two_best(&full, &[]);
@@ -1197,6 +1212,54 @@ mod tests {
                 m.present(s.q, s.is_trajectory_start());
             }
             assert!(checked > 1000 && m.neurons().len() > 200);
+        }
+    }
+
+    /// Whole runs with pruned and with full search end in bit-identical states.
+    #[test]
+    fn pruned_training_equals_full_training() {
+        let mut d = crate::data::Dataset::new(6);
+        for t in 0..120 {
+            let flat: Vec<f64> = (0..41 * 6)
+                .map(|k| ((t * 17 + k % 6) as f64 * 0.31).cos() + (k / 6) as f64 * 0.015)
+                .collect();
+            d.push_trajectory(&flat).unwrap();
+        }
+        for depth in [1, 3] {
+            let cfg = GrowthConfig {
+                eta_bmu: 0.06,
+                eta_n: 0.005,
+                lambda: 20,
+                counter_decay: 0.995,
+                delta: 0.3,
+                max_edge_age: 100,
+                max_nodes: usize::MAX,
+                start_size: 4,
+                norm: Norm::EuclidCos,
+                blocked: 0,
+                insertion: Insertion::WinCounter,
+                depth,
+                alpha: 0.3,
+                beta: 0.7,
+                reset: ContextReset::First,
+                entropy_alpha: None,
+            };
+            let init = Init {
+                data: &d,
+                total_steps: 0,
+                seed: 9,
+            };
+            let mut fast = ContextGng::new(cfg.clone(), &init).unwrap();
+            let mut full = ContextGng::new(cfg, &init).unwrap();
+            full.set_exhaustive_search(true);
+            for _ in 0..2 {
+                for s in d.iter() {
+                    fast.present(s.q, s.is_trajectory_start());
+                    full.present(s.q, s.is_trajectory_start());
+                }
+            }
+            assert_eq!(fast.neurons(), full.neurons());
+            assert_eq!(fast.edges(), full.edges());
         }
     }
 
