@@ -309,3 +309,47 @@ fn sgng_starts_with_two_segments_from_consecutive_samples() {
         assert_eq!((a / 10.0).floor(), (b / 10.0).floor());
     }
 }
+
+/// Whole runs with the pruned and the full BMLS search end in identical states.
+#[test]
+fn pruned_bmls_search_equals_full_scan() {
+    let trajs: Vec<Vec<Vec<f64>>> = (0..80)
+        .map(|t| {
+            (0..41)
+                .map(|k| {
+                    (0..6)
+                        .map(|d| {
+                            ((t * 11 + d * 5) as f64 * 0.29).sin()
+                                + k as f64 * 0.02 * ((d % 3) as f64 - 1.0)
+                                + (k as f64 * 0.2).sin() * 0.05
+                        })
+                        .collect()
+                })
+                .collect()
+        })
+        .collect();
+    let data = Dataset::from_trajectories(6, &trajs).unwrap();
+    let init = Init {
+        data: &data,
+        total_steps: 0,
+        seed: 4,
+    };
+    let p = SgngParams {
+        max_edge_age: 30,
+        ..Default::default()
+    };
+    let mut fast = Sgng::new(&p, &init).unwrap();
+    let mut full = Sgng::new(&p, &init).unwrap();
+    full.set_exhaustive_search(true);
+    for _ in 0..2 {
+        for s in data.iter() {
+            fast.present(s.q, s.is_trajectory_start());
+            full.present(s.q, s.is_trajectory_start());
+        }
+    }
+    assert!(fast.n_segments() > 100);
+    assert_eq!(fast.graph(), full.graph());
+    assert_eq!(fast.topological(), full.topological());
+    assert_eq!(fast.temporal(), full.temporal());
+    assert_eq!(fast.errors(), full.errors());
+}

@@ -341,6 +341,11 @@ pub struct Sgng {
     rng: ChaCha8Rng,
     #[serde(skip)]
     scratch: Vec<f64>,
+    /// Last step's (s1, s2): search hints only.
+    #[serde(skip)]
+    hint: Option<(usize, usize)>,
+    #[serde(skip)]
+    exhaustive: bool,
 }
 
 impl Sgng {
@@ -421,6 +426,8 @@ impl Sgng {
             last_tau: 0,
             rng,
             scratch: Vec::new(),
+            hint: None,
+            exhaustive: false,
         }
     }
 
@@ -548,6 +555,123 @@ impl Sgng {
         }
     }
 
+    /// Exact `d(S_i, P)`, the same operations in the same order as `distances_into`.
+    #[inline]
+    fn seg_one(&self, i: usize, mp: &[f64], u: &[f64], nu: f64, scale: f64) -> f64 {
+        let (mut c, mut p, mut q) = (0.0, 0.0, 0.0);
+        for d in 0..self.dof {
+            let (av, bv) = (self.a[d][i], self.b[d][i]);
+            let diff = 0.5 * (av + bv) - mp[d];
+            let v = bv - av;
+            c += diff * diff;
+            p += v * u[d];
+            q += v * v;
+        }
+        let nv = q.sqrt();
+        let par = if nv < 1e-12 || nu < 1e-12 {
+            0.0
+        } else {
+            let cos = p / (nv * nu);
+            if self.params.directed {
+                1.0 - cos
+            } else {
+                1.0 - cos.abs()
+            }
+        };
+        c.sqrt() + scale * par
+    }
+
+    /// Exact BMLS and second BMLS with pruning: `d ≥ d_close`, so one pass computes
+    /// `d_close²` for all segments, a few likely segments (two closest midpoints, last
+    /// step's s1, s2 and s1's neighbours) bound the second-best value U, and only segments
+    /// with `d_close ≤ U` get the full distance, in index order (same result as the full scan).
+    fn select(&mut self, p_minus: &[f64], p_plus: &[f64]) -> (usize, usize, f64) {
+        let n = self.n_segments();
+        let u: Vec<f64> = p_plus.iter().zip(p_minus).map(|(p, m)| p - m).collect();
+        let mp: Vec<f64> = p_plus
+            .iter()
+            .zip(p_minus)
+            .map(|(p, m)| 0.5 * (p + m))
+            .collect();
+        let nu = norm(&u);
+        let scale = self.params.parallel_scale.unwrap_or(0.5 * nu);
+        if self.exhaustive {
+            let d: Vec<f64> = (0..n)
+                .map(|i| self.seg_one(i, &mp, &u, nu, scale))
+                .collect();
+            let (s1, s2) = two_best(&d, &[]);
+            return (s1, s2, d[s1]);
+        }
+        let mut lb = std::mem::take(&mut self.scratch);
+        lb.clear();
+        lb.resize(n, 0.0);
+        for d in 0..self.dof {
+            let m = mp[d];
+            for ((l, &av), &bv) in lb.iter_mut().zip(&self.a[d][..n]).zip(&self.b[d][..n]) {
+                let diff = 0.5 * (av + bv) - m;
+                *l += diff * diff;
+            }
+        }
+        let (i1, i2) = two_best(&lb, &[]);
+        let mut probe = vec![i1, i2];
+        if let Some((r, q)) = self.hint {
+            probe.push(r);
+            probe.push(q);
+            if r < n {
+                probe.extend(self.topo.neighbors(r).iter().map(|&(j, _)| j as usize));
+            }
+        }
+        probe.retain(|&i| i < n);
+        probe.sort_unstable();
+        probe.dedup();
+        let (mut u1, mut u2) = (f64::INFINITY, f64::INFINITY);
+        for &i in &probe {
+            let d = self.seg_one(i, &mp, &u, nu, scale);
+            if d < u1 {
+                u2 = u1;
+                u1 = d;
+            } else if d < u2 {
+                u2 = d;
+            }
+        }
+        // Slack: the parallel term may round a hair below 0.
+        let lim = u2 * (1.0 + 1e-9) + scale * 1e-12 + 1e-300;
+        let thr = lim * lim;
+        let (mut b1, mut b2) = (usize::MAX, usize::MAX);
+        let (mut v1, mut v2) = (f64::INFINITY, f64::INFINITY);
+        for (i, &l) in lb.iter().enumerate() {
+            if l > thr {
+                continue;
+            }
+            let v = self.seg_one(i, &mp, &u, nu, scale);
+            if v < v2 {
+                if v < v1 {
+                    b2 = b1;
+                    v2 = v1;
+                    b1 = i;
+                    v1 = v;
+                } else {
+                    b2 = i;
+                    v2 = v;
+                }
+            }
+        }
+        self.scratch = lb;
+        if b1 == usize::MAX || b2 == usize::MAX || !thr.is_finite() {
+            let d: Vec<f64> = (0..n)
+                .map(|i| self.seg_one(i, &mp, &u, nu, scale))
+                .collect();
+            let (s1, s2) = two_best(&d, &[]);
+            return (s1, s2, d[s1]);
+        }
+        (b1, b2, v1)
+    }
+
+    /// Use the full scan instead of the pruned search (same results; test reference).
+    pub fn set_exhaustive_search(&mut self, on: bool) {
+        self.exhaustive = on;
+    }
+
     fn adapt(&mut self, i: usize, eps: f64, p_minus: &[f64], p_plus: &[f64]) {
         for (c, v) in self.a.iter_mut().zip(p_minus) {
             c[i] += eps * (v - c[i]);
@@ -563,11 +687,8 @@ impl Sgng {
         self.last_tau = tau;
         let p_minus = hist[hist.len() - 1 - tau].to_vec();
         let p_plus = x.to_vec();
-        let mut dist = std::mem::take(&mut self.scratch);
-        self.distances_into(&p_minus, &p_plus, &mut dist);
-        let (s1, s2) = two_best(&dist, &[]);
-        let d1 = dist[s1];
-        self.scratch = dist;
+        let (s1, s2, d1) = self.select(&p_minus, &p_plus);
+        self.hint = Some((s1, s2));
         self.last_dist = Some(dist2(x, &self.b(s1)).sqrt());
         // 1. adaptation of the BMLS and its topological neighbours.
         self.adapt(s1, self.params.eta_bmu, &p_minus, &p_plus);
