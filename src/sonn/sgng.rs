@@ -605,9 +605,8 @@ impl Sgng {
         let mut lb = std::mem::take(&mut self.scratch);
         lb.clear();
         lb.resize(n, 0.0);
-        for d in 0..self.dof {
-            let m = mp[d];
-            for ((l, &av), &bv) in lb.iter_mut().zip(&self.a[d][..n]).zip(&self.b[d][..n]) {
+        for ((ca, cb), &m) in self.a.iter().zip(&self.b).zip(&mp) {
+            for ((l, &av), &bv) in lb.iter_mut().zip(&ca[..n]).zip(&cb[..n]) {
                 let diff = 0.5 * (av + bv) - m;
                 *l += diff * diff;
             }
