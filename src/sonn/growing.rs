@@ -632,6 +632,30 @@ struct EntropyState {
     delta: f64,
 }
 
+/// Initial α and controller state: with [`EntropyAlpha`], α starts at 0 (the recipe lets
+/// the controller raise it); window 0 = `run_len` steps.
+fn entropy_state(cfg: &GrowthConfig, run_len: u64) -> (f64, Option<EntropyState>) {
+    match &cfg.entropy_alpha {
+        None => (cfg.alpha, None),
+        Some(e) => {
+            let window = if e.window == 0 {
+                run_len.max(1)
+            } else {
+                e.window
+            };
+            let st = EntropyState {
+                cfg: e.clone(),
+                window,
+                wins: vec![0; cfg.start_size],
+                in_window: 0,
+                h_prev: 0.0,
+                delta: 0.0,
+            };
+            (0.0, Some(st))
+        }
+    }
+}
+
 /// Everything a [`ContextGng`] needs besides the data (built from MGNG or γ-GNG params).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct GrowthConfig {
@@ -800,24 +824,7 @@ impl ContextGng {
             let c: Vec<f64> = w.iter().copied().cycle().take(cfg.depth * dof).collect();
             neurons.push(w, &c, 0.0);
         }
-        let mut alpha = cfg.alpha;
-        let entropy = cfg.entropy_alpha.clone().map(|e| {
-            // The recipe starts with α = 0 and lets the controller raise it.
-            alpha = 0.0;
-            let window = if e.window == 0 {
-                data.n_samples().max(1) as u64
-            } else {
-                e.window
-            };
-            EntropyState {
-                cfg: e,
-                window,
-                wins: vec![0; cfg.start_size],
-                in_window: 0,
-                h_prev: 0.0,
-                delta: 0.0,
-            }
-        });
+        let (alpha, entropy) = entropy_state(&cfg, data.n_samples() as u64);
         let ctx = GammaContext::new(cfg.depth, alpha, cfg.beta, cfg.reset, dof);
         Ok(ContextGng {
             edges: Edges::new(cfg.start_size),
@@ -866,10 +873,12 @@ impl ContextGng {
         for (w, c) in weights.iter().zip(contexts) {
             neurons.push(w, c, 0.0);
         }
-        let ctx = GammaContext::new(cfg.depth, cfg.alpha, cfg.beta, cfg.reset, dof);
+        // No data here: a window of 0 ("one run") never closes.
+        let (alpha, entropy) = entropy_state(&cfg, u64::MAX);
+        let ctx = GammaContext::new(cfg.depth, alpha, cfg.beta, cfg.reset, dof);
         Ok(ContextGng {
             edges: Edges::new(n),
-            entropy: None,
+            entropy,
             cfg,
             dof,
             neurons,
