@@ -21,7 +21,10 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
+use super::gamma_gng::{GammaGng, GammaGngParams};
 use super::gng::{Gng, GngParams};
+use super::mgng::{Mgng, MgngParams};
+use super::sgng::{Sgng, SgngParams};
 use super::trainer::TrainConfig;
 use super::{Init, Model, ModelKind, ParamError};
 
@@ -34,6 +37,12 @@ const MAGIC: &[u8; 8] = b"SONNCKPT";
 pub enum AnyModel {
     /// Growing Neural Gas (§4).
     Gng(Gng),
+    /// Merge Growing Neural Gas (§5).
+    Mgng(Mgng),
+    /// γ-GNG (§6).
+    GammaGng(GammaGng),
+    /// Segment Growing Neural Gas (§7, reconstructed).
+    Sgng(Sgng),
 }
 
 impl AnyModel {
@@ -41,6 +50,9 @@ impl AnyModel {
     pub fn model(&self) -> &dyn Model {
         match self {
             AnyModel::Gng(m) => m,
+            AnyModel::Mgng(m) => m,
+            AnyModel::GammaGng(m) => m,
+            AnyModel::Sgng(m) => m,
         }
     }
 
@@ -48,6 +60,9 @@ impl AnyModel {
     pub fn model_mut(&mut self) -> &mut dyn Model {
         match self {
             AnyModel::Gng(m) => m,
+            AnyModel::Mgng(m) => m,
+            AnyModel::GammaGng(m) => m,
+            AnyModel::Sgng(m) => m,
         }
     }
 
@@ -60,6 +75,9 @@ impl AnyModel {
     pub fn check_params(kind: ModelKind, params: &toml::Table) -> Result<(), BuildError> {
         match kind {
             ModelKind::Gng => Ok(parse::<GngParams>(params)?.validate()?),
+            ModelKind::Mgng => Ok(parse::<MgngParams>(params)?.validate()?),
+            ModelKind::GammaGng => Ok(parse::<GammaGngParams>(params)?.validate()?),
+            ModelKind::Sgng => Ok(parse::<SgngParams>(params)?.validate()?),
             other => Err(BuildError::NotBuilt(other)),
         }
     }
@@ -78,6 +96,18 @@ impl AnyModel {
         }
         match kind {
             ModelKind::Gng => Ok(AnyModel::Gng(Gng::new(&parse::<GngParams>(params)?, init)?)),
+            ModelKind::Mgng => Ok(AnyModel::Mgng(Mgng::new(
+                &parse::<MgngParams>(params)?,
+                init,
+            )?)),
+            ModelKind::GammaGng => Ok(AnyModel::GammaGng(GammaGng::new(
+                &parse::<GammaGngParams>(params)?,
+                init,
+            )?)),
+            ModelKind::Sgng => Ok(AnyModel::Sgng(Sgng::new(
+                &parse::<SgngParams>(params)?,
+                init,
+            )?)),
             other => Err(BuildError::NotBuilt(other)),
         }
     }

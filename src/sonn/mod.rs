@@ -4,8 +4,12 @@
 pub mod checkpoint;
 pub mod context;
 pub mod distance;
+pub mod gamma_gng;
 pub mod gng;
+pub mod growing;
+pub mod mgng;
 pub mod preset;
+pub mod sgng;
 pub mod trainer;
 
 use crate::graph::Graph;
