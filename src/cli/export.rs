@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use anyhow::Context;
 use sonnplan::graph::file::{fingerprint, write_graph, GraphMeta, WriteOptions};
 use sonnplan::robot::Robot;
-use sonnplan::sonn::checkpoint::{AnyModel, Checkpoint};
+use sonnplan::sonn::checkpoint::Checkpoint;
 
 /// Arguments of `sonnplan export`.
 #[derive(clap::Args)]
@@ -65,9 +65,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         );
         graph = g;
     }
-    let params_json = match &ck.model {
-        AnyModel::Gng(m) => serde_json::to_value(m.params())?,
-    };
+    let params_json = ck.model.params_json();
     let meta_json = serde_json::json!({
         "model": ck.kind.name(),
         "params": params_json,

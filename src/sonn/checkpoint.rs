@@ -71,6 +71,18 @@ impl AnyModel {
         self.model().kind()
     }
 
+    /// The model's parameters as JSON (provenance in graph files and reports).
+    pub fn params_json(&self) -> serde_json::Value {
+        let v = match self {
+            AnyModel::Gng(m) => serde_json::to_value(m.params()),
+            AnyModel::Mgng(m) => serde_json::to_value(m.params()),
+            AnyModel::GammaGng(m) => serde_json::to_value(m.params()),
+            AnyModel::Sgng(m) => serde_json::to_value(m.params()),
+        };
+        // Parameter structs are plain numbers, enums and strings: serialising cannot fail.
+        v.unwrap_or(serde_json::Value::Null)
+    }
+
     /// Checks a `[params]` table for `kind` without building (unknown keys, ranges).
     pub fn check_params(kind: ModelKind, params: &toml::Table) -> Result<(), BuildError> {
         match kind {
