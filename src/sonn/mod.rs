@@ -3,6 +3,12 @@
 
 pub mod context;
 pub mod distance;
+pub mod gamma_som;
+pub mod lattice;
+pub mod mng;
+pub mod msom;
+pub mod ng;
+pub mod som;
 
 use crate::graph::Graph;
 
@@ -97,6 +103,11 @@ pub trait Model {
     fn graph(&self) -> Graph;
     /// Global 1-based step counter `t` of the last presented sample (0 before training).
     fn steps(&self) -> u64;
+    /// Why this model has no planning graph by design (e.g. NG/MNG without CHL edges),
+    /// so that a planner can say why there is no path; `None` for models with edges.
+    fn no_edges_reason(&self) -> Option<&'static str> {
+        None
+    }
 }
 
 /// What a model needs to initialise itself (SPEC §0.5).

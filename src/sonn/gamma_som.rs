@@ -1,0 +1,299 @@
+//! γ-SOM (SPEC §9) and the shared context-SOM implementation behind MSOM (§8).
+//!
+//! [`ContextSom`] is the SOM lattice with `K` context vectors per neuron and the
+//! shared [`GammaContext`] recursion; MSOM is exactly its `K = 1` case (see
+//! `msom.rs`), so "γ-SOM with K = 1 equals MSOM" holds by construction and is
+//! checked step by step in the tests.
+
+use super::context::{ContextReset, GammaContext};
+use super::distance::Norm;
+use super::lattice::{self, out_of_range, Lattice, LatticeCore, SomSchedule};
+use super::mng::{EntropyAlpha, EntropyAlphaParams};
+use super::{Init, Model, ModelKind, ParamError};
+use crate::graph::Graph;
+use rand_chacha::ChaCha8Rng;
+
+/// γ-SOM parameters (preset `[model]` keys). `Default` = the paper's SOM values, K = 3.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct GammaSomParams {
+    /// Grid rows (paper: 100).
+    pub rows: usize,
+    /// Grid columns (paper: 100).
+    pub cols: usize,
+    /// Initial neighbourhood radius σ0 (paper: 5.0).
+    pub sigma0: f64,
+    /// Initial learning rate η0, for weights and contexts alike (paper: 0.2; §13.26).
+    pub eta0: f64,
+    /// Context weight α in the distance (paper: 0.3).
+    pub alpha: f64,
+    /// Memory weight β of the context recursion (paper: 0.7).
+    pub beta: f64,
+    /// Context depth K (default 3, §13.16; 1 = MSOM).
+    pub depth: usize,
+    /// Global-context reset at trajectory starts: `first` (default), `zero`, `carry-over`.
+    pub reset: ContextReset,
+    /// Weight distance `Dw`: `euclid` (default) or `euclid+cos`.
+    pub norm: Norm,
+    /// Skip neurons whose neighbourhood `h` is below this (0 = exact, default).
+    pub neighbourhood_cutoff: f64,
+    /// Entropy-controlled α (§3; off by default). When on, α starts at 0.
+    pub entropy_alpha: bool,
+    /// Entropy window in steps (0 = one run, N samples).
+    pub entropy_window: u64,
+    /// Momentum μ of the α controller.
+    pub entropy_momentum: f64,
+    /// Gain κ of the α controller.
+    pub entropy_gain: f64,
+    /// Upper clamp of α under entropy control.
+    pub alpha_max: f64,
+}
+
+impl Default for GammaSomParams {
+    fn default() -> Self {
+        let e = EntropyAlphaParams::default();
+        GammaSomParams {
+            rows: 100,
+            cols: 100,
+            sigma0: 5.0,
+            eta0: 0.2,
+            alpha: 0.3,
+            beta: 0.7,
+            depth: 3,
+            reset: ContextReset::First,
+            norm: Norm::Euclid,
+            neighbourhood_cutoff: 0.0,
+            entropy_alpha: false,
+            entropy_window: e.window,
+            entropy_momentum: e.momentum,
+            entropy_gain: e.gain,
+            alpha_max: e.alpha_max,
+        }
+    }
+}
+
+impl GammaSomParams {
+    /// Range checks; the error names the offending key.
+    pub fn validate(&self) -> Result<Lattice, ParamError> {
+        let l = lattice::check_shape(self.rows, self.cols)?;
+        lattice::check_schedule(self.sigma0, self.eta0, self.neighbourhood_cutoff)?;
+        check_unit("alpha", self.alpha)?;
+        check_unit("beta", self.beta)?;
+        if !(1..=16).contains(&self.depth) {
+            return Err(out_of_range("depth", self.depth, "1 <= depth <= 16"));
+        }
+        self.entropy_params().validate()?;
+        Ok(l)
+    }
+
+    fn entropy_params(&self) -> EntropyAlphaParams {
+        EntropyAlphaParams {
+            window: self.entropy_window,
+            momentum: self.entropy_momentum,
+            gain: self.entropy_gain,
+            alpha_max: self.alpha_max,
+        }
+    }
+}
+
+pub(crate) fn check_unit(key: &'static str, v: f64) -> Result<(), ParamError> {
+    if (0.0..=1.0).contains(&v) {
+        Ok(())
+    } else {
+        Err(out_of_range(key, v, "0 <= value <= 1"))
+    }
+}
+
+/// The SOM lattice with a γ-context of depth K (K = 1: MSOM).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ContextSom {
+    /// Parameters it was built with (`depth` = K).
+    pub params: GammaSomParams,
+    /// Lattice, schedules, weights (group 0) and contexts (groups 1..=K).
+    pub core: LatticeCore,
+    /// Global context and its recursion.
+    pub ctx: GammaContext,
+    /// Entropy α controller, when enabled.
+    pub entropy: Option<EntropyAlpha>,
+    rng: ChaCha8Rng,
+}
+
+impl ContextSom {
+    /// Initialised from random distinct samples; contexts start equal to the weights.
+    pub fn new(params: &GammaSomParams, init: &Init) -> Result<ContextSom, ParamError> {
+        let lat = params.validate()?;
+        let mut rng = lattice::rng_from_seed(init.seed);
+        let w = lattice::init_from_samples(init.data, lat.n(), &mut rng)?;
+        let n = init.data.n_samples() as u64;
+        Ok(ContextSom::build(
+            params,
+            lat,
+            init.data.dof(),
+            &w,
+            init.total_steps,
+            n,
+            rng,
+        ))
+    }
+
+    /// With given row-major `n × dof` initial weights (tests, external reproductions).
+    /// `run_len` is N, used only by the entropy window default.
+    pub fn from_weights(
+        params: &GammaSomParams,
+        dof: usize,
+        weights: &[f64],
+        total_steps: u64,
+        run_len: u64,
+        seed: u64,
+    ) -> Result<ContextSom, ParamError> {
+        let lat = params.validate()?;
+        if dof == 0 || weights.len() != lat.n() * dof {
+            return Err(ParamError::Data(format!(
+                "{} weights given, a {}×{} map in {dof}-D needs {}",
+                weights.len(),
+                lat.rows,
+                lat.cols,
+                lat.n() * dof
+            )));
+        }
+        let rng = lattice::rng_from_seed(seed);
+        Ok(ContextSom::build(
+            params,
+            lat,
+            dof,
+            weights,
+            total_steps,
+            run_len,
+            rng,
+        ))
+    }
+
+    fn build(
+        params: &GammaSomParams,
+        lat: Lattice,
+        dof: usize,
+        w: &[f64],
+        total: u64,
+        run_len: u64,
+        rng: ChaCha8Rng,
+    ) -> ContextSom {
+        let core = LatticeCore::new(
+            lat,
+            dof,
+            1 + params.depth,
+            w,
+            SomSchedule {
+                sigma0: params.sigma0,
+                eta0: params.eta0,
+                cutoff: params.neighbourhood_cutoff,
+                total_steps: total,
+            },
+        );
+        let entropy = params
+            .entropy_alpha
+            .then(|| EntropyAlpha::new(params.entropy_params(), lat.n(), run_len));
+        let alpha = if params.entropy_alpha {
+            0.0
+        } else {
+            params.alpha
+        };
+        let ctx = GammaContext::new(params.depth, alpha, params.beta, params.reset, dof);
+        ContextSom {
+            params: params.clone(),
+            core,
+            ctx,
+            entropy,
+            rng,
+        }
+    }
+
+    /// Targets of the planes for sample `x`: `x`, then `C_1..C_K`.
+    fn targets(&self, x: &[f64]) -> Vec<f64> {
+        let mut t = Vec::with_capacity(self.core.groups * self.core.dof);
+        t.extend_from_slice(x);
+        t.extend_from_slice(&self.ctx.global);
+        t
+    }
+
+    fn group_weights(&self) -> Vec<f64> {
+        (0..=self.ctx.depth).map(|k| self.ctx.alpha_k(k)).collect()
+    }
+
+    /// The context-aware BMU of `x` under the current global context (no update).
+    pub fn bmu(&self, x: &[f64]) -> usize {
+        self.core
+            .bmu(&self.targets(x), &self.group_weights(), self.params.norm)
+    }
+
+    /// One step: reset at trajectory start, context BMU, capture the winner's
+    /// pre-update values, update all neurons toward `(x, C)`, build the next `C`.
+    pub fn step(&mut self, x: &[f64], trajectory_start: bool) {
+        if trajectory_start {
+            self.ctx.reset_at_trajectory_start(x);
+        }
+        let targets = self.targets(x);
+        let b = self
+            .core
+            .bmu(&targets, &self.group_weights(), self.params.norm);
+        let w_b = self.core.vector(0, b);
+        let c_b = self.core.contexts(b);
+        self.core.update(b, &targets);
+        self.ctx.advance(&w_b, &c_b);
+        if let Some(e) = self.entropy.as_mut() {
+            e.record(b, &mut self.ctx.alpha);
+        }
+    }
+
+    /// Winner of the last step.
+    pub fn last_bmu(&self) -> Option<usize> {
+        self.core.last_bmu.map(|b| b as usize)
+    }
+
+    /// The planning graph: row-major weights and the 4-neighbour lattice.
+    pub fn planning_graph(&self) -> Graph {
+        Graph::new(
+            self.core.dof,
+            self.core.weights_row_major(),
+            self.core.lattice.edges(),
+        )
+        .expect("lattice edges are valid by construction")
+    }
+
+    /// The random generator (kept for checkpoint resumption; drawn from only at init).
+    pub fn rng(&self) -> &ChaCha8Rng {
+        &self.rng
+    }
+}
+
+/// γ-SOM: [`ContextSom`] with γ-SOM defaults (K = 3).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(transparent)]
+pub struct GammaSom(pub ContextSom);
+
+impl GammaSom {
+    /// A γ-SOM initialised from random distinct samples of `init.data` (§0.5).
+    pub fn new(params: &GammaSomParams, init: &Init) -> Result<GammaSom, ParamError> {
+        ContextSom::new(params, init).map(GammaSom)
+    }
+}
+
+impl Model for GammaSom {
+    fn kind(&self) -> ModelKind {
+        ModelKind::GammaSom
+    }
+    fn present(&mut self, x: &[f64], trajectory_start: bool) {
+        self.0.step(x, trajectory_start);
+    }
+    fn n_neurons(&self) -> usize {
+        self.0.core.n()
+    }
+    fn n_edges(&self) -> usize {
+        self.0.core.lattice.n_edges()
+    }
+    fn graph(&self) -> Graph {
+        self.0.planning_graph()
+    }
+    fn steps(&self) -> u64 {
+        self.0.core.t
+    }
+}

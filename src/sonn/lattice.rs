@@ -1,0 +1,425 @@
+//! The 2-D SOM lattice shared by SOM, MSOM and γ-SOM (SPEC §1, §8, §9).
+//!
+//! [`LatticeCore`] holds the neuron state as a flat structure of arrays
+//! ("planes": one `n`-long array per weight joint, then one per context joint),
+//! so that the per-step work — the BMU search over all neurons and the update
+//! of every neuron — runs as contiguous loops the compiler vectorises.
+//! SOM is the core with no context planes; MSOM and γ-SOM add `K·dof` planes.
+
+use super::distance::Norm;
+use super::ParamError;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+/// An `rows × cols` grid with unit spacing and row-major indices `i = row·cols + col`
+/// (so BMU ties resolve like numpy's `argmin` over MiniSom's weight array, §1).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct Lattice {
+    /// Number of rows.
+    pub rows: usize,
+    /// Number of columns.
+    pub cols: usize,
+}
+
+impl Lattice {
+    /// Number of neurons.
+    pub fn n(&self) -> usize {
+        self.rows * self.cols
+    }
+
+    /// Grid coordinate `(row, col)` of neuron `i`.
+    pub fn coord(&self, i: usize) -> (usize, usize) {
+        (i / self.cols, i % self.cols)
+    }
+
+    /// Number of 4-neighbour edges: `rows·(cols−1) + cols·(rows−1)` (= 2·n·(n−1) for n × n).
+    pub fn n_edges(&self) -> usize {
+        self.rows * self.cols.saturating_sub(1) + self.cols * self.rows.saturating_sub(1)
+    }
+
+    /// The 4-neighbour lattice edges as `[min, max]`, ascending.
+    pub fn edges(&self) -> Vec<[u32; 2]> {
+        let mut e = Vec::with_capacity(self.n_edges());
+        for r in 0..self.rows {
+            for c in 0..self.cols {
+                let i = (r * self.cols + c) as u32;
+                if c + 1 < self.cols {
+                    e.push([i, i + 1]);
+                }
+                if r + 1 < self.rows {
+                    e.push([i, i + self.cols as u32]);
+                }
+            }
+        }
+        e
+    }
+
+    /// Manhattan grid distance between neurons `i` and `j` (the lattice hop count).
+    pub fn manhattan(&self, i: usize, j: usize) -> usize {
+        let (ri, ci) = self.coord(i);
+        let (rj, cj) = self.coord(j);
+        ri.abs_diff(rj) + ci.abs_diff(cj)
+    }
+}
+
+/// MiniSom's `asymptotic_decay`: `x0 / (1 + τ/(T/2))`, with the 0-based step `τ = t − 1`.
+#[inline]
+pub fn asymptotic_decay(x0: f64, tau: u64, total_steps: u64) -> f64 {
+    x0 / (1.0 + tau as f64 / (total_steps as f64 / 2.0))
+}
+
+/// One axis of the separable Gaussian: `out[r] = exp(−(r − center)² / (2σ²))`.
+/// MiniSom builds its neighbourhood the same way (outer product of two axis
+/// Gaussians), so `h = row[r]·col[c]` reproduces it exactly with `rows + cols` exps.
+pub fn gaussian_axis(center: usize, sigma: f64, out: &mut [f64]) {
+    let d = 2.0 * sigma * sigma;
+    for (r, o) in out.iter_mut().enumerate() {
+        let dr = r as f64 - center as f64;
+        *o = (-(dr * dr) / d).exp();
+    }
+}
+
+/// Checks the lattice shape keys shared by the SOM-family presets.
+pub(crate) fn check_shape(rows: usize, cols: usize) -> Result<Lattice, ParamError> {
+    if rows == 0 {
+        return Err(out_of_range("rows", rows, "an integer >= 1"));
+    }
+    if cols == 0 {
+        return Err(out_of_range("cols", cols, "an integer >= 1"));
+    }
+    if rows * cols < 2 {
+        return Err(out_of_range(
+            "cols",
+            cols,
+            "rows·cols >= 2 (a map needs two neurons)",
+        ));
+    }
+    Ok(Lattice { rows, cols })
+}
+
+/// Checks the schedule keys shared by the SOM-family presets.
+pub(crate) fn check_schedule(sigma0: f64, eta0: f64, cutoff: f64) -> Result<(), ParamError> {
+    if !(sigma0 > 0.0 && sigma0.is_finite()) {
+        return Err(out_of_range("sigma0", sigma0, "a finite number > 0"));
+    }
+    if !(eta0 > 0.0 && eta0 <= 1.0) {
+        return Err(out_of_range("eta0", eta0, "0 < eta0 <= 1"));
+    }
+    if !(0.0..1.0).contains(&cutoff) {
+        return Err(out_of_range(
+            "neighbourhood_cutoff",
+            cutoff,
+            "0 <= cutoff < 1 (0 = exact, no truncation; e.g. 1e-9)",
+        ));
+    }
+    Ok(())
+}
+
+pub(crate) fn out_of_range(
+    key: &'static str,
+    value: impl std::fmt::Display,
+    expected: &'static str,
+) -> ParamError {
+    ParamError::OutOfRange {
+        key,
+        value: value.to_string(),
+        expected,
+    }
+}
+
+/// `m` random distinct training samples (distinct sample indices), row-major `m × dof` (§0.5).
+pub(crate) fn init_from_samples(
+    data: &crate::data::Dataset,
+    m: usize,
+    rng: &mut ChaCha8Rng,
+) -> Result<Vec<f64>, ParamError> {
+    let n = data.n_samples();
+    if n < m {
+        return Err(ParamError::Data(format!(
+            "{m} neurons need {m} distinct samples, the data set has {n}: \
+             use a smaller map or more (or interpolated) data"
+        )));
+    }
+    let idx = rand::seq::index::sample(rng, n, m);
+    let mut w = Vec::with_capacity(m * data.dof());
+    for k in idx.iter() {
+        w.extend_from_slice(data.sample(k));
+    }
+    Ok(w)
+}
+
+/// A fresh generator for model `seed`.
+pub(crate) fn rng_from_seed(seed: u64) -> ChaCha8Rng {
+    ChaCha8Rng::seed_from_u64(seed)
+}
+
+/// The SOM schedule settings: `η(τ)`, `σ(τ)` decay asymptotically over `total_steps`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SomSchedule {
+    /// Initial neighbourhood radius σ0 (grid units).
+    pub sigma0: f64,
+    /// Initial learning rate η0.
+    pub eta0: f64,
+    /// Neighbourhood truncation (0 = exact).
+    pub cutoff: f64,
+    /// Total steps T.
+    pub total_steps: u64,
+}
+
+/// Neurons per block of the BMU search: small enough for stack accumulators,
+/// large enough for the vectorised inner loops.
+const BLOCK: usize = 64;
+
+/// The SOM-family state: lattice, schedules and the neuron planes.
+///
+/// Planes `0..dof` are the weights; planes `dof·k .. dof·(k+1)` for `k = 1..=K` the
+/// contexts `c^k`. The distance of neuron i to the targets `t` (the sample, then the
+/// global contexts) is `Σ_g a_g · Σ_{d} (t_{g,d} − plane_{g,d}[i])²` with group weights
+/// `a_g` (SOM: `a_0 = 1`; merge/γ: `α_0..α_K`).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct LatticeCore {
+    /// The grid.
+    pub lattice: Lattice,
+    /// Joints per vector.
+    pub dof: usize,
+    /// Number of vector groups: 1 (weights) + K (contexts).
+    pub groups: usize,
+    /// `groups·dof` planes of `n` values each, flat.
+    pub planes: Vec<f64>,
+    /// Initial neighbourhood radius σ0 (grid units).
+    pub sigma0: f64,
+    /// Initial learning rate η0.
+    pub eta0: f64,
+    /// Neighbourhood truncation: skip neurons with `h < cutoff` (0 = exact, the default).
+    pub cutoff: f64,
+    /// Total steps `T` of the schedules.
+    pub total_steps: u64,
+    /// Global 1-based step of the last update (0 before training).
+    pub t: u64,
+    /// Winner of the last step.
+    pub last_bmu: Option<u32>,
+    #[serde(skip)]
+    scratch: Scratch,
+}
+
+/// Per-step buffers (not part of the state).
+#[derive(Debug, Clone, Default, PartialEq)]
+struct Scratch {
+    hr: Vec<f64>,
+    hc: Vec<f64>,
+    grow: Vec<f64>,
+}
+
+impl LatticeCore {
+    /// A core with row-major `n × dof` weights; every context plane starts equal to
+    /// the weights (`c_i := w_i`, §0.3).
+    pub fn new(
+        lattice: Lattice,
+        dof: usize,
+        groups: usize,
+        weights: &[f64],
+        schedule: SomSchedule,
+    ) -> Self {
+        let SomSchedule {
+            sigma0,
+            eta0,
+            cutoff,
+            total_steps,
+        } = schedule;
+        let n = lattice.n();
+        assert_eq!(weights.len(), n * dof, "weights must be n × dof");
+        let mut planes = vec![0.0; groups * dof * n];
+        for g in 0..groups {
+            for d in 0..dof {
+                let p = &mut planes[(g * dof + d) * n..(g * dof + d + 1) * n];
+                for (i, v) in p.iter_mut().enumerate() {
+                    *v = weights[i * dof + d];
+                }
+            }
+        }
+        LatticeCore {
+            lattice,
+            dof,
+            groups,
+            planes,
+            sigma0,
+            eta0,
+            cutoff,
+            total_steps: total_steps.max(1),
+            t: 0,
+            last_bmu: None,
+            scratch: Scratch::default(),
+        }
+    }
+
+    /// Number of neurons.
+    pub fn n(&self) -> usize {
+        self.lattice.n()
+    }
+
+    /// Value of plane `(group, d)` for neuron `i`.
+    #[inline]
+    pub fn get(&self, group: usize, d: usize, i: usize) -> f64 {
+        self.planes[(group * self.dof + d) * self.n() + i]
+    }
+
+    /// Vector `group` (0 = weight, k = context k) of neuron `i`.
+    pub fn vector(&self, group: usize, i: usize) -> Vec<f64> {
+        (0..self.dof).map(|d| self.get(group, d, i)).collect()
+    }
+
+    /// All contexts `c^1..c^K` of neuron `i`, flat `K × dof` (the layout of `GammaContext`).
+    pub fn contexts(&self, i: usize) -> Vec<f64> {
+        (1..self.groups).flat_map(|g| self.vector(g, i)).collect()
+    }
+
+    /// Row-major `n × dof` weights.
+    pub fn weights_row_major(&self) -> Vec<f64> {
+        let n = self.n();
+        let mut w = vec![0.0; n * self.dof];
+        for d in 0..self.dof {
+            let p = &self.planes[d * n..(d + 1) * n];
+            for (i, v) in p.iter().enumerate() {
+                w[i * self.dof + d] = *v;
+            }
+        }
+        w
+    }
+
+    /// `η(τ)` and `σ(τ)` for the 0-based step `tau`.
+    pub fn schedule(&self, tau: u64) -> (f64, f64) {
+        (
+            asymptotic_decay(self.eta0, tau, self.total_steps),
+            asymptotic_decay(self.sigma0, tau, self.total_steps),
+        )
+    }
+
+    /// The BMU: lowest index of the minimum of `Σ_g a_g Σ_d (t_{g,d} − plane)²`.
+    /// With `norm = EuclidCos` the weight term is `Dw² = (‖x−w‖ + 1 − cos)²`.
+    pub fn bmu(&self, targets: &[f64], group_weights: &[f64], norm: Norm) -> usize {
+        let n = self.n();
+        let dof = self.dof;
+        debug_assert_eq!(targets.len(), self.groups * dof);
+        debug_assert_eq!(group_weights.len(), self.groups);
+        let nx = targets[..dof].iter().map(|v| v * v).sum::<f64>().sqrt();
+        let mut best = f64::INFINITY;
+        let mut best_i = 0usize;
+        let mut start = 0;
+        while start < n {
+            let len = BLOCK.min(n - start);
+            let mut acc = [0.0f64; BLOCK];
+            for g in 0..self.groups {
+                let mut s = [0.0f64; BLOCK];
+                for d in 0..dof {
+                    let t = targets[g * dof + d];
+                    let p = &self.planes[(g * dof + d) * n + start..][..len];
+                    for (sv, pv) in s[..len].iter_mut().zip(p) {
+                        let e = t - pv;
+                        *sv += e * e;
+                    }
+                }
+                if g == 0 && norm == Norm::EuclidCos {
+                    self.euclid_cos_block(targets, nx, start, len, &mut s);
+                }
+                let a = group_weights[g];
+                for (av, sv) in acc[..len].iter_mut().zip(&s[..len]) {
+                    *av += a * sv;
+                }
+            }
+            // Strict `<` in index order keeps the lowest index on ties (§0.2).
+            for (j, &v) in acc[..len].iter().enumerate() {
+                if v < best {
+                    best = v;
+                    best_i = start + j;
+                }
+            }
+            start += len;
+        }
+        best_i
+    }
+
+    /// Replaces the squared distances `s` of a block by `(‖x−w‖ + 1 − cos∠(x,w))²`.
+    fn euclid_cos_block(&self, x: &[f64], nx: f64, start: usize, len: usize, s: &mut [f64]) {
+        let n = self.n();
+        for (j, sv) in s[..len].iter_mut().enumerate() {
+            let i = start + j;
+            let mut dot = 0.0;
+            let mut nw2 = 0.0;
+            for (d, xd) in x[..self.dof].iter().enumerate() {
+                let w = self.planes[d * n + i];
+                dot += xd * w;
+                nw2 += w * w;
+            }
+            let nw = nw2.sqrt();
+            let cos_term = if nx < 1e-12 || nw < 1e-12 {
+                0.0
+            } else {
+                1.0 - dot / (nx * nw)
+            };
+            let dw = sv.sqrt() + cos_term;
+            *sv = dw * dw;
+        }
+    }
+
+    /// Advances `t` and moves every plane toward its target:
+    /// `v_i ← v_i + (h_{bmu,i}·η)·(t − v_i)` (MiniSom's order of operations).
+    pub fn update(&mut self, bmu: usize, targets: &[f64]) {
+        self.t += 1;
+        self.last_bmu = Some(bmu as u32);
+        let (eta, sigma) = self.schedule(self.t - 1);
+        let Lattice { rows, cols } = self.lattice;
+        let n = rows * cols;
+        let (br, bc) = self.lattice.coord(bmu);
+        let sc = &mut self.scratch;
+        sc.hr.resize(rows, 0.0);
+        sc.hc.resize(cols, 0.0);
+        sc.grow.resize(cols, 0.0);
+        gaussian_axis(br, sigma, &mut sc.hr);
+        gaussian_axis(bc, sigma, &mut sc.hc);
+        let n_planes = self.groups * self.dof;
+        for r in 0..rows {
+            let hr = sc.hr[r];
+            let (c0, c1) = if self.cutoff > 0.0 {
+                if hr < self.cutoff {
+                    continue;
+                }
+                // hc is unimodal around bc: the kept columns are one contiguous range.
+                let mut c0 = bc;
+                while c0 > 0 && hr * sc.hc[c0 - 1] >= self.cutoff {
+                    c0 -= 1;
+                }
+                let mut c1 = bc + 1;
+                while c1 < cols && hr * sc.hc[c1] >= self.cutoff {
+                    c1 += 1;
+                }
+                (c0, c1)
+            } else {
+                (0, cols)
+            };
+            for c in c0..c1 {
+                sc.grow[c] = (hr * sc.hc[c]) * eta;
+            }
+            let g = &sc.grow[c0..c1];
+            for (p, &t) in targets.iter().enumerate().take(n_planes) {
+                let v = &mut self.planes[p * n + r * cols + c0..p * n + r * cols + c1];
+                for (vv, gg) in v.iter_mut().zip(g) {
+                    *vv += gg * (t - *vv);
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn edge_count_and_coords() {
+        let l = Lattice { rows: 3, cols: 4 };
+        assert_eq!(l.edges().len(), l.n_edges());
+        assert_eq!(l.n_edges(), 3 * 3 + 4 * 2);
+        assert_eq!(l.coord(7), (1, 3));
+        assert_eq!(l.manhattan(0, 11), 5);
+    }
+}

@@ -1,0 +1,168 @@
+//! Kohonen SOM (SPEC §1): a fixed 2-D lattice, Euclidean BMU, Gaussian
+//! neighbourhood, MiniSom's asymptotic decay of η and σ over all T steps.
+
+use super::distance::Norm;
+use super::lattice::{self, Lattice, LatticeCore, SomSchedule};
+use super::{Init, Model, ModelKind, ParamError};
+use crate::graph::Graph;
+use rand_chacha::ChaCha8Rng;
+
+/// SOM parameters (preset `[model]` keys). `Default` = the paper's values.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SomParams {
+    /// Grid rows (paper: 100).
+    pub rows: usize,
+    /// Grid columns (paper: 100).
+    pub cols: usize,
+    /// Initial neighbourhood radius σ0 in grid units (paper: 5.0).
+    pub sigma0: f64,
+    /// Initial learning rate η0 (paper: 0.2).
+    pub eta0: f64,
+    /// Skip neurons whose neighbourhood `h` is below this (0 = exact, default; 1e-9 for speed).
+    pub neighbourhood_cutoff: f64,
+}
+
+impl Default for SomParams {
+    fn default() -> Self {
+        SomParams {
+            rows: 100,
+            cols: 100,
+            sigma0: 5.0,
+            eta0: 0.2,
+            neighbourhood_cutoff: 0.0,
+        }
+    }
+}
+
+impl SomParams {
+    /// Range checks; the error names the offending key.
+    pub fn validate(&self) -> Result<Lattice, ParamError> {
+        let l = lattice::check_shape(self.rows, self.cols)?;
+        lattice::check_schedule(self.sigma0, self.eta0, self.neighbourhood_cutoff)?;
+        Ok(l)
+    }
+}
+
+/// A Kohonen self-organizing map.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Som {
+    /// Parameters it was built with.
+    pub params: SomParams,
+    /// Lattice, schedules and weights.
+    pub core: LatticeCore,
+    rng: ChaCha8Rng,
+}
+
+impl Som {
+    /// A SOM initialised from random distinct samples of `init.data` (§0.5).
+    pub fn new(params: &SomParams, init: &Init) -> Result<Som, ParamError> {
+        let lat = params.validate()?;
+        let mut rng = lattice::rng_from_seed(init.seed);
+        let w = lattice::init_from_samples(init.data, lat.n(), &mut rng)?;
+        Ok(Som::build(
+            params,
+            lat,
+            init.data.dof(),
+            &w,
+            init.total_steps,
+            rng,
+        ))
+    }
+
+    /// A SOM with given row-major `n × dof` initial weights (tests, external reproductions).
+    pub fn from_weights(
+        params: &SomParams,
+        dof: usize,
+        weights: &[f64],
+        total_steps: u64,
+        seed: u64,
+    ) -> Result<Som, ParamError> {
+        let lat = params.validate()?;
+        if dof == 0 || weights.len() != lat.n() * dof {
+            return Err(ParamError::Data(format!(
+                "{} weights given, a {}×{} map in {dof}-D needs {}",
+                weights.len(),
+                lat.rows,
+                lat.cols,
+                lat.n() * dof
+            )));
+        }
+        let rng = lattice::rng_from_seed(seed);
+        Ok(Som::build(params, lat, dof, weights, total_steps, rng))
+    }
+
+    fn build(
+        params: &SomParams,
+        lat: Lattice,
+        dof: usize,
+        w: &[f64],
+        total: u64,
+        rng: ChaCha8Rng,
+    ) -> Som {
+        let core = LatticeCore::new(
+            lat,
+            dof,
+            1,
+            w,
+            SomSchedule {
+                sigma0: params.sigma0,
+                eta0: params.eta0,
+                cutoff: params.neighbourhood_cutoff,
+                total_steps: total,
+            },
+        );
+        Som {
+            params: params.clone(),
+            core,
+            rng,
+        }
+    }
+
+    /// The BMU of `x` (Euclidean, lowest index on ties), without updating.
+    pub fn bmu(&self, x: &[f64]) -> usize {
+        self.core.bmu(x, &[1.0], Norm::Euclid)
+    }
+
+    /// Winner of the last step.
+    pub fn last_bmu(&self) -> Option<usize> {
+        self.core.last_bmu.map(|b| b as usize)
+    }
+
+    /// Weight of neuron `i`.
+    pub fn weight(&self, i: usize) -> Vec<f64> {
+        self.core.vector(0, i)
+    }
+
+    /// The random generator (kept for checkpoint resumption; the SOM draws only at init).
+    pub fn rng(&self) -> &ChaCha8Rng {
+        &self.rng
+    }
+}
+
+impl Model for Som {
+    fn kind(&self) -> ModelKind {
+        ModelKind::Som
+    }
+    fn present(&mut self, x: &[f64], _trajectory_start: bool) {
+        let b = self.bmu(x);
+        self.core.update(b, x);
+    }
+    fn n_neurons(&self) -> usize {
+        self.core.n()
+    }
+    fn n_edges(&self) -> usize {
+        self.core.lattice.n_edges()
+    }
+    fn graph(&self) -> Graph {
+        Graph::new(
+            self.core.dof,
+            self.core.weights_row_major(),
+            self.core.lattice.edges(),
+        )
+        .expect("lattice edges are valid by construction")
+    }
+    fn steps(&self) -> u64 {
+        self.core.t
+    }
+}
