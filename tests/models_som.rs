@@ -160,7 +160,7 @@ fn som_matches_a_naive_reference() {
             let (br, bc) = lat.coord(b);
             for (i, wi) in w.iter_mut().enumerate() {
                 let (r, c) = lat.coord(i);
-                let d2 = ((r as f64 - br as f64).powi(2) + (c as f64 - bc as f64).powi(2)) as f64;
+                let d2 = (r as f64 - br as f64).powi(2) + (c as f64 - bc as f64).powi(2);
                 let h = (-d2 / (2.0 * sigma * sigma)).exp();
                 for (v, xd) in wi.iter_mut().zip(x) {
                     *v += eta * h * (xd - *v);
@@ -395,19 +395,17 @@ impl NaiveGamma {
         let (wb, cb) = (self.w[b].clone(), self.c[b].clone());
         let eta = self.eta0 / (1.0 + self.tau / (self.total / 2.0));
         let sigma = self.sigma0 / (1.0 + self.tau / (self.total / 2.0));
-        let dof = x.len();
         for i in 0..n {
             let (r, c) = self.lat.coord(i);
             let (br, bc) = self.lat.coord(b);
             let d2 = (r as f64 - br as f64).powi(2) + (c as f64 - bc as f64).powi(2);
             let g = eta * (-d2 / (2.0 * sigma * sigma)).exp();
-            for k in 0..dof {
-                self.w[i][k] += g * (x[k] - self.w[i][k]);
+            for (v, xk) in self.w[i].iter_mut().zip(x) {
+                *v += g * (xk - *v);
             }
             for (j, v) in self.c[i].iter_mut().enumerate() {
                 *v += g * (self.ctx.global[j] - *v);
             }
-            let _ = dof;
         }
         self.ctx.advance(&wb, &cb);
         self.tau += 1.0;
