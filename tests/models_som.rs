@@ -484,14 +484,14 @@ fn gamma_som_k1_equals_msom_step_by_step() {
     };
     let mut m = Msom::new(&mp, &init).unwrap();
     let mut g = GammaSom::new(&gp, &init).unwrap();
-    assert_eq!(m.0.core.planes, g.0.core.planes, "initial state");
+    assert_eq!(m.0.core.planes(), g.0.core.planes(), "initial state");
     for _run in 0..3 {
         for s in data.iter() {
             m.present(s.q, s.is_trajectory_start());
             g.present(s.q, s.is_trajectory_start());
             assert_eq!(m.0.last_bmu(), g.0.last_bmu(), "winner");
             assert_eq!(m.0.ctx.global, g.0.ctx.global, "global context");
-            assert_eq!(m.0.core.planes, g.0.core.planes, "weights and contexts");
+            assert_eq!(m.0.core.planes(), g.0.core.planes(), "weights and contexts");
         }
     }
     assert_eq!(m.kind(), ModelKind::Msom);

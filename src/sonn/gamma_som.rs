@@ -232,12 +232,14 @@ impl ContextSom {
             self.ctx.reset_at_trajectory_start(x);
         }
         let targets = self.targets(x);
-        let b = self
-            .core
-            .bmu(&targets, &self.group_weights(), self.params.norm);
-        let w_b = self.core.vector(0, b);
-        let c_b = self.core.contexts(b);
-        self.core.update(b, &targets);
+        let gw = self.group_weights();
+        let b = self.core.step(&targets, &gw, self.params.norm);
+        // The planes still hold this step's pre-update state (the update is pending):
+        // read the winner directly, not through `get` (which would include it).
+        let w_b = self.core.raw_vector(0, b);
+        let c_b: Vec<f64> = (1..self.core.groups)
+            .flat_map(|g| self.core.raw_vector(g, b))
+            .collect();
         self.ctx.advance(&w_b, &c_b);
         if let Some(e) = self.entropy.as_mut() {
             e.record(b, &mut self.ctx.alpha);

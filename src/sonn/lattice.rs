@@ -166,9 +166,19 @@ pub struct SomSchedule {
     pub total_steps: u64,
 }
 
-/// Neurons per block of the BMU search: small enough for stack accumulators,
-/// large enough for the vectorised inner loops.
-const BLOCK: usize = 64;
+/// The update of one step, applied lazily: it is fused with the next step's BMU
+/// search (one pass over the planes instead of two). Readers see it applied.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Pending {
+    /// Winner of the step.
+    pub bmu: u32,
+    /// `η(τ)` of the step.
+    pub eta: f64,
+    /// `σ(τ)` of the step.
+    pub sigma: f64,
+    /// Plane targets of the step (`x`, then `C_1..C_K`).
+    pub targets: Vec<f64>,
+}
 
 /// The SOM-family state: lattice, schedules and the neuron planes.
 ///
@@ -176,6 +186,11 @@ const BLOCK: usize = 64;
 /// contexts `c^k`. The distance of neuron i to the targets `t` (the sample, then the
 /// global contexts) is `Σ_g a_g · Σ_{d} (t_{g,d} − plane_{g,d}[i])²` with group weights
 /// `a_g` (SOM: `a_0 = 1`; merge/γ: `α_0..α_K`).
+///
+/// A step's update `v_i ← v_i + (h_{bmu,i}·η)·(t − v_i)` is kept in [`Pending`] and
+/// applied row by row during the next step's BMU search, while the row is in L1.
+/// The arithmetic per value is the same as an eager update, so results are identical;
+/// [`LatticeCore::get`] and the other readers include the pending update.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct LatticeCore {
     /// The grid.
@@ -184,8 +199,10 @@ pub struct LatticeCore {
     pub dof: usize,
     /// Number of vector groups: 1 (weights) + K (contexts).
     pub groups: usize,
-    /// `groups·dof` planes of `n` values each, flat.
-    pub planes: Vec<f64>,
+    /// `groups·dof` planes of `n` values each, flat (without the pending update).
+    planes: Vec<f64>,
+    /// The last step's update, not yet written into `planes`.
+    pending: Option<Pending>,
     /// Initial neighbourhood radius σ0 (grid units).
     pub sigma0: f64,
     /// Initial learning rate η0.
@@ -208,6 +225,17 @@ struct Scratch {
     hr: Vec<f64>,
     hc: Vec<f64>,
     grow: Vec<f64>,
+    acc: Vec<f64>,
+    s: Vec<f64>,
+}
+
+/// What the fused pass needs to know about the pending update.
+struct PendingView<'a> {
+    bc: usize,
+    eta: f64,
+    targets: &'a [f64],
+    hr: &'a [f64],
+    hc: &'a [f64],
 }
 
 impl LatticeCore {
@@ -220,12 +248,6 @@ impl LatticeCore {
         weights: &[f64],
         schedule: SomSchedule,
     ) -> Self {
-        let SomSchedule {
-            sigma0,
-            eta0,
-            cutoff,
-            total_steps,
-        } = schedule;
         let n = lattice.n();
         assert_eq!(weights.len(), n * dof, "weights must be n × dof");
         let mut planes = vec![0.0; groups * dof * n];
@@ -242,10 +264,11 @@ impl LatticeCore {
             dof,
             groups,
             planes,
-            sigma0,
-            eta0,
-            cutoff,
-            total_steps: total_steps.max(1),
+            pending: None,
+            sigma0: schedule.sigma0,
+            eta0: schedule.eta0,
+            cutoff: schedule.cutoff,
+            total_steps: schedule.total_steps.max(1),
             t: 0,
             last_bmu: None,
             scratch: Scratch::default(),
@@ -257,10 +280,42 @@ impl LatticeCore {
         self.lattice.n()
     }
 
-    /// Value of plane `(group, d)` for neuron `i`.
+    /// The neighbourhood factor `h·η` of neuron `i` under the pending update, or `None`
+    /// when it is skipped (truncation) or nothing is pending. Same operations as the pass.
+    fn pending_gain(&self, i: usize) -> Option<(f64, &Pending)> {
+        let p = self.pending.as_ref()?;
+        let (br, bc) = self.lattice.coord(p.bmu as usize);
+        let (r, c) = self.lattice.coord(i);
+        let d = 2.0 * p.sigma * p.sigma;
+        let axis = |a: usize, b: usize| {
+            let x = a as f64 - b as f64;
+            (-(x * x) / d).exp()
+        };
+        let h = axis(r, br) * axis(c, bc);
+        if self.cutoff > 0.0 && h < self.cutoff {
+            return None;
+        }
+        Some((h * p.eta, p))
+    }
+
+    /// Value of plane `(group, d)` for neuron `i` (with the pending update applied).
     #[inline]
     pub fn get(&self, group: usize, d: usize, i: usize) -> f64 {
-        self.planes[(group * self.dof + d) * self.n() + i]
+        let p = group * self.dof + d;
+        let v = self.planes[p * self.n() + i];
+        match self.pending_gain(i) {
+            Some((g, pend)) => v + g * (pend.targets[p] - v),
+            None => v,
+        }
+    }
+
+    /// Vector `group` of neuron `i` as stored, without the pending update: right after
+    /// [`LatticeCore::step`] this is the step's pre-update value (§0.3).
+    pub fn raw_vector(&self, group: usize, i: usize) -> Vec<f64> {
+        let n = self.n();
+        (0..self.dof)
+            .map(|d| self.planes[(group * self.dof + d) * n + i])
+            .collect()
     }
 
     /// Vector `group` (0 = weight, k = context k) of neuron `i`.
@@ -273,12 +328,21 @@ impl LatticeCore {
         (1..self.groups).flat_map(|g| self.vector(g, i)).collect()
     }
 
+    /// All planes with the pending update applied (`groups·dof` planes of `n`).
+    pub fn planes(&self) -> Vec<f64> {
+        let mut c = self.clone();
+        c.flush();
+        c.planes
+    }
+
     /// Row-major `n × dof` weights.
     pub fn weights_row_major(&self) -> Vec<f64> {
         let n = self.n();
+        let mut c = self.clone();
+        c.flush();
         let mut w = vec![0.0; n * self.dof];
         for d in 0..self.dof {
-            let p = &self.planes[d * n..(d + 1) * n];
+            let p = &c.planes[d * n..(d + 1) * n];
             for (i, v) in p.iter().enumerate() {
                 w[i * self.dof + d] = *v;
             }
@@ -294,119 +358,232 @@ impl LatticeCore {
         )
     }
 
-    /// The BMU: lowest index of the minimum of `Σ_g a_g Σ_d (t_{g,d} − plane)²`.
-    /// With `norm = EuclidCos` the weight term is `Dw² = (‖x−w‖ + 1 − cos)²`.
+    /// Writes the pending update into the planes.
+    pub fn flush(&mut self) {
+        self.pass(None, &[], Norm::Euclid);
+    }
+
+    /// The BMU of `targets` on the current state (lowest index on ties), without a step.
     pub fn bmu(&self, targets: &[f64], group_weights: &[f64], norm: Norm) -> usize {
-        let n = self.n();
-        let dof = self.dof;
-        debug_assert_eq!(targets.len(), self.groups * dof);
+        let mut c = self.clone();
+        c.pass(Some(targets), group_weights, norm)
+            .expect("a search pass returns a BMU")
+    }
+
+    /// One step: applies the pending update, finds the BMU of `targets`
+    /// (`Σ_g a_g Σ_d (t_{g,d} − plane)²`; with `EuclidCos` the weight term is
+    /// `(‖x−w‖ + 1 − cos)²`), and schedules this step's update toward `targets`.
+    /// Returns the BMU. Read the winner's pre-update values with [`LatticeCore::get`]
+    /// right after (they are this step's pre-update state).
+    pub fn step(&mut self, targets: &[f64], group_weights: &[f64], norm: Norm) -> usize {
+        debug_assert_eq!(targets.len(), self.groups * self.dof);
         debug_assert_eq!(group_weights.len(), self.groups);
-        let nx = targets[..dof].iter().map(|v| v * v).sum::<f64>().sqrt();
-        let mut best = f64::INFINITY;
-        let mut best_i = 0usize;
-        let mut start = 0;
-        while start < n {
-            let len = BLOCK.min(n - start);
-            let mut acc = [0.0f64; BLOCK];
-            for g in 0..self.groups {
-                let mut s = [0.0f64; BLOCK];
-                for d in 0..dof {
-                    let t = targets[g * dof + d];
-                    let p = &self.planes[(g * dof + d) * n + start..][..len];
-                    for (sv, pv) in s[..len].iter_mut().zip(p) {
-                        let e = t - pv;
-                        *sv += e * e;
-                    }
-                }
-                if g == 0 && norm == Norm::EuclidCos {
-                    self.euclid_cos_block(targets, nx, start, len, &mut s);
-                }
-                let a = group_weights[g];
-                for (av, sv) in acc[..len].iter_mut().zip(&s[..len]) {
-                    *av += a * sv;
-                }
-            }
-            // Strict `<` in index order keeps the lowest index on ties (§0.2).
-            for (j, &v) in acc[..len].iter().enumerate() {
-                if v < best {
-                    best = v;
-                    best_i = start + j;
-                }
-            }
-            start += len;
-        }
-        best_i
-    }
-
-    /// Replaces the squared distances `s` of a block by `(‖x−w‖ + 1 − cos∠(x,w))²`.
-    fn euclid_cos_block(&self, x: &[f64], nx: f64, start: usize, len: usize, s: &mut [f64]) {
-        let n = self.n();
-        for (j, sv) in s[..len].iter_mut().enumerate() {
-            let i = start + j;
-            let mut dot = 0.0;
-            let mut nw2 = 0.0;
-            for (d, xd) in x[..self.dof].iter().enumerate() {
-                let w = self.planes[d * n + i];
-                dot += xd * w;
-                nw2 += w * w;
-            }
-            let nw = nw2.sqrt();
-            let cos_term = if nx < 1e-12 || nw < 1e-12 {
-                0.0
-            } else {
-                1.0 - dot / (nx * nw)
-            };
-            let dw = sv.sqrt() + cos_term;
-            *sv = dw * dw;
-        }
-    }
-
-    /// Advances `t` and moves every plane toward its target:
-    /// `v_i ← v_i + (h_{bmu,i}·η)·(t − v_i)` (MiniSom's order of operations).
-    pub fn update(&mut self, bmu: usize, targets: &[f64]) {
+        let b = self
+            .pass(Some(targets), group_weights, norm)
+            .expect("a search pass returns a BMU");
         self.t += 1;
-        self.last_bmu = Some(bmu as u32);
+        self.last_bmu = Some(b as u32);
         let (eta, sigma) = self.schedule(self.t - 1);
+        self.pending = Some(Pending {
+            bmu: b as u32,
+            eta,
+            sigma,
+            targets: targets.to_vec(),
+        });
+        b
+    }
+
+    /// Applies the pending update (if any) and, with `search`, finds the BMU, row by row.
+    fn pass(&mut self, search: Option<&[f64]>, gw: &[f64], norm: Norm) -> Option<usize> {
         let Lattice { rows, cols } = self.lattice;
-        let n = rows * cols;
-        let (br, bc) = self.lattice.coord(bmu);
-        let sc = &mut self.scratch;
+        let pending = self.pending.take();
+        let mut sc = std::mem::take(&mut self.scratch);
         sc.hr.resize(rows, 0.0);
         sc.hc.resize(cols, 0.0);
         sc.grow.resize(cols, 0.0);
-        gaussian_axis(br, sigma, &mut sc.hr);
-        gaussian_axis(bc, sigma, &mut sc.hc);
-        let n_planes = self.groups * self.dof;
-        for r in 0..rows {
-            let hr = sc.hr[r];
-            let (c0, c1) = if self.cutoff > 0.0 {
-                if hr < self.cutoff {
-                    continue;
+        sc.acc.resize(cols, 0.0);
+        sc.s.resize(cols, 0.0);
+        let view = pending.as_ref().map(|p| {
+            let (br, bc) = self.lattice.coord(p.bmu as usize);
+            gaussian_axis(br, p.sigma, &mut sc.hr);
+            gaussian_axis(bc, p.sigma, &mut sc.hc);
+            (bc, p.eta)
+        });
+        let Scratch {
+            hr,
+            hc,
+            grow,
+            acc,
+            s,
+        } = &mut sc;
+        let pv = match (&pending, view) {
+            (Some(p), Some((bc, eta))) => Some(PendingView {
+                bc,
+                eta,
+                targets: &p.targets,
+                hr,
+                hc,
+            }),
+            _ => None,
+        };
+        let best = run_pass(self, pv.as_ref(), search, gw, norm, grow, acc, s);
+        self.scratch = sc;
+        best
+    }
+}
+
+/// Dispatches the pass to an AVX2 build of the same code when the CPU has it.
+/// Only the vector width changes (no FMA contraction in Rust), so results are identical.
+#[allow(clippy::too_many_arguments)]
+fn run_pass(
+    core: &mut LatticeCore,
+    pv: Option<&PendingView>,
+    search: Option<&[f64]>,
+    gw: &[f64],
+    norm: Norm,
+    grow: &mut [f64],
+    acc: &mut [f64],
+    s: &mut [f64],
+) -> Option<usize> {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2 (checked just above).
+            return unsafe { pass_avx2(core, pv, search, gw, norm, grow, acc, s) };
+        }
+    }
+    pass_impl(core, pv, search, gw, norm, grow, acc, s)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[allow(clippy::too_many_arguments)]
+fn pass_avx2(
+    core: &mut LatticeCore,
+    pv: Option<&PendingView>,
+    search: Option<&[f64]>,
+    gw: &[f64],
+    norm: Norm,
+    grow: &mut [f64],
+    acc: &mut [f64],
+    s: &mut [f64],
+) -> Option<usize> {
+    pass_impl(core, pv, search, gw, norm, grow, acc, s)
+}
+
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn pass_impl(
+    core: &mut LatticeCore,
+    pv: Option<&PendingView>,
+    search: Option<&[f64]>,
+    gw: &[f64],
+    norm: Norm,
+    grow: &mut [f64],
+    acc: &mut [f64],
+    s: &mut [f64],
+) -> Option<usize> {
+    let Lattice { rows, cols } = core.lattice;
+    let n = rows * cols;
+    let dof = core.dof;
+    let n_planes = core.groups * dof;
+    let cutoff = core.cutoff;
+    let nx = search.map(|t| t[..dof].iter().map(|v| v * v).sum::<f64>().sqrt());
+    let mut best = f64::INFINITY;
+    let mut best_i = 0usize;
+    for r in 0..rows {
+        let base = r * cols;
+        if let Some(p) = pv {
+            let hr = p.hr[r];
+            let (c0, c1) = if cutoff > 0.0 {
+                if hr < cutoff {
+                    (0, 0)
+                } else {
+                    // hc is unimodal around bc: the kept columns are one contiguous range.
+                    let mut c0 = p.bc;
+                    while c0 > 0 && hr * p.hc[c0 - 1] >= cutoff {
+                        c0 -= 1;
+                    }
+                    let mut c1 = p.bc + 1;
+                    while c1 < cols && hr * p.hc[c1] >= cutoff {
+                        c1 += 1;
+                    }
+                    (c0, c1)
                 }
-                // hc is unimodal around bc: the kept columns are one contiguous range.
-                let mut c0 = bc;
-                while c0 > 0 && hr * sc.hc[c0 - 1] >= self.cutoff {
-                    c0 -= 1;
-                }
-                let mut c1 = bc + 1;
-                while c1 < cols && hr * sc.hc[c1] >= self.cutoff {
-                    c1 += 1;
-                }
-                (c0, c1)
             } else {
                 (0, cols)
             };
-            for c in c0..c1 {
-                sc.grow[c] = (hr * sc.hc[c]) * eta;
-            }
-            let g = &sc.grow[c0..c1];
-            for (p, &t) in targets.iter().enumerate().take(n_planes) {
-                let v = &mut self.planes[p * n + r * cols + c0..p * n + r * cols + c1];
-                for (vv, gg) in v.iter_mut().zip(g) {
-                    *vv += gg * (t - *vv);
+            if c1 > c0 {
+                // MiniSom's order: g = (h_row·h_col)·η, then v += g·(t − v).
+                for (g, h) in grow[c0..c1].iter_mut().zip(&p.hc[c0..c1]) {
+                    *g = (hr * h) * p.eta;
+                }
+                let g = &grow[c0..c1];
+                for (pl, &t) in p.targets.iter().enumerate().take(n_planes) {
+                    let v = &mut core.planes[pl * n + base + c0..pl * n + base + c1];
+                    for (vv, gg) in v.iter_mut().zip(g) {
+                        *vv += gg * (t - *vv);
+                    }
                 }
             }
         }
+        let Some(targets) = search else { continue };
+        acc.fill(0.0);
+        for (grp, &a) in gw.iter().enumerate() {
+            s.fill(0.0);
+            for d in 0..dof {
+                let t = targets[grp * dof + d];
+                let pl = &core.planes[(grp * dof + d) * n + base..][..cols];
+                for (sv, pv) in s.iter_mut().zip(pl) {
+                    let e = t - pv;
+                    *sv += e * e;
+                }
+            }
+            if grp == 0 && norm == Norm::EuclidCos {
+                euclid_cos_row(&core.planes, n, dof, base, targets, nx.unwrap_or(0.0), s);
+            }
+            for (av, sv) in acc.iter_mut().zip(s.iter()) {
+                *av += a * sv;
+            }
+        }
+        // Strict `<` in index order keeps the lowest index on ties (§0.2).
+        for (j, &v) in acc.iter().enumerate() {
+            if v < best {
+                best = v;
+                best_i = base + j;
+            }
+        }
+    }
+    search.map(|_| best_i)
+}
+
+/// Replaces the squared distances `s` of row `base..base+len` by `(‖x−w‖ + 1 − cos∠(x,w))²`.
+fn euclid_cos_row(
+    planes: &[f64],
+    n: usize,
+    dof: usize,
+    base: usize,
+    x: &[f64],
+    nx: f64,
+    s: &mut [f64],
+) {
+    for (j, sv) in s.iter_mut().enumerate() {
+        let i = base + j;
+        let mut dot = 0.0;
+        let mut nw2 = 0.0;
+        for (d, xd) in x[..dof].iter().enumerate() {
+            let w = planes[d * n + i];
+            dot += xd * w;
+            nw2 += w * w;
+        }
+        let nw = nw2.sqrt();
+        let cos_term = if nx < 1e-12 || nw < 1e-12 {
+            0.0
+        } else {
+            1.0 - dot / (nx * nw)
+        };
+        let dw = sv.sqrt() + cos_term;
+        *sv = dw * dw;
     }
 }
 

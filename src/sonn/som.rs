@@ -145,8 +145,7 @@ impl Model for Som {
         ModelKind::Som
     }
     fn present(&mut self, x: &[f64], _trajectory_start: bool) {
-        let b = self.bmu(x);
-        self.core.update(b, x);
+        self.core.step(x, &[1.0], Norm::Euclid);
     }
     fn n_neurons(&self) -> usize {
         self.core.n()
