@@ -6,7 +6,7 @@
 //! checked step by step in the tests.
 
 use super::context::{ContextReset, GammaContext};
-use super::distance::Norm;
+use super::distance::{dist2, Norm};
 use super::lattice::{self, out_of_range, Lattice, LatticeCore, SomSchedule};
 use super::mng::{EntropyAlpha, EntropyAlphaParams};
 use super::{Init, Model, ModelKind, ParamError};
@@ -115,6 +115,8 @@ pub struct ContextSom {
     pub ctx: GammaContext,
     /// Entropy α controller, when enabled.
     pub entropy: Option<EntropyAlpha>,
+    /// Euclidean distance of the last sample to its winner's pre-update weight.
+    last_distance: Option<f64>,
     rng: ChaCha8Rng,
 }
 
@@ -203,6 +205,7 @@ impl ContextSom {
             core,
             ctx,
             entropy,
+            last_distance: None,
             rng,
         }
     }
@@ -240,10 +243,16 @@ impl ContextSom {
         let c_b: Vec<f64> = (1..self.core.groups)
             .flat_map(|g| self.core.raw_vector(g, b))
             .collect();
+        self.last_distance = Some(dist2(x, &w_b).sqrt());
         self.ctx.advance(&w_b, &c_b);
         if let Some(e) = self.entropy.as_mut() {
             e.record(b, &mut self.ctx.alpha);
         }
+    }
+
+    /// Euclidean distance of the last sample to its winner's pre-update weight.
+    pub fn last_distance(&self) -> Option<f64> {
+        self.last_distance
     }
 
     /// Winner of the last step.
@@ -297,5 +306,11 @@ impl Model for GammaSom {
     }
     fn steps(&self) -> u64 {
         self.0.core.t
+    }
+    fn dof(&self) -> usize {
+        self.0.core.dof
+    }
+    fn last_bmu_distance(&self) -> Option<f64> {
+        self.0.last_distance()
     }
 }

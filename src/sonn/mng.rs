@@ -345,4 +345,10 @@ impl Model for Mng {
     fn no_edges_reason(&self) -> Option<&'static str> {
         self.core.chl.is_none().then_some(NO_CHL_REASON)
     }
+    fn dof(&self) -> usize {
+        self.core.dof
+    }
+    fn last_bmu_distance(&self) -> Option<f64> {
+        self.core.last_distance
+    }
 }

@@ -1,14 +1,18 @@
 //! The self-organizing networks, one file per model (SPEC §1–9), and the
 //! shared parts: distances and BMU blocking (§0.2), the [`Model`] interface.
 
+pub mod checkpoint;
 pub mod context;
 pub mod distance;
 pub mod gamma_som;
+pub mod gng;
 pub mod lattice;
 pub mod mng;
 pub mod msom;
 pub mod ng;
+pub mod preset;
 pub mod som;
+pub mod trainer;
 
 use crate::graph::Graph;
 
@@ -103,6 +107,19 @@ pub trait Model {
     fn graph(&self) -> Graph;
     /// Global 1-based step counter `t` of the last presented sample (0 before training).
     fn steps(&self) -> u64;
+    /// Joints per neuron (override: the default builds the whole graph).
+    fn dof(&self) -> usize {
+        self.graph().dof()
+    }
+    /// Euclidean distance of the last sample to its winner's (pre-update) weight, if known;
+    /// the trainer averages it into the progress bar's running QE estimate.
+    fn last_bmu_distance(&self) -> Option<f64> {
+        None
+    }
+    /// Neurons removed during training so far (growing models; 0 otherwise).
+    fn deleted_neurons(&self) -> u64 {
+        0
+    }
     /// Why this model has no planning graph by design (e.g. NG/MNG without CHL edges),
     /// so that a planner can say why there is no path; `None` for models with edges.
     fn no_edges_reason(&self) -> Option<&'static str> {

@@ -122,4 +122,10 @@ impl Model for Msom {
     fn steps(&self) -> u64 {
         self.0.core.t
     }
+    fn dof(&self) -> usize {
+        self.0.core.dof
+    }
+    fn last_bmu_distance(&self) -> Option<f64> {
+        self.0.last_distance()
+    }
 }

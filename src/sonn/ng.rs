@@ -196,6 +196,8 @@ pub struct GasCore {
     pub last_bmu: Option<u32>,
     /// Competitive Hebbian edges, when enabled.
     pub chl: Option<Chl>,
+    /// Euclidean distance of the last sample to its winner's pre-update weight.
+    pub last_distance: Option<f64>,
     #[serde(skip)]
     scratch: GasScratch,
 }
@@ -230,6 +232,7 @@ impl GasCore {
             t: 0,
             last_bmu: None,
             chl: p.chl.then(|| Chl::new(n)),
+            last_distance: None,
             scratch: GasScratch::default(),
         }
     }
@@ -325,6 +328,7 @@ impl GasCore {
         let ranked: Vec<u32> = self.rank_prefix(k0).to_vec();
         winner_pre.clear();
         winner_pre.extend_from_slice(self.neuron(ranked[0] as usize));
+        self.last_distance = Some(dist2(&targets[..self.dof], &winner_pre[..self.dof]).sqrt());
         for (k, &i) in ranked.iter().enumerate() {
             let g = eps * (-(k as f64) / lambda).exp();
             let v = &mut self.v[i as usize * stride..(i as usize + 1) * stride];
@@ -459,5 +463,11 @@ impl Model for Ng {
     }
     fn no_edges_reason(&self) -> Option<&'static str> {
         self.core.chl.is_none().then_some(NO_CHL_REASON)
+    }
+    fn dof(&self) -> usize {
+        self.core.dof
+    }
+    fn last_bmu_distance(&self) -> Option<f64> {
+        self.core.last_distance
     }
 }

@@ -1,7 +1,7 @@
 //! Kohonen SOM (SPEC §1): a fixed 2-D lattice, Euclidean BMU, Gaussian
 //! neighbourhood, MiniSom's asymptotic decay of η and σ over all T steps.
 
-use super::distance::Norm;
+use super::distance::{dist2, Norm};
 use super::lattice::{self, Lattice, LatticeCore, SomSchedule};
 use super::{Init, Model, ModelKind, ParamError};
 use crate::graph::Graph;
@@ -51,6 +51,8 @@ pub struct Som {
     pub params: SomParams,
     /// Lattice, schedules and weights.
     pub core: LatticeCore,
+    /// Euclidean distance of the last sample to its winner's pre-update weight.
+    last_distance: Option<f64>,
     rng: ChaCha8Rng,
 }
 
@@ -115,6 +117,7 @@ impl Som {
         Som {
             params: params.clone(),
             core,
+            last_distance: None,
             rng,
         }
     }
@@ -145,7 +148,14 @@ impl Model for Som {
         ModelKind::Som
     }
     fn present(&mut self, x: &[f64], _trajectory_start: bool) {
-        self.core.step(x, &[1.0], Norm::Euclid);
+        let b = self.core.step(x, &[1.0], Norm::Euclid);
+        self.last_distance = Some(dist2(x, &self.core.raw_vector(0, b)).sqrt());
+    }
+    fn dof(&self) -> usize {
+        self.core.dof
+    }
+    fn last_bmu_distance(&self) -> Option<f64> {
+        self.last_distance
     }
     fn n_neurons(&self) -> usize {
         self.core.n()
