@@ -70,7 +70,7 @@ fn run(name: &str, model: &mut dyn Model, data: &Dataset, runs: usize) {
     let cpu = thread_cpu() - c0;
     let g = model.graph();
     println!(
-        "{name:<14} steps {:>7}  wall {secs:7.2} s  cpu {cpu:7.2} s  neurons {}  edges {}  QE {:.4}",
+        "{name:<14} steps {:>7}  wall {secs:7.2} s  cpu {cpu:7.2} s  neurons {}  edges {}  QE {:.6}",
         model.steps(),
         g.n_neurons(),
         g.n_edges(),
