@@ -3,7 +3,7 @@
 //! the entropy-controlled α option that MNG and MSOM/γ-SOM share.
 
 use super::context::{ContextReset, GammaContext};
-use super::distance::Norm;
+use super::distance::{dist2, Norm};
 use super::gamma_som::check_unit;
 use super::lattice::{self, out_of_range};
 use super::ng::{GasCore, NgParams, NO_CHL_REASON};
@@ -303,6 +303,29 @@ impl Mng {
     }
 }
 
+/// `GammaContext::distance` (K = 1) of every neuron (`[w, c]` rows of `v`) into `out`,
+/// with the α weights hoisted out of the loop; the same operations in the same order,
+/// so the values are bit-identical (tested).
+fn merge_distances(
+    ctx: &GammaContext,
+    norm: Norm,
+    x: &[f64],
+    v: &[f64],
+    dof: usize,
+    out: &mut [f64],
+) {
+    let a0 = ctx.alpha_k(0);
+    let a1 = ctx.alpha_k(1);
+    let cg = ctx.global_k(1);
+    for (d, nv) in out.iter_mut().zip(v.chunks_exact(2 * dof)) {
+        let (w, c) = nv.split_at(dof);
+        let dw = norm.dw(x, w);
+        let mut e = a0 * dw * dw;
+        e += a1 * dist2(cg, c);
+        *d = e;
+    }
+}
+
 impl Model for Mng {
     fn kind(&self) -> ModelKind {
         ModelKind::Mng
@@ -315,10 +338,7 @@ impl Model for Mng {
         let n = self.core.n();
         let norm = self.params.norm;
         let mut dist = std::mem::take(self.core.dist_mut());
-        for (i, d) in dist.iter_mut().enumerate().take(n) {
-            let v = self.core.neuron(i);
-            *d = self.ctx.distance(norm, x, &v[..dof], &v[dof..]);
-        }
+        merge_distances(&self.ctx, norm, x, &self.core.v, dof, &mut dist[..n]);
         *self.core.dist_mut() = dist;
         let mut targets = Vec::with_capacity(2 * dof);
         targets.extend_from_slice(x);
@@ -350,5 +370,31 @@ impl Model for Mng {
     }
     fn last_bmu_distance(&self) -> Option<f64> {
         self.core.last_distance
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    #[test]
+    fn hoisted_distance_is_bit_identical() {
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        for norm in [Norm::Euclid, Norm::EuclidCos] {
+            let mut ctx = GammaContext::new(1, 0.3, 0.7, ContextReset::First, 6);
+            ctx.global
+                .iter_mut()
+                .for_each(|g| *g = rng.random_range(-2.0..2.0));
+            let x: Vec<f64> = (0..6).map(|_| rng.random_range(-2.0..2.0)).collect();
+            let v: Vec<f64> = (0..50 * 12).map(|_| rng.random_range(-2.0..2.0)).collect();
+            let mut out = vec![0.0; 50];
+            merge_distances(&ctx, norm, &x, &v, 6, &mut out);
+            for (i, o) in out.iter().enumerate() {
+                let nv = &v[i * 12..(i + 1) * 12];
+                let want = ctx.distance(norm, &x, &nv[..6], &nv[6..]);
+                assert_eq!(o.to_bits(), want.to_bits(), "neuron {i}, {norm:?}");
+            }
+        }
     }
 }
