@@ -291,3 +291,27 @@ fn mng_defaults_and_key_checks() {
         other => panic!("{other:?}"),
     }
 }
+
+#[test]
+fn zero_total_steps_is_an_error_naming_runs() {
+    let data = random_data(1, 2, 10, 2);
+    let init = Init {
+        data: &data,
+        total_steps: 0,
+        seed: 0,
+    };
+    let p = NgParams {
+        n_neurons: 4,
+        ..NgParams::default()
+    };
+    match Ng::new(&p, &init) {
+        Err(sonnplan::sonn::ParamError::OutOfRange { key, .. }) => assert_eq!(key, "runs"),
+        other => panic!("{other:?}"),
+    }
+    let sp = sonnplan::sonn::som::SomParams {
+        rows: 2,
+        cols: 2,
+        ..Default::default()
+    };
+    assert!(sonnplan::sonn::som::Som::new(&sp, &init).is_err());
+}

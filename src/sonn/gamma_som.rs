@@ -124,6 +124,7 @@ impl ContextSom {
     /// Initialised from random distinct samples; contexts start equal to the weights.
     pub fn new(params: &GammaSomParams, init: &Init) -> Result<ContextSom, ParamError> {
         let lat = params.validate()?;
+        lattice::check_total_steps(init.total_steps)?;
         let mut rng = lattice::rng_from_seed(init.seed);
         let w = lattice::init_from_samples(init.data, lat.n(), &mut rng)?;
         let n = init.data.n_samples() as u64;
@@ -149,6 +150,7 @@ impl ContextSom {
         seed: u64,
     ) -> Result<ContextSom, ParamError> {
         let lat = params.validate()?;
+        lattice::check_total_steps(total_steps)?;
         if dof == 0 || weights.len() != lat.n() * dof {
             return Err(ParamError::Data(format!(
                 "{} weights given, a {}×{} map in {dof}-D needs {}",

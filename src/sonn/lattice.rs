@@ -127,6 +127,18 @@ pub(crate) fn out_of_range(
     }
 }
 
+/// The SOM/NG schedules decay over all T steps, so T must be known and positive.
+pub(crate) fn check_total_steps(total_steps: u64) -> Result<(), ParamError> {
+    if total_steps == 0 {
+        return Err(out_of_range(
+            "runs",
+            "T = 0 steps",
+            "T = runs·N >= 1: SOM/NG schedules decay over all T steps, give Init::total_steps",
+        ));
+    }
+    Ok(())
+}
+
 /// `m` random distinct training samples (distinct sample indices), row-major `m × dof` (§0.5).
 pub(crate) fn init_from_samples(
     data: &crate::data::Dataset,

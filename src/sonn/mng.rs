@@ -237,6 +237,7 @@ impl Mng {
     /// An MNG initialised from random distinct samples; contexts start equal to weights.
     pub fn new(params: &MngParams, init: &Init) -> Result<Mng, ParamError> {
         params.validate()?;
+        lattice::check_total_steps(init.total_steps)?;
         let mut rng = lattice::rng_from_seed(init.seed);
         let w = lattice::init_from_samples(init.data, params.n_neurons, &mut rng)?;
         Ok(Mng::build(
@@ -267,6 +268,7 @@ impl Mng {
         let mut p = params.clone();
         p.n_neurons = weights.len() / dof;
         p.validate()?;
+        lattice::check_total_steps(total_steps)?;
         let rng = lattice::rng_from_seed(seed);
         Ok(Mng::build(&p, dof, weights, total_steps, run_len, rng))
     }

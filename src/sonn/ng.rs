@@ -383,6 +383,7 @@ impl Ng {
     /// An NG initialised from random distinct samples of `init.data` (§0.5).
     pub fn new(params: &NgParams, init: &Init) -> Result<Ng, ParamError> {
         params.validate()?;
+        lattice::check_total_steps(init.total_steps)?;
         let mut rng = lattice::rng_from_seed(init.seed);
         let w = lattice::init_from_samples(init.data, params.n_neurons, &mut rng)?;
         Ok(Ng {
@@ -409,6 +410,7 @@ impl Ng {
         }
         p.n_neurons = weights.len() / dof;
         p.validate()?;
+        lattice::check_total_steps(total_steps)?;
         Ok(Ng {
             core: GasCore::new(&p, 1, dof, weights, total_steps),
             params: p,

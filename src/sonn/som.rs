@@ -60,6 +60,7 @@ impl Som {
     /// A SOM initialised from random distinct samples of `init.data` (§0.5).
     pub fn new(params: &SomParams, init: &Init) -> Result<Som, ParamError> {
         let lat = params.validate()?;
+        lattice::check_total_steps(init.total_steps)?;
         let mut rng = lattice::rng_from_seed(init.seed);
         let w = lattice::init_from_samples(init.data, lat.n(), &mut rng)?;
         Ok(Som::build(
@@ -81,6 +82,7 @@ impl Som {
         seed: u64,
     ) -> Result<Som, ParamError> {
         let lat = params.validate()?;
+        lattice::check_total_steps(total_steps)?;
         if dof == 0 || weights.len() != lat.n() * dof {
             return Err(ParamError::Data(format!(
                 "{} weights given, a {}×{} map in {dof}-D needs {}",
