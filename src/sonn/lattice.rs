@@ -376,6 +376,8 @@ impl LatticeCore {
     }
 
     /// The BMU of `targets` on the current state (lowest index on ties), without a step.
+    /// Works on a copy (the pending update must be applied first): for inspection and
+    /// tests, not for the training loop, which uses [`LatticeCore::step`].
     pub fn bmu(&self, targets: &[f64], group_weights: &[f64], norm: Norm) -> usize {
         let mut c = self.clone();
         c.pass(Some(targets), group_weights, norm)
