@@ -93,6 +93,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         "neurons": g.n_neurons(),
         "deleted_neurons": m.deleted_neurons(),
         "edges": g.n_edges(),
+        "no_edges_reason": m.no_edges_reason(),
         "edges_reduced": red.n_edges(),
         "reduction": {
             "threshold_deg": DEFAULT_THRESHOLD.to_degrees(),

@@ -22,9 +22,14 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use super::gamma_gng::{GammaGng, GammaGngParams};
+use super::gamma_som::{GammaSom, GammaSomParams};
 use super::gng::{Gng, GngParams};
 use super::mgng::{Mgng, MgngParams};
+use super::mng::{Mng, MngParams};
+use super::msom::{Msom, MsomParams};
+use super::ng::{Ng, NgParams};
 use super::sgng::{Sgng, SgngParams};
+use super::som::{Som, SomParams};
 use super::trainer::TrainConfig;
 use super::{Init, Model, ModelKind, ParamError};
 
@@ -43,6 +48,16 @@ pub enum AnyModel {
     GammaGng(GammaGng),
     /// Segment Growing Neural Gas (§7, reconstructed).
     Sgng(Sgng),
+    /// Kohonen SOM (§1).
+    Som(Som),
+    /// Neural Gas (§2).
+    Ng(Ng),
+    /// Merge Neural Gas (§3).
+    Mng(Mng),
+    /// Merge SOM (§8).
+    Msom(Msom),
+    /// γ-SOM (§9).
+    GammaSom(GammaSom),
 }
 
 impl AnyModel {
@@ -53,6 +68,11 @@ impl AnyModel {
             AnyModel::Mgng(m) => m,
             AnyModel::GammaGng(m) => m,
             AnyModel::Sgng(m) => m,
+            AnyModel::Som(m) => m,
+            AnyModel::Ng(m) => m,
+            AnyModel::Mng(m) => m,
+            AnyModel::Msom(m) => m,
+            AnyModel::GammaSom(m) => m,
         }
     }
 
@@ -63,6 +83,11 @@ impl AnyModel {
             AnyModel::Mgng(m) => m,
             AnyModel::GammaGng(m) => m,
             AnyModel::Sgng(m) => m,
+            AnyModel::Som(m) => m,
+            AnyModel::Ng(m) => m,
+            AnyModel::Mng(m) => m,
+            AnyModel::Msom(m) => m,
+            AnyModel::GammaSom(m) => m,
         }
     }
 
@@ -78,6 +103,12 @@ impl AnyModel {
             AnyModel::Mgng(m) => serde_json::to_value(m.params()),
             AnyModel::GammaGng(m) => serde_json::to_value(m.params()),
             AnyModel::Sgng(m) => serde_json::to_value(m.params()),
+            AnyModel::Som(m) => serde_json::to_value(&m.params),
+            AnyModel::Ng(m) => serde_json::to_value(&m.params),
+            AnyModel::Mng(m) => serde_json::to_value(&m.params),
+            // MSOM is the K = 1 γ-SOM; its stored parameters are the γ-SOM form.
+            AnyModel::Msom(m) => serde_json::to_value(&m.0.params),
+            AnyModel::GammaSom(m) => serde_json::to_value(&m.0.params),
         };
         // Parameter structs are plain numbers, enums and strings: serialising cannot fail.
         v.unwrap_or(serde_json::Value::Null)
@@ -90,7 +121,14 @@ impl AnyModel {
             ModelKind::Mgng => Ok(parse::<MgngParams>(params)?.validate()?),
             ModelKind::GammaGng => Ok(parse::<GammaGngParams>(params)?.validate()?),
             ModelKind::Sgng => Ok(parse::<SgngParams>(params)?.validate()?),
-            other => Err(BuildError::NotBuilt(other)),
+            ModelKind::Som => Ok(parse::<SomParams>(params)?.validate().map(|_| ())?),
+            ModelKind::Ng => Ok(parse::<NgParams>(params)?.validate()?),
+            ModelKind::Mng => Ok(parse::<MngParams>(params)?.validate()?),
+            ModelKind::Msom => Ok(parse::<MsomParams>(params)?
+                .to_gamma()
+                .validate()
+                .map(|_| ())?),
+            ModelKind::GammaSom => Ok(parse::<GammaSomParams>(params)?.validate().map(|_| ())?),
         }
     }
 
@@ -120,7 +158,17 @@ impl AnyModel {
                 &parse::<SgngParams>(params)?,
                 init,
             )?)),
-            other => Err(BuildError::NotBuilt(other)),
+            ModelKind::Som => Ok(AnyModel::Som(Som::new(&parse::<SomParams>(params)?, init)?)),
+            ModelKind::Ng => Ok(AnyModel::Ng(Ng::new(&parse::<NgParams>(params)?, init)?)),
+            ModelKind::Mng => Ok(AnyModel::Mng(Mng::new(&parse::<MngParams>(params)?, init)?)),
+            ModelKind::Msom => Ok(AnyModel::Msom(Msom::new(
+                &parse::<MsomParams>(params)?,
+                init,
+            )?)),
+            ModelKind::GammaSom => Ok(AnyModel::GammaSom(GammaSom::new(
+                &parse::<GammaSomParams>(params)?,
+                init,
+            )?)),
         }
     }
 }

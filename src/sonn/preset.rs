@@ -96,7 +96,11 @@ pub fn default_preset_text(kind: ModelKind) -> Option<&'static str> {
         ModelKind::Mgng => Some(include_str!("../../configs/presets/mgng-paper.toml")),
         ModelKind::GammaGng => Some(include_str!("../../configs/presets/gamma-gng-paper.toml")),
         ModelKind::Sgng => Some(include_str!("../../configs/presets/sgng-paper.toml")),
-        _ => None,
+        ModelKind::Som => Some(include_str!("../../configs/presets/som-paper.toml")),
+        ModelKind::Ng => Some(include_str!("../../configs/presets/ng-paper.toml")),
+        ModelKind::Mng => Some(include_str!("../../configs/presets/mng-paper.toml")),
+        ModelKind::Msom => Some(include_str!("../../configs/presets/msom-paper.toml")),
+        ModelKind::GammaSom => Some(include_str!("../../configs/presets/gamma-som-paper.toml")),
     }
 }
 
