@@ -1,1 +1,419 @@
 //! The sonnplan wire contract.
+//!
+//! Every type here crosses process (and language) boundaries through iceoryx2
+//! shared memory, so each one is `#[repr(C)]`, fixed-size, has explicit padding
+//! fields (the `Pod` derive refuses implicit padding at compile time) and an
+//! explicit `#[type_name("...")]`: iceoryx2 matches types across languages by
+//! name + size + alignment. `include/sonnplan.h` (C) and
+//! `python/sonnplan_ipc.py` (ctypes) mirror these layouts; tests compare them.
+//!
+//! [`client::Client`] is the small Rust client that controllers use.
+
+pub mod client;
+pub mod names;
+
+pub use client::{Client, ClientError, ClientOptions, ClientWait, PlanOutcome};
+pub use names::ServiceNames;
+
+use iceoryx2::prelude::ZeroCopySend;
+
+/// Largest number of joints the wire types carry (the UR3 uses 6).
+pub const MAX_DOF: usize = 8;
+/// Rows in [`PlanResponse::waypoints`]: start, path neurons, goal.
+pub const MAX_WAYPOINTS: usize = 256;
+/// Request-time obstacle slots in [`PlanRequest::obstacles`].
+pub const MAX_OBSTACLES: usize = 8;
+/// Bytes in [`GraphNotice::path`] and [`StatusResponse::graph_path`].
+pub const PATH_BYTES: usize = 256;
+/// Buckets of the compute-time histogram in [`StatusResponse::compute_hist`].
+pub const HIST_BUCKETS: usize = 128;
+/// Entries of [`StatusResponse::statuses`] (indexed by [`Status`] value).
+pub const STATUS_SLOTS: usize = 16;
+
+/// Request flag: `obstacles[..n_obstacles]` are to be honoured. Reserved: the
+/// service does not support request-time obstacles yet and answers
+/// [`Status::InvalidRequest`] with [`Detail::ObstaclesUnsupported`].
+pub const FLAG_OBSTACLES: u32 = 1 << 0;
+/// Every flag bit this version knows; any other bit is refused.
+pub const KNOWN_FLAGS: u32 = FLAG_OBSTACLES;
+
+/// Kind of a request-time obstacle (`Obstacle::kind`).
+pub const OBSTACLE_NONE: u32 = 0;
+/// Axis-aligned-in-its-frame box: `center`, `half_extents`, `rotation` (x, y, z, w).
+pub const OBSTACLE_BOX: u32 = 1;
+/// Sphere: `center`, radius in `half_extents[0]`.
+pub const OBSTACLE_SPHERE: u32 = 2;
+
+/// A request-time obstacle in the robot base frame (metres). Reserved room:
+/// the service validates that unused slots are zeroed.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend, bytemuck::Pod, bytemuck::Zeroable)]
+#[type_name("sonnplan::Obstacle")]
+pub struct Obstacle {
+    /// `OBSTACLE_NONE`, `OBSTACLE_BOX` or `OBSTACLE_SPHERE`.
+    pub kind: u32,
+    /// Explicit padding; must be 0.
+    pub _pad: u32,
+    /// Centre (m).
+    pub center: [f32; 3],
+    /// Box half extents (m), or sphere radius in `[0]`.
+    pub half_extents: [f32; 3],
+    /// Orientation quaternion (x, y, z, w) of a box.
+    pub rotation: [f32; 4],
+}
+
+/// A plan request: joint-space start and goal. 480 bytes.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, bytemuck::Pod, bytemuck::Zeroable)]
+#[type_name("sonnplan::PlanRequest")]
+pub struct PlanRequest {
+    /// Client-chosen id, echoed in the response.
+    pub id: u64,
+    /// Token of the client's response event service (`<prefix>plan/resp/<token hex>`)
+    /// the server notifies after replying; 0 = the client polls, no wake-up.
+    /// Added so blocking clients get a per-client wake-up (iceoryx2 `notify()`
+    /// wakes every listener of a service).
+    pub reply_token: u64,
+    /// Joints used in `start`/`goal`; must equal the served graph's dof.
+    pub dof: u32,
+    /// `FLAG_*` bits; unknown bits are refused.
+    pub flags: u32,
+    /// Time budget from receipt to reply (µs); 0 is refused.
+    pub deadline_us: u32,
+    /// Obstacles in use in `obstacles` (requires `FLAG_OBSTACLES`).
+    pub n_obstacles: u32,
+    /// Start configuration (rad); entries `>= dof` must be 0.
+    pub start: [f32; MAX_DOF],
+    /// Goal configuration (rad); entries `>= dof` must be 0.
+    pub goal: [f32; MAX_DOF],
+    /// Request-time obstacles (reserved; must be zeroed while unsupported).
+    pub obstacles: [Obstacle; MAX_OBSTACLES],
+}
+
+impl Default for PlanRequest {
+    fn default() -> Self {
+        bytemuck::Zeroable::zeroed()
+    }
+}
+
+impl PlanRequest {
+    /// A request for `start` → `goal` (both `dof` long, `dof <= MAX_DOF`; extra entries are cut).
+    pub fn new(id: u64, start: &[f32], goal: &[f32], deadline_us: u32) -> Self {
+        let mut r = Self {
+            id,
+            dof: start.len().min(MAX_DOF) as u32,
+            deadline_us,
+            ..Default::default()
+        };
+        for (d, s) in r.start.iter_mut().zip(start) {
+            *d = *s;
+        }
+        for (d, s) in r.goal.iter_mut().zip(goal) {
+            *d = *s;
+        }
+        r
+    }
+}
+
+/// A plan response. `waypoints[..n_waypoints]` hold start, the path's neuron
+/// weights and goal, each `dof` long (rest of a row is 0). Rows from
+/// `n_waypoints` on are unspecified. 8240 bytes.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, bytemuck::Pod, bytemuck::Zeroable)]
+#[type_name("sonnplan::PlanResponse")]
+pub struct PlanResponse {
+    /// The request's `id`.
+    pub id: u64,
+    /// Version of the graph that answered (0 = none loaded).
+    pub graph_version: u64,
+    /// A [`Status`] value.
+    pub status: u32,
+    /// Joints per waypoint.
+    pub dof: u32,
+    /// Rows used in `waypoints` (0 unless `status == OK`).
+    pub n_waypoints: u32,
+    /// Server time from receipt to reply (ns, saturating).
+    pub compute_ns: u32,
+    /// A [`Detail`] value: which check failed (added so a client can tell
+    /// "NaN in goal" from "unknown flag" without a second status space).
+    pub detail: u32,
+    /// Joint index the detail refers to (OUT_OF_LIMITS, NaN), else 0.
+    pub detail_index: u32,
+    /// Graph searches run (1 + re-searches after excluding colliding edges).
+    pub searches: u32,
+    /// Edges excluded because their sweep collided.
+    pub excluded_edges: u32,
+    /// Waypoints (rad), `MAX_DOF` wide.
+    pub waypoints: [[f32; MAX_DOF]; MAX_WAYPOINTS],
+}
+
+impl Default for PlanResponse {
+    fn default() -> Self {
+        bytemuck::Zeroable::zeroed()
+    }
+}
+
+impl PlanResponse {
+    /// The status as an enum ([`Status::Unknown`] for a value this version does not know).
+    pub fn status(&self) -> Status {
+        Status::from_u32(self.status)
+    }
+
+    /// Waypoint `i`, `dof` long.
+    pub fn waypoint(&self, i: usize) -> &[f32] {
+        &self.waypoints[i][..(self.dof as usize).min(MAX_DOF)]
+    }
+}
+
+/// Outcome of a plan request (`PlanResponse::status`).
+#[repr(u32)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Status {
+    /// A collision-checked path: start, neurons, goal.
+    Ok = 0,
+    /// Malformed request: NaN/inf, dof mismatch, unknown flags, deadline 0,
+    /// non-zero padding/obstacles. `detail` says which.
+    InvalidRequest = 1,
+    /// A joint of start or goal is outside the joint limits (`detail_index` = joint).
+    OutOfLimits = 2,
+    /// The start is farther than the snap distance from every neuron.
+    StartUnreachable = 3,
+    /// The goal is farther than the snap distance from every neuron.
+    GoalUnreachable = 4,
+    /// Start and goal neurons are not connected in the graph.
+    NoPath = 5,
+    /// Paths exist, but every one found had a colliding edge sweep
+    /// (or start/goal connection collides): no collision-free path.
+    InCollision = 6,
+    /// The request's deadline passed before a free path was found.
+    DeadlineExceeded = 7,
+    /// The service has no valid graph loaded yet.
+    NotReady = 8,
+    /// The path needs more than `MAX_WAYPOINTS` rows.
+    PathTooLong = 9,
+    /// Internal fault in the service (a bug); the service keeps serving.
+    Internal = 10,
+    /// A value this version does not know (never sent by this version).
+    Unknown = u32::MAX,
+}
+
+impl Status {
+    /// Every known status, in value order.
+    pub const ALL: [Status; 11] = [
+        Status::Ok,
+        Status::InvalidRequest,
+        Status::OutOfLimits,
+        Status::StartUnreachable,
+        Status::GoalUnreachable,
+        Status::NoPath,
+        Status::InCollision,
+        Status::DeadlineExceeded,
+        Status::NotReady,
+        Status::PathTooLong,
+        Status::Internal,
+    ];
+
+    /// Decodes a wire value.
+    pub fn from_u32(v: u32) -> Status {
+        Self::ALL
+            .get(v as usize)
+            .copied()
+            .unwrap_or(Status::Unknown)
+    }
+
+    /// The upper-case name used in logs, JSON and the C/Python mirrors.
+    pub fn name(self) -> &'static str {
+        match self {
+            Status::Ok => "OK",
+            Status::InvalidRequest => "INVALID_REQUEST",
+            Status::OutOfLimits => "OUT_OF_LIMITS",
+            Status::StartUnreachable => "START_UNREACHABLE",
+            Status::GoalUnreachable => "GOAL_UNREACHABLE",
+            Status::NoPath => "NO_PATH",
+            Status::InCollision => "IN_COLLISION",
+            Status::DeadlineExceeded => "DEADLINE_EXCEEDED",
+            Status::NotReady => "NOT_READY",
+            Status::PathTooLong => "PATH_TOO_LONG",
+            Status::Internal => "INTERNAL",
+            Status::Unknown => "UNKNOWN",
+        }
+    }
+}
+
+impl std::fmt::Display for Status {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// Sub-reason in `PlanResponse::detail`.
+#[repr(u32)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Detail {
+    /// Nothing to add.
+    None = 0,
+    /// `dof` is 0, above `MAX_DOF`, or not the graph's dof.
+    DofMismatch = 1,
+    /// An unknown flag bit is set.
+    UnknownFlags = 2,
+    /// `deadline_us` is 0.
+    ZeroDeadline = 3,
+    /// NaN or infinity in `start` (`detail_index` = joint).
+    NonFiniteStart = 4,
+    /// NaN or infinity in `goal` (`detail_index` = joint).
+    NonFiniteGoal = 5,
+    /// Entries of `start`/`goal` at or beyond `dof` are not 0.
+    UnusedJointsNotZero = 6,
+    /// `FLAG_OBSTACLES` is set, but request-time obstacles are not supported yet.
+    ObstaclesUnsupported = 7,
+    /// Obstacle slots or `n_obstacles` are non-zero without `FLAG_OBSTACLES`.
+    ObstaclesNotZero = 8,
+    /// The start joint `detail_index` is outside its limits.
+    StartOutOfLimits = 9,
+    /// The goal joint `detail_index` is outside its limits.
+    GoalOutOfLimits = 10,
+}
+
+/// Asks the status service for a [`StatusResponse`].
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend, bytemuck::Pod, bytemuck::Zeroable)]
+#[type_name("sonnplan::StatusRequest")]
+pub struct StatusRequest {
+    /// Reserved; 0.
+    pub reserved: u64,
+}
+
+/// Server wait mode in [`StatusResponse::wait_mode`].
+pub const WAIT_BUSY: u32 = 0;
+/// Event-driven (blocks on the request event).
+pub const WAIT_EVENT: u32 = 1;
+/// Spin for a while after a request, then block.
+pub const WAIT_SPIN_THEN_BLOCK: u32 = 2;
+
+/// The service's state and counters.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, bytemuck::Pod, bytemuck::Zeroable)]
+#[type_name("sonnplan::StatusResponse")]
+pub struct StatusResponse {
+    /// Server process id.
+    pub pid: u32,
+    /// `WAIT_*` mode.
+    pub wait_mode: u32,
+    /// Milliseconds since the service started.
+    pub uptime_ms: u64,
+    /// Served graph's version (0 = none).
+    pub graph_version: u64,
+    /// 1 if a graph is loaded and requests are planned.
+    pub ready: u32,
+    /// Graph dof.
+    pub dof: u32,
+    /// Neurons in the graph.
+    pub n_neurons: u32,
+    /// Edges in the graph.
+    pub n_edges: u32,
+    /// Plan requests answered.
+    pub requests: u64,
+    /// Answers per status value (index = `Status` value).
+    pub statuses: [u64; STATUS_SLOTS],
+    /// Histogram of `compute_ns`: bucket `b` = [`hist_bucket_low`]`(b)` ..
+    /// `hist_bucket_low(b+1)` (4 sub-buckets per power of two).
+    pub compute_hist: [u64; HIST_BUCKETS],
+    /// Bytes used in `graph_path`.
+    pub graph_path_len: u32,
+    /// Explicit padding.
+    pub _pad: u32,
+    /// Path of the served graph file (UTF-8, not NUL-terminated if full).
+    pub graph_path: [u8; PATH_BYTES],
+}
+
+impl StatusResponse {
+    /// The graph path as a string (empty if none).
+    pub fn graph_path(&self) -> &str {
+        let n = (self.graph_path_len as usize).min(PATH_BYTES);
+        std::str::from_utf8(&self.graph_path[..n]).unwrap_or("")
+    }
+}
+
+/// Histogram bucket of a duration in ns: 4 sub-buckets per power of two.
+#[inline]
+pub fn hist_bucket(ns: u32) -> usize {
+    if ns < 4 {
+        return ns as usize;
+    }
+    let msb = 31 - ns.leading_zeros();
+    let sub = (ns >> (msb - 2)) & 3;
+    ((msb as usize - 1) * 4 + sub as usize).min(HIST_BUCKETS - 1)
+}
+
+/// Lower bound (ns) of histogram bucket `b`.
+pub fn hist_bucket_low(b: usize) -> u64 {
+    if b < 4 {
+        return b as u64;
+    }
+    let msb = b / 4 + 1;
+    let sub = (b % 4) as u64;
+    (4 + sub) << (msb - 2)
+}
+
+/// Announces a new graph file (publish-subscribe on `<prefix>graph`). Defined
+/// now so the layout is fixed; hot swap is a later issue.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, bytemuck::Pod, bytemuck::Zeroable)]
+#[type_name("sonnplan::GraphNotice")]
+pub struct GraphNotice {
+    /// Graph version (monotonic).
+    pub version: u64,
+    /// File size (bytes).
+    pub size: u64,
+    /// Checksum of the file as stored in its header.
+    pub checksum: u64,
+    /// Bytes used in `path`.
+    pub path_len: u32,
+    /// Explicit padding.
+    pub _pad: u32,
+    /// Absolute path of the file (UTF-8).
+    pub path: [u8; PATH_BYTES],
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sizes_are_the_documented_ones() {
+        assert_eq!(std::mem::size_of::<Obstacle>(), 48);
+        assert_eq!(std::mem::size_of::<PlanRequest>(), 480);
+        assert_eq!(std::mem::size_of::<PlanResponse>(), 48 + 256 * 8 * 4);
+        assert_eq!(std::mem::align_of::<PlanResponse>(), 8);
+    }
+
+    #[test]
+    fn type_names_are_explicit() {
+        unsafe {
+            assert_eq!(PlanRequest::type_name(), "sonnplan::PlanRequest");
+            assert_eq!(PlanResponse::type_name(), "sonnplan::PlanResponse");
+            assert_eq!(StatusRequest::type_name(), "sonnplan::StatusRequest");
+            assert_eq!(StatusResponse::type_name(), "sonnplan::StatusResponse");
+            assert_eq!(GraphNotice::type_name(), "sonnplan::GraphNotice");
+        }
+    }
+
+    #[test]
+    fn status_round_trips() {
+        for s in Status::ALL {
+            assert_eq!(Status::from_u32(s as u32), s);
+        }
+        assert_eq!(Status::from_u32(99), Status::Unknown);
+    }
+
+    #[test]
+    fn histogram_buckets_are_monotonic_and_contain_their_values() {
+        for ns in [0u32, 1, 3, 4, 5, 7, 8, 100, 1000, 12345, 1 << 20, u32::MAX] {
+            let b = hist_bucket(ns);
+            assert!(hist_bucket_low(b) <= ns as u64, "{ns} {b}");
+            if b + 1 < HIST_BUCKETS {
+                assert!((ns as u64) < hist_bucket_low(b + 1), "{ns} {b}");
+            }
+        }
+    }
+}
