@@ -1,0 +1,543 @@
+//! The latency client: N requests closed loop or at a fixed rate, over IPC or
+//! in process; exact percentiles of round trip and server compute time.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+use rand::{Rng, SeedableRng};
+use serde::Serialize;
+use sonnplan_ipc::{Client, PlanRequest, PlanResponse, Status, MAX_DOF};
+use thiserror::Error;
+
+use crate::graph::Graph;
+
+use super::planner::Planner;
+
+/// A start/goal pair.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pair {
+    /// Joints used.
+    pub dof: usize,
+    /// Start (rad).
+    pub start: [f32; MAX_DOF],
+    /// Goal (rad).
+    pub goal: [f32; MAX_DOF],
+}
+
+impl Pair {
+    fn request(&self, id: u64, deadline_us: u32) -> PlanRequest {
+        PlanRequest::new(
+            id,
+            &self.start[..self.dof],
+            &self.goal[..self.dof],
+            deadline_us,
+        )
+    }
+}
+
+/// Why pairs could not be read.
+#[derive(Debug, Error)]
+pub enum PairsError {
+    /// The file could not be read.
+    #[error("cannot read {path}: {source}")]
+    Read {
+        /// The file.
+        path: String,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// A line is malformed.
+    #[error("{path}:{line}: {reason}")]
+    Parse {
+        /// The file.
+        path: String,
+        /// 1-based line.
+        line: usize,
+        /// What is wrong.
+        reason: String,
+    },
+    /// Nothing usable was found.
+    #[error("{0}: no pairs found; give at least one (pairs file) or two trajectories (CSV)")]
+    Empty(String),
+}
+
+/// Reads a pairs file: one pair per line, `2 × dof` numbers separated by
+/// commas or spaces (start then goal); `#` starts a comment.
+pub fn pairs_from_file(path: &Path) -> Result<Vec<Pair>, PairsError> {
+    let p = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|source| PairsError::Read {
+        path: p.clone(),
+        source,
+    })?;
+    let mut out = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        let line = line.split('#').next().unwrap_or("").trim();
+        if line.is_empty() {
+            continue;
+        }
+        let nums: Result<Vec<f32>, _> = line
+            .split(|c: char| c == ',' || c.is_whitespace())
+            .filter(|s| !s.is_empty())
+            .map(str::parse::<f32>)
+            .collect();
+        let nums = nums.map_err(|e| PairsError::Parse {
+            path: p.clone(),
+            line: i + 1,
+            reason: format!("not a number: {e}"),
+        })?;
+        if nums.len() % 2 != 0 || nums.is_empty() || nums.len() > 2 * MAX_DOF {
+            return Err(PairsError::Parse {
+                path: p.clone(),
+                line: i + 1,
+                reason: format!(
+                    "{} numbers; need 2 × dof (start then goal), dof <= {MAX_DOF}",
+                    nums.len()
+                ),
+            });
+        }
+        let dof = nums.len() / 2;
+        let mut pair = Pair {
+            dof,
+            start: [0.0; MAX_DOF],
+            goal: [0.0; MAX_DOF],
+        };
+        pair.start[..dof].copy_from_slice(&nums[..dof]);
+        pair.goal[..dof].copy_from_slice(&nums[dof..]);
+        out.push(pair);
+    }
+    if out.is_empty() {
+        return Err(PairsError::Empty(p));
+    }
+    Ok(out)
+}
+
+/// Reads a trajectory CSV (header line; first column = trajectory id, the
+/// next `dof` columns = joints, further columns ignored) and pairs the first
+/// sample of trajectory `k` with the last sample of trajectory `k + 1`.
+pub fn pairs_from_csv(path: &Path, dof: usize) -> Result<Vec<Pair>, PairsError> {
+    let p = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|source| PairsError::Read {
+        path: p.clone(),
+        source,
+    })?;
+    // (first, last) per trajectory, in file order.
+    let mut trajs: Vec<(String, Vec<f32>, Vec<f32>)> = Vec::new();
+    for (i, line) in text.lines().enumerate().skip(1) {
+        let cols: Vec<&str> = line.split(',').map(str::trim).collect();
+        if cols.len() < dof + 1 {
+            continue;
+        }
+        let q: Result<Vec<f32>, _> = cols[1..=dof].iter().map(|s| s.parse::<f32>()).collect();
+        let q = q.map_err(|e| PairsError::Parse {
+            path: p.clone(),
+            line: i + 1,
+            reason: format!("joint not a number: {e}"),
+        })?;
+        match trajs.last_mut() {
+            Some((id, _, last)) if id == cols[0] => *last = q,
+            _ => trajs.push((cols[0].to_string(), q.clone(), q)),
+        }
+    }
+    let mut out = Vec::new();
+    for k in 0..trajs.len().saturating_sub(1) {
+        let mut pair = Pair {
+            dof,
+            start: [0.0; MAX_DOF],
+            goal: [0.0; MAX_DOF],
+        };
+        pair.start[..dof].copy_from_slice(&trajs[k].1);
+        pair.goal[..dof].copy_from_slice(&trajs[k + 1].2);
+        out.push(pair);
+    }
+    if out.is_empty() {
+        return Err(PairsError::Empty(p));
+    }
+    Ok(out)
+}
+
+/// `count` random pairs near the graph's neurons (each joint jittered by
+/// ±`jitter` rad), seeded so runs are comparable.
+pub fn pairs_from_graph(graph: &Graph, count: usize, jitter: f32, seed: u64) -> Vec<Pair> {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let n = graph.n_neurons();
+    let dof = graph.dof().min(MAX_DOF);
+    (0..count)
+        .map(|_| {
+            let mut pair = Pair {
+                dof,
+                start: [0.0; MAX_DOF],
+                goal: [0.0; MAX_DOF],
+            };
+            let (a, b) = (rng.random_range(0..n), rng.random_range(0..n));
+            for j in 0..dof {
+                pair.start[j] = graph.weight(a)[j] as f32 + rng.random_range(-jitter..=jitter);
+                pair.goal[j] = graph.weight(b)[j] as f32 + rng.random_range(-jitter..=jitter);
+            }
+            pair
+        })
+        .collect()
+}
+
+/// Percentiles in µs.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]
+pub struct Percentiles {
+    /// Median.
+    pub p50: f64,
+    /// 90th.
+    pub p90: f64,
+    /// 99th.
+    pub p99: f64,
+    /// 99.9th.
+    pub p999: f64,
+    /// Maximum.
+    pub max: f64,
+}
+
+impl Percentiles {
+    /// From samples in ns (sorted in place).
+    pub fn from_ns(v: &mut [u64]) -> Percentiles {
+        if v.is_empty() {
+            return Percentiles::default();
+        }
+        v.sort_unstable();
+        let q =
+            |f: f64| v[((v.len() as f64 * f).ceil() as usize).clamp(1, v.len()) - 1] as f64 / 1e3;
+        Percentiles {
+            p50: q(0.5),
+            p90: q(0.9),
+            p99: q(0.99),
+            p999: q(0.999),
+            max: *v.last().expect("non-empty") as f64 / 1e3,
+        }
+    }
+}
+
+/// A benchmark's result (`--json` prints exactly this object).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BenchReport {
+    /// Requests sent.
+    pub requests: u64,
+    /// Responses per status name.
+    pub statuses: BTreeMap<String, u64>,
+    /// Client-measured round trip (µs).
+    pub round_trip_us: Percentiles,
+    /// Server-reported compute time (µs).
+    pub server_compute_us: Percentiles,
+    /// Requests without a response (timeout, transport error).
+    pub errors: u64,
+}
+
+impl BenchReport {
+    /// A readable summary.
+    pub fn summary(&self) -> String {
+        let st: Vec<String> = self
+            .statuses
+            .iter()
+            .map(|(k, v)| format!("{k} {v}"))
+            .collect();
+        let f = |p: &Percentiles| {
+            format!(
+                "p50 {:.1}  p90 {:.1}  p99 {:.1}  p99.9 {:.1}  max {:.1} µs",
+                p.p50, p.p90, p.p99, p.p999, p.max
+            )
+        };
+        format!(
+            "{} requests, {} errors; statuses: {}\nround trip:     {}\nserver compute: {}",
+            self.requests,
+            self.errors,
+            st.join(", "),
+            f(&self.round_trip_us),
+            f(&self.server_compute_us)
+        )
+    }
+}
+
+/// Settings of a run.
+#[derive(Debug, Clone)]
+pub struct BenchOptions {
+    /// Requests to send.
+    pub requests: u64,
+    /// Fixed rate (Hz); `None` = closed loop (next request after each response).
+    pub rate_hz: Option<f64>,
+    /// Per-request deadline (µs).
+    pub deadline_us: u32,
+    /// Per-request timeout.
+    pub timeout: Duration,
+}
+
+struct Acc {
+    rt: Vec<u64>,
+    compute: Vec<u64>,
+    statuses: BTreeMap<String, u64>,
+    errors: u64,
+}
+
+impl Acc {
+    fn new(n: u64) -> Self {
+        Self {
+            rt: Vec::with_capacity(n as usize),
+            compute: Vec::with_capacity(n as usize),
+            statuses: BTreeMap::new(),
+            errors: 0,
+        }
+    }
+
+    fn add(&mut self, rt_ns: u64, status: Status, compute_ns: u32) {
+        self.rt.push(rt_ns);
+        self.compute.push(compute_ns as u64);
+        *self.statuses.entry(status.name().to_string()).or_insert(0) += 1;
+    }
+
+    fn report(mut self, requests: u64) -> BenchReport {
+        BenchReport {
+            requests,
+            statuses: self.statuses,
+            round_trip_us: Percentiles::from_ns(&mut self.rt),
+            server_compute_us: Percentiles::from_ns(&mut self.compute),
+            errors: self.errors,
+        }
+    }
+}
+
+fn pace(t0: Instant, i: u64, rate: Option<f64>) {
+    if let Some(hz) = rate {
+        let due = t0 + Duration::from_secs_f64(i as f64 / hz);
+        while Instant::now() < due {
+            let left = due - Instant::now();
+            if left > Duration::from_micros(200) {
+                std::thread::sleep(left - Duration::from_micros(100));
+            } else {
+                std::hint::spin_loop();
+            }
+        }
+    }
+}
+
+/// Runs the benchmark against a running service.
+pub fn run_ipc(client: &mut Client, pairs: &[Pair], opts: &BenchOptions) -> BenchReport {
+    let mut acc = Acc::new(opts.requests);
+    let t0 = Instant::now();
+    for i in 0..opts.requests {
+        pace(t0, i, opts.rate_hz);
+        let pair = &pairs[i as usize % pairs.len()];
+        let id = client.next_id();
+        let req = pair.request(id, opts.deadline_us);
+        let ts = Instant::now();
+        match client.request_with(&req, opts.timeout, |r: &PlanResponse| {
+            (r.status(), r.compute_ns)
+        }) {
+            Ok((st, c)) => acc.add(ts.elapsed().as_nanos() as u64, st, c),
+            Err(e) => {
+                acc.errors += 1;
+                tracing::debug!(error = %e, "request failed");
+            }
+        }
+    }
+    acc.report(opts.requests)
+}
+
+/// Runs the same planner without IPC (compute only; round trip = call time).
+pub fn run_in_process(
+    planner: &mut dyn Planner,
+    pairs: &[Pair],
+    opts: &BenchOptions,
+) -> BenchReport {
+    let mut acc = Acc::new(opts.requests);
+    let mut out = Box::<PlanResponse>::default();
+    let t0 = Instant::now();
+    for i in 0..opts.requests {
+        pace(t0, i, opts.rate_hz);
+        let pair = &pairs[i as usize % pairs.len()];
+        let req = pair.request(i + 1, opts.deadline_us);
+        let ts = Instant::now();
+        *out = PlanResponse::default();
+        planner.plan(&req, ts, &mut out);
+        let ns = ts.elapsed().as_nanos() as u64;
+        acc.add(ns, out.status(), ns.min(u32::MAX as u64) as u32);
+    }
+    acc.report(opts.requests)
+}
+
+/// A random pair generator that the tests and tools share.
+pub fn random_pair(rng: &mut impl Rng, dof: usize, lo: f32, hi: f32) -> Pair {
+    let mut p = Pair {
+        dof,
+        start: [0.0; MAX_DOF],
+        goal: [0.0; MAX_DOF],
+    };
+    for j in 0..dof {
+        p.start[j] = rng.random_range(lo..hi);
+        p.goal[j] = rng.random_range(lo..hi);
+    }
+    p
+}
+
+/// Command-line settings shared by `sonnplan bench` and `tools/latency-client`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct BenchArgs {
+    /// Requests to send.
+    #[arg(long, default_value_t = 10_000)]
+    pub requests: u64,
+    /// Fixed request rate (Hz); default closed loop.
+    #[arg(long)]
+    pub rate: Option<f64>,
+    /// Pairs file: one `start… goal…` per line.
+    #[arg(long)]
+    pub pairs: Option<std::path::PathBuf>,
+    /// Trajectory CSV: first sample of one trajectory to the last of the next.
+    #[arg(long)]
+    pub data: Option<std::path::PathBuf>,
+    /// Print exactly one JSON object.
+    #[arg(long)]
+    pub json: bool,
+    /// Run the planner in this process, without IPC.
+    #[arg(long)]
+    pub in_process: bool,
+    /// Graph for pairs / in-process planning (default: the running service's).
+    #[arg(long)]
+    pub graph: Option<std::path::PathBuf>,
+    /// Service settings (prefix, iceoryx2 config, planner settings).
+    #[arg(long)]
+    pub config: Option<std::path::PathBuf>,
+    /// Override the service-name prefix.
+    #[arg(long)]
+    pub prefix: Option<String>,
+    /// Client wait: `spin` (busy-poll) or `event` (block on response event).
+    #[arg(long, default_value = "spin")]
+    pub wait: String,
+    /// Do not notify the request event (for a busy-polling server).
+    #[arg(long)]
+    pub no_notify: bool,
+    /// Per-request deadline (µs).
+    #[arg(long, default_value_t = 10_000)]
+    pub deadline_us: u32,
+    /// Per-request timeout (ms).
+    #[arg(long, default_value_t = 1000)]
+    pub timeout_ms: u64,
+    /// Seed of the pairs drawn from the graph.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+}
+
+/// Why a benchmark could not run.
+#[derive(Debug, Error)]
+pub enum BenchError {
+    /// Config could not be loaded.
+    #[error(transparent)]
+    Config(#[from] super::config::ConfigError),
+    /// The service could not be reached.
+    #[error(transparent)]
+    Client(#[from] sonnplan_ipc::ClientError),
+    /// Pairs could not be read.
+    #[error(transparent)]
+    Pairs(#[from] PairsError),
+    /// The graph could not be loaded.
+    #[error(transparent)]
+    Serve(#[from] super::ServeError),
+    /// A bad argument.
+    #[error("{0}")]
+    Args(String),
+}
+
+/// Runs a benchmark as `sonnplan bench` does.
+pub fn run_args(a: &BenchArgs) -> Result<BenchReport, BenchError> {
+    let cfg = match &a.config {
+        Some(p) => super::ServiceConfig::from_file(p)?,
+        None => super::ServiceConfig::default(),
+    };
+    let wait = match a.wait.as_str() {
+        "spin" => sonnplan_ipc::ClientWait::Spin,
+        "event" => sonnplan_ipc::ClientWait::Event,
+        w => return Err(BenchError::Args(format!("--wait {w:?}: use spin or event"))),
+    };
+    let opts = sonnplan_ipc::ClientOptions {
+        prefix: a.prefix.clone().unwrap_or(cfg.prefix.clone()),
+        wait,
+        notify_server: !a.no_notify,
+        iceoryx2_config: cfg.iceoryx2_config_path(),
+    };
+    let timeout = Duration::from_millis(a.timeout_ms);
+    let mut client = if a.in_process && a.graph.is_some() {
+        None
+    } else {
+        Some(Client::connect_wait(opts, timeout)?)
+    };
+    // The graph: given, or the one the running service serves.
+    let graph_path = match (&a.graph, &mut client) {
+        (Some(p), _) => Some(p.clone()),
+        (None, Some(c)) => {
+            let s = c.status(timeout)?;
+            (!s.graph_path().is_empty()).then(|| std::path::PathBuf::from(s.graph_path()))
+        }
+        (None, None) => None,
+    };
+    let graph = match &graph_path {
+        Some(p) if a.in_process || (a.pairs.is_none() && a.data.is_none()) => {
+            Some(super::load_graph(p)?)
+        }
+        _ => None,
+    };
+    let pairs = if let Some(p) = &a.pairs {
+        pairs_from_file(p)?
+    } else if let Some(d) = &a.data {
+        let dof = graph.as_ref().map(|g| g.0.dof()).unwrap_or(6);
+        pairs_from_csv(d, dof)?
+    } else if let Some((g, _)) = &graph {
+        pairs_from_graph(g, 1000, 0.02, a.seed)
+    } else {
+        return Err(BenchError::Args(
+            "no pairs: the service serves no graph; give --pairs, --data or --graph".into(),
+        ));
+    };
+    let bopts = BenchOptions {
+        requests: a.requests,
+        rate_hz: a.rate,
+        deadline_us: a.deadline_us,
+        timeout,
+    };
+    if a.in_process {
+        let (g, v) = graph
+            .ok_or_else(|| BenchError::Args("--in-process needs a graph: give --graph".into()))?;
+        let mut planner =
+            super::build_planner(&g, v, &cfg).map_err(|source| super::ServeError::Planner {
+                path: graph_path
+                    .map(|p| p.display().to_string())
+                    .unwrap_or_default(),
+                source,
+            })?;
+        Ok(run_in_process(&mut planner, &pairs, &bopts))
+    } else {
+        let c = client.as_mut().expect("connected above");
+        Ok(run_ipc(c, &pairs, &bopts))
+    }
+}
+
+/// A synthetic `dof`-joint graph for benchmarks and tests: `n` random
+/// neurons in `[lo, hi]^dof`, each joined to its `k` nearest neighbours.
+pub fn synthetic_graph(n: usize, dof: usize, k: usize, lo: f64, hi: f64, seed: u64) -> Graph {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let w: Vec<f64> = (0..n * dof).map(|_| rng.random_range(lo..hi)).collect();
+    let mut edges = Vec::with_capacity(n * k);
+    let mut d: Vec<(f64, u32)> = Vec::with_capacity(n);
+    for i in 0..n {
+        d.clear();
+        for j in 0..n {
+            if i != j {
+                let s: f64 = (0..dof)
+                    .map(|q| (w[i * dof + q] - w[j * dof + q]).powi(2))
+                    .sum();
+                d.push((s, j as u32));
+            }
+        }
+        let kk = k.min(d.len());
+        if kk == 0 {
+            continue;
+        }
+        d.select_nth_unstable_by(kk - 1, |a, b| a.0.total_cmp(&b.0));
+        for &(_, j) in &d[..kk] {
+            edges.push([i as u32, j]);
+        }
+    }
+    Graph::new(dof, w, edges).expect("indices are in range")
+}

@@ -1,0 +1,167 @@
+//! Service settings (`configs/service.toml`).
+
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+use thiserror::Error;
+
+/// How the server waits for requests.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum WaitMode {
+    /// Poll in a loop: lowest latency, burns a core.
+    Busy,
+    /// Block on the request event between requests.
+    #[default]
+    Event,
+    /// Poll for `spin_us` after each request, then block.
+    Spin,
+}
+
+impl WaitMode {
+    /// The wire value (`sonnplan_ipc::WAIT_*`).
+    pub fn wire(self) -> u32 {
+        match self {
+            WaitMode::Busy => sonnplan_ipc::WAIT_BUSY,
+            WaitMode::Event => sonnplan_ipc::WAIT_EVENT,
+            WaitMode::Spin => sonnplan_ipc::WAIT_SPIN_THEN_BLOCK,
+        }
+    }
+
+    /// Parses `busy`, `event` or `spin`.
+    pub fn parse(s: &str) -> Option<WaitMode> {
+        match s {
+            "busy" => Some(WaitMode::Busy),
+            "event" => Some(WaitMode::Event),
+            "spin" => Some(WaitMode::Spin),
+            _ => None,
+        }
+    }
+}
+
+/// An axis-aligned box in joint space (stand-in collision model).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+pub struct JointBox {
+    /// Lower corner (rad).
+    pub lo: Vec<f32>,
+    /// Upper corner (rad).
+    pub hi: Vec<f32>,
+}
+
+/// Settings of `sonnplan serve`.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ServiceConfig {
+    /// Service-name prefix.
+    pub prefix: String,
+    /// Server wait mode.
+    pub wait_mode: WaitMode,
+    /// Spin time of [`WaitMode::Spin`] (µs).
+    pub spin_us: u64,
+    /// iceoryx2 config file; empty = built-in defaults.
+    pub iceoryx2_config: String,
+    /// Clients admitted.
+    pub max_clients: usize,
+    /// Snap distance (Euclidean, rad).
+    pub snap_distance: f32,
+    /// Searches per request.
+    pub max_searches: u32,
+    /// `[low, high]` per joint (rad).
+    pub joint_limits: Vec<[f32; 2]>,
+    /// Stand-in joint-space obstacles.
+    pub joint_boxes: Vec<JointBox>,
+}
+
+impl Default for ServiceConfig {
+    fn default() -> Self {
+        let two_pi = std::f32::consts::TAU;
+        let pi = std::f32::consts::PI;
+        Self {
+            prefix: sonnplan_ipc::names::DEFAULT_PREFIX.into(),
+            wait_mode: WaitMode::Event,
+            spin_us: 200,
+            iceoryx2_config: String::new(),
+            max_clients: 64,
+            snap_distance: 0.6,
+            max_searches: 64,
+            joint_limits: vec![
+                [-two_pi, two_pi],
+                [-two_pi, two_pi],
+                [-pi, pi],
+                [-two_pi, two_pi],
+                [-two_pi, two_pi],
+                [-two_pi, two_pi],
+            ],
+            joint_boxes: Vec::new(),
+        }
+    }
+}
+
+/// Why the service config could not be loaded.
+#[derive(Debug, Error)]
+pub enum ConfigError {
+    /// The file could not be read.
+    #[error("cannot read service config {path}: {source}")]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// The file is not valid TOML for these settings.
+    #[error("service config {path} is invalid: {source}; see configs/service.toml for the keys")]
+    Parse {
+        /// The file.
+        path: PathBuf,
+        /// The TOML error.
+        source: toml::de::Error,
+    },
+    /// A value is out of range.
+    #[error("service config: {0}")]
+    Invalid(String),
+}
+
+impl ServiceConfig {
+    /// Reads and checks a TOML file.
+    pub fn from_file(path: &Path) -> Result<Self, ConfigError> {
+        let s = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {
+            path: path.into(),
+            source,
+        })?;
+        let c: ServiceConfig = toml::from_str(&s).map_err(|source| ConfigError::Parse {
+            path: path.into(),
+            source,
+        })?;
+        c.check()?;
+        Ok(c)
+    }
+
+    /// Checks ranges.
+    pub fn check(&self) -> Result<(), ConfigError> {
+        if self.prefix.is_empty() {
+            return Err(ConfigError::Invalid("prefix must not be empty".into()));
+        }
+        if self.max_clients == 0 {
+            return Err(ConfigError::Invalid("max_clients must be >= 1".into()));
+        }
+        if self.max_searches == 0 {
+            return Err(ConfigError::Invalid("max_searches must be >= 1".into()));
+        }
+        if !(self.snap_distance > 0.0) {
+            return Err(ConfigError::Invalid("snap_distance must be > 0".into()));
+        }
+        for (i, [lo, hi]) in self.joint_limits.iter().enumerate() {
+            if !(lo < hi) {
+                return Err(ConfigError::Invalid(format!(
+                    "joint_limits[{i}] = [{lo}, {hi}]: low must be below high"
+                )));
+            }
+        }
+        Ok(())
+    }
+
+    /// The iceoryx2 config path, if set.
+    pub fn iceoryx2_config_path(&self) -> Option<PathBuf> {
+        (!self.iceoryx2_config.is_empty()).then(|| PathBuf::from(&self.iceoryx2_config))
+    }
+}
