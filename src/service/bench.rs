@@ -464,10 +464,12 @@ pub fn run_args(a: &BenchArgs) -> Result<BenchReport, BenchError> {
         Some(Client::connect_wait(opts, timeout)?)
     };
     // The graph: given, or the one the running service serves.
+    let mut served_dof = None;
     let graph_path = match (&a.graph, &mut client) {
         (Some(p), _) => Some(p.clone()),
         (None, Some(c)) => {
             let s = c.status(timeout)?;
+            served_dof = (s.ready != 0).then_some(s.dof as usize);
             (!s.graph_path().is_empty()).then(|| std::path::PathBuf::from(s.graph_path()))
         }
         (None, None) => None,
@@ -481,7 +483,11 @@ pub fn run_args(a: &BenchArgs) -> Result<BenchReport, BenchError> {
     let pairs = if let Some(p) = &a.pairs {
         pairs_from_file(p)?
     } else if let Some(d) = &a.data {
-        let dof = graph.as_ref().map(|g| g.0.dof()).unwrap_or(6);
+        let dof = graph
+            .as_ref()
+            .map(|g| g.0.dof())
+            .or(served_dof)
+            .unwrap_or(6);
         pairs_from_csv(d, dof)?
     } else if let Some((g, _)) = &graph {
         pairs_from_graph(g, 1000, 0.02, a.seed)
