@@ -147,11 +147,11 @@ impl ServiceConfig {
         if self.max_searches == 0 {
             return Err(ConfigError::Invalid("max_searches must be >= 1".into()));
         }
-        if !(self.snap_distance > 0.0) {
+        if self.snap_distance.is_nan() || self.snap_distance <= 0.0 {
             return Err(ConfigError::Invalid("snap_distance must be > 0".into()));
         }
         for (i, [lo, hi]) in self.joint_limits.iter().enumerate() {
-            if !(lo < hi) {
+            if lo.is_nan() || hi.is_nan() || lo >= hi {
                 return Err(ConfigError::Invalid(format!(
                     "joint_limits[{i}] = [{lo}, {hi}]: low must be below high"
                 )));

@@ -358,7 +358,7 @@ impl Server {
                     if n == 0 {
                         idle += 1;
                         std::hint::spin_loop();
-                        if idle % 65_536 == 0 {
+                        if idle.is_multiple_of(65_536) {
                             // Drain wake-ups from clients that notify anyway.
                             let _ = listener.try_wait(|_| {});
                             if self.node.wait(Duration::ZERO).is_err() {

@@ -1,0 +1,194 @@
+//! The request loop does not allocate: a counting global allocator watches
+//! the server thread while it answers N requests after warm-up.
+//!
+//! Finding: iceoryx2 0.10's request-response itself heap-allocates twice per
+//! request (an `Arc` in `Server::receive`, an `Rc` in
+//! `ActiveRequest::loan_uninit`). So the transport test compares the planning
+//! server with a bare iceoryx2 echo server making the same calls: ours must
+//! add nothing. The planner alone must allocate nothing at all.
+
+mod service_common;
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::time::{Duration, Instant};
+
+use service_common::*;
+use sonnplan::service::{build_planner, Server, ServiceConfig};
+use sonnplan_ipc::{ClientWait, PlanRequest, Status};
+
+struct Counting;
+
+thread_local! {
+    static COUNT_HERE: Cell<bool> = const { Cell::new(false) };
+    // Per thread, so tests running in parallel do not count each other.
+    static ALLOCS: Cell<u64> = const { Cell::new(0) };
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
+        if COUNT_HERE.with(|c| c.get()) {
+            ALLOCS.with(|n| n.set(n.get() + 1));
+        }
+        unsafe { System.alloc(l) }
+    }
+    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
+        unsafe { System.dealloc(p, l) }
+    }
+    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
+        if COUNT_HERE.with(|c| c.get()) {
+            ALLOCS.with(|n| n.set(n.get() + 1));
+        }
+        unsafe { System.realloc(p, l, n) }
+    }
+}
+
+fn allocs() -> u64 {
+    ALLOCS.with(|n| n.get())
+}
+
+#[global_allocator]
+static A: Counting = Counting;
+
+const WARM: u64 = 200;
+const N: u64 = 5_000;
+
+fn reqs() -> [PlanRequest; 5] {
+    [
+        PlanRequest::new(0, &[0.001, 0.0], &[0.5, 0.0], 100_000), // OK
+        PlanRequest::new(0, &[0.0, 0.0], &[2.0, 0.0], 100_000),   // IN_COLLISION
+        PlanRequest::new(0, &[0.0, 0.0], &[0.0, 2.0], 100_000),   // NO_PATH
+        PlanRequest::new(0, &[f32::NAN, 0.0], &[0.0, 2.0], 100),  // INVALID
+        PlanRequest::new(0, &[3.0, 3.0], &[3.9, 3.9], 100_000),   // OK, long BFS
+    ]
+}
+
+#[test]
+fn planner_does_not_allocate() {
+    let cfg: ServiceConfig = toml::from_str(STATUS_CONFIG).unwrap();
+    let mut planner = build_planner(&status_graph(), 7, &cfg).unwrap();
+    let mut out = Box::<sonnplan_ipc::PlanResponse>::default();
+    let rs = reqs();
+    for r in &rs {
+        sonnplan::service::Planner::plan(&mut planner, r, Instant::now(), &mut out);
+    }
+    COUNT_HERE.with(|c| c.set(true));
+    let before = allocs();
+    let mut oks = 0;
+    for i in 0..N as usize {
+        let r = &rs[i % rs.len()];
+        *out = Default::default();
+        sonnplan::service::Planner::plan(&mut planner, r, Instant::now(), &mut out);
+        oks += (out.status() == Status::Ok) as u64;
+    }
+    let n = allocs() - before;
+    COUNT_HERE.with(|c| c.set(false));
+    assert_eq!(oks, N * 2 / 5);
+    assert_eq!(n, 0, "planner heap allocations over {N} requests");
+}
+
+/// A bare iceoryx2 echo server making the same calls as `Server::poll_once`.
+fn echo_allocations(prefix: &str) -> u64 {
+    use iceoryx2::prelude::*;
+    let node = NodeBuilder::new()
+        .config(&Config::default())
+        .create::<ipc::Service>()
+        .unwrap();
+    let names = sonnplan_ipc::ServiceNames::new(prefix);
+    let svc = node
+        .service_builder(&ServiceName::new(&names.plan()).unwrap())
+        .request_response::<PlanRequest, sonnplan_ipc::PlanResponse>()
+        .open_or_create()
+        .unwrap();
+    let server = svc.server_builder().create().unwrap();
+    let ev = node
+        .service_builder(&ServiceName::new(&names.request_event()).unwrap())
+        .event()
+        .open_or_create()
+        .unwrap();
+    let _l = ev.listener_builder().create().unwrap();
+    let client = spawn_client(prefix.to_string(), ClientWait::Spin);
+    let mut answered = 0u64;
+    let mut before = 0;
+    let t0 = Instant::now();
+    while answered < WARM + N {
+        if answered == WARM && !COUNT_HERE.with(|c| c.get()) {
+            before = allocs();
+            COUNT_HERE.with(|c| c.set(true));
+        }
+        if let Some(a) = server.receive().unwrap() {
+            let mut r = a.loan_uninit().unwrap();
+            let p = r.payload_mut().as_mut_ptr();
+            unsafe {
+                std::ptr::write_bytes(p, 0, 1);
+                (*p).id = a.payload().id;
+                (*p).status = Status::Ok as u32;
+                r.assume_init().send().unwrap();
+            }
+            answered += 1;
+        }
+        assert!(t0.elapsed() < Duration::from_secs(120), "echo stalled");
+    }
+    COUNT_HERE.with(|c| c.set(false));
+    client.join().unwrap();
+    allocs() - before
+}
+
+fn spawn_client(p: String, wait: ClientWait) -> std::thread::JoinHandle<u64> {
+    std::thread::spawn(move || {
+        let mut c = connect(&p, wait);
+        let reqs = reqs();
+        let mut oks = 0;
+        for i in 0..WARM + N {
+            let mut r = reqs[i as usize % reqs.len()];
+            r.id = i + 1;
+            let st = c
+                .request_with(&r, Duration::from_secs(10), |x| x.status())
+                .unwrap();
+            oks += (st == Status::Ok) as u64;
+        }
+        oks
+    })
+}
+
+#[test]
+fn server_adds_no_allocations_to_iceoryx2s() {
+    let baseline = echo_allocations(&unique_prefix("echo"));
+    let prefix = unique_prefix("noalloc");
+    let mut cfg: ServiceConfig = toml::from_str(STATUS_CONFIG).unwrap();
+    cfg.prefix = prefix.clone();
+    let planner = build_planner(&status_graph(), 7, &cfg).unwrap();
+    let mut server = Server::new(cfg, Box::new(planner), "in-memory").unwrap();
+    let client = spawn_client(prefix.clone(), ClientWait::Event);
+    let before = allocs();
+    let mut answered = 0;
+    let t0 = Instant::now();
+    while answered < WARM {
+        answered += server.poll_once() as u64;
+        assert!(t0.elapsed() < Duration::from_secs(60), "warm-up stalled");
+    }
+    COUNT_HERE.with(|c| c.set(true));
+    while answered < WARM + N {
+        answered += server.poll_once() as u64;
+        if t0.elapsed() > Duration::from_secs(120) {
+            COUNT_HERE.with(|c| c.set(false));
+            panic!("stalled at {answered}");
+        }
+    }
+    COUNT_HERE.with(|c| c.set(false));
+    let oks = client.join().unwrap();
+    assert_eq!(oks, (WARM + N) * 2 / 5);
+    let ours = allocs() - before;
+    eprintln!(
+        "allocations over {N} requests: bare iceoryx2 echo {baseline}, planning server {ours}"
+    );
+    assert!(
+        baseline <= 3 * N,
+        "iceoryx2 itself allocates more than measured before"
+    );
+    assert!(
+        ours <= baseline + N / 100,
+        "the planning server allocates beyond iceoryx2: {ours} vs {baseline} over {N} requests"
+    );
+    assert_eq!(server.stats().requests, WARM + N);
+}
