@@ -322,7 +322,8 @@ impl Client {
             let res = if self.ports.is_some() {
                 self.request_with(req, per_try, &mut f)
             } else {
-                self.open_ports().and_then(|_| self.request_with(req, per_try, &mut f))
+                self.open_ports()
+                    .and_then(|_| self.request_with(req, per_try, &mut f))
             };
             match res {
                 Ok(r) => return Ok(r),

@@ -47,7 +47,9 @@ pub const OBSTACLE_SPHERE: u32 = 2;
 /// A request-time obstacle in the robot base frame (metres). Reserved room:
 /// the service validates that unused slots are zeroed.
 #[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend, bytemuck::Pod, bytemuck::Zeroable)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Default, ZeroCopySend, bytemuck::Pod, bytemuck::Zeroable,
+)]
 #[type_name("sonnplan::Obstacle")]
 pub struct Obstacle {
     /// `OBSTACLE_NONE`, `OBSTACLE_BOX` or `OBSTACLE_SPHERE`.
@@ -276,7 +278,9 @@ pub enum Detail {
 
 /// Asks the status service for a [`StatusResponse`].
 #[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend, bytemuck::Pod, bytemuck::Zeroable)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Default, ZeroCopySend, bytemuck::Pod, bytemuck::Zeroable,
+)]
 #[type_name("sonnplan::StatusRequest")]
 pub struct StatusRequest {
     /// Reserved; 0.

@@ -1,0 +1,145 @@
+/* sonnplan wire contract, C mirror of the `sonnplan-ipc` crate (ipc/src/lib.rs).
+ *
+ * Layouts must match the Rust types byte for byte: ipc/tests/layout.rs
+ * compiles a program against this header and compares every sizeof/offsetof.
+ * iceoryx2 matches types across languages by type name + size + alignment;
+ * the names are the SONNPLAN_TYPE_NAME_* strings below.
+ *
+ * Services (prefix default "sonnplan/"):
+ *   <prefix>plan              request-response SonnplanPlanRequest -> SonnplanPlanResponse
+ *   <prefix>plan/req          event: notify after sending (wakes an event-driven server)
+ *   <prefix>plan/resp/<token> event per client, 16 lower-case hex digits of reply_token
+ *   <prefix>status            request-response SonnplanStatusRequest -> SonnplanStatusResponse
+ *   <prefix>graph             publish-subscribe SonnplanGraphNotice (hot swap; later)
+ */
+#ifndef SONNPLAN_H
+#define SONNPLAN_H
+
+#include <stdint.h>
+
+#define SONNPLAN_MAX_DOF 8
+#define SONNPLAN_MAX_WAYPOINTS 256
+#define SONNPLAN_MAX_OBSTACLES 8
+#define SONNPLAN_PATH_BYTES 256
+#define SONNPLAN_HIST_BUCKETS 128
+#define SONNPLAN_STATUS_SLOTS 16
+
+#define SONNPLAN_FLAG_OBSTACLES (1u << 0)
+#define SONNPLAN_KNOWN_FLAGS SONNPLAN_FLAG_OBSTACLES
+
+#define SONNPLAN_OBSTACLE_NONE 0u
+#define SONNPLAN_OBSTACLE_BOX 1u
+#define SONNPLAN_OBSTACLE_SPHERE 2u
+
+#define SONNPLAN_WAIT_BUSY 0u
+#define SONNPLAN_WAIT_EVENT 1u
+#define SONNPLAN_WAIT_SPIN_THEN_BLOCK 2u
+
+#define SONNPLAN_TYPE_NAME_OBSTACLE "sonnplan::Obstacle"
+#define SONNPLAN_TYPE_NAME_PLAN_REQUEST "sonnplan::PlanRequest"
+#define SONNPLAN_TYPE_NAME_PLAN_RESPONSE "sonnplan::PlanResponse"
+#define SONNPLAN_TYPE_NAME_STATUS_REQUEST "sonnplan::StatusRequest"
+#define SONNPLAN_TYPE_NAME_STATUS_RESPONSE "sonnplan::StatusResponse"
+#define SONNPLAN_TYPE_NAME_GRAPH_NOTICE "sonnplan::GraphNotice"
+
+/* PlanResponse.status */
+typedef enum SonnplanStatus {
+    SONNPLAN_OK = 0,                /* collision-checked path: start, neurons, goal */
+    SONNPLAN_INVALID_REQUEST = 1,   /* NaN/inf, dof, flags, deadline 0, non-zero padding; see detail */
+    SONNPLAN_OUT_OF_LIMITS = 2,     /* a joint outside its limits; detail_index = joint */
+    SONNPLAN_START_UNREACHABLE = 3, /* start farther than the snap distance from every neuron */
+    SONNPLAN_GOAL_UNREACHABLE = 4,  /* goal farther than the snap distance from every neuron */
+    SONNPLAN_NO_PATH = 5,           /* start and goal neurons not connected */
+    SONNPLAN_IN_COLLISION = 6,      /* no collision-free path found */
+    SONNPLAN_DEADLINE_EXCEEDED = 7, /* deadline passed before a free path was found */
+    SONNPLAN_NOT_READY = 8,         /* no graph loaded */
+    SONNPLAN_PATH_TOO_LONG = 9,     /* more than SONNPLAN_MAX_WAYPOINTS rows needed */
+    SONNPLAN_INTERNAL = 10          /* service bug; it keeps serving */
+} SonnplanStatus;
+
+/* PlanResponse.detail */
+typedef enum SonnplanDetail {
+    SONNPLAN_DETAIL_NONE = 0,
+    SONNPLAN_DETAIL_DOF_MISMATCH = 1,
+    SONNPLAN_DETAIL_UNKNOWN_FLAGS = 2,
+    SONNPLAN_DETAIL_ZERO_DEADLINE = 3,
+    SONNPLAN_DETAIL_NON_FINITE_START = 4,
+    SONNPLAN_DETAIL_NON_FINITE_GOAL = 5,
+    SONNPLAN_DETAIL_UNUSED_JOINTS_NOT_ZERO = 6,
+    SONNPLAN_DETAIL_OBSTACLES_UNSUPPORTED = 7,
+    SONNPLAN_DETAIL_OBSTACLES_NOT_ZERO = 8,
+    SONNPLAN_DETAIL_START_OUT_OF_LIMITS = 9,
+    SONNPLAN_DETAIL_GOAL_OUT_OF_LIMITS = 10
+} SonnplanDetail;
+
+typedef struct SonnplanObstacle {
+    uint32_t kind;
+    uint32_t _pad;
+    float center[3];
+    float half_extents[3];
+    float rotation[4];
+} SonnplanObstacle;
+
+typedef struct SonnplanPlanRequest {
+    uint64_t id;
+    uint64_t reply_token;
+    uint32_t dof;
+    uint32_t flags;
+    uint32_t deadline_us;
+    uint32_t n_obstacles;
+    float start[SONNPLAN_MAX_DOF];
+    float goal[SONNPLAN_MAX_DOF];
+    SonnplanObstacle obstacles[SONNPLAN_MAX_OBSTACLES];
+} SonnplanPlanRequest;
+
+typedef struct SonnplanPlanResponse {
+    uint64_t id;
+    uint64_t graph_version;
+    uint32_t status;
+    uint32_t dof;
+    uint32_t n_waypoints;
+    uint32_t compute_ns;
+    uint32_t detail;
+    uint32_t detail_index;
+    uint32_t searches;
+    uint32_t excluded_edges;
+    float waypoints[SONNPLAN_MAX_WAYPOINTS][SONNPLAN_MAX_DOF];
+} SonnplanPlanResponse;
+
+typedef struct SonnplanStatusRequest {
+    uint64_t reserved;
+} SonnplanStatusRequest;
+
+typedef struct SonnplanStatusResponse {
+    uint32_t pid;
+    uint32_t wait_mode;
+    uint64_t uptime_ms;
+    uint64_t graph_version;
+    uint32_t ready;
+    uint32_t dof;
+    uint32_t n_neurons;
+    uint32_t n_edges;
+    uint64_t requests;
+    uint64_t statuses[SONNPLAN_STATUS_SLOTS];
+    uint64_t compute_hist[SONNPLAN_HIST_BUCKETS];
+    uint32_t graph_path_len;
+    uint32_t _pad;
+    uint8_t graph_path[SONNPLAN_PATH_BYTES];
+} SonnplanStatusResponse;
+
+typedef struct SonnplanGraphNotice {
+    uint64_t version;
+    uint64_t size;
+    uint64_t checksum;
+    uint32_t path_len;
+    uint32_t _pad;
+    uint8_t path[SONNPLAN_PATH_BYTES];
+} SonnplanGraphNotice;
+
+#if defined(__STDC_VERSION__) && __STDC_VERSION__ >= 201112L
+_Static_assert(sizeof(SonnplanObstacle) == 48, "Obstacle layout");
+_Static_assert(sizeof(SonnplanPlanRequest) == 480, "PlanRequest layout");
+_Static_assert(sizeof(SonnplanPlanResponse) == 8240, "PlanResponse layout");
+#endif
+
+#endif /* SONNPLAN_H */
