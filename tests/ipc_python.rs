@@ -1,0 +1,107 @@
+//! The Python mirror (`ipc/python/sonnplan_ipc.py`) on the official iceoryx2
+//! package: same layouts and type names as Rust, and a real plan against a
+//! spawned `sonnplan serve`.
+
+mod service_common;
+
+use std::process::Command;
+
+use service_common::*;
+
+const PY_DIR: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/ipc/python");
+const EXAMPLE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/ipc/examples/python/plan.py");
+
+/// Installs `iceoryx2==0.10.0` for `python3` if it is missing.
+fn ensure_iceoryx2() {
+    let have = Command::new("python3")
+        .args(["-c", "import iceoryx2"])
+        .status()
+        .expect("python3 on PATH");
+    if !have.success() {
+        let st = Command::new("python3")
+            .args(["-m", "pip", "install", "--quiet", "iceoryx2==0.10.0"])
+            .status()
+            .unwrap();
+        assert!(st.success(), "pip install iceoryx2==0.10.0 failed");
+    }
+}
+
+fn py(code: &str) -> String {
+    let out = Command::new("python3")
+        .arg("-c")
+        .arg(code)
+        .env("PYTHONPATH", PY_DIR)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout).unwrap()
+}
+
+#[test]
+fn python_layouts_match_rust() {
+    use sonnplan_ipc::*;
+    let got = py(r#"import ctypes, sonnplan_ipc as s
+for t in [s.Obstacle, s.PlanRequest, s.PlanResponse, s.StatusRequest, s.StatusResponse, s.GraphNotice]:
+    print(t.type_name(), ctypes.sizeof(t), ctypes.alignment(t), ' '.join(f'{n}:{getattr(t, n).offset}' for n, _ in t._fields_))
+print(' '.join(f'{x.name}={x.value}' for x in s.Status))
+"#);
+    let l: Vec<&str> = got.lines().collect();
+    let expect = [
+        ("sonnplan::Obstacle", size_of::<Obstacle>(), align_of::<Obstacle>(), "kind:0 _pad:4 center:8 half_extents:20 rotation:32".to_string()),
+        ("sonnplan::PlanRequest", size_of::<PlanRequest>(), align_of::<PlanRequest>(), format!(
+            "id:0 reply_token:8 dof:16 flags:20 deadline_us:24 n_obstacles:28 start:32 goal:64 obstacles:{}",
+            std::mem::offset_of!(PlanRequest, obstacles))),
+        ("sonnplan::PlanResponse", size_of::<PlanResponse>(), align_of::<PlanResponse>(), format!(
+            "id:0 graph_version:8 status:16 dof:20 n_waypoints:24 compute_ns:28 detail:32 detail_index:36 searches:40 excluded_edges:44 waypoints:{}",
+            std::mem::offset_of!(PlanResponse, waypoints))),
+    ];
+    for (line, (name, size, align, fields)) in l.iter().zip(expect) {
+        assert_eq!(*line, format!("{name} {size} {align} {fields}"));
+    }
+    for (line, size) in l[3..6].iter().zip([
+        size_of::<StatusRequest>(),
+        size_of::<StatusResponse>(),
+        size_of::<GraphNotice>(),
+    ]) {
+        assert_eq!(line.split(' ').nth(1).unwrap(), size.to_string(), "{line}");
+    }
+    let names: Vec<String> = Status::ALL
+        .iter()
+        .map(|s| format!("{}={}", s.name(), *s as u32))
+        .collect();
+    assert_eq!(l[6], names.join(" "));
+}
+
+#[test]
+fn python_client_plans_against_a_real_server() {
+    ensure_iceoryx2();
+    let dir = tempfile::tempdir().unwrap();
+    let (gp, cp) = write_inputs(dir.path(), &status_graph(), STATUS_CONFIG);
+    let prefix = unique_prefix("python");
+    let _srv = serve(&prefix, Some(&gp), Some(&cp), "event");
+    drop(connect(&prefix, sonnplan_ipc::ClientWait::Spin)); // wait until up
+    let out = Command::new("python3")
+        .args([EXAMPLE, &prefix, "0.001,0", "0.5,0"])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout).to_string();
+    assert!(
+        out.status.success(),
+        "{text}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let first = text.lines().next().unwrap();
+    assert!(first.starts_with("OK 53 0x"), "{first}");
+    assert_eq!(text.lines().nth(1).unwrap(), "0.0010 0.0000");
+    // Statuses come through as the IntEnum.
+    let got = py(&format!(
+        "from sonnplan_ipc import Client, Status\n\
+c = Client(prefix={prefix:?})\n\
+print(c.plan([0.0, 0.0], [0.0, 2.0]).status.name, c.plan([float('nan'), 0.0], [0.0, 0.0]).status.name, c.plan([0.0]*6, [0.0]*6).detail.name)\n"
+    ));
+    assert_eq!(got.trim(), "NO_PATH INVALID_REQUEST DOF_MISMATCH");
+}
