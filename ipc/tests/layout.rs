@@ -107,7 +107,7 @@ fn c_header_matches_rust_layout() {
         }
     }
     c.push_str("  return 0;\n}\n");
-    let dir = tempfile_dir();
+    let dir = tempfile_dir("layout");
     let src = dir.join("layout.c");
     let exe = dir.join("layout");
     std::fs::write(&src, c).unwrap();
@@ -134,8 +134,8 @@ fn c_header_matches_rust_layout() {
     let _ = std::fs::remove_dir_all(dir);
 }
 
-fn tempfile_dir() -> std::path::PathBuf {
-    let d = std::env::temp_dir().join(format!("sonnplan-layout-{}", std::process::id()));
+fn tempfile_dir(name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("sonnplan-{name}-{}", std::process::id()));
     std::fs::create_dir_all(&d).unwrap();
     d
 }
@@ -157,4 +157,32 @@ fn status_values_match_the_header() {
             "{name}"
         );
     }
+}
+
+#[test]
+fn c_example_compiles_and_runs() {
+    let dir = tempfile_dir("c-example");
+    std::fs::create_dir_all(&dir).unwrap();
+    let exe = dir.join("request");
+    let root = env!("CARGO_MANIFEST_DIR");
+    let st = Command::new("cc")
+        .args(["-std=c11", "-Wall", "-Wextra", "-Werror", "-I"])
+        .arg(format!("{root}/include"))
+        .arg("-o")
+        .arg(&exe)
+        .arg(format!("{root}/examples/c/request.c"))
+        .arg("-lm")
+        .status()
+        .expect("cc");
+    assert!(st.success());
+    let out = Command::new(&exe).output().unwrap();
+    assert!(out.status.success());
+    assert_eq!(
+        String::from_utf8(out.stdout).unwrap().trim(),
+        format!(
+            "sonnplan::PlanRequest {} sonnplan::PlanResponse {} check 0",
+            size_of::<PlanRequest>(),
+            size_of::<PlanResponse>()
+        )
+    );
 }

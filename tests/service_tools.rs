@@ -1,0 +1,73 @@
+//! The tools as real processes: `example-controller` and `latency-client`
+//! against a spawned `sonnplan serve`.
+
+mod service_common;
+
+use std::path::PathBuf;
+use std::process::Command;
+
+use service_common::*;
+
+/// A workspace tool binary beside `sonnplan`; built on demand (with the
+/// cargo that builds these tests) when `cargo test` ran for this package only.
+fn tool(name: &str, package: &str) -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_BIN_EXE_sonnplan"))
+        .parent()
+        .unwrap()
+        .to_path_buf();
+    let exe = dir.join(name);
+    if !exe.exists() {
+        let st = Command::new(env!("CARGO"))
+            .args(["build", "-p", package])
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .status()
+            .unwrap();
+        assert!(st.success(), "building {package} failed");
+    }
+    exe
+}
+
+#[test]
+fn example_controller_and_latency_client() {
+    let controller = tool("example-controller", "sonnplan-example-controller");
+    let latency = tool("latency-client", "sonnplan-latency-client");
+    let dir = tempfile::tempdir().unwrap();
+    let (gp, cp) = write_inputs(dir.path(), &status_graph(), STATUS_CONFIG);
+    let prefix = unique_prefix("tools");
+    let _srv = serve(&prefix, Some(&gp), Some(&cp), "event");
+    drop(connect(&prefix, sonnplan_ipc::ClientWait::Spin));
+
+    let out = Command::new(&controller)
+        .args([&prefix, "0.001,0", "0.5,0.001", "0.05"])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{text}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(text.contains("status OK (53 waypoints"), "{text}");
+    assert!(text.trim_end().ends_with("path valid"));
+
+    // A goal in another component: the controller reports NO_PATH and fails.
+    let out = Command::new(&controller)
+        .args([&prefix, "0,0", "0,2"])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("NO_PATH"));
+
+    let out = Command::new(&latency)
+        .args(["--json", "--requests", "300", "--prefix", &prefix])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(j["requests"], 300);
+    assert_eq!(j["errors"], 0);
+}
