@@ -8,7 +8,7 @@ use sonnplan::service::{self, NotReady, Planner, Server, ServiceConfig, WaitMode
 /// Arguments of `sonnplan serve`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// Graph to serve (JSON graph until the mapped `.sonn` reader lands).
+    /// Graph to serve: a `.sonn` file (mapped, validated) or a JSON graph.
     /// Without it the service answers NOT_READY.
     #[arg(long)]
     pub graph: Option<PathBuf>,
@@ -43,16 +43,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     cfg.check()?;
     let (planner, path): (Box<dyn Planner>, String) = match &args.graph {
         Some(p) => {
-            let (g, version) = service::load_graph(p)?;
+            let opened = service::open_planner(p, &cfg)?;
             let abs = std::fs::canonicalize(p).unwrap_or_else(|_| p.clone());
-            let path = abs.display().to_string();
-            let planner = service::build_planner(&g, version, &cfg).map_err(|source| {
-                service::ServeError::Planner {
-                    path: path.clone(),
-                    source,
-                }
-            })?;
-            (Box::new(planner), path)
+            (opened.planner, abs.display().to_string())
         }
         None => {
             tracing::warn!("no --graph given: answering NOT_READY");

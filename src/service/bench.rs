@@ -159,9 +159,22 @@ pub fn pairs_from_csv(path: &Path, dof: usize) -> Result<Vec<Pair>, PairsError> 
 /// `count` random pairs near the graph's neurons (each joint jittered by
 /// ±`jitter` rad), seeded so runs are comparable.
 pub fn pairs_from_graph(graph: &Graph, count: usize, jitter: f32, seed: u64) -> Vec<Pair> {
+    let w: Vec<f32> = graph.weights().iter().map(|&x| x as f32).collect();
+    pairs_from_weights(&w, graph.dof(), count, jitter, seed)
+}
+
+/// Like [`pairs_from_graph`], from flat `n × dof` weights.
+pub fn pairs_from_weights(
+    w: &[f32],
+    dof: usize,
+    count: usize,
+    jitter: f32,
+    seed: u64,
+) -> Vec<Pair> {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-    let n = graph.n_neurons();
-    let dof = graph.dof().min(MAX_DOF);
+    let n = w.len() / dof.max(1);
+    let dof = dof.min(MAX_DOF);
+    let weight = |i: usize| &w[i * dof..(i + 1) * dof];
     (0..count)
         .map(|_| {
             let mut pair = Pair {
@@ -171,8 +184,8 @@ pub fn pairs_from_graph(graph: &Graph, count: usize, jitter: f32, seed: u64) -> 
             };
             let (a, b) = (rng.random_range(0..n), rng.random_range(0..n));
             for j in 0..dof {
-                pair.start[j] = graph.weight(a)[j] as f32 + rng.random_range(-jitter..=jitter);
-                pair.goal[j] = graph.weight(b)[j] as f32 + rng.random_range(-jitter..=jitter);
+                pair.start[j] = weight(a)[j] + rng.random_range(-jitter..=jitter);
+                pair.goal[j] = weight(b)[j] + rng.random_range(-jitter..=jitter);
             }
             pair
         })
@@ -474,23 +487,19 @@ pub fn run_args(a: &BenchArgs) -> Result<BenchReport, BenchError> {
         }
         (None, None) => None,
     };
-    let graph = match &graph_path {
+    let opened = match &graph_path {
         Some(p) if a.in_process || (a.pairs.is_none() && a.data.is_none()) => {
-            Some(super::load_graph(p)?)
+            Some(super::open_planner(p, &cfg)?)
         }
         _ => None,
     };
     let pairs = if let Some(p) = &a.pairs {
         pairs_from_file(p)?
     } else if let Some(d) = &a.data {
-        let dof = graph
-            .as_ref()
-            .map(|g| g.0.dof())
-            .or(served_dof)
-            .unwrap_or(6);
+        let dof = opened.as_ref().map(|o| o.dof).or(served_dof).unwrap_or(6);
         pairs_from_csv(d, dof)?
-    } else if let Some((g, _)) = &graph {
-        pairs_from_graph(g, 1000, 0.02, a.seed)
+    } else if let Some(o) = &opened {
+        pairs_from_weights(&o.weights, o.dof, 1000, 0.02, a.seed)
     } else {
         return Err(BenchError::Args(
             "no pairs: the service serves no graph; give --pairs, --data or --graph".into(),
@@ -503,16 +512,9 @@ pub fn run_args(a: &BenchArgs) -> Result<BenchReport, BenchError> {
         timeout,
     };
     if a.in_process {
-        let (g, v) = graph
+        let mut o = opened
             .ok_or_else(|| BenchError::Args("--in-process needs a graph: give --graph".into()))?;
-        let mut planner =
-            super::build_planner(&g, v, &cfg).map_err(|source| super::ServeError::Planner {
-                path: graph_path
-                    .map(|p| p.display().to_string())
-                    .unwrap_or_default(),
-                source,
-            })?;
-        Ok(run_in_process(&mut planner, &pairs, &bopts))
+        Ok(run_in_process(o.planner.as_mut(), &pairs, &bopts))
     } else {
         let c = client.as_mut().expect("connected above");
         Ok(run_ipc(c, &pairs, &bopts))

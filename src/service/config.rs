@@ -68,8 +68,11 @@ pub struct ServiceConfig {
     pub max_searches: u32,
     /// `[low, high]` per joint (rad).
     pub joint_limits: Vec<[f32; 2]>,
-    /// Stand-in joint-space obstacles.
+    /// Stand-in joint-space obstacles (JSON graphs only).
     pub joint_boxes: Vec<JointBox>,
+    /// Scene for `.sonn` graphs: empty = the built-in table and barrier,
+    /// `none` = no obstacles, else a scene TOML file.
+    pub scene: String,
 }
 
 impl Default for ServiceConfig {
@@ -93,6 +96,7 @@ impl Default for ServiceConfig {
                 [-two_pi, two_pi],
             ],
             joint_boxes: Vec::new(),
+            scene: String::new(),
         }
     }
 }

@@ -11,6 +11,7 @@
 
 pub mod bench;
 pub mod config;
+pub mod file_planner;
 pub mod planner;
 pub mod server;
 
@@ -56,6 +57,90 @@ pub enum ServeError {
         /// Why.
         source: planner::PlannerError,
     },
+    /// The `.sonn` file failed validation (or could not be mapped).
+    #[error("graph {path} refused: {source}")]
+    GraphFile {
+        /// The file.
+        path: String,
+        /// Why.
+        source: crate::graph::OpenError,
+    },
+    /// The `.sonn` graph does not fit the service settings.
+    #[error("graph {path} cannot be served: {source}")]
+    FilePlanner {
+        /// The file.
+        path: String,
+        /// Why.
+        source: file_planner::FilePlannerError,
+    },
+    /// The scene file could not be loaded.
+    #[error("scene {path}: {reason}")]
+    Scene {
+        /// The file.
+        path: String,
+        /// Why.
+        reason: String,
+    },
+}
+
+/// A graph opened for serving: its planner and a copy of its neuron weights
+/// (`n × dof`, for drawing benchmark pairs).
+pub struct Opened {
+    /// The planner.
+    pub planner: Box<dyn Planner>,
+    /// Joints per neuron.
+    pub dof: usize,
+    /// Neuron weights, flat.
+    pub weights: Vec<f32>,
+}
+
+/// Opens `path` for serving: a `.sonn` file is mapped and validated
+/// ([`crate::graph::GraphFile`]) and planned with the wavefront and the scene;
+/// a `.json` graph (tests, synthetic benchmarks) uses the built-in
+/// [`GraphPlanner`] with `cfg.joint_boxes`.
+pub fn open_planner(path: &Path, cfg: &ServiceConfig) -> Result<Opened, ServeError> {
+    let p = path.display().to_string();
+    if path.extension().and_then(|e| e.to_str()) == Some("sonn") {
+        let file = crate::graph::GraphFile::open(path).map_err(|source| ServeError::GraphFile {
+            path: p.clone(),
+            source,
+        })?;
+        let scene = match cfg.scene.as_str() {
+            "" => Some(crate::scene::Scene::table_and_barrier()),
+            "none" => None,
+            f => Some(
+                crate::scene::Scene::from_toml_file(Path::new(f)).map_err(|e| {
+                    ServeError::Scene {
+                        path: f.into(),
+                        reason: e.to_string(),
+                    }
+                })?,
+            ),
+        };
+        let dof = file.dof();
+        let weights = file.weights().to_vec();
+        let planner = file_planner::FilePlanner::new(
+            file,
+            scene,
+            &cfg.joint_limits,
+            cfg.snap_distance,
+            cfg.max_searches,
+        )
+        .map_err(|source| ServeError::FilePlanner { path: p, source })?;
+        return Ok(Opened {
+            planner: Box::new(planner),
+            dof,
+            weights,
+        });
+    }
+    let (g, version) = load_graph(path)?;
+    let planner = build_planner(&g, version, cfg)
+        .map_err(|source| ServeError::Planner { path: p, source })?;
+    Ok(Opened {
+        planner: Box::new(planner),
+        dof: g.dof(),
+        weights: g.weights().iter().map(|&x| x as f32).collect(),
+    })
 }
 
 /// Loads a graph for serving. Stand-in until the mapped `.sonn` reader
@@ -72,7 +157,7 @@ pub fn load_graph(path: &Path) -> Result<(Graph, u64), ServeError> {
         return Err(ServeError::GraphRead {
             path: p,
             reason: format!(
-                "`.{ext}` graphs are not readable by this build yet; give a JSON graph (`.json`)"
+                "`.{ext}` is not a JSON graph; give a `.sonn` file or a JSON graph (`.json`)"
             ),
         });
     }

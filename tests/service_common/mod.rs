@@ -123,3 +123,33 @@ pub fn connect(prefix: &str, wait: ClientWait) -> Client {
         .unwrap_or_else(|e| panic!("no service after {:?}: {e}", t0.elapsed()));
     c
 }
+
+/// A small `.sonn` graph near the UR3's upright pose (clear of the table),
+/// written with the UR3's tool-sweep bounds.
+pub fn write_sonn(path: &Path, n: usize) -> Graph {
+    use sonnplan::graph::file::{write_graph, GraphMeta, WriteOptions};
+    let g = sonnplan::service::bench::synthetic_graph(n, 6, 8, -0.4, 0.4, 3);
+    let h = std::f64::consts::FRAC_PI_2;
+    let up = [0.0, -h, 0.0, -h, 0.0, 0.0];
+    let w: Vec<f64> = g
+        .weights()
+        .iter()
+        .enumerate()
+        .map(|(i, x)| x + up[i % 6])
+        .collect();
+    let g = Graph::new(6, w, g.edges().to_vec()).unwrap();
+    let meta = GraphMeta {
+        model_kind: "synthetic".into(),
+        graph_version: 42,
+        ..Default::default()
+    };
+    write_graph(
+        path,
+        &g,
+        &meta,
+        &sonnplan::robot::Robot::ur3(),
+        &WriteOptions::default(),
+    )
+    .unwrap();
+    g
+}

@@ -11,7 +11,7 @@ use sonnplan::service::bench::{run_args, BenchArgs};
 struct Cli {
     #[command(flatten)]
     bench: BenchArgs,
-    /// Write a synthetic 6-joint benchmark graph (JSON) to this file and exit.
+    /// Write a synthetic 6-joint benchmark graph (`.json`, or `.sonn` with tool sweeps) and exit.
     #[arg(long)]
     write_synthetic_graph: Option<std::path::PathBuf>,
     /// Neurons of the synthetic graph.
@@ -22,10 +22,39 @@ struct Cli {
 fn main() -> anyhow::Result<()> {
     let cli = Cli::parse();
     if let Some(p) = &cli.write_synthetic_graph {
-        // Random neurons in [-3, 3]^6, each joined to its 8 nearest neighbours.
+        let sonn = p.extension().and_then(|e| e.to_str()) == Some("sonn");
+        // Random neurons, each joined to its 8 nearest neighbours: in [-3, 3]^6
+        // for JSON; for `.sonn`, within ±0.4 rad of the UR3's upright pose
+        // (clear of the table), with the UR3's tool-sweep bounds per edge.
+        let (lo, hi) = if sonn { (-0.4, 0.4) } else { (-3.0, 3.0) };
         let g =
-            sonnplan::service::bench::synthetic_graph(cli.neurons, 6, 8, -3.0, 3.0, cli.bench.seed);
-        std::fs::write(p, serde_json::to_vec(&g)?)?;
+            sonnplan::service::bench::synthetic_graph(cli.neurons, 6, 8, lo, hi, cli.bench.seed);
+        if sonn {
+            use sonnplan::graph::file::{write_graph, GraphMeta, WriteOptions};
+            let h = std::f64::consts::FRAC_PI_2;
+            let up = [0.0, -h, 0.0, -h, 0.0, 0.0];
+            let w: Vec<f64> = g
+                .weights()
+                .iter()
+                .enumerate()
+                .map(|(i, x)| x + up[i % 6])
+                .collect();
+            let g = sonnplan::graph::Graph::new(6, w, g.edges().to_vec())?;
+            let meta = GraphMeta {
+                model_kind: "synthetic".into(),
+                graph_version: 1,
+                ..Default::default()
+            };
+            write_graph(
+                p,
+                &g,
+                &meta,
+                &sonnplan::robot::Robot::ur3(),
+                &WriteOptions::default(),
+            )?;
+        } else {
+            std::fs::write(p, serde_json::to_vec(&g)?)?;
+        }
         println!(
             "wrote {} ({} neurons, {} edges)",
             p.display(),
