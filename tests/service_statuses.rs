@@ -119,3 +119,19 @@ fn not_ready_without_a_graph() {
     assert_eq!(out.graph_version, 0);
     assert_eq!(c.status(T).unwrap().ready, 0);
 }
+
+#[test]
+fn busy_poll_server_with_a_spinning_client() {
+    let dir = tempfile::tempdir().unwrap();
+    let (gp, cp) = write_inputs(dir.path(), &status_graph(), STATUS_CONFIG);
+    let prefix = unique_prefix("busy");
+    let _srv = serve(&prefix, Some(&gp), Some(&cp), "busy");
+    let mut o = opts(&prefix, ClientWait::Spin);
+    o.notify_server = false; // a busy server polls; no wake-up needed
+    let mut c = sonnplan_ipc::Client::connect_wait(o, Duration::from_secs(20)).unwrap();
+    for id in 1..=200 {
+        let req = PlanRequest::new(id, &[0.001, 0.0], &[0.5, 0.0], 100_000);
+        assert_eq!(ask(&mut c, req).0, Status::Ok);
+    }
+    assert_eq!(c.status(T).unwrap().wait_mode, sonnplan_ipc::WAIT_BUSY);
+}
