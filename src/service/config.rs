@@ -169,3 +169,29 @@ impl ServiceConfig {
         (!self.iceoryx2_config.is_empty()).then(|| PathBuf::from(&self.iceoryx2_config))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shipped_config_parses_and_equals_the_defaults() {
+        let p = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/configs/service.toml"));
+        let c = ServiceConfig::from_file(p).unwrap();
+        let d = ServiceConfig::default();
+        assert_eq!(c.prefix, d.prefix);
+        assert_eq!(c.wait_mode, d.wait_mode);
+        assert_eq!(c.max_clients, d.max_clients);
+        for (a, b) in c.joint_limits.iter().zip(&d.joint_limits) {
+            assert!((a[0] - b[0]).abs() < 1e-3 && (a[1] - b[1]).abs() < 1e-3);
+        }
+    }
+
+    #[test]
+    fn bad_values_are_refused() {
+        assert!(toml::from_str::<ServiceConfig>("wait_mode = \"nap\"").is_err());
+        assert!(toml::from_str::<ServiceConfig>("typo = 1").is_err());
+        let c: ServiceConfig = toml::from_str("joint_limits = [[1.0, 0.0]]").unwrap();
+        assert!(c.check().is_err());
+    }
+}
