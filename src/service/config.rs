@@ -39,6 +39,17 @@ impl WaitMode {
     }
 }
 
+/// Graph search of the `.sonn` planner.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum Search {
+    /// Breadth-first from both ends: same hop count, far fewer neurons labelled.
+    #[default]
+    Bidirectional,
+    /// The spec's wavefront from the goal (`sonnplan::plan::Wavefront`).
+    Wavefront,
+}
+
 /// An axis-aligned box in joint space (stand-in collision model).
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 pub struct JointBox {
@@ -73,6 +84,8 @@ pub struct ServiceConfig {
     /// Scene for `.sonn` graphs: empty = the built-in table and barrier,
     /// `none` = no obstacles, else a scene TOML file.
     pub scene: String,
+    /// Graph search for `.sonn` graphs.
+    pub search: Search,
 }
 
 impl Default for ServiceConfig {
@@ -97,6 +110,7 @@ impl Default for ServiceConfig {
             ],
             joint_boxes: Vec::new(),
             scene: String::new(),
+            search: Search::Bidirectional,
         }
     }
 }

@@ -16,6 +16,8 @@ use crate::graph::GraphFile;
 use crate::plan::{PlanError, Wavefront};
 use crate::scene::Scene;
 
+use super::bidir::Bidir;
+use super::config::Search;
 use super::planner::{validate, Planner, PlannerInfo, Refusal};
 
 /// Why a [`FilePlanner`] could not be built.
@@ -39,6 +41,9 @@ pub struct FilePlanner {
     file: GraphFile,
     scene: Option<Scene>,
     wave: Wavefront,
+    bidir: Bidir,
+    search: Search,
+    snap: f64,
     limits: Vec<[f32; 2]>,
     max_searches: u32,
     excluded: Vec<[u32; 2]>,
@@ -67,6 +72,9 @@ impl FilePlanner {
         let n = file.n_neurons();
         Ok(Self {
             wave: Wavefront::new(n).with_max_snap(snap_distance as f64),
+            bidir: Bidir::new(n),
+            search: Search::default(),
+            snap: snap_distance as f64,
             scene,
             limits: limits[..dof].to_vec(),
             max_searches,
@@ -74,6 +82,42 @@ impl FilePlanner {
             path: Vec::with_capacity(n),
             file,
         })
+    }
+
+    /// With another graph search.
+    pub fn with_search(mut self, search: Search) -> Self {
+        self.search = search;
+        self
+    }
+
+    /// Snapping and search by [`Search::Bidirectional`], with the wavefront's results.
+    fn bidir_plan(&mut self, s: &[f64], g: &[f64]) -> Result<(u32, u32), PlanError> {
+        let (bs, ds) = self.file.nearest_neuron(s);
+        if ds > self.snap {
+            return Err(PlanError::StartTooFar {
+                distance: ds,
+                limit: self.snap,
+            });
+        }
+        let (bg, dg) = self.file.nearest_neuron(g);
+        if dg > self.snap {
+            return Err(PlanError::GoalTooFar {
+                distance: dg,
+                limit: self.snap,
+            });
+        }
+        let (bs, bg) = (bs as u32, bg as u32);
+        if self
+            .bidir
+            .search(&self.file, bs, bg, &self.excluded, &mut self.path)
+        {
+            Ok((bs, bg))
+        } else {
+            Err(PlanError::NoPath {
+                start: bs,
+                goal: bg,
+            })
+        }
     }
 
     /// The mapped graph.
@@ -147,18 +191,23 @@ impl Planner for FilePlanner {
             searches += 1;
             out.searches = searches;
             out.excluded_edges = self.excluded.len() as u32;
-            let r = self.wave.plan(
-                &self.file,
-                &s[..dof],
-                &g[..dof],
-                &self.excluded,
-                &mut self.path,
-            );
+            let r = match self.search {
+                Search::Wavefront => self
+                    .wave
+                    .plan(
+                        &self.file,
+                        &s[..dof],
+                        &g[..dof],
+                        &self.excluded,
+                        &mut self.path,
+                    )
+                    .map(|i| (i.start, i.goal)),
+                Search::Bidirectional => self.bidir_plan(&s[..dof], &g[..dof]),
+            };
             match r {
-                Ok(info) => {
+                Ok((bs, bg)) => {
                     if searches == 1
-                        && (!self.neuron_free(info.start as usize)
-                            || !self.neuron_free(info.goal as usize))
+                        && (!self.neuron_free(bs as usize) || !self.neuron_free(bg as usize))
                     {
                         // The snapped-to neurons themselves collide: no path helps.
                         return refuse(out, (Status::InCollision, Detail::None, 0));

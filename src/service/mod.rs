@@ -10,6 +10,7 @@
 //! The wire contract and the Rust client live in the `sonnplan-ipc` crate.
 
 pub mod bench;
+pub mod bidir;
 pub mod config;
 pub mod file_planner;
 pub mod planner;
@@ -126,7 +127,8 @@ pub fn open_planner(path: &Path, cfg: &ServiceConfig) -> Result<Opened, ServeErr
             cfg.snap_distance,
             cfg.max_searches,
         )
-        .map_err(|source| ServeError::FilePlanner { path: p, source })?;
+        .map_err(|source| ServeError::FilePlanner { path: p, source })?
+        .with_search(cfg.search);
         return Ok(Opened {
             planner: Box::new(planner),
             dof,
