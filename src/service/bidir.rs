@@ -59,10 +59,10 @@ impl Bidir {
         // Per side: queue[head..tail] is the current frontier level.
         let mut head = [0usize; 2];
         let mut tail = [1usize; 2];
-        for s in 0..2 {
-            self.seen[s][roots[s] as usize] = e;
-            self.parent[s][roots[s] as usize] = roots[s];
-            self.queue[s][0] = roots[s];
+        for (s, &r) in roots.iter().enumerate() {
+            self.seen[s][r as usize] = e;
+            self.parent[s][r as usize] = r;
+            self.queue[s][0] = r;
         }
         let meet = loop {
             if head[0] == tail[0] || head[1] == tail[1] {
