@@ -92,33 +92,44 @@ fn file_planner_does_not_allocate() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("g.sonn");
     let g = write_sonn(&path, 400);
-    let cfg = ServiceConfig::default();
-    let mut opened = sonnplan::service::open_planner(&path, &cfg).unwrap();
     let q = |i: usize| g.weight(i).iter().map(|&x| x as f32).collect::<Vec<f32>>();
-    let rs: Vec<PlanRequest> = (0..20)
-        .map(|k| PlanRequest::new(0, &q(k), &q(399 - k), 100_000))
-        .chain([PlanRequest::new(
-            0,
-            &[0.0, 1.5, 0.0, 0.0, 0.0, 0.0],
-            &q(0),
-            1000,
-        )])
-        .collect();
-    let mut out = Box::<sonnplan_ipc::PlanResponse>::default();
-    for r in &rs {
-        opened.planner.plan(r, Instant::now(), &mut out);
+    for search in [
+        sonnplan::service::config::Search::Bidirectional,
+        sonnplan::service::config::Search::Wavefront,
+    ] {
+        let cfg = ServiceConfig {
+            search,
+            ..ServiceConfig::default()
+        };
+        let mut opened = sonnplan::service::open_planner(&path, &cfg).unwrap();
+        let rs: Vec<PlanRequest> = (0..20)
+            .map(|k| PlanRequest::new(0, &q(k), &q(399 - k), 100_000))
+            .chain([PlanRequest::new(
+                0,
+                &[0.0, 1.5, 0.0, 0.0, 0.0, 0.0],
+                &q(0),
+                1000,
+            )])
+            .collect();
+        let mut out = Box::<sonnplan_ipc::PlanResponse>::default();
+        for r in &rs {
+            opened.planner.plan(r, Instant::now(), &mut out);
+        }
+        COUNT_HERE.with(|c| c.set(true));
+        let before = allocs();
+        for i in 0..2_000 {
+            *out = Default::default();
+            opened
+                .planner
+                .plan(&rs[i % rs.len()], Instant::now(), &mut out);
+        }
+        let n = allocs() - before;
+        COUNT_HERE.with(|c| c.set(false));
+        assert_eq!(
+            n, 0,
+            "file planner ({search:?}) heap allocations over 2000 requests"
+        );
     }
-    COUNT_HERE.with(|c| c.set(true));
-    let before = allocs();
-    for i in 0..2_000 {
-        *out = Default::default();
-        opened
-            .planner
-            .plan(&rs[i % rs.len()], Instant::now(), &mut out);
-    }
-    let n = allocs() - before;
-    COUNT_HERE.with(|c| c.set(false));
-    assert_eq!(n, 0, "file planner heap allocations over 2000 requests");
 }
 
 /// A bare iceoryx2 echo server making the same calls as `Server::poll_once`.
