@@ -128,3 +128,37 @@ fn shared_memory_is_owner_only() {
     }
     assert!(checked > 0, "found no iceoryx2 files to check");
 }
+
+#[test]
+fn a_config_in_the_working_directory_is_not_picked_up() {
+    let dir = tempfile::tempdir().unwrap();
+    let (gp, cp) = write_inputs(dir.path(), &status_graph(), STATUS_CONFIG);
+    // iceoryx2 would look here first if the config were not loaded explicitly.
+    std::fs::create_dir_all(dir.path().join("config")).unwrap();
+    std::fs::write(
+        dir.path().join("config/iceoryx2.toml"),
+        "[global]\nprefix = 'sonnplanevil_'\n",
+    )
+    .unwrap();
+    let prefix = unique_prefix("cwdconfig");
+    let _srv = Proc(
+        Command::new(env!("CARGO_BIN_EXE_sonnplan"))
+            .args(["serve", "--mode", "event", "--prefix", &prefix, "--graph"])
+            .arg(&gp)
+            .arg("--config")
+            .arg(&cp)
+            .current_dir(dir.path())
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap(),
+    );
+    // A client with iceoryx2's defaults, elsewhere, finds it.
+    let mut c = connect(&prefix, ClientWait::Event);
+    assert_eq!(ok_request(&mut c, 1), Status::Ok);
+    let evil = std::fs::read_dir("/dev/shm")
+        .unwrap()
+        .flatten()
+        .any(|e| e.file_name().to_string_lossy().starts_with("sonnplanevil_"));
+    assert!(!evil, "the service used ./config/iceoryx2.toml");
+}

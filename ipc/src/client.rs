@@ -97,22 +97,60 @@ fn ipc_err<E: std::fmt::Debug>(what: &'static str) -> impl FnOnce(E) -> ClientEr
     }
 }
 
-/// Loads the iceoryx2 config explicitly: a given file, else the built-in defaults.
+/// Loads the iceoryx2 config explicitly: a given file, else the built-in
+/// defaults. Also pins iceoryx2's process-global config to the same values:
+/// iceoryx2 0.10 falls back to `Config::global_config()` (which searches
+/// `./config/iceoryx2.toml` first) when cleaning up a dead node whose details
+/// are unreadable.
 pub fn load_iceoryx2_config(path: Option<&std::path::Path>) -> Result<Config, ClientError> {
+    let cfg_err = |p: &str, e: &dyn std::fmt::Debug| ClientError::Config {
+        path: p.to_string(),
+        reason: format!("{e:?}"),
+    };
     match path {
-        None => Ok(Config::default()),
+        None => {
+            let cfg = Config::default();
+            pin_global(&cfg);
+            Ok(cfg)
+        }
         Some(p) => {
             let s = p.to_string_lossy();
-            let fp = FilePath::new(s.as_bytes()).map_err(|e| ClientError::Config {
-                path: s.to_string(),
-                reason: format!("{e:?}"),
-            })?;
-            Config::from_file(&fp).map_err(|e| ClientError::Config {
-                path: s.to_string(),
-                reason: format!("{e:?}"),
-            })
+            let fp = FilePath::new(s.as_bytes()).map_err(|e| cfg_err(&s, &e))?;
+            let cfg = Config::from_file(&fp).map_err(|e| cfg_err(&s, &e))?;
+            let _ = Config::setup_global_config_from_file(&fp);
+            Ok(cfg)
         }
     }
+}
+
+/// Sets iceoryx2's global config to `cfg` (once per process) through a
+/// private temporary file; best effort: on failure the global lookup stays.
+fn pin_global(cfg: &Config) {
+    use std::io::Write as _;
+    use std::os::unix::fs::OpenOptionsExt as _;
+    static DONE: std::sync::Once = std::sync::Once::new();
+    DONE.call_once(|| {
+        let Ok(text) = toml::to_string(cfg) else {
+            return;
+        };
+        let p = std::env::temp_dir().join(format!(
+            "sonnplan-iceoryx2-{}-{}.toml",
+            std::process::id(),
+            make_token()
+        ));
+        let written = std::fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .mode(0o600)
+            .open(&p)
+            .and_then(|mut f| f.write_all(text.as_bytes()));
+        if written.is_ok() {
+            if let Ok(fp) = FilePath::new(p.to_string_lossy().as_bytes()) {
+                let _ = Config::setup_global_config_from_file(&fp);
+            }
+        }
+        let _ = std::fs::remove_file(&p);
+    });
 }
 
 /// A plan's result, copied out of shared memory.
