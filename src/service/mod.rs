@@ -1,1 +1,188 @@
-//! (under construction)
+//! The real-time planning service over iceoryx2 request-response.
+//!
+//! - [`config`]: `configs/service.toml` settings (prefix, wait mode, limits).
+//! - [`planner`]: the [`planner::Planner`] trait, request validation and the
+//!   built-in [`planner::GraphPlanner`] (nearest neuron, BFS with edge
+//!   exclusion, segment checks, waypoints written in place).
+//! - [`server`]: the iceoryx2 [`server::Server`] and its wait modes.
+//! - [`bench`]: the latency client (`sonnplan bench`, `tools/latency-client`).
+//!
+//! The wire contract and the Rust client live in the `sonnplan-ipc` crate.
+
+pub mod bench;
+pub mod bidir;
+pub mod config;
+pub mod file_planner;
+pub mod planner;
+pub mod server;
+
+use std::path::Path;
+
+use thiserror::Error;
+
+pub use config::{ServiceConfig, WaitMode};
+pub use planner::{
+    EdgeChecker, GraphPlanner, JointBoxes, NoCollisions, NotReady, Planner, PlannerInfo,
+};
+pub use server::{Server, Stats};
+
+use crate::graph::Graph;
+
+/// Why the service could not start or stopped.
+#[derive(Debug, Error)]
+pub enum ServeError {
+    /// The service config is unusable.
+    #[error(transparent)]
+    Config(#[from] config::ConfigError),
+    /// An iceoryx2 call failed.
+    #[error("iceoryx2 {what} failed: {reason}; is another `sonnplan serve` using this prefix, or is /dev/shm full?")]
+    Ipc {
+        /// Which call.
+        what: &'static str,
+        /// iceoryx2's reason.
+        reason: String,
+    },
+    /// The graph file could not be read.
+    #[error("cannot read graph {path}: {reason}")]
+    GraphRead {
+        /// The file.
+        path: String,
+        /// Why.
+        reason: String,
+    },
+    /// The graph is not servable.
+    #[error("graph {path} cannot be served: {source}")]
+    Planner {
+        /// The file.
+        path: String,
+        /// Why.
+        source: planner::PlannerError,
+    },
+    /// The `.sonn` file failed validation (or could not be mapped).
+    #[error("graph {path} refused: {source}")]
+    GraphFile {
+        /// The file.
+        path: String,
+        /// Why.
+        source: crate::graph::OpenError,
+    },
+    /// The `.sonn` graph does not fit the service settings.
+    #[error("graph {path} cannot be served: {source}")]
+    FilePlanner {
+        /// The file.
+        path: String,
+        /// Why.
+        source: file_planner::FilePlannerError,
+    },
+    /// The scene file could not be loaded.
+    #[error("scene {path}: {reason}")]
+    Scene {
+        /// The file.
+        path: String,
+        /// Why.
+        reason: String,
+    },
+}
+
+/// A graph opened for serving: its planner and a copy of its neuron weights
+/// (`n × dof`, for drawing benchmark pairs).
+pub struct Opened {
+    /// The planner.
+    pub planner: Box<dyn Planner>,
+    /// Joints per neuron.
+    pub dof: usize,
+    /// Neuron weights, flat.
+    pub weights: Vec<f32>,
+}
+
+/// Opens `path` for serving: a `.sonn` file is mapped and validated
+/// ([`crate::graph::GraphFile`]) and planned with the wavefront and the scene;
+/// a `.json` graph (tests, synthetic benchmarks) uses the built-in
+/// [`GraphPlanner`] with `cfg.joint_boxes`.
+pub fn open_planner(path: &Path, cfg: &ServiceConfig) -> Result<Opened, ServeError> {
+    let p = path.display().to_string();
+    if path.extension().and_then(|e| e.to_str()) == Some("sonn") {
+        let file = crate::graph::GraphFile::open(path).map_err(|source| ServeError::GraphFile {
+            path: p.clone(),
+            source,
+        })?;
+        let scene = match cfg.scene.as_str() {
+            "" => Some(crate::scene::Scene::table_and_barrier()),
+            "none" => None,
+            f => Some(
+                crate::scene::Scene::from_toml_file(Path::new(f)).map_err(|e| {
+                    ServeError::Scene {
+                        path: f.into(),
+                        reason: e.to_string(),
+                    }
+                })?,
+            ),
+        };
+        let dof = file.dof();
+        let weights = file.weights().to_vec();
+        let planner = file_planner::FilePlanner::new(
+            file,
+            scene,
+            &cfg.joint_limits,
+            cfg.snap_distance,
+            cfg.max_searches,
+        )
+        .map_err(|source| ServeError::FilePlanner { path: p, source })?
+        .with_search(cfg.search);
+        return Ok(Opened {
+            planner: Box::new(planner),
+            dof,
+            weights,
+        });
+    }
+    let (g, version) = load_graph(path)?;
+    let planner = build_planner(&g, version, cfg)
+        .map_err(|source| ServeError::Planner { path: p, source })?;
+    Ok(Opened {
+        planner: Box::new(planner),
+        dof: g.dof(),
+        weights: g.weights().iter().map(|&x| x as f32).collect(),
+    })
+}
+
+/// Loads a graph for serving. Stand-in until the mapped `.sonn` reader
+/// lands: a JSON-serialised [`Graph`] (`.json`). Returns the graph and its
+/// version (CRC-32 of the file, so a changed file gets a new version).
+pub fn load_graph(path: &Path) -> Result<(Graph, u64), ServeError> {
+    let p = path.display().to_string();
+    let bytes = std::fs::read(path).map_err(|e| ServeError::GraphRead {
+        path: p.clone(),
+        reason: e.to_string(),
+    })?;
+    let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("");
+    if ext != "json" {
+        return Err(ServeError::GraphRead {
+            path: p,
+            reason: format!(
+                "`.{ext}` is not a JSON graph; give a `.sonn` file or a JSON graph (`.json`)"
+            ),
+        });
+    }
+    let g: Graph = serde_json::from_slice(&bytes).map_err(|e| ServeError::GraphRead {
+        path: p,
+        reason: format!("not a JSON graph: {e}"),
+    })?;
+    Ok((g, crc32fast::hash(&bytes) as u64 | 1 << 32))
+}
+
+/// Builds the planner `sonnplan serve` uses for `graph` under `cfg`
+/// (stand-in scene: `cfg.joint_boxes`).
+pub fn build_planner(
+    graph: &Graph,
+    version: u64,
+    cfg: &ServiceConfig,
+) -> Result<GraphPlanner<JointBoxes>, planner::PlannerError> {
+    GraphPlanner::new(
+        graph,
+        version,
+        &cfg.joint_limits,
+        cfg.snap_distance,
+        cfg.max_searches,
+        JointBoxes::new(&cfg.joint_boxes),
+    )
+}
