@@ -77,7 +77,8 @@ fn bench_against_a_running_service() {
     let csv = dir.path().join("traj.csv");
     std::fs::write(
         &csv,
-        "traj,q0,q1\n0,0.0,0.0\n0,0.1,0.0\n1,3.0,3.0\n1,3.2,3.2\n2,0.3,0\n",
+        // The same two pairs as the pairs file above, as trajectories.
+        "trajectory,step,q0,q1\n0,0,0.001,0\n0,1,0.2,0\n1,0,3.0,3.0\n1,1,0.5,0\n2,0,3.3,3.3\n2,1,3.5,3.5\n",
     )
     .unwrap();
     let j = run_json(&[
@@ -91,6 +92,7 @@ fn bench_against_a_running_service() {
         csv.to_str().unwrap(),
     ]);
     check_report(&j, 20);
+    assert_eq!(j["statuses"]["OK"], 20, "{j}");
 
     // In process, same planner, no IPC.
     let j = run_json(&[

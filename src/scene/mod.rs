@@ -388,7 +388,15 @@ impl Scene {
     /// (no exemptions: used for tool sweep bounds).
     pub fn capsule_hits(&self, a: [f64; 3], b: [f64; 3], radius: f64) -> bool {
         let shape = Capsule::new(to_parry(a), to_parry(b), radius as f32);
+        // Bounding-box prefilter: exact-safe (disjoint boxes cannot intersect)
+        // and ~100× cheaper than the parry query; most service edges pass here.
+        let cmin: [f64; 3] = std::array::from_fn(|k| a[k].min(b[k]) - radius);
+        let cmax: [f64; 3] = std::array::from_fn(|k| a[k].max(b[k]) + radius);
         self.obstacles.iter().any(|o| {
+            let (lo, hi) = o.aabb();
+            if (0..3).any(|k| cmin[k] > hi[k] || cmax[k] < lo[k]) {
+                return false;
+            }
             query::intersection_test(&Pose::IDENTITY, &shape, &o.pose, &o.shape)
                 .map(|r| r.intersecting)
                 .unwrap_or(true)

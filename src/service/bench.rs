@@ -57,6 +57,9 @@ pub enum PairsError {
         /// What is wrong.
         reason: String,
     },
+    /// The trajectory CSV is invalid.
+    #[error(transparent)]
+    Csv(#[from] crate::data::CsvError),
     /// Nothing usable was found.
     #[error("{0}: no pairs found; give at least one (pairs file) or two trajectories (CSV)")]
     Empty(String),
@@ -112,46 +115,39 @@ pub fn pairs_from_file(path: &Path) -> Result<Vec<Pair>, PairsError> {
     Ok(out)
 }
 
-/// Reads a trajectory CSV (header line; first column = trajectory id, the
-/// next `dof` columns = joints, further columns ignored) and pairs the first
-/// sample of trajectory `k` with the last sample of trajectory `k + 1`.
+/// Reads a trajectory CSV (the `trajectory,step,q0,...` format of
+/// [`crate::data::read_csv`], fully validated) and pairs the first sample of
+/// trajectory `k` with the last sample of trajectory `k + 1`.
 pub fn pairs_from_csv(path: &Path, dof: usize) -> Result<Vec<Pair>, PairsError> {
-    let p = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|source| PairsError::Read {
-        path: p.clone(),
-        source,
-    })?;
-    // (first, last) per trajectory, in file order.
-    let mut trajs: Vec<(String, Vec<f32>, Vec<f32>)> = Vec::new();
-    for (i, line) in text.lines().enumerate().skip(1) {
-        let cols: Vec<&str> = line.split(',').map(str::trim).collect();
-        if cols.len() < dof + 1 {
-            continue;
-        }
-        let q: Result<Vec<f32>, _> = cols[1..=dof].iter().map(|s| s.parse::<f32>()).collect();
-        let q = q.map_err(|e| PairsError::Parse {
-            path: p.clone(),
-            line: i + 1,
-            reason: format!("joint not a number: {e}"),
-        })?;
-        match trajs.last_mut() {
-            Some((id, _, last)) if id == cols[0] => *last = q,
-            _ => trajs.push((cols[0].to_string(), q.clone(), q)),
-        }
+    let data = crate::data::read_csv(path, None)?;
+    if data.dof() != dof {
+        return Err(PairsError::Parse {
+            path: path.display().to_string(),
+            line: 1,
+            reason: format!(
+                "{} joints per sample, the served graph has {dof}",
+                data.dof()
+            ),
+        });
     }
     let mut out = Vec::new();
-    for k in 0..trajs.len().saturating_sub(1) {
+    for k in 0..data.n_trajectories().saturating_sub(1) {
+        let first = &data.trajectory(k)[..dof];
+        let next = data.trajectory(k + 1);
+        let last = &next[next.len() - dof..];
         let mut pair = Pair {
             dof,
             start: [0.0; MAX_DOF],
             goal: [0.0; MAX_DOF],
         };
-        pair.start[..dof].copy_from_slice(&trajs[k].1);
-        pair.goal[..dof].copy_from_slice(&trajs[k + 1].2);
+        for j in 0..dof {
+            pair.start[j] = first[j] as f32;
+            pair.goal[j] = last[j] as f32;
+        }
         out.push(pair);
     }
     if out.is_empty() {
-        return Err(PairsError::Empty(p));
+        return Err(PairsError::Empty(path.display().to_string()));
     }
     Ok(out)
 }

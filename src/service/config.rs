@@ -90,8 +90,6 @@ pub struct ServiceConfig {
 
 impl Default for ServiceConfig {
     fn default() -> Self {
-        let two_pi = std::f32::consts::TAU;
-        let pi = std::f32::consts::PI;
         Self {
             prefix: sonnplan_ipc::names::DEFAULT_PREFIX.into(),
             wait_mode: WaitMode::Event,
@@ -100,14 +98,12 @@ impl Default for ServiceConfig {
             max_clients: 64,
             snap_distance: 0.6,
             max_searches: 64,
-            joint_limits: vec![
-                [-two_pi, two_pi],
-                [-two_pi, two_pi],
-                [-pi, pi],
-                [-two_pi, two_pi],
-                [-two_pi, two_pi],
-                [-two_pi, two_pi],
-            ],
+            // The URDF is the one source of the limits; the config may narrow them.
+            joint_limits: crate::robot::Robot::ur3()
+                .limits()
+                .iter()
+                .map(|l| [l.lower as f32, l.upper as f32])
+                .collect(),
             joint_boxes: Vec::new(),
             scene: String::new(),
             search: Search::Bidirectional,
