@@ -13,9 +13,10 @@ use std::time::Instant;
 use sonnplan_ipc::{Detail, PlanRequest, PlanResponse, Status, MAX_DOF, MAX_WAYPOINTS};
 
 use crate::graph::GraphFile;
-use crate::plan::{BiWavefront, PlanError, Wavefront};
+use crate::plan::{PlanError, Wavefront};
 use crate::scene::Scene;
 
+use super::bidir::Bidir;
 use super::config::Search;
 use super::planner::{validate, Planner, PlannerInfo, Refusal};
 
@@ -40,8 +41,9 @@ pub struct FilePlanner {
     file: GraphFile,
     scene: Option<Scene>,
     wave: Wavefront,
-    bidir: BiWavefront,
+    bidir: Bidir,
     search: Search,
+    snap: f64,
     limits: Vec<[f32; 2]>,
     max_searches: u32,
     excluded: Vec<[u32; 2]>,
@@ -70,8 +72,9 @@ impl FilePlanner {
         let n = file.n_neurons();
         Ok(Self {
             wave: Wavefront::new(n).with_max_snap(snap_distance as f64),
-            bidir: BiWavefront::new(n).with_max_snap(snap_distance as f64),
+            bidir: Bidir::new(n),
             search: Search::default(),
+            snap: snap_distance as f64,
             scene,
             limits: limits[..dof].to_vec(),
             max_searches,
@@ -85,6 +88,36 @@ impl FilePlanner {
     pub fn with_search(mut self, search: Search) -> Self {
         self.search = search;
         self
+    }
+
+    /// Snapping and search by [`Search::Bidirectional`], with the wavefront's results.
+    fn bidir_plan(&mut self, s: &[f64], g: &[f64]) -> Result<(u32, u32), PlanError> {
+        let (bs, ds) = self.file.nearest_neuron(s);
+        if ds > self.snap {
+            return Err(PlanError::StartTooFar {
+                distance: ds,
+                limit: self.snap,
+            });
+        }
+        let (bg, dg) = self.file.nearest_neuron(g);
+        if dg > self.snap {
+            return Err(PlanError::GoalTooFar {
+                distance: dg,
+                limit: self.snap,
+            });
+        }
+        let (bs, bg) = (bs as u32, bg as u32);
+        if self
+            .bidir
+            .search(&self.file, bs, bg, &self.excluded, &mut self.path)
+        {
+            Ok((bs, bg))
+        } else {
+            Err(PlanError::NoPath {
+                start: bs,
+                goal: bg,
+            })
+        }
     }
 
     /// The mapped graph.
@@ -169,17 +202,7 @@ impl Planner for FilePlanner {
                         &mut self.path,
                     )
                     .map(|i| (i.start, i.goal)),
-                // Same path as the wavefront (tested in plan::bidir), far fewer visits.
-                Search::Bidirectional => self
-                    .bidir
-                    .plan(
-                        &self.file,
-                        &s[..dof],
-                        &g[..dof],
-                        &self.excluded,
-                        &mut self.path,
-                    )
-                    .map(|i| (i.start, i.goal)),
+                Search::Bidirectional => self.bidir_plan(&s[..dof], &g[..dof]),
             };
             match r {
                 Ok((bs, bg)) => {

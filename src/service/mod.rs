@@ -10,6 +10,7 @@
 //! The wire contract and the Rust client live in the `sonnplan-ipc` crate.
 
 pub mod bench;
+pub mod bidir;
 pub mod config;
 pub mod file_planner;
 pub mod planner;
