@@ -17,8 +17,13 @@ fn tool(name: &str, package: &str) -> PathBuf {
         .to_path_buf();
     let exe = dir.join(name);
     if !exe.exists() {
+        // Same profile as this test binary, so the tool lands beside `sonnplan`.
+        let mut args = vec!["build", "-p", package];
+        if dir.ends_with("release") {
+            args.push("--release");
+        }
         let st = Command::new(env!("CARGO"))
-            .args(["build", "-p", package])
+            .args(&args)
             .current_dir(env!("CARGO_MANIFEST_DIR"))
             .status()
             .unwrap();
