@@ -1,13 +1,16 @@
 //! Quality measures (SPEC §10): quantization error, topographic error, C-measure,
-//! components, and path measures of the wavefront planner.
+//! components, and path measures of the wavefront planner; [`evaluate`] computes all
+//! of them for one graph (what `eval` and `study` report).
 //!
 //! All of them take the planning [`Graph`] (weights + edges), so every model is
 //! measured the same way. Nearest-neuron searches use [`Nearest`], an exact brute
 //! force over a structure-of-arrays copy of the weights (ties: lowest index).
 
+mod evaluate;
 mod paths;
 mod quality;
 
+pub use evaluate::{evaluate, BidirSummary, EvalOptions, Evaluation, ReductionSummary};
 pub use paths::{path_metrics, PathMetrics, PathStats, Query};
 pub use quality::{
     c_measure, components, quantization_error, topographic_error, CmReport, Nearest,

@@ -1,0 +1,170 @@
+//! One evaluation of a planning graph on a data set: everything `sonnplan eval` prints
+//! about the graph, computed in one place so that `eval` and `study` report the same
+//! numbers from the same code.
+
+use std::time::Instant;
+
+use serde::Serialize;
+
+use super::{c_measure, components, path_metrics, quantization_error, topographic_error};
+use super::{PathStats, Query};
+use crate::data::Dataset;
+use crate::graph::Graph;
+use crate::plan::reduction::{reduce, DEFAULT_THRESHOLD};
+use crate::plan::{BiWavefront, IndexedGraph, Wavefront};
+
+/// How to evaluate (the defaults are `eval`'s).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct EvalOptions {
+    /// Start/goal queries (first sample of one trajectory → last of another).
+    pub queries: usize,
+    /// Seed of the query set.
+    pub query_seed: u64,
+    /// Snap limit for start/goal (radians).
+    pub max_snap: f64,
+    /// Compute the C-measure (one BFS per neuron, the costly part), before and after reduction.
+    pub cm: bool,
+}
+
+impl Default for EvalOptions {
+    fn default() -> Self {
+        EvalOptions {
+            queries: 200,
+            query_seed: 7,
+            max_snap: crate::plan::wavefront::DEFAULT_MAX_SNAP,
+            cm: true,
+        }
+    }
+}
+
+/// What the connection reduction (SPEC §11, 10° Chebyshev) did.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ReductionSummary {
+    /// The threshold in degrees.
+    pub threshold_deg: f64,
+    /// Edges longer than the threshold before the reduction.
+    pub candidates: usize,
+    /// Edges removed.
+    pub removed: usize,
+    /// Long edges that remain.
+    pub remaining_long: usize,
+    /// Whether every remaining long edge is a bridge.
+    pub remaining_are_bridges: bool,
+}
+
+/// The bidirectional planner checked against the reference wavefront on the reduced graph.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BidirSummary {
+    /// Queries for which both planners agree (same success, same path).
+    pub same_paths: usize,
+    /// Queries planned.
+    pub queries: usize,
+    /// Median time of the goal-rooted wavefront per query (µs).
+    pub reference_us_median: f64,
+    /// Median time of the bidirectional planner per query (µs).
+    pub bidirectional_us_median: f64,
+}
+
+/// Quality and path measures of one graph (SPEC §10–§12).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Evaluation {
+    /// Neurons.
+    pub neurons: usize,
+    /// Edges before the reduction.
+    pub edges: usize,
+    /// Edges after the reduction.
+    pub edges_reduced: usize,
+    /// What the reduction did.
+    pub reduction: ReductionSummary,
+    /// Quantization error on the data as given (not interpolated).
+    pub qe: f64,
+    /// Topographic error.
+    pub te: f64,
+    /// C-measure of the unreduced graph (`None` without `cm`).
+    pub cm: Option<f64>,
+    /// C-measure of the reduced graph.
+    pub cm_reduced: Option<f64>,
+    /// Connected components of the unreduced graph.
+    pub components: usize,
+    /// Ordered neuron pairs in different components (unreduced; `None` without `cm`).
+    pub unreachable_pairs: Option<u64>,
+    /// Path measures on the reduced graph.
+    pub paths: PathStats,
+    /// Path measures on the unreduced graph.
+    pub paths_unreduced: PathStats,
+    /// Bidirectional planner vs reference.
+    pub bidirectional: BidirSummary,
+    /// Wall time of this evaluation (s).
+    pub seconds: f64,
+}
+
+fn median_sorted(v: &[f64]) -> f64 {
+    if v.is_empty() {
+        f64::NAN
+    } else {
+        v[v.len() / 2]
+    }
+}
+
+/// Evaluates graph `g` on `data`.
+pub fn evaluate(g: &Graph, data: &Dataset, opts: &EvalOptions) -> Evaluation {
+    let t0 = Instant::now();
+    let (red, rep) = reduce(g, DEFAULT_THRESHOLD);
+    let qe = quantization_error(g, data);
+    let te = topographic_error(g, data);
+    let cm = opts.cm.then(|| c_measure(g));
+    let cm_red = opts.cm.then(|| c_measure(&red));
+    let queries = Query::from_trajectories(data, opts.queries, opts.query_seed);
+    let ig_red = IndexedGraph::new(red.clone());
+    let ig = IndexedGraph::new(g.clone());
+    let mut wf = Wavefront::new(g.n_neurons()).with_max_snap(opts.max_snap);
+    let paths = path_metrics(&ig_red, &queries, &mut wf);
+    let paths_unreduced = path_metrics(&ig, &queries, &mut wf);
+    // The bidirectional planner on the reduced graph: same paths, timed.
+    let bidirectional = {
+        let mut bi = BiWavefront::new(g.n_neurons()).with_max_snap(opts.max_snap);
+        let (mut p1, mut p2) = (Vec::new(), Vec::new());
+        let mut same = 0usize;
+        let mut t_ref = Vec::new();
+        let mut t_bi = Vec::new();
+        for q in &queries {
+            let t = Instant::now();
+            let r1 = wf.plan(&ig_red, &q.start, &q.goal, &[], &mut p1).is_ok();
+            t_ref.push(t.elapsed().as_secs_f64() * 1e6);
+            let t = Instant::now();
+            let r2 = bi.plan(&ig_red, &q.start, &q.goal, &[], &mut p2).is_ok();
+            t_bi.push(t.elapsed().as_secs_f64() * 1e6);
+            same += usize::from(r1 == r2 && (!r1 || p1 == p2));
+        }
+        t_bi.sort_by(f64::total_cmp);
+        t_ref.sort_by(f64::total_cmp);
+        BidirSummary {
+            same_paths: same,
+            queries: queries.len(),
+            reference_us_median: median_sorted(&t_ref),
+            bidirectional_us_median: median_sorted(&t_bi),
+        }
+    };
+    Evaluation {
+        neurons: g.n_neurons(),
+        edges: g.n_edges(),
+        edges_reduced: red.n_edges(),
+        reduction: ReductionSummary {
+            threshold_deg: DEFAULT_THRESHOLD.to_degrees(),
+            candidates: rep.candidates,
+            removed: rep.removed,
+            remaining_long: rep.remaining_long.len(),
+            remaining_are_bridges: rep.remaining_are_bridges,
+        },
+        qe,
+        te,
+        cm: cm.map(|c| c.cm),
+        cm_reduced: cm_red.map(|c| c.cm),
+        components: components(&g.csr()).1,
+        unreachable_pairs: cm.map(|c| c.unreachable_pairs),
+        paths,
+        paths_unreduced,
+        bidirectional,
+        seconds: t0.elapsed().as_secs_f64(),
+    }
+}
