@@ -11,6 +11,7 @@
 //! - [`plan`]: connection reduction and wavefront planning
 //! - [`service`]: the real-time planning service over iceoryx2
 //! - [`plot`]: pictures of data, networks and paths
+//! - [`study`]: the paper's result tables as one reproducible run
 
 pub mod data;
 pub mod graph;
@@ -22,3 +23,4 @@ pub mod robot;
 pub mod scene;
 pub mod service;
 pub mod sonn;
+pub mod study;

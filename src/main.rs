@@ -32,6 +32,8 @@ enum Command {
     Train(cli::train::Args),
     /// Evaluate a trained network: QE, C-measure, TE, edges, path metrics (JSON).
     Eval(cli::eval::Args),
+    /// Reproduce the paper's GNG parameter study and SONN comparison: train, evaluate, tabulate vs the paper.
+    Study(cli::study::Args),
     /// Export a trained network as a memory-mappable `.sonn` graph file.
     Export(cli::export::Args),
     /// Print the header and statistics of a `.sonn` file.
@@ -60,6 +62,7 @@ fn main() -> std::process::ExitCode {
         Command::Plot(c) => cli::plot::run(c),
         Command::Train(a) => cli::train::run(a),
         Command::Eval(a) => cli::eval::run(a),
+        Command::Study(a) => cli::study::run(a),
         Command::Export(a) => cli::export::run(a),
         Command::Inspect(a) => cli::inspect::run(a),
         Command::Verify(a) => cli::verify::run(a),

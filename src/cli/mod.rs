@@ -14,5 +14,6 @@ pub mod publish;
 pub mod retrain;
 pub mod serve;
 pub mod status;
+pub mod study;
 pub mod train;
 pub mod verify;

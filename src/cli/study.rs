@@ -1,0 +1,171 @@
+//! `sonnplan study`: the paper's GNG parameter study and SONN comparison as one run:
+//! train every row, evaluate it like `eval`, and write checkpoints, JSON, Markdown and
+//! a picture, ours beside the paper's numbers.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::Context;
+
+use sonnplan::data::{generate, read_csv, write_csv, GenerateConfig};
+use sonnplan::metrics::EvalOptions;
+use sonnplan::robot::Robot;
+use sonnplan::scene::Scene;
+use sonnplan::study::{
+    self, DataInfo, MachineInfo, Progress, StudyOptions, StudyReport, TableChoice,
+};
+
+/// Arguments of `sonnplan study`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// Trajectories (CSV). Without it the default data set is generated
+    /// (`GenerateConfig::default()`, the paper's scale) and saved as OUT/data.csv.
+    #[arg(long)]
+    pub data: Option<PathBuf>,
+    /// Which table: gng-params (GNG tests 1.1–9.4), models (SONN comparison) or all.
+    #[arg(long, default_value = "all")]
+    pub table: String,
+    /// Models of the comparison, comma-separated (default: all nine; those not in this
+    /// build are skipped with a note).
+    #[arg(long)]
+    pub models: Option<String>,
+    /// Output directory (checkpoints, one JSON per row, study.json, study.md, study.png).
+    #[arg(long, default_value = "out/study")]
+    pub out: PathBuf,
+    /// Start/goal queries per row for the path measures.
+    #[arg(long, default_value_t = 200)]
+    pub queries: usize,
+    /// Seed of the query set.
+    #[arg(long, default_value_t = 7)]
+    pub query_seed: u64,
+    /// Snap limit for start/goal (radians).
+    #[arg(long, default_value_t = sonnplan::plan::wavefront::DEFAULT_MAX_SNAP)]
+    pub max_snap: f64,
+    /// Skip the C-measure (one BFS per neuron per graph).
+    #[arg(long)]
+    pub no_cm: bool,
+    /// Override every row's number of runs #R (quick looks; not the paper's setting).
+    #[arg(long)]
+    pub runs: Option<u32>,
+    /// Rows trained at the same time (default: the number of CPUs).
+    #[arg(long)]
+    pub jobs: Option<usize>,
+    /// Print study.json (compact) on stdout instead of the Markdown tables.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Runs `sonnplan study`.
+pub fn run(a: Args) -> anyhow::Result<()> {
+    let began = Instant::now();
+    let table: TableChoice = a.table.parse()?;
+    let models = a.models.as_deref().map(study::parse_models).transpose()?;
+    let plan = study::plan(table, models.as_deref())?;
+    for s in &plan.skipped {
+        eprintln!("skip {} {}: {}", s.table.name(), s.model, s.reason);
+    }
+    std::fs::create_dir_all(&a.out)
+        .with_context(|| format!("creating the output directory {}", a.out.display()))?;
+    let mut machine = MachineInfo::current();
+    let (data, info) = match &a.data {
+        Some(p) => {
+            let d = read_csv(p, None).with_context(|| format!("reading {}", p.display()))?;
+            let info = DataInfo::of(&d, p, false);
+            (d, info)
+        }
+        None => {
+            let path = a.out.join("data.csv");
+            eprintln!("generating the default data set (GenerateConfig::default()) ...");
+            let (d, rep) = generate(
+                &GenerateConfig::default(),
+                &Robot::ur3(),
+                &Scene::table_and_barrier(),
+            )?;
+            write_csv(&path, &d)?;
+            eprintln!(
+                "  {} trajectories, {} samples in {:.1} s -> {}",
+                rep.kept,
+                rep.samples,
+                rep.elapsed.as_secs_f64(),
+                path.display()
+            );
+            let info = DataInfo::of(&d, &path, true);
+            (d, info)
+        }
+    };
+    let opts = StudyOptions {
+        eval: EvalOptions {
+            queries: a.queries,
+            query_seed: a.query_seed,
+            max_snap: a.max_snap,
+            cm: !a.no_cm,
+        },
+        runs: a.runs,
+        out_dir: a.out.clone(),
+        jobs: a
+            .jobs
+            .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())),
+    };
+    eprintln!(
+        "study: {} rows, {} at a time, out {}",
+        plan.rows.len(),
+        opts.jobs,
+        a.out.display()
+    );
+    let progress = |p: Progress<'_>| match p {
+        Progress::Started { index, total, spec } => {
+            eprintln!(
+                "[{}/{total}] {} ({}) ...",
+                index + 1,
+                spec.label(),
+                spec.kind
+            )
+        }
+        Progress::Finished {
+            index,
+            total,
+            result: r,
+        } => {
+            let e = &r.evaluation;
+            eprintln!(
+                "[{}/{total}] {}/{} done: #N {}, QE {:.4}, {} edges / CM {}, reduced {} / CM {}; train {:.1} s (CPU {:.1} s), eval {:.1} s",
+                index + 1,
+                r.table.name(),
+                r.id,
+                e.neurons,
+                e.qe,
+                e.edges,
+                e.cm.map_or("-".into(), |c| format!("{c:.2}")),
+                e.edges_reduced,
+                e.cm_reduced.map_or("-".into(), |c| format!("{c:.2}")),
+                r.train_seconds,
+                r.train_cpu_seconds,
+                e.seconds
+            )
+        }
+    };
+    let rows = study::run(&plan, &data, &opts, &progress)?;
+    machine.load_end = study::load_average();
+    let report = StudyReport {
+        command: std::env::args().collect::<Vec<_>>().join(" "),
+        data: info,
+        eval: opts.eval,
+        runs_override: a.runs,
+        machine,
+        rows,
+        skipped: plan.skipped,
+        seconds: began.elapsed().as_secs_f64(),
+    };
+    study::write_outputs(&report, &a.out)?;
+    if a.json {
+        println!("{}", serde_json::to_string(&report)?);
+    } else {
+        println!("{}", study::markdown(&report, "study.png"));
+    }
+    eprintln!(
+        "wrote {}/study.json, study.md, study.png and one checkpoint + JSON per row ({:.1} s)",
+        a.out.display(),
+        report.seconds
+    );
+    Ok(())
+}
