@@ -252,3 +252,48 @@ fn evaluate_equals_the_pre_refactor_eval_numbers() {
     // bidirectional 2, paths and paths_unreduced 9 each), not just a lucky subset.
     assert_eq!(compared, 34);
 }
+
+#[test]
+fn plan_keeps_the_paper_order_and_skips_unbuilt_models_with_a_note() {
+    use sonnplan::sonn::ModelKind;
+    use sonnplan::study::{plan, TableChoice, TableId};
+    let p = plan(TableChoice::All, None).unwrap();
+    let gng: Vec<&str> = p
+        .rows
+        .iter()
+        .filter(|r| r.table == TableId::GngParams)
+        .map(|r| r.id.as_str())
+        .collect();
+    assert_eq!(gng, sonnplan::study::GNG_PARAM_TESTS);
+    // Every kind is either a row (in ModelKind::ALL order) or skipped with the reason.
+    let mut seen: Vec<ModelKind> = p
+        .rows
+        .iter()
+        .filter(|r| r.table == TableId::Models)
+        .map(|r| r.kind)
+        .chain(p.skipped.iter().map(|s| s.model))
+        .collect();
+    seen.sort_by_key(|k| ModelKind::ALL.iter().position(|x| x == k));
+    assert_eq!(seen, ModelKind::ALL);
+    for s in &p.skipped {
+        assert!(s.reason.contains("not available in this build"), "{s:?}");
+    }
+    // The paper's rows are attached where the paper has them.
+    let paper = |k: ModelKind| {
+        p.rows
+            .iter()
+            .find(|r| r.table == TableId::Models && r.kind == k)
+            .map(|r| r.paper.is_some())
+    };
+    assert_eq!(paper(ModelKind::Gng), Some(true));
+    assert_eq!(paper(ModelKind::Sgng), Some(true));
+    assert!(matches!(paper(ModelKind::Som), None | Some(false)));
+    // A selection keeps the paper's order.
+    let sel = plan(
+        TableChoice::Models,
+        Some(&[ModelKind::Sgng, ModelKind::Gng]),
+    )
+    .unwrap();
+    let ids: Vec<&str> = sel.rows.iter().map(|r| r.id.as_str()).collect();
+    assert_eq!(ids, ["gng", "sgng"]);
+}
