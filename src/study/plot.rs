@@ -1,5 +1,5 @@
-//! `study.png`: grouped bars, ours vs the paper, per row — QE, CM and CM after the
-//! reduction, one line of panels per table. Bars read better than the table for the
+//! `study.png`: grouped bars, ours vs the paper, per row — QE, edges, CM and CM after
+//! the reduction, one line of panels per table. Bars read better than the table for the
 //! shape of a ranking (which model is best, how far apart).
 
 use plotters::prelude::*;
@@ -16,43 +16,48 @@ struct Panel {
     labels: Vec<String>,
     ours: Vec<Option<f64>>,
     paper: Vec<Option<f64>>,
-    digits: usize,
+    fmt: fn(f64) -> String,
 }
 
 fn finite(v: Option<f64>) -> Option<f64> {
     v.filter(|x| x.is_finite())
 }
 
-fn panels(title: &str, rows: &[&RowResult], label: fn(&RowResult) -> String) -> [Panel; 3] {
+type Get = fn(&RowResult) -> Option<f64>;
+
+fn panels(title: &str, rows: &[&RowResult], label: fn(&RowResult) -> String) -> [Panel; 4] {
     let labels: Vec<String> = rows.iter().map(|r| label(r)).collect();
-    let mk = |what: &str,
-              o: fn(&RowResult) -> Option<f64>,
-              p: fn(&RowResult) -> Option<f64>,
-              digits| Panel {
+    let mk = |what: &str, o: Get, p: Get, fmt: fn(f64) -> String| Panel {
         title: format!("{title}: {what}"),
         labels: labels.clone(),
         ours: rows.iter().map(|r| finite(o(r))).collect(),
         paper: rows.iter().map(|r| finite(p(r))).collect(),
-        digits,
+        fmt,
     };
     [
         mk(
-            "QE (rad, lower = closer to the data)",
+            "QE (rad)",
             |r| Some(r.evaluation.qe),
             |r| r.paper.map(|p| p.qe),
-            3,
+            |v| format!("{v:.3}"),
+        ),
+        mk(
+            "#Con. (edges)",
+            |r| Some(r.evaluation.edges as f64),
+            |r| r.paper.map(|p| p.edges as f64),
+            |v| format!("{:.1}k", v / 1000.0),
         ),
         mk(
             "CM before reduction",
             |r| r.evaluation.cm,
             |r| r.paper.map(|p| p.cm),
-            1,
+            |v| format!("{v:.1}"),
         ),
         mk(
             "CM after reduction",
             |r| r.evaluation.cm_reduced,
             |r| r.paper.and_then(|p| p.cm_reduced),
-            1,
+            |v| format!("{v:.1}"),
         ),
     ]
 }
@@ -83,6 +88,15 @@ fn draw_panel<DB: DrawingBackend>(
         .disable_x_axis()
         .x_labels(0)
         .y_labels(6)
+        .y_label_formatter(&|v: &f64| {
+            if top > 1000.0 {
+                format!("{:.0}k", v / 1000.0)
+            } else if top < 1.0 {
+                format!("{v:.2}")
+            } else {
+                format!("{v:.0}")
+            }
+        })
         .label_style((FONT, 14))
         .light_line_style(BLACK.mix(0.08))
         .draw()
@@ -108,7 +122,7 @@ fn draw_panel<DB: DrawingBackend>(
                         .map_err(|x| e(&x))?;
                     chart
                         .draw_series(std::iter::once(Text::new(
-                            format!("{v:.*}", p.digits),
+                            (p.fmt)(v),
                             (a, v + top * 0.015),
                             small.clone(),
                         )))
@@ -155,7 +169,7 @@ pub fn plot_study(rep: &StudyReport, path: &std::path::Path) -> Result<(), PlotE
     if !gng.is_empty() {
         lines.push(panels("GNG parameter study", &gng, |r| r.id.clone()));
     }
-    let (w, h_line) = (1900u32, 430u32);
+    let (w, h_line) = (2400u32, 430u32);
     let h = 60 + h_line * lines.len() as u32;
     let root = BitMapBackend::new(path, (w, h)).into_drawing_area();
     root.fill(&WHITE).map_err(draw_err(&ps))?;
@@ -184,10 +198,10 @@ pub fn plot_study(rep: &StudyReport, path: &std::path::Path) -> Result<(), PlotE
         font.clone(),
     ))
     .map_err(draw_err(&ps))?;
-    let rows = body.split_evenly((lines.len().max(1), 3));
+    let rows = body.split_evenly((lines.len().max(1), 4));
     for (i, line) in lines.iter().enumerate() {
         for (j, p) in line.iter().enumerate() {
-            draw_panel(&rows[i * 3 + j], p).map_err(|m| PlotError::Draw {
+            draw_panel(&rows[i * 4 + j], p).map_err(|m| PlotError::Draw {
                 path: ps.clone(),
                 message: m,
             })?;
