@@ -59,6 +59,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         "neurons": e.neurons,
         "deleted_neurons": m.deleted_neurons(),
         "edges": e.edges,
+        "no_edges_reason": m.no_edges_reason(),
         "edges_reduced": e.edges_reduced,
         "reduction": e.reduction,
         "qe": e.qe,

@@ -5,11 +5,17 @@ pub mod checkpoint;
 pub mod context;
 pub mod distance;
 pub mod gamma_gng;
+pub mod gamma_som;
 pub mod gng;
 pub mod growing;
+pub mod lattice;
 pub mod mgng;
+pub mod mng;
+pub mod msom;
+pub mod ng;
 pub mod preset;
 pub mod sgng;
+pub mod som;
 pub mod trainer;
 
 use crate::graph::Graph;
@@ -117,6 +123,11 @@ pub trait Model {
     /// Neurons removed during training so far (growing models; 0 otherwise).
     fn deleted_neurons(&self) -> u64 {
         0
+    }
+    /// Why this model has no planning graph by design (e.g. NG/MNG without CHL edges),
+    /// so that a planner can say why there is no path; `None` for models with edges.
+    fn no_edges_reason(&self) -> Option<&'static str> {
+        None
     }
 }
 

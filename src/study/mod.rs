@@ -332,6 +332,8 @@ pub struct RowResult {
     pub steps: u64,
     /// Neurons deleted during training.
     pub deleted_neurons: u64,
+    /// Why the model has no edges, when it has none by design (NG/MNG without CHL).
+    pub no_edges_reason: Option<&'static str>,
     /// Training wall time (s).
     pub train_seconds: f64,
     /// Training CPU time of the training thread (s); the fair figure on a shared machine.
@@ -424,6 +426,7 @@ pub fn run_row(
         samples_per_run: report.samples_per_run,
         steps: report.steps_total,
         deleted_neurons: m.deleted_neurons(),
+        no_edges_reason: m.no_edges_reason(),
         train_seconds,
         train_cpu_seconds,
         checkpoint,

@@ -164,6 +164,24 @@ pub fn markdown(rep: &StudyReport, png: &str) -> String {
         }
         s.push('\n');
     }
+    let no_edges: Vec<&RowResult> = rep
+        .rows
+        .iter()
+        .filter(|r| r.no_edges_reason.is_some())
+        .collect();
+    if !no_edges.is_empty() {
+        let _ = writeln!(s, "No edges by design:\n");
+        for r in no_edges {
+            let _ = writeln!(
+                s,
+                "* {} {}: {}",
+                r.table.name(),
+                display_name(r.model),
+                r.no_edges_reason.unwrap_or_default()
+            );
+        }
+        s.push('\n');
+    }
     if !rep.skipped.is_empty() {
         let _ = writeln!(s, "Skipped (not in this build):\n");
         for k in &rep.skipped {
