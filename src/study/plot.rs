@@ -169,7 +169,7 @@ pub fn plot_study(rep: &StudyReport, path: &std::path::Path) -> Result<(), PlotE
     if !gng.is_empty() {
         lines.push(panels("GNG parameter study", &gng, |r| r.id.clone()));
     }
-    let (w, h_line) = (2400u32, 430u32);
+    let (w, h_line) = (2000u32, 2 * 440u32);
     let h = 60 + h_line * lines.len() as u32;
     let root = BitMapBackend::new(path, (w, h)).into_drawing_area();
     root.fill(&WHITE).map_err(draw_err(&ps))?;
@@ -198,7 +198,8 @@ pub fn plot_study(rep: &StudyReport, path: &std::path::Path) -> Result<(), PlotE
         font.clone(),
     ))
     .map_err(draw_err(&ps))?;
-    let rows = body.split_evenly((lines.len().max(1), 4));
+    // Two lines of two panels per table (flat index table·4 + panel).
+    let rows = body.split_evenly((2 * lines.len().max(1), 2));
     for (i, line) in lines.iter().enumerate() {
         for (j, p) in line.iter().enumerate() {
             draw_panel(&rows[i * 4 + j], p).map_err(|m| PlotError::Draw {
