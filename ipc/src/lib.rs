@@ -11,9 +11,11 @@
 
 pub mod client;
 pub mod names;
+pub mod swap;
 
 pub use client::{Client, ClientError, ClientOptions, ClientWait, PlanOutcome};
 pub use names::ServiceNames;
+pub use swap::{RefusalCode, SwapState};
 
 use iceoryx2::prelude::ZeroCopySend;
 
@@ -47,7 +49,9 @@ pub const OBSTACLE_SPHERE: u32 = 2;
 /// A request-time obstacle in the robot base frame (metres). Reserved room:
 /// the service validates that unused slots are zeroed.
 #[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend, bytemuck::Pod, bytemuck::Zeroable)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Default, ZeroCopySend, bytemuck::Pod, bytemuck::Zeroable,
+)]
 #[type_name("sonnplan::Obstacle")]
 pub struct Obstacle {
     /// `OBSTACLE_NONE`, `OBSTACLE_BOX` or `OBSTACLE_SPHERE`.
@@ -276,7 +280,9 @@ pub enum Detail {
 
 /// Asks the status service for a [`StatusResponse`].
 #[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend, bytemuck::Pod, bytemuck::Zeroable)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Default, ZeroCopySend, bytemuck::Pod, bytemuck::Zeroable,
+)]
 #[type_name("sonnplan::StatusRequest")]
 pub struct StatusRequest {
     /// Reserved; 0.
@@ -324,6 +330,8 @@ pub struct StatusResponse {
     pub _pad: u32,
     /// Path of the served graph file (UTF-8, not NUL-terminated if full).
     pub graph_path: [u8; PATH_BYTES],
+    /// Hot-swap state: active version, swaps, last refusal (see [`swap`]).
+    pub swap: SwapState,
 }
 
 impl StatusResponse {
@@ -355,24 +363,60 @@ pub fn hist_bucket_low(b: usize) -> u64 {
     (4 + sub) << (msb - 2)
 }
 
-/// Announces a new graph file (publish-subscribe on `<prefix>graph`). Defined
-/// now so the layout is fixed; hot swap is a later issue.
+/// Announces a new graph file (publish-subscribe on `<prefix>graph`, history 1,
+/// paired with an event on the same name; see [`swap`]). 304 bytes.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, bytemuck::Pod, bytemuck::Zeroable)]
 #[type_name("sonnplan::GraphNotice")]
 pub struct GraphNotice {
-    /// Graph version (monotonic).
+    /// Graph version (monotonic; must equal the file header's `graph_version`).
     pub version: u64,
-    /// File size (bytes).
+    /// File size (bytes; must equal the file's length).
     pub size: u64,
-    /// Checksum of the file as stored in its header.
+    /// Payload CRC-32 of the file as stored in its header (widened to u64).
     pub checksum: u64,
     /// Bytes used in `path`.
     pub path_len: u32,
-    /// Explicit padding.
+    /// Joints per neuron of the graph (the service refuses another dof).
+    pub dof: u32,
+    /// Publisher's wall clock at send (ns since the Unix epoch): lets the
+    /// service report publish-to-active time.
+    pub published_unix_ns: u64,
+    /// Publisher process id (diagnostics).
+    pub publisher_pid: u32,
+    /// Explicit padding; 0.
     pub _pad: u32,
-    /// Absolute path of the file (UTF-8).
+    /// Absolute path of the file (UTF-8, not NUL-terminated if full).
     pub path: [u8; PATH_BYTES],
+}
+
+impl Default for GraphNotice {
+    fn default() -> Self {
+        bytemuck::Zeroable::zeroed()
+    }
+}
+
+impl GraphNotice {
+    /// The path as a string (`None` if not UTF-8 or `path_len` is too large).
+    pub fn path(&self) -> Option<&str> {
+        let n = self.path_len as usize;
+        if n > PATH_BYTES {
+            return None;
+        }
+        std::str::from_utf8(&self.path[..n]).ok()
+    }
+
+    /// Sets `path`; `false` (and unchanged) if it needs more than `PATH_BYTES`.
+    pub fn set_path(&mut self, p: &str) -> bool {
+        let b = p.as_bytes();
+        if b.len() > PATH_BYTES {
+            return false;
+        }
+        self.path = [0; PATH_BYTES];
+        self.path[..b.len()].copy_from_slice(b);
+        self.path_len = b.len() as u32;
+        true
+    }
 }
 
 #[cfg(test)]
@@ -385,6 +429,8 @@ mod tests {
         assert_eq!(std::mem::size_of::<PlanRequest>(), 480);
         assert_eq!(std::mem::size_of::<PlanResponse>(), 48 + 256 * 8 * 4);
         assert_eq!(std::mem::align_of::<PlanResponse>(), 8);
+        assert_eq!(std::mem::size_of::<GraphNotice>(), 48 + PATH_BYTES);
+        assert_eq!(std::mem::size_of::<SwapState>(), swap::SWAP_STATE_BYTES);
     }
 
     #[test]
@@ -395,6 +441,7 @@ mod tests {
             assert_eq!(StatusRequest::type_name(), "sonnplan::StatusRequest");
             assert_eq!(StatusResponse::type_name(), "sonnplan::StatusResponse");
             assert_eq!(GraphNotice::type_name(), "sonnplan::GraphNotice");
+            assert_eq!(SwapState::type_name(), "sonnplan::SwapState");
         }
     }
 

@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use anyhow::Context;
-use sonnplan::service::{self, NotReady, Planner, Server, ServiceConfig, WaitMode};
+use sonnplan::service::{self, Server, ServiceConfig, WaitMode};
 
 /// Arguments of `sonnplan serve`.
 #[derive(clap::Args)]
@@ -24,6 +24,10 @@ pub struct Args {
     /// Exit after answering this many requests (tests, benchmarks).
     #[arg(long)]
     pub max_requests: Option<u64>,
+    /// Graph directory (overrides `[swap] graph_dir`): without `--graph`, serve
+    /// its newest valid `graph-v*.sonn`.
+    #[arg(long)]
+    pub graph_dir: Option<PathBuf>,
 }
 
 /// Runs `sonnplan serve`.
@@ -41,25 +45,19 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             .with_context(|| format!("--mode {m:?}: use busy, event or spin"))?;
     }
     cfg.check()?;
-    let (planner, path): (Box<dyn Planner>, String) = match &args.graph {
-        Some(p) => {
-            let (g, version) = service::load_graph(p)?;
-            let abs = std::fs::canonicalize(p).unwrap_or_else(|_| p.clone());
-            let path = abs.display().to_string();
-            let planner = service::build_planner(&g, version, &cfg).map_err(|source| {
-                service::ServeError::Planner {
-                    path: path.clone(),
-                    source,
-                }
-            })?;
-            (Box::new(planner), path)
-        }
-        None => {
-            tracing::warn!("no --graph given: answering NOT_READY");
-            (Box::new(NotReady), String::new())
-        }
-    };
+    if let Some(d) = &args.graph_dir {
+        cfg.swap.graph_dir = d.display().to_string();
+    }
+    // Hot swap (issue 7): start-up graph from --graph or the graph directory.
+    let (planner, initial) = service::swap::startup(args.graph.as_deref(), &cfg)?;
+    if args.graph.is_none() && initial.path.is_empty() {
+        tracing::warn!("no graph yet: answering NOT_READY until one is published");
+    }
+    let path = initial.path.clone();
+    let swap_cfg = cfg.clone();
     let mut server = Server::new(cfg, planner, &path)?;
+    // After the server: the loader wakes it through its request event.
+    server.set_swap(service::swap::start(&swap_cfg, initial)?);
     server.run(args.max_requests)?;
     let st = server.stats();
     eprintln!("served {} requests", st.requests);

@@ -83,7 +83,7 @@ pub fn status_json(s: &StatusResponse) -> serde_json::Value {
         _ => "spin",
     };
     let h = &s.compute_hist;
-    serde_json::json!({
+    let mut j = serde_json::json!({
         "pid": s.pid,
         "wait_mode": mode,
         "uptime_ms": s.uptime_ms,
@@ -100,7 +100,12 @@ pub fn status_json(s: &StatusResponse) -> serde_json::Value {
             "p99": hist_percentile(h, 0.99),
             "p999": hist_percentile(h, 0.999),
         },
-    })
+    });
+    // Hot-swap fields (issue 7): active_version, active_path, last_refusal, ...
+    if let Some(m) = j.as_object_mut() {
+        m.extend(sonnplan::service::swap::state_json(&s.swap));
+    }
+    j
 }
 
 /// Runs `sonnplan status`.

@@ -70,6 +70,8 @@ pub struct ServiceConfig {
     pub joint_limits: Vec<[f32; 2]>,
     /// Stand-in joint-space obstacles.
     pub joint_boxes: Vec<JointBox>,
+    /// Hot-swap settings (`[swap]`: graph directory, robot name).
+    pub swap: super::swap::SwapSettings,
 }
 
 impl Default for ServiceConfig {
@@ -93,6 +95,7 @@ impl Default for ServiceConfig {
                 [-two_pi, two_pi],
             ],
             joint_boxes: Vec::new(),
+            swap: Default::default(),
         }
     }
 }
@@ -147,11 +150,11 @@ impl ServiceConfig {
         if self.max_searches == 0 {
             return Err(ConfigError::Invalid("max_searches must be >= 1".into()));
         }
-        if !(self.snap_distance > 0.0) {
+        if self.snap_distance.is_nan() || self.snap_distance <= 0.0 {
             return Err(ConfigError::Invalid("snap_distance must be > 0".into()));
         }
         for (i, [lo, hi]) in self.joint_limits.iter().enumerate() {
-            if !(lo < hi) {
+            if lo.is_nan() || hi.is_nan() || lo >= hi {
                 return Err(ConfigError::Invalid(format!(
                     "joint_limits[{i}] = [{lo}, {hi}]: low must be below high"
                 )));

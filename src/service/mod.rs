@@ -12,7 +12,9 @@
 pub mod bench;
 pub mod config;
 pub mod planner;
+pub mod publish;
 pub mod server;
+pub mod swap;
 
 use std::path::Path;
 

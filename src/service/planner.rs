@@ -35,7 +35,9 @@ pub struct PlannerInfo {
 /// `searches`, `excluded_edges`, `n_waypoints` and `waypoints` of `out`
 /// (the server writes `id`, `graph_version` and `compute_ns`). It must not
 /// allocate and must honour `req.deadline_us` counted from `started`.
-pub trait Planner {
+/// `Send` because the hot-swap loader builds planners on its own thread and
+/// drops replaced ones there.
+pub trait Planner: Send {
     /// Graph facts for the status service.
     fn info(&self) -> PlannerInfo;
     /// Plans one request into `out` (all header fields of `out` are zero on entry).
@@ -43,7 +45,7 @@ pub trait Planner {
 }
 
 /// Checks of a segment's sweep against the scene.
-pub trait EdgeChecker {
+pub trait EdgeChecker: Send {
     /// True if moving in joint space from `a` to `b` (both `dof` long) is collision-free.
     fn segment_free(&mut self, a: &[f32], b: &[f32]) -> bool;
 }

@@ -74,6 +74,8 @@ pub struct Server {
     stats: Stats,
     started: Instant,
     graph_path: String,
+    /// Hot swap (issue 7): `None` = the graph never changes.
+    swap: Option<super::swap::SwapHandle>,
 }
 
 fn ipc_err<E: std::fmt::Debug>(what: &'static str) -> impl FnOnce(E) -> ServeError {
@@ -171,7 +173,14 @@ impl Server {
             stats: Stats::default(),
             started: Instant::now(),
             graph_path: graph_path.to_string(),
+            swap: None,
         })
+    }
+
+    /// Enables hot swap: new graphs from the loader are swapped in between
+    /// two requests (see [`super::swap`]).
+    pub fn set_swap(&mut self, swap: super::swap::SwapHandle) {
+        self.swap = Some(swap);
     }
 
     /// Counters so far.
@@ -184,6 +193,10 @@ impl Server {
     pub fn poll_once(&mut self) -> usize {
         let mut handled = 0;
         loop {
+            // Between two requests: take a ready graph (one atomic load if none).
+            if let Some(sw) = self.swap.as_mut() {
+                sw.maybe_swap(&mut self.planner, &mut self.graph_path);
+            }
             let active = match self.plan.receive() {
                 Ok(Some(a)) => a,
                 Ok(None) => break,
@@ -251,6 +264,9 @@ impl Server {
                 &mut *p
             };
             self.fill_status(out);
+            if let Some(sw) = self.swap.as_mut() {
+                sw.fill(&mut out.swap, &self.graph_path);
+            }
             // SAFETY: fully initialised above.
             let _ = unsafe { resp.assume_init() }.send();
         }
@@ -358,7 +374,7 @@ impl Server {
                     if n == 0 {
                         idle += 1;
                         std::hint::spin_loop();
-                        if idle % 65_536 == 0 {
+                        if idle.is_multiple_of(65_536) {
                             // Drain wake-ups from clients that notify anyway.
                             let _ = listener.try_wait(|_| {});
                             if self.node.wait(Duration::ZERO).is_err() {

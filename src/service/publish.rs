@@ -1,0 +1,387 @@
+//! Hot swap, trainer side: place a graph file in the graph directory under a
+//! new version name (atomically), announce it on `<prefix>graph`, and wait for
+//! the service to take it or refuse it.
+//!
+//! A published file is never rewritten: every version gets its own name
+//! (`graph-v000042.sonn`), so a file the service has mapped never changes
+//! under it. Files are written by [`crate::graph::file::publish_bytes`] /
+//! [`crate::graph::file::write_graph`] (temporary dot-file, fsync, rename,
+//! fsync directory): a writer killed mid-write leaves only a dot-named
+//! temporary, which no reader lists and the next publisher removes.
+
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+
+use iceoryx2::port::update_connections::UpdateConnections;
+use iceoryx2::prelude::*;
+use serde::Serialize;
+use sonnplan_ipc::swap::{notice_event, notice_service};
+use sonnplan_ipc::{
+    Client, ClientError, ClientOptions, ClientWait, GraphNotice, RefusalCode, ServiceNames,
+};
+use thiserror::Error;
+
+use super::swap::{list_versions, parse_version_name, version_file_name, SwapError};
+use crate::graph::file::format::{header_crc, Header, HEADER_LEN};
+use crate::graph::file::{
+    publish_bytes, GraphFile, OpenError, ReadOptions, WriteError, WriteOptions,
+};
+
+/// Why publishing failed.
+#[derive(Debug, Error)]
+pub enum PublishError {
+    /// The source file cannot be read.
+    #[error("cannot read {path}: {source}")]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// The OS error.
+        source: std::io::Error,
+    },
+    /// The source file is not a valid graph (checked before announcing).
+    #[error("{path} is not a valid graph: {source}; fix or re-export it (or pass --unchecked to test the service's refusal)")]
+    Invalid {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: OpenError,
+    },
+    /// The graph directory cannot be listed.
+    #[error(transparent)]
+    Dir(#[from] SwapError),
+    /// A file of this version already exists (published files are never replaced).
+    #[error(
+        "{0} already exists: published versions are never overwritten; publish a higher version"
+    )]
+    Exists(PathBuf),
+    /// Writing the file failed.
+    #[error(transparent)]
+    Write(#[from] WriteError),
+    /// The path does not fit the notice.
+    #[error("path {0} is longer than {max} bytes; use a shorter graph directory", max = sonnplan_ipc::PATH_BYTES)]
+    PathTooLong(String),
+    /// An iceoryx2 call failed.
+    #[error("iceoryx2 {what} failed: {reason}")]
+    Ipc {
+        /// Which call.
+        what: &'static str,
+        /// iceoryx2's reason.
+        reason: String,
+    },
+}
+
+fn ipc_err<E: std::fmt::Debug>(what: &'static str) -> impl FnOnce(E) -> PublishError {
+    move |e| PublishError::Ipc {
+        what,
+        reason: format!("{e:?}"),
+    }
+}
+
+/// A file placed in the graph directory, ready to announce.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct Placed {
+    /// Version (in the name and, for checked files, in the header).
+    pub version: u64,
+    /// Absolute path.
+    pub path: PathBuf,
+    /// Bytes.
+    pub size: u64,
+    /// Header payload CRC-32.
+    pub checksum: u64,
+    /// Header dof.
+    pub dof: u32,
+    /// Whether the file was copied (false: it already had its version name).
+    pub copied: bool,
+}
+
+/// The highest version named in `dir` (0 if none).
+pub fn max_version(dir: &Path) -> Result<u64, SwapError> {
+    Ok(list_versions(dir)?.first().map_or(0, |(v, _)| *v))
+}
+
+/// Removes writer temporaries (`.<name>.tmp.<pid>.<n>`) of processes that no
+/// longer exist (a trainer killed mid-write). Returns how many were removed.
+pub fn clean_stale_temps(dir: &Path) -> usize {
+    let Ok(rd) = std::fs::read_dir(dir) else {
+        return 0;
+    };
+    let mut n = 0;
+    for e in rd.flatten() {
+        let name = e.file_name().to_string_lossy().to_string();
+        if !name.starts_with('.') {
+            continue;
+        }
+        let Some(rest) = name.split(".tmp.").nth(1) else {
+            continue;
+        };
+        let Some(pid) = rest.split('.').next().and_then(|p| p.parse::<u32>().ok()) else {
+            continue;
+        };
+        if !Path::new(&format!("/proc/{pid}")).exists() && std::fs::remove_file(e.path()).is_ok() {
+            n += 1;
+        }
+    }
+    n
+}
+
+fn header_of(bytes: &[u8]) -> Header {
+    if bytes.len() >= HEADER_LEN {
+        bytemuck::pod_read_unaligned(&bytes[..HEADER_LEN])
+    } else {
+        bytemuck::Zeroable::zeroed()
+    }
+}
+
+/// The version a new graph gets in `dir`: above every version named there and
+/// at least `at_least`.
+pub fn next_version(dir: &Path, at_least: u64) -> Result<u64, SwapError> {
+    Ok((max_version(dir)? + 1).max(at_least))
+}
+
+/// Places `src` in `dir` as `graph-v<version>.sonn` (atomic; never replacing
+/// a file). `version`: explicit, or the next free one (at least the header's).
+/// The header's version is set to the chosen one (header CRC resealed).
+/// `unchecked` copies the bytes as they are, without validation or header
+/// change (to test the service's refusals).
+pub fn place_file(
+    src: &Path,
+    dir: &Path,
+    version: Option<u64>,
+    unchecked: bool,
+    opts: &WriteOptions,
+) -> Result<Placed, PublishError> {
+    clean_stale_temps(dir);
+    let mut bytes = std::fs::read(src).map_err(|source| PublishError::Read {
+        path: src.into(),
+        source,
+    })?;
+    if !unchecked {
+        GraphFile::from_bytes(&bytes, ReadOptions::default()).map_err(|source| {
+            PublishError::Invalid {
+                path: src.into(),
+                source,
+            }
+        })?;
+    }
+    let mut h = header_of(&bytes);
+    let version = match version {
+        Some(v) => v,
+        None => next_version(dir, h.graph_version)?,
+    };
+    let dir_abs = std::fs::canonicalize(dir).unwrap_or_else(|_| dir.to_path_buf());
+    let target = dir_abs.join(version_file_name(version));
+    let src_abs = std::fs::canonicalize(src).unwrap_or_else(|_| src.to_path_buf());
+    let in_place = src_abs == target && (unchecked || h.graph_version == version);
+    if !in_place {
+        if target.exists() {
+            return Err(PublishError::Exists(target));
+        }
+        if !unchecked && h.graph_version != version {
+            // The version is in the header, covered by the header CRC only.
+            h.graph_version = version;
+            h.header_crc32 = header_crc(&h);
+            bytes[..HEADER_LEN].copy_from_slice(bytemuck::bytes_of(&h));
+        }
+        publish_bytes(&target, &bytes, opts)?;
+    }
+    Ok(Placed {
+        version,
+        path: target,
+        size: bytes.len() as u64,
+        checksum: h.payload_crc32 as u64,
+        dof: h.dof,
+        copied: !in_place,
+    })
+}
+
+/// The file a trainer writes for `version` in `dir` (never an existing name).
+pub fn versioned_path(dir: &Path, version: u64) -> PathBuf {
+    let dir_abs = std::fs::canonicalize(dir).unwrap_or_else(|_| dir.to_path_buf());
+    dir_abs.join(version_file_name(version))
+}
+
+/// Describes a written file (after [`crate::graph::file::write_graph`]).
+pub fn describe(path: &Path) -> Result<Placed, PublishError> {
+    let f = GraphFile::open(path).map_err(|source| PublishError::Invalid {
+        path: path.into(),
+        source,
+    })?;
+    let version = path
+        .file_name()
+        .and_then(|n| n.to_str())
+        .and_then(parse_version_name)
+        .unwrap_or(f.graph_version());
+    Ok(Placed {
+        version,
+        path: path.into(),
+        size: f.file_len() as u64,
+        checksum: f.header().payload_crc32 as u64,
+        dof: f.dof() as u32,
+        copied: false,
+    })
+}
+
+/// What the service did with an announced graph.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(tag = "outcome", rename_all = "snake_case")]
+pub enum Outcome {
+    /// The service serves this version.
+    Active {
+        /// The service's active version.
+        active_version: u64,
+        /// Send → status showed it, measured by the publisher (ms).
+        observed_ms: f64,
+        /// Send → swapped in, measured by the service (µs; 0 if loaded at start-up).
+        service_publish_to_active_us: f64,
+        /// The request loop's time on that swap (µs).
+        swap_pause_us: f64,
+    },
+    /// The service refused this version.
+    Refused {
+        /// [`RefusalCode`] name.
+        code: String,
+        /// The service's reason.
+        reason: String,
+    },
+    /// No service answered within the wait; the file stays in the graph
+    /// directory, where a starting service finds it.
+    NoService,
+    /// The service answered but neither took nor refused the version in time.
+    Timeout {
+        /// The service's active version at the end.
+        active_version: u64,
+    },
+}
+
+/// Announces graphs and waits for the service's verdict. Not `Send`.
+pub struct Announcer {
+    names: ServiceNames,
+    client_opts: ClientOptions,
+    _node: Node<ipc::Service>,
+    publisher: iceoryx2::port::publisher::Publisher<ipc::Service, GraphNotice, ()>,
+    notifier: iceoryx2::port::notifier::Notifier<ipc::Service>,
+    client: Option<Client>,
+}
+
+impl Announcer {
+    /// Opens (or creates) the notice service under `prefix`.
+    pub fn new(prefix: &str, iceoryx2_config: Option<PathBuf>) -> Result<Self, PublishError> {
+        let config = sonnplan_ipc::client::load_iceoryx2_config(iceoryx2_config.as_deref())
+            .map_err(ipc_err("iceoryx2 config"))?;
+        let node = NodeBuilder::new()
+            .config(&config)
+            .create::<ipc::Service>()
+            .map_err(ipc_err("node creation"))?;
+        // A previous publisher may have been SIGKILLed: free its ports.
+        node.try_cleanup_dead_nodes();
+        let names = ServiceNames::new(prefix);
+        let gname = ServiceName::new(&names.graph()).map_err(ipc_err("service name"))?;
+        let svc = notice_service(&node, &gname).map_err(ipc_err("notice service"))?;
+        let publisher = svc
+            .publisher_builder()
+            .create()
+            .map_err(ipc_err("notice publisher"))?;
+        let ev = notice_event(&node, &gname).map_err(ipc_err("notice event"))?;
+        let notifier = ev
+            .notifier_builder()
+            .create()
+            .map_err(ipc_err("notice notifier"))?;
+        Ok(Self {
+            client_opts: ClientOptions {
+                prefix: names.prefix.clone(),
+                wait: ClientWait::Spin,
+                notify_server: true,
+                iceoryx2_config,
+            },
+            names,
+            _node: node,
+            publisher,
+            notifier,
+            client: None,
+        })
+    }
+
+    /// The prefix.
+    pub fn prefix(&self) -> &str {
+        &self.names.prefix
+    }
+
+    /// Sends the notice of `p` and notifies listeners. Returns the send time.
+    pub fn announce(&self, p: &Placed) -> Result<Instant, PublishError> {
+        let mut n = GraphNotice {
+            version: p.version,
+            size: p.size,
+            checksum: p.checksum,
+            dof: p.dof,
+            publisher_pid: std::process::id(),
+            ..Default::default()
+        };
+        let path = p.path.display().to_string();
+        if !n.set_path(&path) {
+            return Err(PublishError::PathTooLong(path));
+        }
+        let _ = self.publisher.update_connections();
+        let t0 = Instant::now();
+        n.published_unix_ns = SystemTime::now()
+            .duration_since(UNIX_EPOCH)
+            .map(|d| d.as_nanos() as u64)
+            .unwrap_or(0);
+        self.publisher
+            .send_copy(n)
+            .map_err(ipc_err("notice send"))?;
+        let _ = self.notifier.notify();
+        Ok(t0)
+    }
+
+    /// Waits up to `timeout` for the service's status to show `version`
+    /// active or refused. Keeps the publisher alive and connected meanwhile,
+    /// so a service (re)started during the wait still receives the notice.
+    pub fn wait_outcome(&mut self, version: u64, sent: Instant, timeout: Duration) -> Outcome {
+        let mut last_active = 0;
+        let mut answered = false;
+        while sent.elapsed() < timeout {
+            let _ = self.publisher.update_connections();
+            if self.client.is_none() {
+                self.client = Client::connect(self.client_opts.clone()).ok();
+            }
+            if let Some(c) = self.client.as_mut() {
+                match c.status(Duration::from_millis(500)) {
+                    Ok(s) => {
+                        answered = true;
+                        let sw = s.swap;
+                        last_active = sw.active_version;
+                        // Exact match only: a newer active version means ours
+                        // comes too late, and the service refuses it (NotNewer).
+                        if sw.active_version == version {
+                            return Outcome::Active {
+                                active_version: sw.active_version,
+                                observed_ms: sent.elapsed().as_secs_f64() * 1e3,
+                                service_publish_to_active_us: sw.last_publish_to_active_ns as f64
+                                    / 1e3,
+                                swap_pause_us: sw.last_swap_pause_ns as f64 / 1e3,
+                            };
+                        }
+                        if sw.refusal_code != 0 && sw.last_refusal_version == version {
+                            return Outcome::Refused {
+                                code: RefusalCode::from_u32(sw.refusal_code).name().into(),
+                                reason: sw.reason().into(),
+                            };
+                        }
+                    }
+                    Err(ClientError::Timeout(_)) | Err(_) => {
+                        // Dead or restarting service: reconnect next round.
+                        self.client = None;
+                    }
+                }
+            }
+            std::thread::sleep(Duration::from_millis(2));
+        }
+        if answered {
+            Outcome::Timeout {
+                active_version: last_active,
+            }
+        } else {
+            Outcome::NoService
+        }
+    }
+}
