@@ -226,6 +226,13 @@ pub struct BenchReport {
     pub server_compute_us: Percentiles,
     /// Requests without a response (timeout, transport error).
     pub errors: u64,
+    /// Graph versions in responses, in the order first seen (hot swap).
+    pub graph_versions_seen: Vec<u64>,
+    /// Responses whose graph version was lower than the one before (0 = monotone).
+    pub graph_version_regressions: u64,
+    /// Largest round trip (µs) of a response that was the first with a new
+    /// version: that request waited for the swap itself.
+    pub max_round_trip_at_swap_us: f64,
 }
 
 impl BenchReport {
@@ -243,12 +250,15 @@ impl BenchReport {
             )
         };
         format!(
-            "{} requests, {} errors; statuses: {}\nround trip:     {}\nserver compute: {}",
+            "{} requests, {} errors; statuses: {}\nround trip:     {}\nserver compute: {}\ngraph versions seen: {:?} ({} regressions; max round trip at a swap {:.1} µs)",
             self.requests,
             self.errors,
             st.join(", "),
             f(&self.round_trip_us),
-            f(&self.server_compute_us)
+            f(&self.server_compute_us),
+            self.graph_versions_seen,
+            self.graph_version_regressions,
+            self.max_round_trip_at_swap_us
         )
     }
 }
@@ -264,6 +274,9 @@ pub struct BenchOptions {
     pub deadline_us: u32,
     /// Per-request timeout.
     pub timeout: Duration,
+    /// Resend after a timeout until this much time passed for one request
+    /// (survives a restarted server); `None` = a timeout is an error.
+    pub retry_total: Option<Duration>,
 }
 
 struct Acc {
@@ -271,6 +284,10 @@ struct Acc {
     compute: Vec<u64>,
     statuses: BTreeMap<String, u64>,
     errors: u64,
+    versions: Vec<u64>,
+    last_version: Option<u64>,
+    regressions: u64,
+    swap_rt_max: u64,
 }
 
 impl Acc {
@@ -280,10 +297,26 @@ impl Acc {
             compute: Vec::with_capacity(n as usize),
             statuses: BTreeMap::new(),
             errors: 0,
+            versions: Vec::new(),
+            last_version: None,
+            regressions: 0,
+            swap_rt_max: 0,
         }
     }
 
-    fn add(&mut self, rt_ns: u64, status: Status, compute_ns: u32) {
+    fn add(&mut self, rt_ns: u64, status: Status, compute_ns: u32, version: u64) {
+        if self.last_version != Some(version) {
+            if let Some(last) = self.last_version {
+                if version < last {
+                    self.regressions += 1;
+                }
+                self.swap_rt_max = self.swap_rt_max.max(rt_ns);
+            }
+            if !self.versions.contains(&version) {
+                self.versions.push(version);
+            }
+            self.last_version = Some(version);
+        }
         self.rt.push(rt_ns);
         self.compute.push(compute_ns as u64);
         *self.statuses.entry(status.name().to_string()).or_insert(0) += 1;
@@ -296,6 +329,9 @@ impl Acc {
             round_trip_us: Percentiles::from_ns(&mut self.rt),
             server_compute_us: Percentiles::from_ns(&mut self.compute),
             errors: self.errors,
+            graph_versions_seen: self.versions,
+            graph_version_regressions: self.regressions,
+            max_round_trip_at_swap_us: self.swap_rt_max as f64 / 1e3,
         }
     }
 }
@@ -324,10 +360,13 @@ pub fn run_ipc(client: &mut Client, pairs: &[Pair], opts: &BenchOptions) -> Benc
         let id = client.next_id();
         let req = pair.request(id, opts.deadline_us);
         let ts = Instant::now();
-        match client.request_with(&req, opts.timeout, |r: &PlanResponse| {
-            (r.status(), r.compute_ns)
-        }) {
-            Ok((st, c)) => acc.add(ts.elapsed().as_nanos() as u64, st, c),
+        let f = |r: &PlanResponse| (r.status(), r.compute_ns, r.graph_version);
+        let res = match opts.retry_total {
+            Some(total) => client.request_retry(&req, opts.timeout, total, f),
+            None => client.request_with(&req, opts.timeout, f),
+        };
+        match res {
+            Ok((st, c, v)) => acc.add(ts.elapsed().as_nanos() as u64, st, c, v),
             Err(e) => {
                 acc.errors += 1;
                 tracing::debug!(error = %e, "request failed");
@@ -354,7 +393,8 @@ pub fn run_in_process(
         *out = PlanResponse::default();
         planner.plan(&req, ts, &mut out);
         let ns = ts.elapsed().as_nanos() as u64;
-        acc.add(ns, out.status(), ns.min(u32::MAX as u64) as u32);
+        let v = planner.info().version;
+        acc.add(ns, out.status(), ns.min(u32::MAX as u64) as u32, v);
     }
     acc.report(opts.requests)
 }
@@ -415,6 +455,10 @@ pub struct BenchArgs {
     /// Per-request timeout (ms).
     #[arg(long, default_value_t = 1000)]
     pub timeout_ms: u64,
+    /// Resend a timed-out request until this many ms passed (survives a
+    /// restarted server); default: a timeout counts as an error.
+    #[arg(long)]
+    pub retry_ms: Option<u64>,
     /// Seed of the pairs drawn from the graph.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -501,6 +545,7 @@ pub fn run_args(a: &BenchArgs) -> Result<BenchReport, BenchError> {
         rate_hz: a.rate,
         deadline_us: a.deadline_us,
         timeout,
+        retry_total: a.retry_ms.map(Duration::from_millis),
     };
     if a.in_process {
         let (g, v) = graph

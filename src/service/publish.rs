@@ -164,13 +164,19 @@ pub fn place_file(
         })?;
     }
     let mut h = header_of(&bytes);
-    let version = match version {
-        Some(v) => v,
-        None => next_version(dir, h.graph_version)?,
-    };
     let dir_abs = std::fs::canonicalize(dir).unwrap_or_else(|_| dir.to_path_buf());
-    let target = dir_abs.join(version_file_name(version));
     let src_abs = std::fs::canonicalize(src).unwrap_or_else(|_| src.to_path_buf());
+    // A trainer's file already in the directory under its version name is
+    // announced as it is.
+    let named = (src_abs.parent() == Some(dir_abs.as_path()))
+        .then(|| src_abs.file_name()?.to_str().and_then(parse_version_name))
+        .flatten();
+    let version = match (version, named) {
+        (Some(v), _) => v,
+        (None, Some(v)) if unchecked || h.graph_version == v => v,
+        (None, _) => next_version(dir, h.graph_version)?,
+    };
+    let target = dir_abs.join(version_file_name(version));
     let in_place = src_abs == target && (unchecked || h.graph_version == version);
     if !in_place {
         if target.exists() {
@@ -307,7 +313,12 @@ impl Announcer {
     }
 
     /// Sends the notice of `p` and notifies listeners. Returns the send time.
-    pub fn announce(&self, p: &Placed) -> Result<Instant, PublishError> {
+    pub fn announce(&mut self, p: &Placed) -> Result<Instant, PublishError> {
+        // Connect the status client first, so waiting measures the service,
+        // not our own node set-up (best effort: no service is fine).
+        if self.client.is_none() {
+            self.client = Client::connect(self.client_opts.clone()).ok();
+        }
         let mut n = GraphNotice {
             version: p.version,
             size: p.size,

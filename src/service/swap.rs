@@ -205,10 +205,7 @@ pub fn load_sonn(path: &Path, expect: &Expect, cfg: &ServiceConfig) -> Result<Lo
             RefusalCode::DofMismatch,
             format!("{shown}: {e}; the service plans for dof {}", expect.dof),
         ),
-        e => Refusal::new(
-            RefusalCode::Invalid,
-            format!("{shown}: {e}; re-export and publish it again"),
-        ),
+        e => Refusal::new(RefusalCode::Invalid, format!("{shown}: {e}")),
     })?;
     if !expect.robot.is_empty() {
         if let Some(r) = robot_of(file.meta_json()) {
