@@ -25,6 +25,7 @@ fn ten_plus_swaps_under_load_lose_no_request() {
     let client = Proc(
         sonnplan()
             .args(["bench", "--json", "--wait", "spin", "--timeout-ms", "5000"])
+            .args(["--deadline-us", "1000000"])
             .args(["--rate", "3000", "--requests", &requests.to_string()])
             .arg("--pairs")
             .arg(&pairs)
