@@ -13,6 +13,7 @@ pub mod bench;
 pub mod config;
 pub mod planner;
 pub mod publish;
+pub mod retrain;
 pub mod server;
 pub mod swap;
 

@@ -312,6 +312,15 @@ impl Announcer {
         &self.names.prefix
     }
 
+    /// The running service's active version (`None` if no service answers).
+    pub fn active_version(&mut self) -> Option<u64> {
+        if self.client.is_none() {
+            self.client = Client::connect(self.client_opts.clone()).ok();
+        }
+        let s = self.client.as_mut()?.status(Duration::from_secs(1)).ok()?;
+        Some(s.swap.active_version)
+    }
+
     /// Sends the notice of `p` and notifies listeners. Returns the send time.
     pub fn announce(&mut self, p: &Placed) -> Result<Instant, PublishError> {
         // Connect the status client first, so waiting measures the service,

@@ -1,0 +1,316 @@
+//! The retraining tool (`sonnplan retrain`, `tools/retrain`): read new
+//! trajectories, train (from scratch or continuing a checkpoint), reduce,
+//! export a new graph version into the graph directory, announce it, wait
+//! for the service to take or refuse it, and report.
+
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+use serde::Serialize;
+use thiserror::Error;
+
+use super::publish::{describe, next_version, versioned_path, Announcer, Outcome, PublishError};
+use super::ServiceConfig;
+use crate::data::{read_csv, CsvError};
+use crate::graph::file::{fingerprint, write_graph, GraphMeta, WriteError, WriteOptions};
+use crate::plan::reduction::reduce;
+use crate::robot::Robot;
+use crate::sonn::checkpoint::{AnyModel, BuildError, Checkpoint, CheckpointError};
+use crate::sonn::preset::{Preset, PresetError};
+use crate::sonn::trainer::{interpolate, train, TrainError, TrainOptions};
+use crate::sonn::{Init, ModelKind};
+
+/// Settings of `sonnplan retrain` and `tools/retrain`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct RetrainArgs {
+    /// New training trajectories (CSV, radians).
+    #[arg(long)]
+    pub data: PathBuf,
+    /// Model type to train from scratch (ignored with --resume).
+    #[arg(long, default_value = "gng")]
+    pub model: ModelKind,
+    /// Preset TOML (default: the model's paper preset).
+    #[arg(long)]
+    pub preset: Option<PathBuf>,
+    /// Continue training this checkpoint on the new data instead of starting afresh.
+    #[arg(long)]
+    pub resume: Option<PathBuf>,
+    /// Save the trained checkpoint here (to continue from next time).
+    #[arg(long)]
+    pub checkpoint_out: Option<PathBuf>,
+    /// Runs over the new data (default: the preset's / checkpoint's).
+    #[arg(long)]
+    pub runs: Option<u32>,
+    /// Seed of a fresh model (default: the preset's).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Skip connection reduction.
+    #[arg(long)]
+    pub no_reduce: bool,
+    /// Reduction threshold (degrees, Chebyshev edge length).
+    #[arg(long, default_value_t = 10.0)]
+    pub threshold_deg: f64,
+    /// Graph directory (default: `[swap] graph_dir` of --config).
+    #[arg(long)]
+    pub graph_dir: Option<PathBuf>,
+    /// Service settings (prefix, iceoryx2 config, graph directory).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Override the service-name prefix.
+    #[arg(long)]
+    pub prefix: Option<String>,
+    /// Robot URDF (default: the built-in UR3).
+    #[arg(long)]
+    pub urdf: Option<PathBuf>,
+    /// Tip frame of the URDF chain.
+    #[arg(long, default_value = "tool0")]
+    pub tip: String,
+    /// How long to wait for the service's verdict (ms).
+    #[arg(long, default_value_t = 30_000)]
+    pub wait_ms: u64,
+    /// Print exactly one JSON object.
+    #[arg(long)]
+    pub json: bool,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// Why retraining failed.
+#[derive(Debug, Error)]
+pub enum RetrainError {
+    /// The service config is unusable.
+    #[error(transparent)]
+    Config(#[from] super::config::ConfigError),
+    /// No graph directory was given.
+    #[error(
+        "no graph directory: give --graph-dir or set `[swap] graph_dir` in the service config"
+    )]
+    NoGraphDir,
+    /// The trajectories cannot be read.
+    #[error(transparent)]
+    Csv(#[from] CsvError),
+    /// The robot model cannot be loaded.
+    #[error("robot: {0}")]
+    Robot(String),
+    /// The preset cannot be used.
+    #[error(transparent)]
+    Preset(#[from] PresetError),
+    /// The model cannot be built.
+    #[error(transparent)]
+    Build(#[from] BuildError),
+    /// The checkpoint cannot be read or written.
+    #[error(transparent)]
+    Checkpoint(#[from] CheckpointError),
+    /// Training failed.
+    #[error(transparent)]
+    Train(#[from] TrainError),
+    /// The graph file cannot be written.
+    #[error(transparent)]
+    Write(#[from] WriteError),
+    /// Announcing failed.
+    #[error(transparent)]
+    Publish(#[from] PublishError),
+    /// The graph directory cannot be listed.
+    #[error(transparent)]
+    Dir(#[from] super::swap::SwapError),
+}
+
+/// What a retraining run did (`--json` prints exactly this).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RetrainReport {
+    /// Trajectories read.
+    pub trajectories: usize,
+    /// Samples read.
+    pub samples: usize,
+    /// Model kind.
+    pub model: String,
+    /// The checkpoint continued from, if any.
+    pub resumed_from: Option<String>,
+    /// Global step counter at the end.
+    pub steps: u64,
+    /// Neurons.
+    pub neurons: usize,
+    /// Edges before reduction.
+    pub edges_trained: usize,
+    /// Edges in the published graph.
+    pub edges_published: usize,
+    /// Training time (s).
+    pub train_s: f64,
+    /// Reduction + export time (ms).
+    pub export_ms: f64,
+    /// The published version.
+    pub version: u64,
+    /// The published file.
+    pub path: String,
+    /// The checkpoint written, if any.
+    pub checkpoint: Option<String>,
+    /// The service's verdict.
+    pub result: Outcome,
+}
+
+impl RetrainReport {
+    /// A readable summary.
+    pub fn summary(&self) -> String {
+        let verdict = match &self.result {
+            Outcome::Active { observed_ms, .. } => {
+                format!("the service serves it ({observed_ms:.1} ms after the notice)")
+            }
+            Outcome::Refused { code, reason } => {
+                format!("the service REFUSED it ({code}): {reason}")
+            }
+            Outcome::NoService => {
+                "no service answered; a starting service loads it from the graph directory".into()
+            }
+            Outcome::Timeout { active_version } => {
+                format!("the service still serves version {active_version}")
+            }
+        };
+        format!(
+            "trained {} on {} trajectories ({} samples){} in {:.2} s: {} neurons, {} → {} edges\npublished version {} as {} ({:.1} ms to reduce and export)\n{verdict}",
+            self.model,
+            self.trajectories,
+            self.samples,
+            self.resumed_from
+                .as_ref()
+                .map(|p| format!(", continuing {p}"))
+                .unwrap_or_default(),
+            self.train_s,
+            self.neurons,
+            self.edges_trained,
+            self.edges_published,
+            self.version,
+            self.path,
+            self.export_ms,
+        )
+    }
+}
+
+/// Runs one retraining: train, reduce, export, publish, wait.
+pub fn run(a: &RetrainArgs) -> Result<RetrainReport, RetrainError> {
+    let cfg = match &a.config {
+        Some(p) => ServiceConfig::from_file(p)?,
+        None => ServiceConfig::default(),
+    };
+    let dir = match (&a.graph_dir, cfg.swap.graph_dir.is_empty()) {
+        (Some(d), _) => d.clone(),
+        (None, false) => PathBuf::from(&cfg.swap.graph_dir),
+        (None, true) => return Err(RetrainError::NoGraphDir),
+    };
+    let robot = match &a.urdf {
+        Some(p) => {
+            Robot::from_urdf_file(p, &a.tip).map_err(|e| RetrainError::Robot(e.to_string()))?
+        }
+        None => Robot::ur3(),
+    };
+    let data = read_csv(&a.data, Some(&robot))?;
+    let began = Instant::now();
+    let (mut model, mut tcfg, resumed_from) = match &a.resume {
+        Some(p) => {
+            let ck = Checkpoint::load(p, None)?;
+            ck.check_data(&data)?;
+            (ck.model, ck.train, Some(p.display().to_string()))
+        }
+        None => {
+            let preset = Preset::resolve(a.model, a.preset.as_deref())?;
+            let mut t = preset.train.clone();
+            if let Some(s) = a.seed {
+                t.seed = s;
+            }
+            let training = interpolate(&data, t.interpolate);
+            let init = Init {
+                data: &training,
+                total_steps: a.runs.unwrap_or(t.runs) as u64 * training.n_samples() as u64,
+                seed: t.seed,
+            };
+            (AnyModel::build(a.model, &preset.params, &init)?, t, None)
+        }
+    };
+    if let Some(r) = a.runs {
+        tcfg.runs = r;
+    }
+    let training = interpolate(&data, tcfg.interpolate);
+    let n = training.n_samples() as u64;
+    // Continuing: `runs` more runs over the new data after the model's own
+    // step counter (the trainer indexes samples by the global step).
+    let start = model.model().steps();
+    let runs_total = (start.div_ceil(n.max(1)) + tcfg.runs as u64).min(u32::MAX as u64) as u32;
+    let opts = TrainOptions {
+        stop_at: Some(start + tcfg.runs as u64 * n),
+        progress: !a.quiet && !a.json,
+    };
+    train(model.model_mut(), &training, runs_total, &opts)?;
+    let train_s = began.elapsed().as_secs_f64();
+    let checkpoint = match &a.checkpoint_out {
+        Some(p) => {
+            Checkpoint {
+                kind: model.kind(),
+                data_digest: data.digest(),
+                dof: data.dof(),
+                train: tcfg.clone(),
+                model: model.clone(),
+            }
+            .save(p)?;
+            Some(p.display().to_string())
+        }
+        None => None,
+    };
+
+    let t_export = Instant::now();
+    let m = model.model();
+    let trained = m.graph();
+    let edges_trained = trained.n_edges();
+    let graph = if a.no_reduce {
+        trained
+    } else {
+        reduce(&trained, a.threshold_deg.to_radians()).0
+    };
+    // The version must be newer than every file here and than what the service serves.
+    let mut ann = Announcer::new(
+        a.prefix.as_deref().unwrap_or(&cfg.prefix),
+        cfg.iceoryx2_config_path(),
+    )?;
+    let active = ann.active_version().unwrap_or(0);
+    let version = next_version(&dir, active + 1)?;
+    let meta_json = serde_json::json!({
+        "model": model.kind().name(),
+        "robot": robot.name(),
+        "steps": m.steps(),
+        "reduced": !a.no_reduce,
+        "data": a.data.display().to_string(),
+        "resumed_from": resumed_from,
+    });
+    let mut data_digest = [0u8; 32];
+    data_digest[..8].copy_from_slice(&data.digest().to_le_bytes());
+    let meta = GraphMeta {
+        model_kind: model.kind().name().to_string(),
+        params_digest: fingerprint(meta_json["model"].to_string().as_bytes()),
+        data_digest,
+        graph_version: version,
+        reduced: !a.no_reduce,
+        created_unix_ms: None,
+        meta_json: Some(meta_json.to_string()),
+    };
+    let path = versioned_path(&dir, version);
+    write_graph(&path, &graph, &meta, &robot, &WriteOptions::default())?;
+    let export_ms = t_export.elapsed().as_secs_f64() * 1e3;
+    let placed = describe(&path)?;
+    let sent = ann.announce(&placed)?;
+    let result = ann.wait_outcome(version, sent, Duration::from_millis(a.wait_ms));
+    Ok(RetrainReport {
+        trajectories: data.n_trajectories(),
+        samples: data.n_samples(),
+        model: model.kind().name().to_string(),
+        resumed_from,
+        steps: m.steps(),
+        neurons: graph.n_neurons(),
+        edges_trained,
+        edges_published: graph.n_edges(),
+        train_s,
+        export_ms,
+        version,
+        path: path.display().to_string(),
+        checkpoint,
+        result,
+    })
+}
