@@ -8,7 +8,7 @@ use sonnplan::service::{self, Server, ServiceConfig, WaitMode};
 /// Arguments of `sonnplan serve`.
 #[derive(clap::Args)]
 pub struct Args {
-    /// Graph to serve (JSON graph until the mapped `.sonn` reader lands).
+    /// Graph to serve: a `.sonn` file (mapped, validated) or a JSON graph.
     /// Without it the service answers NOT_READY.
     #[arg(long)]
     pub graph: Option<PathBuf>,

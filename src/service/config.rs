@@ -39,6 +39,17 @@ impl WaitMode {
     }
 }
 
+/// Graph search of the `.sonn` planner.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum Search {
+    /// Breadth-first from both ends: same hop count, far fewer neurons labelled.
+    #[default]
+    Bidirectional,
+    /// The spec's wavefront from the goal (`sonnplan::plan::Wavefront`).
+    Wavefront,
+}
+
 /// An axis-aligned box in joint space (stand-in collision model).
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 pub struct JointBox {
@@ -68,8 +79,13 @@ pub struct ServiceConfig {
     pub max_searches: u32,
     /// `[low, high]` per joint (rad).
     pub joint_limits: Vec<[f32; 2]>,
-    /// Stand-in joint-space obstacles.
+    /// Stand-in joint-space obstacles (JSON graphs only).
     pub joint_boxes: Vec<JointBox>,
+    /// Scene for `.sonn` graphs: empty = the built-in table and barrier,
+    /// `none` = no obstacles, else a scene TOML file.
+    pub scene: String,
+    /// Graph search for `.sonn` graphs.
+    pub search: Search,
     /// Hot-swap settings (`[swap]`: graph directory, robot name).
     pub swap: super::swap::SwapSettings,
 }
@@ -95,6 +111,8 @@ impl Default for ServiceConfig {
                 [-two_pi, two_pi],
             ],
             joint_boxes: Vec::new(),
+            scene: String::new(),
+            search: Search::Bidirectional,
             swap: Default::default(),
         }
     }
@@ -166,5 +184,31 @@ impl ServiceConfig {
     /// The iceoryx2 config path, if set.
     pub fn iceoryx2_config_path(&self) -> Option<PathBuf> {
         (!self.iceoryx2_config.is_empty()).then(|| PathBuf::from(&self.iceoryx2_config))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shipped_config_parses_and_equals_the_defaults() {
+        let p = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/configs/service.toml"));
+        let c = ServiceConfig::from_file(p).unwrap();
+        let d = ServiceConfig::default();
+        assert_eq!(c.prefix, d.prefix);
+        assert_eq!(c.wait_mode, d.wait_mode);
+        assert_eq!(c.max_clients, d.max_clients);
+        for (a, b) in c.joint_limits.iter().zip(&d.joint_limits) {
+            assert!((a[0] - b[0]).abs() < 1e-3 && (a[1] - b[1]).abs() < 1e-3);
+        }
+    }
+
+    #[test]
+    fn bad_values_are_refused() {
+        assert!(toml::from_str::<ServiceConfig>("wait_mode = \"nap\"").is_err());
+        assert!(toml::from_str::<ServiceConfig>("typo = 1").is_err());
+        let c: ServiceConfig = toml::from_str("joint_limits = [[1.0, 0.0]]").unwrap();
+        assert!(c.check().is_err());
     }
 }

@@ -25,14 +25,15 @@ use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::prelude::*;
 use sonnplan_ipc::swap::{notice_event, notice_service, state_service, NOTICE_BUFFER};
-use sonnplan_ipc::{GraphNotice, PlanRequest, PlanResponse, RefusalCode, ServiceNames, SwapState};
+use sonnplan_ipc::{GraphNotice, RefusalCode, ServiceNames, SwapState};
 use thiserror::Error;
 use tracing::{info, warn};
 
 use super::config::ServiceConfig;
-use super::planner::{Planner, PlannerInfo};
+use super::file_planner::FilePlanner;
+use super::planner::Planner;
 use crate::graph::file::{GraphFile, OpenError, ReadOptions};
-use crate::graph::Graph;
+use crate::scene::Scene;
 
 /// Hot-swap settings (`[swap]` in the service config).
 #[derive(Debug, Clone, PartialEq, serde::Deserialize)]
@@ -154,24 +155,6 @@ impl Expect {
     }
 }
 
-/// A planner that keeps its validated mapping alive: the image stays pinned
-/// exactly as long as a planner built on it can answer, and is unmapped when
-/// the last owner drops it (on the loader thread, never in the request loop).
-pub struct MappedPlanner {
-    inner: Box<dyn Planner>,
-    _file: Arc<GraphFile>,
-}
-
-impl Planner for MappedPlanner {
-    fn info(&self) -> PlannerInfo {
-        self.inner.info()
-    }
-    #[inline]
-    fn plan(&mut self, req: &PlanRequest, started: Instant, out: &mut PlanResponse) {
-        self.inner.plan(req, started, out)
-    }
-}
-
 /// A validated graph with its planner, ready to be swapped in.
 pub struct Loaded {
     /// The planner (all buffers allocated).
@@ -220,27 +203,34 @@ pub fn load_sonn(path: &Path, expect: &Expect, cfg: &ServiceConfig) -> Result<Lo
             }
         }
     }
+    let checksum = file.header().payload_crc32 as u64;
+    let size = file.file_len() as u64;
     let version = file.graph_version();
-    let graph = to_graph(&file).map_err(|e| {
-        Refusal::new(
-            RefusalCode::Unservable,
-            format!("{shown}: {e}; the file's graph is inconsistent"),
-        )
-    })?;
-    let planner = super::build_planner(&graph, version, cfg).map_err(|e| {
+    let scene = scene_of(cfg).map_err(|e| {
         Refusal::new(
             RefusalCode::Unservable,
             format!("{shown} cannot be served: {e}"),
         )
     })?;
+    // The planner owns the mapping: it is unmapped when the planner is
+    // dropped, which hot swap does on the loader thread.
+    let planner = FilePlanner::new(
+        file,
+        scene,
+        &cfg.joint_limits,
+        cfg.snap_distance,
+        cfg.max_searches,
+    )
+    .map_err(|e| {
+        Refusal::new(
+            RefusalCode::Unservable,
+            format!("{shown} cannot be served: {e}"),
+        )
+    })?
+    .with_search(cfg.search);
     let abs = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf());
-    let checksum = file.header().payload_crc32 as u64;
-    let size = file.file_len() as u64;
     Ok(Loaded {
-        planner: Box::new(MappedPlanner {
-            inner: Box::new(planner),
-            _file: Arc::new(file),
-        }),
+        planner: Box::new(planner),
         path: abs.display().to_string(),
         version,
         checksum,
@@ -248,11 +238,15 @@ pub fn load_sonn(path: &Path, expect: &Expect, cfg: &ServiceConfig) -> Result<Lo
     })
 }
 
-/// The in-memory graph of a mapped file (for the built-in planner, which
-/// keeps its own f32/CSR copy; built on the loader thread).
-fn to_graph(f: &GraphFile) -> Result<Graph, crate::graph::GraphError> {
-    let w = f.weights().iter().map(|&x| x as f64).collect();
-    Graph::new(f.dof(), w, f.edges().to_vec())
+/// The scene of `cfg` (as [`super::open_planner`] builds it).
+fn scene_of(cfg: &ServiceConfig) -> Result<Option<Scene>, String> {
+    match cfg.scene.as_str() {
+        "" => Ok(Some(Scene::table_and_barrier())),
+        "none" => Ok(None),
+        f => Scene::from_toml_file(Path::new(f))
+            .map(Some)
+            .map_err(|e| format!("scene {f}: {e}")),
+    }
 }
 
 /// Result of scanning a graph directory at start-up.
@@ -315,7 +309,7 @@ pub enum StartupError {
 }
 
 /// The start-up graph: `graph` if given (`.sonn` validated here, `.json` via
-/// [`super::load_graph`]), else the newest valid file of `[swap] graph_dir`,
+/// [`super::open_planner`]), else the newest valid file of `[swap] graph_dir`,
 /// else none (NOT_READY until the first notice).
 pub fn startup(
     graph: Option<&Path>,

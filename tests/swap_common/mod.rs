@@ -49,6 +49,7 @@ impl ToolFk for Arm2 {
 pub const CONFIG: &str = r#"
 snap_distance = 0.05
 joint_limits = [[-5.0, 5.0], [-5.0, 5.0]]
+scene = "none"
 "#;
 
 /// A dof-2 test graph: a chain of `chain` neurons (0,0) → (0.01·(chain-1), 0)
