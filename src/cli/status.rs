@@ -136,6 +136,24 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         } else {
             println!("no graph loaded: requests are answered NOT_READY");
         }
+        let sw = &s.swap;
+        println!(
+            "hot swap: active version {}, {} swaps, {} notices, {} refusals; last swap pause {:.2} µs, publish → active {:.0} µs",
+            sw.active_version,
+            sw.swaps,
+            sw.notices,
+            sw.refusals,
+            sw.last_swap_pause_ns as f64 / 1e3,
+            sw.last_publish_to_active_ns as f64 / 1e3
+        );
+        if sw.refusal_code != 0 {
+            println!(
+                "last refusal: version {} ({}): {}",
+                sw.last_refusal_version,
+                sw.refusal().name(),
+                sw.reason()
+            );
+        }
         println!("requests answered: {}", s.requests);
         for st in Status::ALL {
             let n = s.statuses[st as usize];
