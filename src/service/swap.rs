@@ -32,8 +32,12 @@ use tracing::{info, warn};
 use super::config::ServiceConfig;
 use super::file_planner::FilePlanner;
 use super::planner::Planner;
+#[cfg(test)]
+use super::planner::PlannerInfo;
 use crate::graph::file::{GraphFile, OpenError, ReadOptions};
 use crate::scene::Scene;
+#[cfg(test)]
+use sonnplan_ipc::{PlanRequest, PlanResponse};
 
 /// Hot-swap settings (`[swap]` in the service config).
 #[derive(Debug, Clone, PartialEq, serde::Deserialize)]
@@ -485,12 +489,19 @@ impl SwapHandle {
     fn try_retire(&mut self) {
         if let Some(r) = self.retire.take() {
             let p = Box::into_raw(r);
-            if let Err(p) = self.shared.graveyard.compare_exchange(
-                std::ptr::null_mut(),
-                p,
-                Ordering::Release,
-                Ordering::Relaxed,
-            ) {
+            // On failure `compare_exchange` returns the slot's occupant, not
+            // ours: keep our own `p`.
+            if self
+                .shared
+                .graveyard
+                .compare_exchange(
+                    std::ptr::null_mut(),
+                    p,
+                    Ordering::Release,
+                    Ordering::Relaxed,
+                )
+                .is_err()
+            {
                 // SAFETY: `p` came from `Box::into_raw` just above and was not stored.
                 self.retire = Some(unsafe { Box::from_raw(p) });
             }
@@ -894,6 +905,135 @@ pub fn state_json(s: &SwapState) -> serde_json::Map<String, serde_json::Value> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::alloc::{GlobalAlloc, Layout, System};
+    use std::cell::Cell;
+
+    /// Counts allocations and frees of the current thread (other tests run
+    /// on other threads and are not counted).
+    struct Counting;
+    thread_local! {
+        static EVENTS: Cell<u64> = const { Cell::new(0) };
+    }
+    unsafe impl GlobalAlloc for Counting {
+        unsafe fn alloc(&self, l: Layout) -> *mut u8 {
+            let _ = EVENTS.try_with(|c| c.set(c.get() + 1));
+            unsafe { System.alloc(l) }
+        }
+        unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
+            let _ = EVENTS.try_with(|c| c.set(c.get() + 1));
+            unsafe { System.dealloc(p, l) }
+        }
+    }
+    #[global_allocator]
+    static A: Counting = Counting;
+
+    fn events() -> u64 {
+        EVENTS.with(|c| c.get())
+    }
+
+    /// A planner that owns heap memory (so a free in the request loop would show).
+    struct Fake(#[allow(dead_code)] Vec<u8>, u64);
+    impl Planner for Fake {
+        fn info(&self) -> PlannerInfo {
+            PlannerInfo {
+                version: self.1,
+                ..Default::default()
+            }
+        }
+        fn plan(&mut self, _: &PlanRequest, _: Instant, _: &mut PlanResponse) {}
+    }
+
+    fn detached() -> SwapHandle {
+        SwapHandle {
+            shared: Arc::new(Shared {
+                mailbox: AtomicPtr::new(std::ptr::null_mut()),
+                graveyard: AtomicPtr::new(std::ptr::null_mut()),
+                stop: AtomicBool::new(false),
+                active_version: AtomicU64::new(1),
+                active_checksum: AtomicU64::new(0),
+                swaps: AtomicU64::new(0),
+                last_pause_ns: AtomicU64::new(0),
+                max_pause_ns: AtomicU64::new(0),
+                last_pub_to_active_ns: AtomicU64::new(0),
+                loader_view: Mutex::new(SwapState::default()),
+            }),
+            retire: None,
+            cached: SwapState::default(),
+            thread: None,
+        }
+    }
+
+    fn offer(h: &SwapHandle, v: u64) {
+        let r = Box::new(Ready {
+            planner: Box::new(Fake(vec![0; 4096], v)),
+            path: format!("/g/graph-v{v:06}.sonn"),
+            version: v,
+            checksum: v,
+            published_unix_ns: 0,
+        });
+        assert!(h
+            .shared
+            .mailbox
+            .swap(Box::into_raw(r), Ordering::AcqRel)
+            .is_null());
+    }
+
+    fn take_graveyard(h: &SwapHandle) -> Option<Box<Ready>> {
+        let p = h
+            .shared
+            .graveyard
+            .swap(std::ptr::null_mut(), Ordering::Acquire);
+        (!p.is_null()).then(|| unsafe { Box::from_raw(p) })
+    }
+
+    #[test]
+    fn swap_neither_allocates_nor_frees_in_the_request_loop() {
+        let mut h = detached();
+        let mut planner: Box<dyn Planner> = Box::new(Fake(vec![0; 4096], 1));
+        let mut path = String::from("/g/graph-v000001.sonn");
+        let before = events();
+        h.maybe_swap(&mut planner, &mut path); // nothing waiting
+        assert_eq!(events(), before);
+        offer(&h, 2);
+        let before = events();
+        h.maybe_swap(&mut planner, &mut path);
+        assert_eq!(events(), before, "the swap allocated or freed");
+        assert_eq!(planner.info().version, 2);
+        assert_eq!(path, "/g/graph-v000002.sonn");
+        assert_eq!(h.shared.active_version.load(Ordering::Relaxed), 2);
+        assert_eq!(h.shared.swaps.load(Ordering::Relaxed), 1);
+        // The old planner went to the loader's side, not dropped here.
+        let old = take_graveyard(&h).expect("old graph handed back");
+        assert_eq!(old.planner.info().version, 1);
+        assert_eq!(old.path, "/g/graph-v000001.sonn");
+    }
+
+    #[test]
+    fn a_full_graveyard_defers_the_next_swap_instead_of_freeing() {
+        let mut h = detached();
+        let mut planner: Box<dyn Planner> = Box::new(Fake(vec![], 1));
+        let mut path = String::new();
+        offer(&h, 2);
+        h.maybe_swap(&mut planner, &mut path);
+        offer(&h, 3);
+        // v2's predecessor still sits in the graveyard (loader busy).
+        h.maybe_swap(&mut planner, &mut path);
+        assert_eq!(planner.info().version, 3, "swapped, old one kept aside");
+        assert!(h.retire.is_some());
+        offer(&h, 4);
+        h.maybe_swap(&mut planner, &mut path);
+        assert_eq!(
+            planner.info().version,
+            3,
+            "deferred while one is kept aside"
+        );
+        assert_eq!(take_graveyard(&h).unwrap().planner.info().version, 1);
+        h.maybe_swap(&mut planner, &mut path);
+        assert_eq!(planner.info().version, 4);
+        let mut st = SwapState::default();
+        h.fill(&mut st, &path);
+        assert_eq!((st.active_version, st.swaps), (4, 3));
+    }
 
     #[test]
     fn version_names() {
