@@ -202,3 +202,52 @@ fn refuses_corrupt_older_and_wrong_dof_files_and_keeps_serving() {
         "no request failed"
     );
 }
+
+#[test]
+fn the_swap_state_is_published_on_the_status_name() {
+    use iceoryx2::prelude::*;
+    let s = setup();
+    write_version(&s.graphs, &chain_graph(100, 0), 1);
+    let prefix = unique_prefix("statepub");
+    let _srv = serve(&prefix, &s, "event");
+    let mut c = connect(&prefix, ClientWait::Event);
+    // An observer subscribes to <prefix>status (publish-subscribe SwapState).
+    let node = NodeBuilder::new().create::<ipc::Service>().unwrap();
+    let name = ServiceName::new(&sonnplan_ipc::ServiceNames::new(&prefix).status()).unwrap();
+    let svc = sonnplan_ipc::swap::state_service(&node, &name).unwrap();
+    let sub = svc.subscriber_builder().create().unwrap();
+    let p = write_version(&s.graphs, &chain_graph(100, 4), 2);
+    let (ok, out, _) = run(
+        &[
+            "publish",
+            p.to_str().unwrap(),
+            "--json",
+            "--prefix",
+            &prefix,
+            "--graph-dir",
+            s.graphs.to_str().unwrap(),
+        ],
+        T,
+    );
+    assert!(ok, "{out}");
+    wait_status(&mut c, T, "v2 active", |st| st.swap.active_version == 2);
+    // Bounded wait for the loader's publication of the new state.
+    let t0 = std::time::Instant::now();
+    let mut last = 0;
+    while last != 2 {
+        assert!(
+            t0.elapsed() < T,
+            "no SwapState with version 2 published (last {last})"
+        );
+        while let Some(sample) = sub.receive().unwrap() {
+            last = sample.payload().active_version;
+            if last == 2 {
+                assert!(sample
+                    .payload()
+                    .active_path()
+                    .ends_with("graph-v000002.sonn"));
+            }
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+}

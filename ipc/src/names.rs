@@ -49,7 +49,10 @@ impl ServiceNames {
         format!("{}status", self.prefix)
     }
 
-    /// Publish-subscribe `GraphNotice` (hot-swap notices; a later issue).
+    /// Publish-subscribe `GraphNotice` (hot-swap notices, history 1) and the
+    /// event of the same name notified after each (see [`crate::swap`]).
+    /// `status()` likewise names both the request-response status and the
+    /// publish-subscribe `SwapState`.
     pub fn graph(&self) -> String {
         format!("{}graph", self.prefix)
     }
