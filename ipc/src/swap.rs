@@ -1,7 +1,7 @@
 //! Hot-swap wire contract: the service's swap state and the iceoryx2 service
 //! settings that the trainer, the service and observers must agree on.
 //!
-//! - `<prefix>graph`, publish-subscribe [`GraphNotice`](crate::GraphNotice),
+//! - `<prefix>graph`, publish-subscribe [`GraphNotice`],
 //!   history 1: a trainer announces a new file. Paired with an event service
 //!   of the same name that the trainer notifies after sending, so a blocked
 //!   listener wakes at once. (iceoryx2 keys services by name *and* pattern,

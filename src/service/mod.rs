@@ -6,6 +6,11 @@
 //!   exclusion, segment checks, waypoints written in place).
 //! - [`server`]: the iceoryx2 [`server::Server`] and its wait modes.
 //! - [`bench`]: the latency client (`sonnplan bench`, `tools/latency-client`).
+//! - [`swap`]: hot swap, service side: the loader thread (notices, validation,
+//!   refusals, start-up scan) and the lock-free graph slot swapped between requests.
+//! - [`publish`]: hot swap, trainer side: versioned files, notices, the verdict.
+//! - [`retrain`]: the retraining tool (`sonnplan retrain`, `tools/retrain`).
+//!   See `docs/hot-swap.md`.
 //!
 //! The wire contract and the Rust client live in the `sonnplan-ipc` crate.
 
