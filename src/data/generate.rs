@@ -476,16 +476,39 @@ mod tests {
         let pts = vec![vec![0.0], vec![1.0], vec![3.0], vec![2.0], vec![0.0]];
         let mut o = [0.0];
         let knots = chord_knots(&pts);
-        for (k, w) in knots
-            .iter()
-            .zip([0.0, 1.0 / 6.0, 0.5, 4.0 / 6.0, 1.0])
-        {
+        for (k, w) in knots.iter().zip([0.0, 1.0 / 6.0, 0.5, 4.0 / 6.0, 1.0]) {
             assert!((k - w).abs() < 1e-12, "{knots:?}");
         }
         for (i, p) in pts.iter().enumerate() {
             catmull_rom(&pts, &knots, knots[i], &mut o);
             assert!((o[0] - p[0]).abs() < 1e-9, "{i}: {} vs {}", o[0], p[0]);
         }
+    }
+
+    #[test]
+    fn too_few_and_empty_grid_are_errors() {
+        let (r, s) = (Robot::ur3(), Scene::table_and_barrier());
+        let tiny = GenerateConfig {
+            min_radius: 0.40,
+            max_radius: 0.42,
+            trajectories: Some(1000),
+            ..Default::default()
+        };
+        assert!(matches!(
+            generate(&tiny, &r, &s),
+            Err(GenerateError::TooFew {
+                requested: 1000,
+                ..
+            })
+        ));
+        let none = GenerateConfig {
+            min_abs_y: 5.0,
+            ..Default::default()
+        };
+        assert!(matches!(
+            generate(&none, &r, &s),
+            Err(GenerateError::EmptyGrid { .. })
+        ));
     }
 
     #[test]
