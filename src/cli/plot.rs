@@ -11,6 +11,10 @@ use std::path::PathBuf;
 pub enum Command {
     /// Training data: 3-D scatter of three joints, and tool paths over table and barrier.
     Data(DataArgs),
+    /// A trained network over three joints: neurons red, edges grey, samples blue.
+    Network(super::plot_network::NetworkArgs),
+    /// The tool's Cartesian path for one planned query, with table and barrier.
+    Path(super::plot_network::PathArgs),
 }
 
 /// Arguments of `sonnplan plot data`.
@@ -37,6 +41,8 @@ pub struct DataArgs {
 pub fn run(cmd: Command) -> anyhow::Result<()> {
     match cmd {
         Command::Data(a) => data(a),
+        Command::Network(a) => super::plot_network::network(a),
+        Command::Path(a) => super::plot_network::path(a),
     }
 }
 
