@@ -251,3 +251,45 @@ fn the_swap_state_is_published_on_the_status_name() {
         std::thread::sleep(Duration::from_millis(5));
     }
 }
+
+#[test]
+fn a_graph_built_for_another_robot_is_refused() {
+    let s = setup();
+    std::fs::write(&s.config, format!("{CONFIG}\n[swap]\nrobot = \"ur3\"\n")).unwrap();
+    write_version(&s.graphs, &chain_graph(100, 0), 1);
+    let prefix = unique_prefix("robot");
+    let _srv = serve(&prefix, &s, "event");
+    let mut c = connect(&prefix, ClientWait::Event);
+    let p = s.graphs.join("graph-v000002.sonn");
+    let meta = sonnplan::graph::file::GraphMeta {
+        graph_version: 2,
+        meta_json: Some(r#"{"robot":"ur5e"}"#.into()),
+        ..Default::default()
+    };
+    sonnplan::graph::file::write_graph(&p, &chain_graph(100, 2), &meta, &Arm2, &Default::default())
+        .unwrap();
+    let (ok, out, _) = run(
+        &[
+            "publish",
+            p.to_str().unwrap(),
+            "--json",
+            "--prefix",
+            &prefix,
+            "--graph-dir",
+            s.graphs.to_str().unwrap(),
+        ],
+        T,
+    );
+    assert!(!ok, "{out}");
+    let j: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+    assert_eq!(
+        j["result"]["code"],
+        RefusalCode::RobotMismatch.name(),
+        "{j}"
+    );
+    assert!(
+        j["result"]["reason"].as_str().unwrap().contains("ur5e"),
+        "{j}"
+    );
+    assert_eq!(c.status(T).unwrap().swap.active_version, 1);
+}
