@@ -10,7 +10,11 @@
  *   <prefix>plan/req          event: notify after sending (wakes an event-driven server)
  *   <prefix>plan/resp/<token> event per client, 16 lower-case hex digits of reply_token
  *   <prefix>status            request-response SonnplanStatusRequest -> SonnplanStatusResponse
- *   <prefix>graph             publish-subscribe SonnplanGraphNotice (hot swap; later)
+ *   <prefix>graph             publish-subscribe SonnplanGraphNotice, history 1 (hot swap),
+ *                             plus an event service of the same name notified after each notice
+ *   <prefix>status            publish-subscribe SonnplanSwapState, history 1 (hot-swap state;
+ *                             iceoryx2 keys services by name and pattern, so it coexists with
+ *                             the request-response status service)
  */
 #ifndef SONNPLAN_H
 #define SONNPLAN_H
@@ -41,6 +45,20 @@
 #define SONNPLAN_TYPE_NAME_STATUS_REQUEST "sonnplan::StatusRequest"
 #define SONNPLAN_TYPE_NAME_STATUS_RESPONSE "sonnplan::StatusResponse"
 #define SONNPLAN_TYPE_NAME_GRAPH_NOTICE "sonnplan::GraphNotice"
+#define SONNPLAN_TYPE_NAME_SWAP_STATE "sonnplan::SwapState"
+#define SONNPLAN_REASON_BYTES 256
+
+/* SwapState.refusal_code */
+typedef enum SonnplanRefusalCode {
+    SONNPLAN_REFUSAL_NONE = 0,
+    SONNPLAN_REFUSAL_INVALID = 1,
+    SONNPLAN_REFUSAL_DOF_MISMATCH = 2,
+    SONNPLAN_REFUSAL_ROBOT_MISMATCH = 3,
+    SONNPLAN_REFUSAL_NOT_NEWER = 4,
+    SONNPLAN_REFUSAL_NOTICE_MISMATCH = 5,
+    SONNPLAN_REFUSAL_BAD_PATH = 6,
+    SONNPLAN_REFUSAL_UNSERVABLE = 7
+} SonnplanRefusalCode;
 
 /* PlanResponse.status */
 typedef enum SonnplanStatus {
@@ -110,6 +128,25 @@ typedef struct SonnplanStatusRequest {
     uint64_t reserved;
 } SonnplanStatusRequest;
 
+typedef struct SonnplanSwapState {
+    uint64_t active_version;
+    uint64_t active_checksum;
+    uint64_t swaps;
+    uint64_t refusals;
+    uint64_t last_swap_pause_ns;
+    uint64_t max_swap_pause_ns;
+    uint64_t last_publish_to_active_ns;
+    uint64_t last_refusal_version;
+    uint64_t notices;
+    uint64_t loading_version;
+    uint32_t refusal_code; /* SonnplanRefusalCode */
+    uint32_t reason_len;
+    uint32_t active_path_len;
+    uint32_t _pad;
+    uint8_t active_path[SONNPLAN_PATH_BYTES];
+    uint8_t reason[SONNPLAN_REASON_BYTES];
+} SonnplanSwapState;
+
 typedef struct SonnplanStatusResponse {
     uint32_t pid;
     uint32_t wait_mode;
@@ -125,21 +162,27 @@ typedef struct SonnplanStatusResponse {
     uint32_t graph_path_len;
     uint32_t _pad;
     uint8_t graph_path[SONNPLAN_PATH_BYTES];
+    SonnplanSwapState swap;
 } SonnplanStatusResponse;
 
 typedef struct SonnplanGraphNotice {
-    uint64_t version;
-    uint64_t size;
-    uint64_t checksum;
+    uint64_t version;           /* == the file header's graph_version */
+    uint64_t size;              /* == the file length */
+    uint64_t checksum;          /* == the header's payload CRC-32 */
     uint32_t path_len;
+    uint32_t dof;
+    uint64_t published_unix_ns; /* publisher's clock at send */
+    uint32_t publisher_pid;
     uint32_t _pad;
-    uint8_t path[SONNPLAN_PATH_BYTES];
+    uint8_t path[SONNPLAN_PATH_BYTES]; /* absolute, UTF-8 */
 } SonnplanGraphNotice;
 
 #if defined(__STDC_VERSION__) && __STDC_VERSION__ >= 201112L
 _Static_assert(sizeof(SonnplanObstacle) == 48, "Obstacle layout");
 _Static_assert(sizeof(SonnplanPlanRequest) == 480, "PlanRequest layout");
 _Static_assert(sizeof(SonnplanPlanResponse) == 8240, "PlanResponse layout");
+_Static_assert(sizeof(SonnplanGraphNotice) == 304, "GraphNotice layout");
+_Static_assert(sizeof(SonnplanSwapState) == 608, "SwapState layout");
 #endif
 
 #endif /* SONNPLAN_H */

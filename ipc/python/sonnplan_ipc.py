@@ -22,6 +22,7 @@ MAX_OBSTACLES = 8
 PATH_BYTES = 256
 HIST_BUCKETS = 128
 STATUS_SLOTS = 16
+REASON_BYTES = 256
 FLAG_OBSTACLES = 1 << 0
 KNOWN_FLAGS = FLAG_OBSTACLES
 DEFAULT_PREFIX = "sonnplan/"
@@ -119,6 +120,53 @@ class StatusRequest(ctypes.Structure):
         return "sonnplan::StatusRequest"
 
 
+class RefusalCode(enum.IntEnum):
+    """SwapState.refusal_code: why the service refused a graph notice."""
+
+    NONE = 0
+    INVALID = 1
+    DOF_MISMATCH = 2
+    ROBOT_MISMATCH = 3
+    NOT_NEWER = 4
+    NOTICE_MISMATCH = 5
+    BAD_PATH = 6
+    UNSERVABLE = 7
+
+
+class SwapState(ctypes.Structure):
+    """Hot-swap state (in StatusResponse.swap; also published on <prefix>status)."""
+
+    _fields_ = [
+        ("active_version", ctypes.c_uint64),
+        ("active_checksum", ctypes.c_uint64),
+        ("swaps", ctypes.c_uint64),
+        ("refusals", ctypes.c_uint64),
+        ("last_swap_pause_ns", ctypes.c_uint64),
+        ("max_swap_pause_ns", ctypes.c_uint64),
+        ("last_publish_to_active_ns", ctypes.c_uint64),
+        ("last_refusal_version", ctypes.c_uint64),
+        ("notices", ctypes.c_uint64),
+        ("loading_version", ctypes.c_uint64),
+        ("refusal_code", ctypes.c_uint32),
+        ("reason_len", ctypes.c_uint32),
+        ("active_path_len", ctypes.c_uint32),
+        ("_pad", ctypes.c_uint32),
+        ("active_path", ctypes.c_uint8 * PATH_BYTES),
+        ("reason", ctypes.c_uint8 * REASON_BYTES),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        return "sonnplan::SwapState"
+
+    def reason_str(self) -> str:
+        return bytes(self.reason[: min(self.reason_len, REASON_BYTES)]).decode("utf-8", "replace")
+
+    def active_path_str(self) -> str:
+        n = min(self.active_path_len, PATH_BYTES)
+        return bytes(self.active_path[:n]).decode("utf-8", "replace")
+
+
 class StatusResponse(ctypes.Structure):
     _fields_ = [
         ("pid", ctypes.c_uint32),
@@ -135,6 +183,7 @@ class StatusResponse(ctypes.Structure):
         ("graph_path_len", ctypes.c_uint32),
         ("_pad", ctypes.c_uint32),
         ("graph_path", ctypes.c_uint8 * PATH_BYTES),
+        ("swap", SwapState),
     ]
 
     @staticmethod
@@ -148,6 +197,9 @@ class GraphNotice(ctypes.Structure):
         ("size", ctypes.c_uint64),
         ("checksum", ctypes.c_uint64),
         ("path_len", ctypes.c_uint32),
+        ("dof", ctypes.c_uint32),
+        ("published_unix_ns", ctypes.c_uint64),
+        ("publisher_pid", ctypes.c_uint32),
         ("_pad", ctypes.c_uint32),
         ("path", ctypes.c_uint8 * PATH_BYTES),
     ]

@@ -77,13 +77,46 @@ fn rust_layouts() -> Vec<(String, String, usize, usize)> {
             compute_hist,
             graph_path_len,
             _pad,
-            graph_path
+            graph_path,
+            swap
         ]
     );
     layout!(
         v,
         GraphNotice,
-        [version, size, checksum, path_len, _pad, path]
+        [
+            version,
+            size,
+            checksum,
+            path_len,
+            dof,
+            published_unix_ns,
+            publisher_pid,
+            _pad,
+            path
+        ]
+    );
+    layout!(
+        v,
+        SwapState,
+        [
+            active_version,
+            active_checksum,
+            swaps,
+            refusals,
+            last_swap_pause_ns,
+            max_swap_pause_ns,
+            last_publish_to_active_ns,
+            last_refusal_version,
+            notices,
+            loading_version,
+            refusal_code,
+            reason_len,
+            active_path_len,
+            _pad,
+            active_path,
+            reason
+        ]
     );
     v
 }
@@ -151,6 +184,8 @@ fn status_values_match_the_header() {
         ("PLAN_REQUEST", unsafe { PlanRequest::type_name() }),
         ("PLAN_RESPONSE", unsafe { PlanResponse::type_name() }),
         ("STATUS_RESPONSE", unsafe { StatusResponse::type_name() }),
+        ("GRAPH_NOTICE", unsafe { GraphNotice::type_name() }),
+        ("SWAP_STATE", unsafe { SwapState::type_name() }),
     ] {
         assert!(
             h.contains(&format!("SONNPLAN_TYPE_NAME_{name} \"{tn}\"")),

@@ -83,7 +83,7 @@ pub fn status_json(s: &StatusResponse) -> serde_json::Value {
         _ => "spin",
     };
     let h = &s.compute_hist;
-    serde_json::json!({
+    let mut j = serde_json::json!({
         "pid": s.pid,
         "wait_mode": mode,
         "uptime_ms": s.uptime_ms,
@@ -100,7 +100,12 @@ pub fn status_json(s: &StatusResponse) -> serde_json::Value {
             "p99": hist_percentile(h, 0.99),
             "p999": hist_percentile(h, 0.999),
         },
-    })
+    });
+    // Hot-swap fields (issue 7): active_version, active_path, last_refusal, ...
+    if let Some(m) = j.as_object_mut() {
+        m.extend(sonnplan::service::swap::state_json(&s.swap));
+    }
+    j
 }
 
 /// Runs `sonnplan status`.
@@ -130,6 +135,24 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             );
         } else {
             println!("no graph loaded: requests are answered NOT_READY");
+        }
+        let sw = &s.swap;
+        println!(
+            "hot swap: active version {}, {} swaps, {} notices, {} refusals; last swap pause {:.2} µs, publish → active {:.0} µs",
+            sw.active_version,
+            sw.swaps,
+            sw.notices,
+            sw.refusals,
+            sw.last_swap_pause_ns as f64 / 1e3,
+            sw.last_publish_to_active_ns as f64 / 1e3
+        );
+        if sw.refusal_code != 0 {
+            println!(
+                "last refusal: version {} ({}): {}",
+                sw.last_refusal_version,
+                sw.refusal().name(),
+                sw.reason()
+            );
         }
         println!("requests answered: {}", s.requests);
         for st in Status::ALL {

@@ -86,6 +86,8 @@ pub struct ServiceConfig {
     pub scene: String,
     /// Graph search for `.sonn` graphs.
     pub search: Search,
+    /// Hot-swap settings (`[swap]`: graph directory, robot name).
+    pub swap: super::swap::SwapSettings,
 }
 
 impl Default for ServiceConfig {
@@ -107,6 +109,7 @@ impl Default for ServiceConfig {
             joint_boxes: Vec::new(),
             scene: String::new(),
             search: Search::Bidirectional,
+            swap: Default::default(),
         }
     }
 }
