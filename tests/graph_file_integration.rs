@@ -180,6 +180,10 @@ fn cli_export_inspect_verify() {
     assert_eq!(j["model_kind"], "gng");
     assert_eq!(j["reduced"], true);
     assert_eq!(j["dof"], 6);
+    // Provenance: the service refuses a graph whose meta names another robot.
+    assert_eq!(j["meta"]["robot"], sonnplan::robot::Robot::ur3().name());
+    assert_eq!(j["meta"]["model"], "gng");
+    assert!(j["meta"]["params"].is_object(), "{}", j["meta"]);
     let f = GraphFile::open(&out).unwrap();
     assert_eq!(j["n_neurons"], f.n_neurons() as u64);
 

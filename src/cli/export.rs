@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use anyhow::Context;
-use sonnplan::graph::file::{fingerprint, write_graph, GraphMeta, WriteOptions};
+use sonnplan::graph::file::{write_graph, WriteOptions};
 use sonnplan::robot::Robot;
 use sonnplan::sonn::checkpoint::Checkpoint;
 
@@ -65,28 +65,18 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         );
         graph = g;
     }
-    let params_json = ck.model.params_json();
-    let meta_json = serde_json::json!({
-        "model": ck.kind.name(),
-        "params": params_json,
-        "train": { "runs": ck.train.runs, "interpolate": ck.train.interpolate, "seed": ck.train.seed },
-        "data_digest_u64": format!("{:016x}", ck.data_digest),
-        "steps": ck.model.model().steps(),
-        "reduced": args.reduce,
-        "reduction_threshold_deg": if args.reduce { Some(args.threshold_deg) } else { None },
-        "checkpoint": args.model_file.display().to_string(),
-    });
-    let mut data_digest = [0u8; 32];
-    data_digest[..8].copy_from_slice(&ck.data_digest.to_le_bytes());
-    let meta = GraphMeta {
-        model_kind: ck.kind.name().to_string(),
-        params_digest: fingerprint(serde_json::to_string(&meta_json["params"])?.as_bytes()),
-        data_digest,
-        graph_version: args.version,
-        reduced: args.reduce,
-        created_unix_ms: None,
-        meta_json: Some(meta_json.to_string()),
-    };
+    let meta = ck.model.graph_meta(
+        robot.name(),
+        ck.data_digest,
+        args.version,
+        args.reduce,
+        serde_json::json!({
+            "train": { "runs": ck.train.runs, "interpolate": ck.train.interpolate, "seed": ck.train.seed },
+            "data_digest_u64": format!("{:016x}", ck.data_digest),
+            "reduction_threshold_deg": if args.reduce { Some(args.threshold_deg) } else { None },
+            "checkpoint": args.model_file.display().to_string(),
+        }),
+    );
     let opts = WriteOptions {
         mode: args.mode,
         ..WriteOptions::default()

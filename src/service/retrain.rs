@@ -12,7 +12,7 @@ use thiserror::Error;
 use super::publish::{describe, next_version, versioned_path, Announcer, Outcome, PublishError};
 use super::ServiceConfig;
 use crate::data::{read_csv, CsvError};
-use crate::graph::file::{fingerprint, write_graph, GraphMeta, WriteError, WriteOptions};
+use crate::graph::file::{write_graph, WriteError, WriteOptions};
 use crate::plan::reduction::reduce;
 use crate::robot::Robot;
 use crate::sonn::checkpoint::{AnyModel, BuildError, Checkpoint, CheckpointError};
@@ -272,25 +272,16 @@ pub fn run(a: &RetrainArgs) -> Result<RetrainReport, RetrainError> {
     )?;
     let active = ann.active_version().unwrap_or(0);
     let version = next_version(&dir, active + 1)?;
-    let meta_json = serde_json::json!({
-        "model": model.kind().name(),
-        "robot": robot.name(),
-        "steps": m.steps(),
-        "reduced": !a.no_reduce,
-        "data": a.data.display().to_string(),
-        "resumed_from": resumed_from,
-    });
-    let mut data_digest = [0u8; 32];
-    data_digest[..8].copy_from_slice(&data.digest().to_le_bytes());
-    let meta = GraphMeta {
-        model_kind: model.kind().name().to_string(),
-        params_digest: fingerprint(meta_json["model"].to_string().as_bytes()),
-        data_digest,
-        graph_version: version,
-        reduced: !a.no_reduce,
-        created_unix_ms: None,
-        meta_json: Some(meta_json.to_string()),
-    };
+    let meta = model.graph_meta(
+        robot.name(),
+        data.digest(),
+        version,
+        !a.no_reduce,
+        serde_json::json!({
+            "data": a.data.display().to_string(),
+            "resumed_from": resumed_from,
+        }),
+    );
     let path = versioned_path(&dir, version);
     write_graph(&path, &graph, &meta, &robot, &WriteOptions::default())?;
     let export_ms = t_export.elapsed().as_secs_f64() * 1e3;

@@ -114,6 +114,42 @@ impl AnyModel {
         v.unwrap_or(serde_json::Value::Null)
     }
 
+    /// The `.sonn` header metadata of this model's graph: kind, a fingerprint of
+    /// the parameters, the training-data digest, and provenance JSON (`model`,
+    /// `robot`, `params`, `steps`, `reduced`, plus the caller's `extra` fields).
+    /// One place, so `export` and `retrain` write the same provenance.
+    pub fn graph_meta(
+        &self,
+        robot: &str,
+        data_digest: u64,
+        graph_version: u64,
+        reduced: bool,
+        extra: serde_json::Value,
+    ) -> crate::graph::file::GraphMeta {
+        let params = self.params_json();
+        let mut meta_json = serde_json::json!({
+            "model": self.kind().name(),
+            "robot": robot,
+            "params": params,
+            "steps": self.model().steps(),
+            "reduced": reduced,
+        });
+        if let (Some(m), serde_json::Value::Object(e)) = (meta_json.as_object_mut(), extra) {
+            m.extend(e);
+        }
+        let mut digest = [0u8; 32];
+        digest[..8].copy_from_slice(&data_digest.to_le_bytes());
+        crate::graph::file::GraphMeta {
+            model_kind: self.kind().name().to_string(),
+            params_digest: crate::graph::file::fingerprint(params.to_string().as_bytes()),
+            data_digest: digest,
+            graph_version,
+            reduced,
+            created_unix_ms: None,
+            meta_json: Some(meta_json.to_string()),
+        }
+    }
+
     /// Checks a `[params]` table for `kind` without building (unknown keys, ranges).
     pub fn check_params(kind: ModelKind, params: &toml::Table) -> Result<(), BuildError> {
         match kind {
