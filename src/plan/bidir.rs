@@ -16,7 +16,7 @@
 //!    tie-breaks, so the result is identical (checked by a proptest against the
 //!    reference).
 
-use super::wavefront::{PlanError, PlanInfo, DEFAULT_MAX_SNAP};
+use super::wavefront::{snap, PlanError, PlanInfo, DEFAULT_MAX_SNAP};
 use super::GraphView;
 
 /// Per-side BFS state.
@@ -108,28 +108,7 @@ impl BiWavefront {
         if g.n_neurons() == 0 {
             return Err(PlanError::EmptyGraph);
         }
-        for q in [start, goal] {
-            if q.len() != g.dof() {
-                return Err(PlanError::Dof {
-                    expected: g.dof(),
-                    found: q.len(),
-                });
-            }
-        }
-        let (bs, ds) = g.nearest(start);
-        if ds > self.max_snap {
-            return Err(PlanError::StartTooFar {
-                distance: ds,
-                limit: self.max_snap,
-            });
-        }
-        let (bg, dg) = g.nearest(goal);
-        if dg > self.max_snap {
-            return Err(PlanError::GoalTooFar {
-                distance: dg,
-                limit: self.max_snap,
-            });
-        }
+        let (bs, ds, bg, dg) = snap(g, start, goal, self.max_snap)?;
         let (hops, visited) = self.plan_neurons(g, bs as u32, bg as u32, excluded, out)?;
         Ok(PlanInfo {
             start: bs as u32,

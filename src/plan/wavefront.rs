@@ -150,28 +150,7 @@ impl Wavefront {
         if n == 0 {
             return Err(PlanError::EmptyGraph);
         }
-        for q in [start, goal] {
-            if q.len() != g.dof() {
-                return Err(PlanError::Dof {
-                    expected: g.dof(),
-                    found: q.len(),
-                });
-            }
-        }
-        let (bs, ds) = g.nearest(start);
-        if ds > self.max_snap {
-            return Err(PlanError::StartTooFar {
-                distance: ds,
-                limit: self.max_snap,
-            });
-        }
-        let (bg, dg) = g.nearest(goal);
-        if dg > self.max_snap {
-            return Err(PlanError::GoalTooFar {
-                distance: dg,
-                limit: self.max_snap,
-            });
-        }
+        let (bs, ds, bg, dg) = snap(g, start, goal, self.max_snap)?;
         let visited = self.wave(g, bg, bs, excluded);
         let Some(l0) = self.label_of(bs) else {
             return Err(PlanError::NoPath {
@@ -286,4 +265,39 @@ fn is_excluded(excluded: &[[u32; 2]], a: u32, b: u32) -> bool {
     excluded
         .iter()
         .any(|e| (e[0] == a && e[1] == b) || (e[0] == b && e[1] == a))
+}
+
+/// Maps start and goal to their nearest neurons (SPEC §12 step 1), refusing a
+/// wrong joint count or a configuration farther than `max_snap` from every
+/// neuron. Returns `(start neuron, its distance, goal neuron, its distance)`.
+/// Shared by both planners and the service, so they refuse alike.
+pub fn snap(
+    g: &impl GraphView,
+    start: &[f64],
+    goal: &[f64],
+    max_snap: f64,
+) -> Result<(usize, f64, usize, f64), PlanError> {
+    for q in [start, goal] {
+        if q.len() != g.dof() {
+            return Err(PlanError::Dof {
+                expected: g.dof(),
+                found: q.len(),
+            });
+        }
+    }
+    let (bs, ds) = g.nearest(start);
+    if ds > max_snap {
+        return Err(PlanError::StartTooFar {
+            distance: ds,
+            limit: max_snap,
+        });
+    }
+    let (bg, dg) = g.nearest(goal);
+    if dg > max_snap {
+        return Err(PlanError::GoalTooFar {
+            distance: dg,
+            limit: max_snap,
+        });
+    }
+    Ok((bs, ds, bg, dg))
 }

@@ -13,6 +13,7 @@ use std::time::Instant;
 use sonnplan_ipc::{Detail, PlanRequest, PlanResponse, Status, MAX_DOF, MAX_WAYPOINTS};
 
 use crate::graph::GraphFile;
+use crate::plan::wavefront::snap;
 use crate::plan::{PlanError, Wavefront};
 use crate::scene::Scene;
 
@@ -92,20 +93,7 @@ impl FilePlanner {
 
     /// Snapping and search by [`Search::Bidirectional`], with the wavefront's results.
     fn bidir_plan(&mut self, s: &[f64], g: &[f64]) -> Result<(u32, u32), PlanError> {
-        let (bs, ds) = self.file.nearest_neuron(s);
-        if ds > self.snap {
-            return Err(PlanError::StartTooFar {
-                distance: ds,
-                limit: self.snap,
-            });
-        }
-        let (bg, dg) = self.file.nearest_neuron(g);
-        if dg > self.snap {
-            return Err(PlanError::GoalTooFar {
-                distance: dg,
-                limit: self.snap,
-            });
-        }
+        let (bs, _, bg, _) = snap(&self.file, s, g, self.snap)?;
         let (bs, bg) = (bs as u32, bg as u32);
         if self
             .bidir
