@@ -48,6 +48,8 @@ fn python_layouts_match_rust() {
 for t in [s.Obstacle, s.PlanRequest, s.PlanResponse, s.StatusRequest, s.StatusResponse, s.GraphNotice]:
     print(t.type_name(), ctypes.sizeof(t), ctypes.alignment(t), ' '.join(f'{n}:{getattr(t, n).offset}' for n, _ in t._fields_))
 print(' '.join(f'{x.name}={x.value}' for x in s.Status))
+print(' '.join(f'{x.name}={x.value}' for x in s.Detail))
+print(s.FLAG_OBSTACLES, s.FLAG_SMOOTH, s.FLAG_TIMED, s.FLAG_LENGTH_METRIC, s.KNOWN_FLAGS)
 "#);
     let l: Vec<&str> = got.lines().collect();
     let expect = [
@@ -56,8 +58,8 @@ print(' '.join(f'{x.name}={x.value}' for x in s.Status))
             "id:0 reply_token:8 dof:16 flags:20 deadline_us:24 n_obstacles:28 start:32 goal:64 obstacles:{}",
             std::mem::offset_of!(PlanRequest, obstacles))),
         ("sonnplan::PlanResponse", size_of::<PlanResponse>(), align_of::<PlanResponse>(), format!(
-            "id:0 graph_version:8 status:16 dof:20 n_waypoints:24 compute_ns:28 detail:32 detail_index:36 searches:40 excluded_edges:44 waypoints:{}",
-            std::mem::offset_of!(PlanResponse, waypoints))),
+            "id:0 graph_version:8 status:16 dof:20 n_waypoints:24 compute_ns:28 detail:32 detail_index:36 searches:40 excluded_edges:44 done_flags:48 raw_waypoints:52 path_length:56 duration_s:60 waypoints:{} times:{}",
+            std::mem::offset_of!(PlanResponse, waypoints), std::mem::offset_of!(PlanResponse, times))),
     ];
     for (line, (name, size, align, fields)) in l.iter().zip(expect) {
         assert_eq!(*line, format!("{name} {size} {align} {fields}"));
@@ -74,6 +76,20 @@ print(' '.join(f'{x.name}={x.value}' for x in s.Status))
         .map(|s| format!("{}={}", s.name(), *s as u32))
         .collect();
     assert_eq!(l[6], names.join(" "));
+    let details: Vec<String> = Detail::ALL
+        .iter()
+        .map(|(d, n)| format!("{n}={}", *d as u32))
+        .collect();
+    assert_eq!(
+        l[7],
+        details.join(" "),
+        "Python Detail values differ from Rust"
+    );
+    assert_eq!(
+        l[8],
+        format!("{FLAG_OBSTACLES} {FLAG_SMOOTH} {FLAG_TIMED} {FLAG_LENGTH_METRIC} {KNOWN_FLAGS}"),
+        "Python flags differ from Rust"
+    );
 }
 
 #[test]

@@ -28,8 +28,12 @@
 #define SONNPLAN_HIST_BUCKETS 128
 #define SONNPLAN_STATUS_SLOTS 16
 
-#define SONNPLAN_FLAG_OBSTACLES (1u << 0)
-#define SONNPLAN_KNOWN_FLAGS SONNPLAN_FLAG_OBSTACLES
+#define SONNPLAN_FLAG_OBSTACLES (1u << 0)     /* honour obstacles[..n_obstacles] */
+#define SONNPLAN_FLAG_SMOOTH (1u << 1)        /* shortcut the path (deadline-bounded) */
+#define SONNPLAN_FLAG_TIMED (1u << 2)         /* fill times[] within velocity/acceleration limits */
+#define SONNPLAN_FLAG_LENGTH_METRIC (1u << 3) /* shortest joint-space length, not fewest edges */
+#define SONNPLAN_KNOWN_FLAGS \
+    (SONNPLAN_FLAG_OBSTACLES | SONNPLAN_FLAG_SMOOTH | SONNPLAN_FLAG_TIMED | SONNPLAN_FLAG_LENGTH_METRIC)
 
 #define SONNPLAN_OBSTACLE_NONE 0u
 #define SONNPLAN_OBSTACLE_BOX 1u
@@ -87,15 +91,27 @@ typedef enum SonnplanDetail {
     SONNPLAN_DETAIL_OBSTACLES_UNSUPPORTED = 7,
     SONNPLAN_DETAIL_OBSTACLES_NOT_ZERO = 8,
     SONNPLAN_DETAIL_START_OUT_OF_LIMITS = 9,
-    SONNPLAN_DETAIL_GOAL_OUT_OF_LIMITS = 10
+    SONNPLAN_DETAIL_GOAL_OUT_OF_LIMITS = 10,
+    SONNPLAN_DETAIL_START_IN_COLLISION = 11,      /* detail_index 0 = static scene, k+1 = obstacle k */
+    SONNPLAN_DETAIL_GOAL_IN_COLLISION = 12,       /* as above */
+    SONNPLAN_DETAIL_START_SEGMENT_COLLIDES = 13,  /* no free straight segment start -> a near neuron */
+    SONNPLAN_DETAIL_GOAL_SEGMENT_COLLIDES = 14,   /* no free straight segment near neuron -> goal */
+    SONNPLAN_DETAIL_OBSTACLE_NON_FINITE = 15,     /* detail_index = obstacle */
+    SONNPLAN_DETAIL_OBSTACLE_BAD_SIZE = 16,       /* detail_index = obstacle */
+    SONNPLAN_DETAIL_OBSTACLE_UNKNOWN_KIND = 17,   /* detail_index = obstacle */
+    SONNPLAN_DETAIL_TOO_MANY_OBSTACLES = 18,      /* n_obstacles > SONNPLAN_MAX_OBSTACLES */
+    SONNPLAN_DETAIL_OBSTACLE_UNUSED_NOT_ZERO = 19,/* detail_index = obstacle */
+    SONNPLAN_DETAIL_FLAG_COMBINATION = 20         /* flags that cannot go together */
 } SonnplanDetail;
 
+/* Request-time obstacle, robot base frame, metres. Unused fields of a kind and
+ * unused slots must be zero. */
 typedef struct SonnplanObstacle {
-    uint32_t kind;
-    uint32_t _pad;
-    float center[3];
-    float half_extents[3];
-    float rotation[4];
+    uint32_t kind;           /* SONNPLAN_OBSTACLE_BOX or SONNPLAN_OBSTACLE_SPHERE */
+    uint32_t _pad;           /* 0 */
+    float center[3];         /* centre (m) */
+    float half_extents[3];   /* box half extents (m) > 0; sphere: radius in [0], rest 0 */
+    float rotation[4];       /* box orientation quaternion x, y, z, w; all 0 = identity; sphere: 0 */
 } SonnplanObstacle;
 
 typedef struct SonnplanPlanRequest {
@@ -119,9 +135,14 @@ typedef struct SonnplanPlanResponse {
     uint32_t compute_ns;
     uint32_t detail;
     uint32_t detail_index;
-    uint32_t searches;
-    uint32_t excluded_edges;
+    uint32_t searches;       /* graph searches run */
+    uint32_t excluded_edges; /* edges excluded because they collided */
+    uint32_t done_flags;     /* request flags carried out to completion (SMOOTH only if finished) */
+    uint32_t raw_waypoints;  /* rows before smoothing */
+    float path_length;       /* joint-space length of the returned path (rad) */
+    float duration_s;        /* timed trajectory's duration (s), 0 unless TIMED done */
     float waypoints[SONNPLAN_MAX_WAYPOINTS][SONNPLAN_MAX_DOF];
+    float times[SONNPLAN_MAX_WAYPOINTS]; /* s from start per waypoint (TIMED done), times[0] = 0 */
 } SonnplanPlanResponse;
 
 typedef struct SonnplanStatusRequest {
@@ -180,7 +201,7 @@ typedef struct SonnplanGraphNotice {
 #if defined(__STDC_VERSION__) && __STDC_VERSION__ >= 201112L
 _Static_assert(sizeof(SonnplanObstacle) == 48, "Obstacle layout");
 _Static_assert(sizeof(SonnplanPlanRequest) == 480, "PlanRequest layout");
-_Static_assert(sizeof(SonnplanPlanResponse) == 8240, "PlanResponse layout");
+_Static_assert(sizeof(SonnplanPlanResponse) == 9280, "PlanResponse layout");
 _Static_assert(sizeof(SonnplanGraphNotice) == 304, "GraphNotice layout");
 _Static_assert(sizeof(SonnplanSwapState) == 608, "SwapState layout");
 #endif

@@ -23,8 +23,11 @@ PATH_BYTES = 256
 HIST_BUCKETS = 128
 STATUS_SLOTS = 16
 REASON_BYTES = 256
-FLAG_OBSTACLES = 1 << 0
-KNOWN_FLAGS = FLAG_OBSTACLES
+FLAG_OBSTACLES = 1 << 0  # honour the request's obstacles
+FLAG_SMOOTH = 1 << 1  # shortcut the path (deadline-bounded)
+FLAG_TIMED = 1 << 2  # a time per waypoint within velocity/acceleration limits
+FLAG_LENGTH_METRIC = 1 << 3  # shortest joint-space length instead of fewest edges
+KNOWN_FLAGS = FLAG_OBSTACLES | FLAG_SMOOTH | FLAG_TIMED | FLAG_LENGTH_METRIC
 DEFAULT_PREFIX = "sonnplan/"
 
 
@@ -58,6 +61,16 @@ class Detail(enum.IntEnum):
     OBSTACLES_NOT_ZERO = 8
     START_OUT_OF_LIMITS = 9
     GOAL_OUT_OF_LIMITS = 10
+    START_IN_COLLISION = 11
+    GOAL_IN_COLLISION = 12
+    START_SEGMENT_COLLIDES = 13
+    GOAL_SEGMENT_COLLIDES = 14
+    OBSTACLE_NON_FINITE = 15
+    OBSTACLE_BAD_SIZE = 16
+    OBSTACLE_UNKNOWN_KIND = 17
+    TOO_MANY_OBSTACLES = 18
+    OBSTACLE_UNUSED_NOT_ZERO = 19
+    FLAG_COMBINATION = 20
 
 
 class Obstacle(ctypes.Structure):
@@ -104,7 +117,12 @@ class PlanResponse(ctypes.Structure):
         ("detail_index", ctypes.c_uint32),
         ("searches", ctypes.c_uint32),
         ("excluded_edges", ctypes.c_uint32),
+        ("done_flags", ctypes.c_uint32),
+        ("raw_waypoints", ctypes.c_uint32),
+        ("path_length", ctypes.c_float),
+        ("duration_s", ctypes.c_float),
         ("waypoints", (ctypes.c_float * MAX_DOF) * MAX_WAYPOINTS),
+        ("times", ctypes.c_float * MAX_WAYPOINTS),
     ]
 
     @staticmethod

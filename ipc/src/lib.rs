@@ -32,12 +32,21 @@ pub const HIST_BUCKETS: usize = 128;
 /// Entries of [`StatusResponse::statuses`] (indexed by [`Status`] value).
 pub const STATUS_SLOTS: usize = 16;
 
-/// Request flag: `obstacles[..n_obstacles]` are to be honoured. Reserved: the
-/// service does not support request-time obstacles yet and answers
-/// [`Status::InvalidRequest`] with [`Detail::ObstaclesUnsupported`].
+/// Request flag: `obstacles[..n_obstacles]` are to be honoured: the whole arm
+/// is checked against them along every returned segment.
 pub const FLAG_OBSTACLES: u32 = 1 << 0;
+/// Request flag: shortcut the path by straight joint-space segments that pass
+/// the same checks as the path (bounded by the deadline; see
+/// [`PlanResponse::done_flags`] for whether it finished).
+pub const FLAG_SMOOTH: u32 = 1 << 1;
+/// Request flag: fill [`PlanResponse::times`] with a time per waypoint that
+/// respects the joint velocity and acceleration limits, at rest at both ends.
+pub const FLAG_TIMED: u32 = 1 << 2;
+/// Request flag: minimise joint-space length (radians, Euclidean per edge)
+/// instead of the number of edges (the paper's wavefront metric).
+pub const FLAG_LENGTH_METRIC: u32 = 1 << 3;
 /// Every flag bit this version knows; any other bit is refused.
-pub const KNOWN_FLAGS: u32 = FLAG_OBSTACLES;
+pub const KNOWN_FLAGS: u32 = FLAG_OBSTACLES | FLAG_SMOOTH | FLAG_TIMED | FLAG_LENGTH_METRIC;
 
 /// Kind of a request-time obstacle (`Obstacle::kind`).
 pub const OBSTACLE_NONE: u32 = 0;
@@ -46,8 +55,9 @@ pub const OBSTACLE_BOX: u32 = 1;
 /// Sphere: `center`, radius in `half_extents[0]`.
 pub const OBSTACLE_SPHERE: u32 = 2;
 
-/// A request-time obstacle in the robot base frame (metres). Reserved room:
-/// the service validates that unused slots are zeroed.
+/// A request-time obstacle in the robot base frame (metres). Slots at and
+/// beyond `n_obstacles` must be zeroed; so must fields a kind does not use
+/// (`half_extents[1..]` and `rotation` of a sphere).
 #[repr(C)]
 #[derive(
     Debug, Clone, Copy, PartialEq, Default, ZeroCopySend, bytemuck::Pod, bytemuck::Zeroable,
@@ -62,7 +72,8 @@ pub struct Obstacle {
     pub center: [f32; 3],
     /// Box half extents (m), or sphere radius in `[0]`.
     pub half_extents: [f32; 3],
-    /// Orientation quaternion (x, y, z, w) of a box.
+    /// Orientation quaternion (x, y, z, w) of a box, normalised by the
+    /// service; all zero means no rotation (identity).
     pub rotation: [f32; 4],
 }
 
@@ -90,7 +101,7 @@ pub struct PlanRequest {
     pub start: [f32; MAX_DOF],
     /// Goal configuration (rad); entries `>= dof` must be 0.
     pub goal: [f32; MAX_DOF],
-    /// Request-time obstacles (reserved; must be zeroed while unsupported).
+    /// Request-time obstacles; `[..n_obstacles]` are used, the rest must be zeroed.
     pub obstacles: [Obstacle; MAX_OBSTACLES],
 }
 
@@ -120,8 +131,10 @@ impl PlanRequest {
 }
 
 /// A plan response. `waypoints[..n_waypoints]` hold start, the path's neuron
-/// weights and goal, each `dof` long (rest of a row is 0). Rows from
-/// `n_waypoints` on are unspecified. 8240 bytes.
+/// weights (or, with [`FLAG_SMOOTH`], the shortcut path's corners) and goal,
+/// each `dof` long (rest of a row is 0). The motion between two rows is the
+/// straight joint-space segment, and every segment was checked. Rows from
+/// `n_waypoints` on are unspecified. 9280 bytes.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, bytemuck::Pod, bytemuck::Zeroable)]
 #[type_name("sonnplan::PlanResponse")]
@@ -147,8 +160,22 @@ pub struct PlanResponse {
     pub searches: u32,
     /// Edges excluded because their sweep collided.
     pub excluded_edges: u32,
+    /// The request's `FLAG_*` bits that were carried out to completion:
+    /// `FLAG_SMOOTH` only if smoothing finished within the deadline (else the
+    /// best path found so far is returned, still fully checked), `FLAG_TIMED`
+    /// if `times` holds the timing.
+    pub done_flags: u32,
+    /// Rows the path had before smoothing (= `n_waypoints` without `FLAG_SMOOTH`).
+    pub raw_waypoints: u32,
+    /// Joint-space length of the returned path (rad, sum of Euclidean segment lengths).
+    pub path_length: f32,
+    /// Duration of the timed trajectory (s; 0 unless `FLAG_TIMED` is in `done_flags`).
+    pub duration_s: f32,
     /// Waypoints (rad), `MAX_DOF` wide.
     pub waypoints: [[f32; MAX_DOF]; MAX_WAYPOINTS],
+    /// With `FLAG_TIMED` done: `times[i]` is when waypoint `i` is reached
+    /// (s from the start, `times[0] = 0`); rows from `n_waypoints` on are unspecified.
+    pub times: [f32; MAX_WAYPOINTS],
 }
 
 impl Default for PlanResponse {
@@ -276,6 +303,66 @@ pub enum Detail {
     StartOutOfLimits = 9,
     /// The goal joint `detail_index` is outside its limits.
     GoalOutOfLimits = 10,
+    /// IN_COLLISION: the start configuration itself collides (`detail_index`
+    /// 0 = the static scene, `k + 1` = request obstacle `k`).
+    StartInCollision = 11,
+    /// IN_COLLISION: the goal configuration itself collides (`detail_index` as above).
+    GoalInCollision = 12,
+    /// IN_COLLISION: no neuron near the start can be reached from it by a free
+    /// straight segment (`detail_index` as above, for the first one tried).
+    StartSegmentCollides = 13,
+    /// IN_COLLISION: no neuron near the goal reaches it by a free straight segment.
+    GoalSegmentCollides = 14,
+    /// Obstacle `detail_index` has a NaN or infinite field.
+    ObstacleNonFinite = 15,
+    /// Obstacle `detail_index` has a negative or zero size (half extent, radius).
+    ObstacleBadSize = 16,
+    /// Obstacle `detail_index` has an unknown `kind`.
+    ObstacleUnknownKind = 17,
+    /// `n_obstacles` is above `MAX_OBSTACLES`.
+    TooManyObstacles = 18,
+    /// Obstacle `detail_index` has non-zero padding or fields its kind does not use.
+    ObstacleUnusedNotZero = 19,
+    /// The flag combination is not allowed (e.g. a flag that needs a path
+    /// feature the served graph file lacks).
+    FlagCombination = 20,
+}
+
+impl Detail {
+    /// Every detail with its upper-case name (as in the C and Python mirrors), in value order.
+    pub const ALL: [(Detail, &'static str); 21] = [
+        (Detail::None, "NONE"),
+        (Detail::DofMismatch, "DOF_MISMATCH"),
+        (Detail::UnknownFlags, "UNKNOWN_FLAGS"),
+        (Detail::ZeroDeadline, "ZERO_DEADLINE"),
+        (Detail::NonFiniteStart, "NON_FINITE_START"),
+        (Detail::NonFiniteGoal, "NON_FINITE_GOAL"),
+        (Detail::UnusedJointsNotZero, "UNUSED_JOINTS_NOT_ZERO"),
+        (Detail::ObstaclesUnsupported, "OBSTACLES_UNSUPPORTED"),
+        (Detail::ObstaclesNotZero, "OBSTACLES_NOT_ZERO"),
+        (Detail::StartOutOfLimits, "START_OUT_OF_LIMITS"),
+        (Detail::GoalOutOfLimits, "GOAL_OUT_OF_LIMITS"),
+        (Detail::StartInCollision, "START_IN_COLLISION"),
+        (Detail::GoalInCollision, "GOAL_IN_COLLISION"),
+        (Detail::StartSegmentCollides, "START_SEGMENT_COLLIDES"),
+        (Detail::GoalSegmentCollides, "GOAL_SEGMENT_COLLIDES"),
+        (Detail::ObstacleNonFinite, "OBSTACLE_NON_FINITE"),
+        (Detail::ObstacleBadSize, "OBSTACLE_BAD_SIZE"),
+        (Detail::ObstacleUnknownKind, "OBSTACLE_UNKNOWN_KIND"),
+        (Detail::TooManyObstacles, "TOO_MANY_OBSTACLES"),
+        (Detail::ObstacleUnusedNotZero, "OBSTACLE_UNUSED_NOT_ZERO"),
+        (Detail::FlagCombination, "FLAG_COMBINATION"),
+    ];
+
+    /// Decodes a wire value (`None` for a value this version does not know).
+    pub fn from_u32(v: u32) -> Option<Detail> {
+        Self::ALL.get(v as usize).map(|(d, _)| *d)
+    }
+
+    /// The upper-case name.
+    pub fn name(self) -> &'static str {
+        Self::ALL[self as usize].1
+    }
 }
 
 /// Asks the status service for a [`StatusResponse`].
@@ -427,7 +514,10 @@ mod tests {
     fn sizes_are_the_documented_ones() {
         assert_eq!(std::mem::size_of::<Obstacle>(), 48);
         assert_eq!(std::mem::size_of::<PlanRequest>(), 480);
-        assert_eq!(std::mem::size_of::<PlanResponse>(), 48 + 256 * 8 * 4);
+        assert_eq!(
+            std::mem::size_of::<PlanResponse>(),
+            64 + 256 * 8 * 4 + 256 * 4
+        );
         assert_eq!(std::mem::align_of::<PlanResponse>(), 8);
         assert_eq!(std::mem::size_of::<GraphNotice>(), 48 + PATH_BYTES);
         assert_eq!(std::mem::size_of::<SwapState>(), swap::SWAP_STATE_BYTES);
@@ -451,6 +541,10 @@ mod tests {
             assert_eq!(Status::from_u32(s as u32), s);
         }
         assert_eq!(Status::from_u32(99), Status::Unknown);
+        for (i, (d, _)) in Detail::ALL.iter().enumerate() {
+            assert_eq!(*d as usize, i);
+            assert_eq!(Detail::from_u32(i as u32), Some(*d));
+        }
     }
 
     #[test]

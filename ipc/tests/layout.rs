@@ -56,7 +56,12 @@ fn rust_layouts() -> Vec<(String, String, usize, usize)> {
             detail_index,
             searches,
             excluded_edges,
-            waypoints
+            done_flags,
+            raw_waypoints,
+            path_length,
+            duration_s,
+            waypoints,
+            times
         ]
     );
     layout!(v, StatusRequest, [reserved]);
@@ -178,6 +183,22 @@ fn status_values_match_the_header() {
     let h = include_str!("../include/sonnplan.h");
     for s in Status::ALL {
         let line = format!("SONNPLAN_{} = {}", s.name(), s as u32);
+        assert!(h.contains(&line), "header lacks `{line}`");
+    }
+    for (d, name) in Detail::ALL {
+        let line = format!("SONNPLAN_DETAIL_{name} = {}", d as u32);
+        assert!(h.contains(&line), "header lacks `{line}`");
+    }
+    for (name, v) in [
+        ("OBSTACLES", FLAG_OBSTACLES),
+        ("SMOOTH", FLAG_SMOOTH),
+        ("TIMED", FLAG_TIMED),
+        ("LENGTH_METRIC", FLAG_LENGTH_METRIC),
+    ] {
+        let line = format!(
+            "#define SONNPLAN_FLAG_{name} (1u << {})",
+            v.trailing_zeros()
+        );
         assert!(h.contains(&line), "header lacks `{line}`");
     }
     for (name, tn) in [
