@@ -1,44 +1,78 @@
-//! The Python mirror (`ipc/python/sonnplan_ipc.py`) on the official iceoryx2
-//! package: same layouts and type names as Rust, and a real plan against a
-//! spawned `sonnplan serve`.
+//! The Python package (`ipc/python`, installed with pip into a venv) on the
+//! official iceoryx2 package: same layouts, type names and request bytes as
+//! Rust, the timing model, and real plans against a spawned `sonnplan serve`.
 
 mod service_common;
 
+use std::path::{Path, PathBuf};
 use std::process::Command;
+use std::sync::OnceLock;
 
 use service_common::*;
+use std::time::Duration;
 
 const PY_DIR: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/ipc/python");
 const EXAMPLE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/ipc/examples/python/plan.py");
 
-/// Installs `iceoryx2==0.10.0` for `python3` if it is missing.
-fn ensure_iceoryx2() {
-    let have = Command::new("python3")
-        .args(["-c", "import iceoryx2"])
-        .status()
-        .expect("python3 on PATH");
-    if !have.success() {
-        let st = Command::new("python3")
-            .args(["-m", "pip", "install", "--quiet", "iceoryx2==0.10.0"])
-            .status()
+/// The Python of a virtual environment (kept in Cargo's test tmp dir across
+/// runs) into which the package is installed as a user would:
+/// `pip install ./ipc/python[numpy]` (this pulls `iceoryx2==0.10.0` from PyPI
+/// on a fresh machine). Reinstalled once per test process, so the tests see
+/// the working tree's package.
+fn python() -> &'static Path {
+    static PY: OnceLock<PathBuf> = OnceLock::new();
+    PY.get_or_init(|| {
+        let venv = Path::new(env!("CARGO_TARGET_TMPDIR")).join("sonnplan-pyvenv");
+        let py = venv.join("bin").join("python");
+        if !py.exists() {
+            let st = Command::new("python3")
+                .args(["-m", "venv"])
+                .arg(&venv)
+                .status()
+                .expect("python3 on PATH");
+            assert!(st.success(), "python3 -m venv {} failed", venv.display());
+        }
+        let out = Command::new(&py)
+            .args([
+                "-m",
+                "pip",
+                "install",
+                "--quiet",
+                "--disable-pip-version-check",
+            ])
+            .arg(format!("{PY_DIR}[numpy]"))
+            .output()
             .unwrap();
-        assert!(st.success(), "pip install iceoryx2==0.10.0 failed");
-    }
+        assert!(
+            out.status.success(),
+            "pip install ./ipc/python[numpy] failed: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        py
+    })
+}
+
+/// Runs `python ARGS` from a directory outside the source tree (so the
+/// installed package is imported); returns (exit code, stdout).
+fn py_run(args: &[&str]) -> (i32, String) {
+    let out = Command::new(python())
+        .args(args)
+        .current_dir(env!("CARGO_TARGET_TMPDIR"))
+        .output()
+        .unwrap();
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        out.status.code().is_some_and(|c| c <= 1),
+        "{text}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    (out.status.code().unwrap(), text)
 }
 
 fn py(code: &str) -> String {
-    let out = Command::new("python3")
-        .arg("-c")
-        .arg(code)
-        .env("PYTHONPATH", PY_DIR)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout).unwrap()
+    let (rc, text) = py_run(&["-c", code]);
+    assert_eq!(rc, 0, "{text}");
+    text
 }
 
 #[test]
@@ -93,31 +127,216 @@ print(s.FLAG_OBSTACLES, s.FLAG_SMOOTH, s.FLAG_TIMED, s.FLAG_LENGTH_METRIC, s.KNO
 }
 
 #[test]
+fn python_packs_requests_like_rust() {
+    use sonnplan_ipc::*;
+    let got = py(r#"import sonnplan_ipc as s
+r = s.build_request(7, [0.5, -1.25, 2.0], [0.0, 0.125, -3.5], deadline_us=1234, flags=s.FLAG_TIMED,
+    obstacles=[s.Box(center=(0.3, -0.2, 0.1), half_extents=(0.05, 0.1, 0.2), rotation=(0.0, 0.0, 0.38268343, 0.9238795)),
+               s.Box(center=(0.1, 0.2, 0.3), half_extents=(0.4, 0.5, 0.6)),
+               s.Sphere(center=(-0.3, 0.25, 0.5), radius=0.07)])
+print(bytes(r).hex())
+for bad in [lambda: s.build_request(1, [0.0] * 2, [0.0] * 2, obstacles=[s.Sphere((0, 0, 0), 1.0)] * 9),
+            lambda: s.build_request(1, [0.0] * 2, [0.0] * 3)]:
+    try:
+        bad(); print("accepted")
+    except ValueError as e:
+        print("ValueError", str(e).split(";")[0])
+"#);
+    let mut want = PlanRequest::new(7, &[0.5, -1.25, 2.0], &[0.0, 0.125, -3.5], 1234);
+    want.flags = FLAG_TIMED | FLAG_OBSTACLES;
+    want.n_obstacles = 3;
+    want.obstacles[0] = Obstacle::new_box(
+        [0.3, -0.2, 0.1],
+        [0.05, 0.1, 0.2],
+        [0.0, 0.0, 0.382_683_43, 0.923_879_5],
+    );
+    want.obstacles[1] = Obstacle::new_box([0.1, 0.2, 0.3], [0.4, 0.5, 0.6], [0.0; 4]);
+    want.obstacles[2] = Obstacle::new_sphere([-0.3, 0.25, 0.5], 0.07);
+    let hex: String = bytemuck::bytes_of(&want)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect();
+    let l: Vec<&str> = got.lines().collect();
+    assert_eq!(l[0], hex, "Python and Rust pack the request differently");
+    assert_eq!(l[1], "ValueError 9 obstacles");
+    assert_eq!(l[2], "ValueError start has 2 joints, goal 3");
+}
+
+#[test]
+fn python_sample_follows_the_timing_model() {
+    // Two segments: (0,0) -> (1,-2) in 2 s, -> (1,0) in 1 s. Expected values
+    // from the quintic's closed form: s(1/2) = 1/2, s'(1/2) = 15/8, peak s'' =
+    // 10/sqrt(3) at tau = 1/2 -/+ sqrt(3)/6.
+    let got = py(r#"from sonnplan_ipc.trajectory import sample
+w, t = [[0.0, 0.0], [1.0, -2.0], [1.0, 0.0]], [0.0, 2.0, 3.0]
+for x in [-1.0, 0.0, 1.0, 2.0, 2.5, 3.0, 9.0]:
+    q, qd, qdd = sample(w, t, x)
+    print(' '.join(f'{v:.6f}' for v in q + qd + qdd))
+print(f"{max(abs(sample(w, t, k / 100000)[2][1]) for k in range(300001)):.5f}")
+"#);
+    let rows: Vec<Vec<f64>> = got
+        .lines()
+        .take(7)
+        .map(|l| l.split(' ').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    let close = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-5);
+    let rest = |q: [f64; 2]| [q[0], q[1], 0.0, 0.0, 0.0, 0.0];
+    assert!(
+        close(&rows[0], &rest([0.0, 0.0])),
+        "before the start: at rest"
+    );
+    assert!(close(&rows[1], &rest([0.0, 0.0])));
+    // Mid first segment: half way, velocity 1.875·Δ/T, acceleration 0.
+    assert!(
+        close(&rows[2], &[0.5, -1.0, 1.875 / 2.0, -1.875, 0.0, 0.0]),
+        "{:?}",
+        rows[2]
+    );
+    assert!(close(&rows[3], &rest([1.0, -2.0])), "at rest at a waypoint");
+    assert!(
+        close(&rows[4], &[1.0, -1.0, 0.0, 2.0 * 1.875, 0.0, 0.0]),
+        "{:?}",
+        rows[4]
+    );
+    assert!(close(&rows[5], &rest([1.0, 0.0])));
+    assert!(
+        close(&rows[6], &rest([1.0, 0.0])),
+        "after the end: at the goal"
+    );
+    // Peak |q̈| = 5.7735·Δ/T²: joint 1 has Δ = 2 over T = 1 s (second segment).
+    let peak: f64 = got.lines().nth(7).unwrap().parse().unwrap();
+    assert!((peak - 2.0 * 10.0 / 3f64.sqrt()).abs() < 1e-3, "{peak}");
+}
+
+#[test]
 fn python_client_plans_against_a_real_server() {
-    ensure_iceoryx2();
     let dir = tempfile::tempdir().unwrap();
     let (gp, cp) = write_inputs(dir.path(), &status_graph(), STATUS_CONFIG);
     let prefix = unique_prefix("python");
     let _srv = serve(&prefix, Some(&gp), Some(&cp), "event");
-    drop(connect(&prefix, sonnplan_ipc::ClientWait::Spin)); // wait until up
-    let out = Command::new("python3")
-        .args([EXAMPLE, &prefix, "0.001,0", "0.5,0"])
-        .output()
+    let mut rust = connect(&prefix, sonnplan_ipc::ClientWait::Event);
+    let want = rust
+        .plan(&[0.001, 0.0], &[0.5, 0.0], 10_000, Duration::from_secs(5))
         .unwrap();
-    let text = String::from_utf8_lossy(&out.stdout).to_string();
-    assert!(
-        out.status.success(),
-        "{text}\n{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let (rc, text) = py_run(&[EXAMPLE, &prefix, "0.001,0", "0.5,0"]);
+    assert_eq!(rc, 0, "{text}");
     let first = text.lines().next().unwrap();
     assert!(first.starts_with("OK 53 0x"), "{first}");
     assert_eq!(text.lines().nth(1).unwrap(), "0.0010 0.0000");
-    // Statuses come through as the IntEnum.
+
+    // The result's fields, the numpy view (no copy), statuses as IntEnums,
+    // obstacles and flags reaching the service.
     let got = py(&format!(
-        "from sonnplan_ipc import Client, Status\n\
-c = Client(prefix={prefix:?})\n\
-print(c.plan([0.0, 0.0], [0.0, 2.0]).status.name, c.plan([float('nan'), 0.0], [0.0, 0.0]).status.name, c.plan([0.0]*6, [0.0]*6).detail.name)\n"
+        r#"import numpy as np
+from sonnplan_ipc import Client, Status, Box, Sphere, FLAG_TIMED
+c = Client(prefix={prefix:?})
+r = c.plan([0.001, 0.0], [0.5, 0.0])
+a = r.array
+print(r.status.name, r.detail.name, r.n_waypoints, r.dof, r.searches, r.done_flags, r.times, a.shape, a.dtype)
+print(np.shares_memory(a, np.ctypeslib.as_array(r.response.waypoints)), bool((a == np.array(r.waypoints, dtype=np.float32)).all()))
+print(' '.join(' '.join(repr(x) for x in q) for q in r.waypoints))
+print(c.plan([0.0, 0.0], [0.0, 2.0]).status.name, c.plan([float('nan'), 0.0], [0.0, 0.0]).status.name, c.plan([0.0]*6, [0.0]*6).detail.name)
+o = c.plan([0.001, 0.0], [0.5, 0.0], obstacles=[Box(center=(0, 0, 0.3), half_extents=(0.1, 0.1, 0.1)), Sphere(center=(0.2, 0, 0.3), radius=-0.1)])
+print(o.status.name, o.detail.name, o.detail_index, o.n_waypoints)
+t = c.plan([0.001, 0.0], [0.5, 0.0], flags=FLAG_TIMED)
+print(t.status.name, t.detail.name, bool(t.done_flags & FLAG_TIMED), t.times is not None and t.times[0] == 0.0 and all(b > a for a, b in zip(t.times, t.times[1:])))
+s = c.status()
+print(s.ready, s.dof, s.requests >= 6)
+"#
     ));
-    assert_eq!(got.trim(), "NO_PATH INVALID_REQUEST DOF_MISMATCH");
+    let l: Vec<&str> = got.lines().collect();
+    assert_eq!(l[0], "OK NONE 53 2 1 0 None (53, 2) float32", "{got}");
+    assert_eq!(
+        l[1], "True True",
+        "the array is a view of the response, equal to the rows"
+    );
+    let rows: Vec<f32> = l[2].split(' ').map(|x| x.parse().unwrap()).collect();
+    let want_rows: Vec<f32> = want.waypoints.concat();
+    assert_eq!(rows, want_rows, "Python and Rust got different paths");
+    assert_eq!(l[3], "NO_PATH INVALID_REQUEST DOF_MISMATCH");
+    // Obstacles: the second one has a negative radius; a service that plans
+    // around obstacles names it, one that does not yet refuses them all.
+    assert!(
+        l[4] == "INVALID_REQUEST OBSTACLES_UNSUPPORTED 0 0"
+            || l[4] == "INVALID_REQUEST OBSTACLE_BAD_SIZE 1 0",
+        "{}",
+        l[4]
+    );
+    // FLAG_TIMED: refused as a flag combination, or done with times from 0 rising.
+    assert!(
+        l[5] == "INVALID_REQUEST FLAG_COMBINATION False False" || l[5] == "OK NONE True True",
+        "{}",
+        l[5]
+    );
+    assert_eq!(l[6], "1 2 True");
+
+    // The command line: plan and bench.
+    let (rc, text) = py_run(&[
+        "-m",
+        "sonnplan_ipc",
+        "plan",
+        "--prefix",
+        &prefix,
+        "0.001,0",
+        "0.5,0",
+    ]);
+    assert_eq!(rc, 0, "{text}");
+    assert!(text.starts_with("OK NONE 0 53 0x"), "{text}");
+    let (rc, text) = py_run(&[
+        "-m",
+        "sonnplan_ipc",
+        "plan",
+        "--prefix",
+        &prefix,
+        "0.001,0",
+        "0.5,0",
+        "--flags",
+        "0x80",
+    ]);
+    assert_eq!(rc, 1);
+    assert!(
+        text.starts_with("INVALID_REQUEST UNKNOWN_FLAGS 0 0 "),
+        "{text}"
+    );
+    let (rc, text) = py_run(&[
+        "-m",
+        "sonnplan_ipc",
+        "bench",
+        "--prefix",
+        &prefix,
+        "--requests",
+        "50",
+        "0.001,0",
+        "0.5,0",
+    ]);
+    assert_eq!(rc, 0, "{text}");
+    assert!(
+        text.starts_with("50 requests; statuses: OK 50\nround trip:     p50 "),
+        "{text}"
+    );
+    let (rc, text) = py_run(&[
+        "-m",
+        "sonnplan_ipc",
+        "bench",
+        "--prefix",
+        &prefix,
+        "--requests",
+        "20",
+    ]);
+    assert_eq!(rc, 0, "{text}");
+    assert!(
+        text.starts_with("20 requests; statuses: "),
+        "zeros of the served dof: {text}"
+    );
+
+    // The example with --timed: it samples and checks limits, or reports the refusal.
+    let (rc, text) = py_run(&[EXAMPLE, &prefix, "0.001,0", "0.5,0", "--timed"]);
+    if rc == 1 {
+        assert!(
+            text.contains("refused: INVALID_REQUEST, detail FLAG_COMBINATION"),
+            "{text}"
+        );
+    } else {
+        assert!(text.contains("trajectory: "), "{text}");
+    }
 }

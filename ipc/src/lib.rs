@@ -5,7 +5,7 @@
 //! fields (the `Pod` derive refuses implicit padding at compile time) and an
 //! explicit `#[type_name("...")]`: iceoryx2 matches types across languages by
 //! name + size + alignment. `include/sonnplan.h` (C) and
-//! `python/sonnplan_ipc.py` (ctypes) mirror these layouts; tests compare them.
+//! `python/sonnplan_ipc/` (ctypes) mirror these layouts; tests compare them.
 //!
 //! [`client::Client`] is the small Rust client that controllers use.
 
@@ -75,6 +75,29 @@ pub struct Obstacle {
     /// Orientation quaternion (x, y, z, w) of a box, normalised by the
     /// service; all zero means no rotation (identity).
     pub rotation: [f32; 4],
+}
+
+impl Obstacle {
+    /// A box: centre, half extents (m), rotation quaternion (x, y, z, w; all 0 = identity).
+    pub fn new_box(center: [f32; 3], half_extents: [f32; 3], rotation: [f32; 4]) -> Self {
+        Self {
+            kind: OBSTACLE_BOX,
+            center,
+            half_extents,
+            rotation,
+            ..Default::default()
+        }
+    }
+
+    /// A sphere: centre and radius (m).
+    pub fn new_sphere(center: [f32; 3], radius: f32) -> Self {
+        Self {
+            kind: OBSTACLE_SPHERE,
+            center,
+            half_extents: [radius, 0.0, 0.0],
+            ..Default::default()
+        }
+    }
 }
 
 /// A plan request: joint-space start and goal. 480 bytes.

@@ -220,17 +220,18 @@ pub unsafe extern "C" fn sonnplan_client_open(
                 }
             }
         };
-        let wait =
-            match o.wait {
-                SONNPLAN_CLIENT_WAIT_EVENT => ClientWait::Event,
-                SONNPLAN_CLIENT_WAIT_SPIN => ClientWait::Spin,
-                w => return fail(
+        let wait = match o.wait {
+            SONNPLAN_CLIENT_WAIT_EVENT => ClientWait::Event,
+            SONNPLAN_CLIENT_WAIT_SPIN => ClientWait::Spin,
+            w => {
+                return fail(
                     SONNPLAN_E_BAD_ARGUMENT,
                     format!(
                         "wait = {w}; use SONNPLAN_CLIENT_WAIT_EVENT or SONNPLAN_CLIENT_WAIT_SPIN"
                     ),
-                ),
-            };
+                )
+            }
+        };
         let copts = ClientOptions {
             prefix: text(prefix, "prefix")?
                 .unwrap_or_else(|| sonnplan_ipc::names::DEFAULT_PREFIX.into()),

@@ -68,7 +68,7 @@ fn rust_signatures_match() {
         .filter(|l| !l.starts_with(' ') && !l.starts_with('/') && !l.starts_with('#'))
         .filter_map(|l| {
             let (head, _) = l.split_once('(')?;
-            head.rsplit(|c: char| c == ' ' || c == '*')
+            head.rsplit([' ', '*'])
                 .next()
                 .filter(|n| n.starts_with("sonnplan_"))
         })
