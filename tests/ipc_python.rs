@@ -277,7 +277,7 @@ print(s.ready, s.dof, s.requests >= 6)
         "plan",
         "--prefix",
         &prefix,
-        "0.001,0",
+        "0.001,-0.001", // a negative joint is not an option
         "0.5,0",
     ]);
     assert_eq!(rc, 0, "{text}");

@@ -164,7 +164,13 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     sub.choices["plan"].add_argument("--sphere", action="append", help="cx,cy,cz,r (m)")
     sub.choices["plan"].add_argument("--json", action="store_true", help="one JSON object")
     sub.choices["bench"].add_argument("--requests", type=int, default=1000)
-    a = p.parse_args(argv)
+    # A joint list such as "-0.5,1" is not an option: a leading space keeps
+    # argparse from reading it as one (float() ignores the space).
+    args = [
+        " " + x if len(x) > 1 and x[0] == "-" and (x[1].isdigit() or x[1] == ".") else x
+        for x in (sys.argv[1:] if argv is None else argv)
+    ]
+    a = p.parse_args(args)
     return cmd_plan(a) if a.cmd == "plan" else cmd_bench(a)
 
 
