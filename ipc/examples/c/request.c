@@ -1,9 +1,6 @@
-/* C controller side of the wire contract: builds a plan request and reads a
- * response laid out by sonnplan.h. Transport is not included: the iceoryx2 C
- * bindings for 0.10 are not published on crates.io (only iceoryx2-ffi 0.4.1
- * is), so a C controller builds them from the iceoryx2 source tree
- * (iceoryx2-ffi/c) and passes these structs to iox2_client_loan / send with
- * the SONNPLAN_TYPE_NAME_* names. */
+/* The wire contract from C without transport: builds a plan request and
+ * checks a response laid out by sonnplan.h (no library needed). To plan over
+ * shared memory, link libsonnplan_capi and use sonnplan_client.h: see plan.c. */
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
