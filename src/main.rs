@@ -40,6 +40,8 @@ enum Command {
     Inspect(cli::inspect::Args),
     /// Validate a `.sonn` file; exits non-zero with the reason on any defect.
     Verify(cli::verify::Args),
+    /// Plan one query: in process on a `.sonn` file, or with `--service` against the running service.
+    Plan(cli::plan::Args),
     /// Serve plan requests over iceoryx2 from a `.sonn` graph.
     Serve(cli::serve::Args),
     /// Latency test client against a running service.
@@ -66,6 +68,7 @@ fn main() -> std::process::ExitCode {
         Command::Export(a) => cli::export::run(a),
         Command::Inspect(a) => cli::inspect::run(a),
         Command::Verify(a) => cli::verify::run(a),
+        Command::Plan(a) => cli::plan::run(a),
         Command::Serve(a) => cli::serve::run(a),
         Command::Bench(a) => cli::bench::run(a),
         Command::Status(a) => cli::status::run(a),

@@ -116,7 +116,10 @@ fn trailing_bytes() {
 fn flipped_byte_in_each_section() {
     let img = good_image();
     let t = table(&img);
-    assert_eq!(t.len(), SectionKind::ALL.len());
+    // Every required kind is there (optional ones depend on the writer's inputs).
+    for k in SectionKind::ALL.iter().filter(|k| k.required()) {
+        assert!(t.iter().any(|e| e.kind == k.code()), "{k} missing");
+    }
     for e in &t {
         if e.len == 0 {
             continue;

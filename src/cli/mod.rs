@@ -8,6 +8,7 @@ pub mod export;
 pub mod fk;
 pub mod generate;
 pub mod inspect;
+pub mod plan;
 pub mod plot;
 pub mod plot_network;
 pub mod publish;

@@ -4,6 +4,8 @@ use rayon::prelude::*;
 
 use crate::data::Dataset;
 use crate::graph::{Csr, Graph};
+use crate::plan::search::{self, Exclusion, Scratch};
+use crate::plan::IndexedGraph;
 
 /// Exact nearest-neuron search over a structure-of-arrays weight copy.
 #[derive(Debug, Clone)]
@@ -115,44 +117,29 @@ pub struct CmReport {
 /// The C-measure of SPEC §10.3: one BFS per source, parallel over sources.
 pub fn c_measure(g: &Graph) -> CmReport {
     let n = g.n_neurons();
-    let csr = g.csr();
     let dof = g.dof();
     let w = g.weights();
+    let ig = IndexedGraph::new(g.clone());
+    let none = Exclusion::new(g.n_edges(), 0);
     let (sum, pairs) = (0..n)
         .into_par_iter()
         .map_init(
-            || (vec![u32::MAX; n], Vec::<u32>::with_capacity(n)),
-            |(hop, queue), s| {
+            || Scratch::new(n),
+            |sc, s| {
                 let ws = &w[s * dof..(s + 1) * dof];
-                queue.clear();
-                hop[s] = 0;
-                queue.push(s as u32);
-                let mut head = 0;
+                let reached = search::bfs(&ig, sc, &none, s as u32, None);
                 let mut acc = 0.0;
-                while head < queue.len() {
-                    let v = queue[head] as usize;
-                    head += 1;
-                    let hv = hop[v];
-                    if v != s {
-                        let wv = &w[v * dof..(v + 1) * dof];
-                        let d2: f64 = ws.iter().zip(wv).map(|(a, b)| (a - b) * (a - b)).sum();
-                        acc += d2.sqrt() * hv as f64;
-                    }
-                    for &u in csr.neighbors(v) {
-                        if hop[u as usize] == u32::MAX {
-                            hop[u as usize] = hv + 1;
-                            queue.push(u);
-                        }
-                    }
+                for &v in &sc.queue[1..reached] {
+                    let v = v as usize;
+                    let wv = &w[v * dof..(v + 1) * dof];
+                    let d2: f64 = ws.iter().zip(wv).map(|(a, b)| (a - b) * (a - b)).sum();
+                    acc += d2.sqrt() * sc.dist[v] as f64;
                 }
-                // Reset only what this BFS touched.
-                for &v in queue.iter() {
-                    hop[v as usize] = u32::MAX;
-                }
-                (acc, (queue.len() - 1) as u64)
+                (acc, (reached - 1) as u64)
             },
         )
         .reduce(|| (0.0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
+    let csr = &ig.csr;
     let all = (n as u64) * (n as u64).saturating_sub(1);
     CmReport {
         cm: if pairs > 0 {
@@ -162,7 +149,7 @@ pub fn c_measure(g: &Graph) -> CmReport {
         },
         pairs,
         unreachable_pairs: all - pairs,
-        components: components(&csr).1,
+        components: components(csr).1,
     }
 }
 

@@ -16,45 +16,38 @@
 //!    tie-breaks, so the result is identical (checked by a proptest against the
 //!    reference).
 
+use super::search::{Exclusion, Scratch};
 use super::wavefront::{snap, PlanError, PlanInfo, DEFAULT_MAX_SNAP};
 use super::GraphView;
 
-/// Per-side BFS state.
+/// Per-side BFS state on the shared [`Scratch`]: `dist` = level, `mark` = on a
+/// shortest path, `queue[..len]` = nodes in BFS order, `layers[l]..layers[l+1]` = level l.
 #[derive(Debug, Clone, Default)]
 struct Side {
-    label: Vec<u32>,
-    seen: Vec<u32>,
-    mark: Vec<u32>,
-    /// Nodes in BFS order; `layers[l]..layers[l+1]` is level l.
-    order: Vec<u32>,
-    layers: Vec<u32>,
+    sc: Scratch,
+    len: usize,
 }
 
 impl Side {
-    fn resize(&mut self, n: usize) {
-        if self.label.len() < n {
-            self.label.resize(n, 0);
-            self.seen.resize(n, 0);
-            self.mark.resize(n, 0);
-            self.order.reserve(n);
-            self.layers.reserve(n + 1);
-        }
-    }
-    fn start(&mut self, root: usize, stamp: u32) {
-        self.order.clear();
-        self.layers.clear();
-        self.seen[root] = stamp;
-        self.label[root] = 0;
-        self.order.push(root as u32);
-        self.layers.push(0);
-        self.layers.push(1);
+    fn start(&mut self, root: usize) {
+        self.sc.begin();
+        self.sc.layers.clear();
+        self.sc.visit(root, 0, root as u32);
+        self.sc.queue[0] = root as u32;
+        self.len = 1;
+        self.sc.layers.push(0);
+        self.sc.layers.push(1);
     }
     fn level(&self) -> u32 {
-        (self.layers.len() - 2) as u32
+        (self.sc.layers.len() - 2) as u32
     }
     fn frontier_len(&self) -> usize {
-        let k = self.layers.len();
-        (self.layers[k - 1] - self.layers[k - 2]) as usize
+        let k = self.sc.layers.len();
+        (self.sc.layers[k - 1] - self.sc.layers[k - 2]) as usize
+    }
+    #[inline]
+    fn on(&self, v: usize, level: u32) -> bool {
+        self.sc.seen(v) && self.sc.marked(v) && self.sc.dist[v] == level
     }
 }
 
@@ -63,30 +56,26 @@ impl Side {
 pub struct BiWavefront {
     s: Side,
     g: Side,
-    stamp: u32,
+    ex: Exclusion,
     /// Snap limit (radians).
     pub max_snap: f64,
-}
-
-#[inline]
-fn is_excluded(excluded: &[[u32; 2]], a: u32, b: u32) -> bool {
-    excluded
-        .iter()
-        .any(|e| (e[0] == a && e[1] == b) || (e[0] == b && e[1] == a))
 }
 
 impl BiWavefront {
     /// Buffers for graphs of up to `n_neurons` neurons.
     pub fn new(n_neurons: usize) -> Self {
-        let mut b = BiWavefront {
-            s: Side::default(),
-            g: Side::default(),
-            stamp: 0,
+        BiWavefront {
+            s: Side {
+                sc: Scratch::new(n_neurons),
+                len: 0,
+            },
+            g: Side {
+                sc: Scratch::new(n_neurons),
+                len: 0,
+            },
+            ex: Exclusion::new(0, 64),
             max_snap: DEFAULT_MAX_SNAP,
-        };
-        b.s.resize(n_neurons);
-        b.g.resize(n_neurons);
-        b
+        }
     }
 
     /// With another snap limit (radians).
@@ -131,23 +120,18 @@ impl BiWavefront {
     ) -> Result<(u32, u32), PlanError> {
         out.clear();
         let n = g.n_neurons();
-        self.s.resize(n);
-        self.g.resize(n);
-        self.stamp = self.stamp.wrapping_add(1);
-        if self.stamp == 0 {
-            for side in [&mut self.s, &mut self.g] {
-                side.seen.iter_mut().for_each(|v| *v = 0);
-                side.mark.iter_mut().for_each(|v| *v = 0);
-            }
-            self.stamp = 1;
-        }
-        let st = self.stamp;
+        self.s.sc.ensure(n);
+        self.g.sc.ensure(n);
+        self.ex.ensure(g.n_edges());
+        self.ex.clear();
+        self.ex.insert_pairs(g, excluded);
+        let ex = &self.ex;
         out.push(bs);
         if bs == bg {
             return Ok((0, 1));
         }
-        self.s.start(bs as usize, st);
-        self.g.start(bg as usize, st);
+        self.s.start(bs as usize);
+        self.g.start(bg as usize);
         // 1. Expand the smaller frontier level by level until the sides meet.
         let s_met = loop {
             if self.s.frontier_len() == 0 || self.g.frontier_len() == 0 {
@@ -162,48 +146,49 @@ impl BiWavefront {
             } else {
                 (&mut self.g, &self.s)
             };
-            let k = me.layers.len();
-            let (lo, hi) = (me.layers[k - 2] as usize, me.layers[k - 1] as usize);
+            let k = me.sc.layers.len();
+            let (lo, hi) = (me.sc.layers[k - 2] as usize, me.sc.layers[k - 1] as usize);
             let next = me.level() + 1;
             let mut met = false;
             for idx in lo..hi {
-                let v = me.order[idx];
-                for &u in g.neighbors(v as usize) {
+                let v = me.sc.queue[idx];
+                let (nb, ids) = (g.neighbors(v as usize), g.edge_ids(v as usize));
+                for (&u, &e) in nb.iter().zip(ids) {
                     let uu = u as usize;
-                    if me.seen[uu] == st || is_excluded(excluded, v, u) {
+                    if me.sc.seen(uu) || ex.contains(e) {
                         continue;
                     }
-                    me.seen[uu] = st;
-                    me.label[uu] = next;
-                    me.order.push(u);
-                    if other.seen[uu] == st {
+                    me.sc.visit(uu, next, v);
+                    me.sc.queue[me.len] = u;
+                    me.len += 1;
+                    if other.sc.seen(uu) {
                         met = true;
                     }
                 }
             }
-            let len = me.order.len() as u32;
-            me.layers.push(len);
+            let len = me.len as u32;
+            me.sc.layers.push(len);
             if met {
                 break expand_s;
             }
         };
         // The side that just expanded has level Ls (its newest layer) holding the meeting nodes.
         let (ls, lo) = (self.s.level(), self.g.level());
-        let (meet_side_s, d) = (s_met, ls + lo);
+        let d = ls + lo;
         // 2. Mark shortest-path nodes. Meeting layer: nodes of the newest layer of the
         // expanding side that the other side has labelled.
         {
-            let (me, other) = if meet_side_s {
+            let (me, other) = if s_met {
                 (&mut self.s, &mut self.g)
             } else {
                 (&mut self.g, &mut self.s)
             };
-            let k = me.layers.len();
-            for idx in me.layers[k - 2] as usize..me.layers[k - 1] as usize {
-                let v = me.order[idx] as usize;
-                if other.seen[v] == st {
-                    me.mark[v] = st;
-                    other.mark[v] = st;
+            let k = me.sc.layers.len();
+            for idx in me.sc.layers[k - 2] as usize..me.sc.layers[k - 1] as usize {
+                let v = me.sc.queue[idx] as usize;
+                if other.sc.seen(v) {
+                    me.sc.set_mark(v);
+                    other.sc.set_mark(v);
                 }
             }
         }
@@ -212,45 +197,39 @@ impl BiWavefront {
             let top = side.level();
             for l in (0..top).rev() {
                 let (a, b) = (
-                    side.layers[l as usize] as usize,
-                    side.layers[l as usize + 1] as usize,
+                    side.sc.layers[l as usize] as usize,
+                    side.sc.layers[l as usize + 1] as usize,
                 );
                 for idx in a..b {
-                    let v = side.order[idx];
-                    let on = g.neighbors(v as usize).iter().any(|&u| {
-                        let uu = u as usize;
-                        side.seen[uu] == st
-                            && side.mark[uu] == st
-                            && side.label[uu] == l + 1
-                            && !is_excluded(excluded, v, u)
-                    });
+                    let v = side.sc.queue[idx];
+                    let (nb, ids) = (g.neighbors(v as usize), g.edge_ids(v as usize));
+                    let on = nb
+                        .iter()
+                        .zip(ids)
+                        .any(|(&u, &e)| side.on(u as usize, l + 1) && !ex.contains(e));
                     if on {
-                        side.mark[v as usize] = st;
+                        side.sc.set_mark(v as usize);
                     }
                 }
             }
         }
         // 3. Descent over positions 1..=d.
-        let dof = g.dof();
         let mut cur = bs as usize;
         for k in 1..=d {
             let mut best = usize::MAX;
             let mut best_d = f64::INFINITY;
-            for &u in g.neighbors(cur) {
+            let (nb, ids) = (g.neighbors(cur), g.edge_ids(cur));
+            for (&u, &e) in nb.iter().zip(ids) {
                 let uu = u as usize;
                 let on = if k <= ls {
-                    self.s.seen[uu] == st && self.s.mark[uu] == st && self.s.label[uu] == k
+                    self.s.on(uu, k)
                 } else {
-                    self.g.seen[uu] == st && self.g.mark[uu] == st && self.g.label[uu] == d - k
+                    self.g.on(uu, d - k)
                 };
-                if !on || is_excluded(excluded, cur as u32, u) {
+                if !on || ex.contains(e) {
                     continue;
                 }
-                let mut dd = 0.0;
-                for j in 0..dof {
-                    let t = g.weight(uu, j) - g.weight(cur, j);
-                    dd += t * t;
-                }
+                let dd = super::search::step_length2(g, uu, cur);
                 if dd < best_d || best == usize::MAX {
                     best = uu;
                     best_d = dd;
@@ -260,7 +239,7 @@ impl BiWavefront {
             cur = best;
             out.push(cur as u32);
         }
-        let visited = (self.s.order.len() + self.g.order.len()) as u32;
+        let visited = (self.s.len + self.g.len) as u32;
         Ok((d, visited))
     }
 }

@@ -1,16 +1,25 @@
-//! Planning on a learned graph: connection reduction (SPEC §11) and the
-//! wavefront search (§12).
+//! Planning on a learned graph: connection reduction (SPEC §11), the
+//! wavefront search (§12), the one search module every search uses
+//! ([`search`]), motion checks ([`check`]) and the request planner
+//! ([`planner::Planner`]).
 //!
-//! The planner is written against [`GraphView`], so the same code runs on the
+//! The searches are written against [`GraphView`], so the same code runs on the
 //! in-memory graph during evaluation and on the memory-mapped `.sonn` file in
 //! the service (where it must not allocate per request).
 
 pub mod bidir;
+pub mod check;
+pub mod labels;
+pub mod planner;
 pub mod reduction;
+pub mod search;
 pub mod wavefront;
 
 pub use bidir::BiWavefront;
+pub use check::MotionCheck;
+pub use planner::Planner;
 pub use reduction::{reduce, ReductionReport};
+pub use search::{Exclusion, Scratch};
 pub use wavefront::{PlanError, PlanInfo, Wavefront};
 
 use crate::graph::{Csr, Graph};
@@ -23,6 +32,10 @@ pub trait GraphView {
     fn n_neurons(&self) -> usize;
     /// Neighbours of neuron `i`, ascending.
     fn neighbors(&self, i: usize) -> &[u32];
+    /// Undirected edge id of each entry of `neighbors(i)` (parallel to it).
+    fn edge_ids(&self, i: usize) -> &[u32];
+    /// Number of undirected edges (edge ids are `0..n_edges`).
+    fn n_edges(&self) -> usize;
     /// Joint `k` of neuron `i` (radians).
     fn weight(&self, i: usize, k: usize) -> f64;
     /// Nearest neuron to `q` by Euclidean distance (ties: lowest index) and that distance.
@@ -36,14 +49,35 @@ pub struct IndexedGraph {
     pub graph: Graph,
     /// Its adjacency.
     pub csr: Csr,
+    /// Edge id (index into `graph.edges()`) of each CSR entry.
+    pub edge_ids: Vec<u32>,
 }
 
 impl IndexedGraph {
     /// Builds the adjacency of `graph`.
     pub fn new(graph: Graph) -> Self {
         let csr = graph.csr();
-        IndexedGraph { graph, csr }
+        let edge_ids = csr_edge_ids(graph.edges(), &csr);
+        IndexedGraph {
+            graph,
+            csr,
+            edge_ids,
+        }
     }
+}
+
+/// Edge id of every CSR entry: `edges` are sorted `[min, max]` (as [`Graph`]
+/// keeps them), so a binary search finds each.
+pub fn csr_edge_ids(edges: &[[u32; 2]], csr: &Csr) -> Vec<u32> {
+    let mut ids = vec![0u32; csr.neighbors.len()];
+    for i in 0..csr.n() {
+        let (lo, hi) = (csr.offsets[i] as usize, csr.offsets[i + 1] as usize);
+        for (e, &j) in ids[lo..hi].iter_mut().zip(&csr.neighbors[lo..hi]) {
+            let key = [(i as u32).min(j), (i as u32).max(j)];
+            *e = edges.binary_search(&key).expect("CSR entry has an edge") as u32;
+        }
+    }
+    ids
 }
 
 impl GraphView for IndexedGraph {
@@ -56,6 +90,13 @@ impl GraphView for IndexedGraph {
     #[inline]
     fn neighbors(&self, i: usize) -> &[u32] {
         self.csr.neighbors(i)
+    }
+    #[inline]
+    fn edge_ids(&self, i: usize) -> &[u32] {
+        &self.edge_ids[self.csr.offsets[i] as usize..self.csr.offsets[i + 1] as usize]
+    }
+    fn n_edges(&self) -> usize {
+        self.graph.n_edges()
     }
     #[inline]
     fn weight(&self, i: usize, k: usize) -> f64 {

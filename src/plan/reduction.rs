@@ -1,6 +1,8 @@
 //! Connection reduction (SPEC §11): remove long edges (Chebyshev length above a
 //! threshold, default 10° = π/18) that have a detour, longest first, one pass.
 
+use super::search::{self, Exclusion, Scratch};
+use super::IndexedGraph;
 use crate::graph::Graph;
 use crate::sonn::distance::chebyshev;
 
@@ -22,70 +24,6 @@ pub struct ReductionReport {
     pub remaining_are_bridges: bool,
 }
 
-/// Mutable adjacency with removable edges, and stamped BFS scratch.
-struct Work {
-    adj: Vec<Vec<u32>>,
-    mark: Vec<u32>,
-    stamp: u32,
-    qa: Vec<u32>,
-    qb: Vec<u32>,
-}
-
-impl Work {
-    fn remove(&mut self, a: u32, b: u32) {
-        self.adj[a as usize].retain(|&x| x != b);
-        self.adj[b as usize].retain(|&x| x != a);
-    }
-    fn add(&mut self, a: u32, b: u32) {
-        self.adj[a as usize].push(b);
-        self.adj[b as usize].push(a);
-    }
-
-    /// Early-exit bidirectional BFS: are `a` and `b` connected? Expands the smaller frontier.
-    fn connected(&mut self, a: u32, b: u32) -> bool {
-        if a == b {
-            return true;
-        }
-        // Two stamps per query: side A = s, side B = s + 1.
-        self.stamp = self.stamp.wrapping_add(2);
-        if self.stamp < 2 {
-            self.mark.iter_mut().for_each(|m| *m = 0);
-            self.stamp = 2;
-        }
-        let (sa, sb) = (self.stamp, self.stamp + 1);
-        self.mark[a as usize] = sa;
-        self.mark[b as usize] = sb;
-        self.qa.clear();
-        self.qb.clear();
-        self.qa.push(a);
-        self.qb.push(b);
-        while !self.qa.is_empty() && !self.qb.is_empty() {
-            let side_a = self.qa.len() <= self.qb.len();
-            let (mine, other) = if side_a { (sa, sb) } else { (sb, sa) };
-            let frontier = std::mem::take(if side_a { &mut self.qa } else { &mut self.qb });
-            let mut next = Vec::new();
-            for &v in &frontier {
-                for &n in &self.adj[v as usize] {
-                    let m = self.mark[n as usize];
-                    if m == other {
-                        return true;
-                    }
-                    if m != mine {
-                        self.mark[n as usize] = mine;
-                        next.push(n);
-                    }
-                }
-            }
-            if side_a {
-                self.qa = next;
-            } else {
-                self.qb = next;
-            }
-        }
-        false
-    }
-}
-
 /// Reduces `g`: candidates with `L∞ > threshold`, sorted by descending `L∞`
 /// (ties by (min id, max id)), each removed if its ends stay connected without it.
 pub fn reduce(g: &Graph, threshold: f64) -> (Graph, ReductionReport) {
@@ -103,24 +41,21 @@ pub fn reduce(g: &Graph, threshold: f64) -> (Graph, ReductionReport) {
         .collect();
     // Edges are stored as [min, max], so comparing the pair is the (min id, max id) tie-break.
     cand.sort_by(|x, y| y.0.total_cmp(&x.0).then(x.1.cmp(&y.1)));
-    let mut w = Work {
-        adj: vec![Vec::new(); n],
-        mark: vec![0; n],
-        stamp: 0,
-        qa: Vec::new(),
-        qb: Vec::new(),
-    };
-    for &[a, b] in g.edges() {
-        w.add(a, b);
-    }
+    // Removing an edge = excluding its id; the connectivity check is the shared
+    // bidirectional BFS over the original adjacency.
+    let ig = IndexedGraph::new(g.clone());
+    let mut ex = Exclusion::new(g.n_edges(), cand.len());
+    let mut sc = Scratch::new(n);
+    let id = |a: u32, b: u32| search::edge_between(&ig, a, b).expect("candidate is an edge");
     let mut removed = std::collections::HashSet::new();
     let mut remaining_long = Vec::new();
     for &(_, [a, b]) in &cand {
-        w.remove(a, b);
-        if w.connected(a, b) {
+        let e = id(a, b);
+        ex.insert(e);
+        if search::connected(&ig, &mut sc, &ex, a, b) {
             removed.insert([a, b]);
         } else {
-            w.add(a, b);
+            ex.remove(e);
             remaining_long.push([a, b]);
         }
     }
@@ -128,11 +63,12 @@ pub fn reduce(g: &Graph, threshold: f64) -> (Graph, ReductionReport) {
     // disconnects more), but check it explicitly: the report states it as a fact.
     let mut all_bridges = true;
     for &[a, b] in &remaining_long {
-        w.remove(a, b);
-        if w.connected(a, b) {
+        let e = id(a, b);
+        ex.insert(e);
+        if search::connected(&ig, &mut sc, &ex, a, b) {
             all_bridges = false;
         }
-        w.add(a, b);
+        ex.remove(e);
     }
     let edges: Vec<[u32; 2]> = g
         .edges()

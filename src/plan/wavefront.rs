@@ -16,6 +16,7 @@
 
 use thiserror::Error;
 
+use super::search::{self, Exclusion, Scratch};
 use super::GraphView;
 
 /// Snap limit used when none is configured: 20° (twice the reduction threshold),
@@ -87,10 +88,8 @@ pub struct PlanInfo {
 /// Planner with scratch buffers sized at construction (reused by every request).
 #[derive(Debug, Clone)]
 pub struct Wavefront {
-    label: Vec<u32>,
-    stamp: Vec<u32>,
-    cur: u32,
-    queue: Vec<u32>,
+    sc: Scratch,
+    ex: Exclusion,
     /// Snap limit (radians), see [`DEFAULT_MAX_SNAP`].
     pub max_snap: f64,
 }
@@ -99,10 +98,8 @@ impl Wavefront {
     /// A planner for graphs of up to `n_neurons` neurons (larger graphs grow the buffers once).
     pub fn new(n_neurons: usize) -> Self {
         Wavefront {
-            label: vec![0; n_neurons],
-            stamp: vec![0; n_neurons],
-            cur: 0,
-            queue: Vec::with_capacity(n_neurons),
+            sc: Scratch::new(n_neurons),
+            ex: Exclusion::new(0, 64),
             max_snap: DEFAULT_MAX_SNAP,
         }
     }
@@ -113,25 +110,10 @@ impl Wavefront {
         self
     }
 
-    fn ensure(&mut self, n: usize) {
-        if self.label.len() < n {
-            self.label.resize(n, 0);
-            self.stamp.resize(n, 0);
-            self.queue.reserve(n);
-        }
-    }
-
-    fn next_stamp(&mut self) {
-        self.cur = self.cur.wrapping_add(1);
-        if self.cur == 0 {
-            self.stamp.iter_mut().for_each(|s| *s = 0);
-            self.cur = 1;
-        }
-    }
-
-    #[inline]
-    fn label_of(&self, i: usize) -> Option<u32> {
-        (self.stamp[i] == self.cur).then(|| self.label[i])
+    fn exclude(&mut self, g: &impl GraphView, excluded: &[[u32; 2]]) {
+        self.ex.ensure(g.n_edges());
+        self.ex.clear();
+        self.ex.insert_pairs(g, excluded);
     }
 
     /// Plans from `start` to `goal`, skipping the undirected edges in `excluded`.
@@ -151,20 +133,14 @@ impl Wavefront {
             return Err(PlanError::EmptyGraph);
         }
         let (bs, ds, bg, dg) = snap(g, start, goal, self.max_snap)?;
-        let visited = self.wave(g, bg, bs, excluded);
-        let Some(l0) = self.label_of(bs) else {
-            return Err(PlanError::NoPath {
-                start: bs as u32,
-                goal: bg as u32,
-            });
-        };
-        self.descend(g, bs, excluded, out);
+        self.exclude(g, excluded);
+        let (hops, visited) = wavefront(g, &mut self.sc, &self.ex, bs as u32, bg as u32, out)?;
         Ok(PlanInfo {
             start: bs as u32,
             goal: bg as u32,
             start_distance: ds,
             goal_distance: dg,
-            hops: l0,
+            hops,
             visited,
         })
     }
@@ -178,93 +154,56 @@ impl Wavefront {
         excluded: &[[u32; 2]],
         out: &mut Vec<u32>,
     ) -> Result<u32, PlanError> {
-        out.clear();
-        self.wave(g, bg as usize, bs as usize, excluded);
-        let Some(l0) = self.label_of(bs as usize) else {
-            return Err(PlanError::NoPath {
-                start: bs,
-                goal: bg,
-            });
-        };
-        self.descend(g, bs as usize, excluded, out);
-        Ok(l0)
-    }
-
-    /// BFS from `root`, stopping once `target` is labelled. Returns the labelled count.
-    fn wave(
-        &mut self,
-        g: &impl GraphView,
-        root: usize,
-        target: usize,
-        excluded: &[[u32; 2]],
-    ) -> u32 {
-        self.ensure(g.n_neurons());
-        self.next_stamp();
-        self.queue.clear();
-        self.stamp[root] = self.cur;
-        self.label[root] = 0;
-        self.queue.push(root as u32);
-        if root == target {
-            return 1;
-        }
-        let mut head = 0;
-        while head < self.queue.len() {
-            let v = self.queue[head] as usize;
-            head += 1;
-            let lv = self.label[v];
-            for &nb in g.neighbors(v) {
-                let nu = nb as usize;
-                if self.stamp[nu] == self.cur || is_excluded(excluded, v as u32, nb) {
-                    continue;
-                }
-                self.stamp[nu] = self.cur;
-                self.label[nu] = lv + 1;
-                self.queue.push(nb);
-                if nu == target {
-                    return self.queue.len() as u32;
-                }
-            }
-        }
-        self.queue.len() as u32
-    }
-
-    fn descend(&self, g: &impl GraphView, bs: usize, excluded: &[[u32; 2]], out: &mut Vec<u32>) {
-        let dof = g.dof();
-        let mut cur = bs;
-        out.push(cur as u32);
-        let mut l = self.label[cur];
-        while l > 0 {
-            let mut best = usize::MAX;
-            let mut best_d = f64::INFINITY;
-            for &nb in g.neighbors(cur) {
-                let nu = nb as usize;
-                if self.label_of(nu) != Some(l - 1) || is_excluded(excluded, cur as u32, nb) {
-                    continue;
-                }
-                let mut d = 0.0;
-                for k in 0..dof {
-                    let t = g.weight(nu, k) - g.weight(cur, k);
-                    d += t * t;
-                }
-                // Ascending neighbour order + strict `<`: equal steps keep the lower index.
-                if d < best_d || best == usize::MAX {
-                    best = nu;
-                    best_d = d;
-                }
-            }
-            debug_assert!(best != usize::MAX, "a labelled neuron has a parent");
-            cur = best;
-            out.push(cur as u32);
-            l -= 1;
-        }
+        self.exclude(g, excluded);
+        wavefront(g, &mut self.sc, &self.ex, bs, bg, out).map(|(h, _)| h)
     }
 }
 
-#[inline]
-fn is_excluded(excluded: &[[u32; 2]], a: u32, b: u32) -> bool {
-    excluded
-        .iter()
-        .any(|e| (e[0] == a && e[1] == b) || (e[0] == b && e[1] == a))
+/// The spec's wavefront between two neurons on a caller's [`Scratch`] and
+/// [`Exclusion`]: BFS from `bg` until `bs` is labelled, then the descent from
+/// `bs` (ties: smallest Euclidean step, then lowest index). Writes `b_s … b_g`
+/// to `out`; returns `(hops, labelled neurons)`.
+pub fn wavefront(
+    g: &impl GraphView,
+    sc: &mut Scratch,
+    ex: &Exclusion,
+    bs: u32,
+    bg: u32,
+    out: &mut Vec<u32>,
+) -> Result<(u32, u32), PlanError> {
+    out.clear();
+    let visited = search::bfs(g, sc, ex, bg, Some(bs)) as u32;
+    let Some(l0) = sc.label(bs as usize) else {
+        return Err(PlanError::NoPath {
+            start: bs,
+            goal: bg,
+        });
+    };
+    let mut cur = bs as usize;
+    out.push(bs);
+    let mut l = l0;
+    while l > 0 {
+        let mut best = usize::MAX;
+        let mut best_d = f64::INFINITY;
+        let (nb, ids) = (g.neighbors(cur), g.edge_ids(cur));
+        for (&u, &e) in nb.iter().zip(ids) {
+            let nu = u as usize;
+            if sc.label(nu) != Some(l - 1) || ex.contains(e) {
+                continue;
+            }
+            let d = search::step_length2(g, nu, cur);
+            // Ascending neighbour order + strict `<`: equal steps keep the lower index.
+            if d < best_d || best == usize::MAX {
+                best = nu;
+                best_d = d;
+            }
+        }
+        debug_assert!(best != usize::MAX, "a labelled neuron has a parent");
+        cur = best;
+        out.push(cur as u32);
+        l -= 1;
+    }
+    Ok((l0, visited))
 }
 
 /// Maps start and goal to their nearest neurons (SPEC §12 step 1), refusing a

@@ -540,8 +540,16 @@ impl Robot {
     /// If `q.len() != dof()` (a programming error; validate user input with
     /// [`Robot::check_limits`]).
     pub fn link_frames(&self, q: &[f64]) -> Vec<Isometry3<f64>> {
-        assert_eq!(q.len(), self.dof(), "link_frames: q has the wrong length");
         let mut frames = Vec::with_capacity(self.links.len());
+        self.link_frames_into(q, &mut frames);
+        frames
+    }
+
+    /// [`Robot::link_frames`] into `frames` (cleared; no allocation once it has
+    /// capacity for every link): the hot path's FK.
+    pub fn link_frames_into(&self, q: &[f64], frames: &mut Vec<Isometry3<f64>>) {
+        assert_eq!(q.len(), self.dof(), "link_frames: q has the wrong length");
+        frames.clear();
         let mut t = Isometry3::identity();
         frames.push(t);
         let mut j = 0;
@@ -553,7 +561,6 @@ impl Robot {
             }
             frames.push(t);
         }
-        frames
     }
 
     /// Pose of a named frame (a chain link or a fixed frame off the chain, e.g. `ee_link`).
@@ -602,7 +609,19 @@ impl Robot {
     /// The capsules' world segments and radii as `(a, b, radius)`, in the order of
     /// [`Robot::capsules`], written into `out` without allocating names (hot loops).
     pub fn capsule_segments_into(&self, q: &[f64], out: &mut Vec<([f64; 3], [f64; 3], f64)>) {
-        let frames = self.link_frames(q);
+        let mut frames = Vec::new();
+        self.capsule_segments_with(q, &mut frames, out);
+    }
+
+    /// [`Robot::capsule_segments_into`] with a caller's frame buffer: no
+    /// allocation once both buffers have capacity (links, capsules).
+    pub fn capsule_segments_with(
+        &self,
+        q: &[f64],
+        frames: &mut Vec<Isometry3<f64>>,
+        out: &mut Vec<([f64; 3], [f64; 3], f64)>,
+    ) {
+        self.link_frames_into(q, frames);
         out.clear();
         out.extend(self.capsules.iter().map(|c| {
             let f = &frames[c.link_index];
@@ -619,6 +638,11 @@ impl Robot {
     /// Number of capsules (tool included).
     pub fn n_capsules(&self) -> usize {
         self.capsules.len()
+    }
+
+    /// Number of chain links (root and tip included): the length of [`Robot::link_frames`].
+    pub fn n_links(&self) -> usize {
+        self.links.len()
     }
 
     /// Upper bound (m) on how far any point of any capsule moves along the straight

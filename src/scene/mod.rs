@@ -302,7 +302,7 @@ impl Scene {
     }
 
     /// `checked[c * n_obstacles + o]`: whether capsule `c` is tested against obstacle `o`.
-    fn pair_mask(&self, robot: &Robot) -> Vec<bool> {
+    pub fn pair_mask(&self, robot: &Robot) -> Vec<bool> {
         (0..robot.n_capsules())
             .flat_map(|c| {
                 self.obstacles
@@ -312,8 +312,11 @@ impl Scene {
             .collect()
     }
 
-    /// First (capsule, obstacle) overlap of the capsules inflated by `inflate`, if any.
-    fn state_hit(
+    /// First (capsule, obstacle) overlap of the capsules `segs` (as from
+    /// [`Robot::capsule_segments_into`]) inflated by `inflate`, skipping pairs
+    /// that `mask` ([`Scene::pair_mask`]) clears. Allocation-free; a bounding-box
+    /// test (exact-safe) runs before each parry query.
+    pub fn state_hit(
         &self,
         segs: &[([f64; 3], [f64; 3], f64)],
         mask: &[bool],
@@ -322,9 +325,16 @@ impl Scene {
         let id = Pose::IDENTITY;
         let no = self.obstacles.len();
         for (ci, (a, b, r)) in segs.iter().enumerate() {
-            let shape = Capsule::new(to_parry(*a), to_parry(*b), (r + inflate) as f32);
+            let rr = r + inflate;
+            let cmin: [f64; 3] = std::array::from_fn(|k| a[k].min(b[k]) - rr);
+            let cmax: [f64; 3] = std::array::from_fn(|k| a[k].max(b[k]) + rr);
+            let shape = Capsule::new(to_parry(*a), to_parry(*b), rr as f32);
             for (oi, o) in self.obstacles.iter().enumerate() {
                 if !mask[ci * no + oi] {
+                    continue;
+                }
+                let (lo, hi) = o.aabb();
+                if (0..3).any(|k| cmin[k] > hi[k] || cmax[k] < lo[k]) {
                     continue;
                 }
                 let hit = query::intersection_test(&id, &shape, &o.pose, &o.shape)
@@ -401,6 +411,27 @@ impl Scene {
                 .map(|r| r.intersecting)
                 .unwrap_or(true)
         })
+    }
+
+    /// A fingerprint of the obstacles and exemptions: files store it beside
+    /// results computed against this scene, so a service with another scene
+    /// does not trust them.
+    pub fn digest(&self) -> [u8; 32] {
+        let mut b = Vec::new();
+        for o in &self.obstacles {
+            b.extend(o.name.as_bytes());
+            b.push(0);
+            for v in o.center.iter().chain(&o.half_extents) {
+                b.extend(v.to_le_bytes());
+            }
+        }
+        for (l, o) in &self.exempt {
+            b.extend(l.as_bytes());
+            b.push(0);
+            b.extend(o.as_bytes());
+            b.push(0);
+        }
+        crate::graph::file::fingerprint(&b)
     }
 
     /// True if the axis-aligned box `[min, max]` touches any obstacle (no exemptions).

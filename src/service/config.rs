@@ -43,8 +43,11 @@ impl WaitMode {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
 #[serde(rename_all = "lowercase")]
 pub enum Search {
-    /// Breadth-first from both ends: same hop count, far fewer neurons labelled.
+    /// The file's hub labels (exact, goal-directed; A* with the label bound once
+    /// an edge is excluded); files without labels use `Bidirectional`.
     #[default]
+    Labels,
+    /// Breadth-first from both ends: same hop count, far fewer neurons labelled.
     Bidirectional,
     /// The spec's wavefront from the goal (`sonnplan::plan::Wavefront`).
     Wavefront,
@@ -108,7 +111,7 @@ impl Default for ServiceConfig {
                 .collect(),
             joint_boxes: Vec::new(),
             scene: String::new(),
-            search: Search::Bidirectional,
+            search: Search::Labels,
             swap: Default::default(),
         }
     }

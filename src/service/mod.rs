@@ -1,9 +1,9 @@
 //! The real-time planning service over iceoryx2 request-response.
 //!
 //! - [`config`]: `configs/service.toml` settings (prefix, wait mode, limits).
-//! - [`planner`]: the [`planner::Planner`] trait, request validation and the
-//!   built-in [`planner::GraphPlanner`] (nearest neuron, BFS with edge
-//!   exclusion, segment checks, waypoints written in place).
+//! - [`planner`]: the object-safe [`planner::Planner`] trait the server holds,
+//!   request validation, [`NotReady`]; the planner itself is
+//!   [`crate::plan::Planner`], built here by [`sonn_planner`] / [`build_planner`].
 //! - [`server`]: the iceoryx2 [`server::Server`] and its wait modes.
 //! - [`bench`]: the latency client (`sonnplan bench`, `tools/latency-client`).
 //! - [`swap`]: hot swap, service side: the loader thread (notices, validation,
@@ -15,9 +15,7 @@
 //! The wire contract and the Rust client live in the `sonnplan-ipc` crate.
 
 pub mod bench;
-pub mod bidir;
 pub mod config;
-pub mod file_planner;
 pub mod planner;
 pub mod publish;
 pub mod retrain;
@@ -29,9 +27,8 @@ use std::path::Path;
 use thiserror::Error;
 
 pub use config::{ServiceConfig, WaitMode};
-pub use planner::{
-    EdgeChecker, GraphPlanner, JointBoxes, NoCollisions, NotReady, Planner, PlannerInfo,
-};
+pub use crate::plan::check::{JointBoxes, NoChecks, SceneCheck};
+pub use planner::{NotReady, Planner, PlannerInfo};
 pub use server::{Server, Stats};
 
 use crate::graph::Graph;
@@ -74,14 +71,6 @@ pub enum ServeError {
         /// Why.
         source: crate::graph::OpenError,
     },
-    /// The `.sonn` graph does not fit the service settings.
-    #[error("graph {path} cannot be served: {source}")]
-    FilePlanner {
-        /// The file.
-        path: String,
-        /// Why.
-        source: file_planner::FilePlannerError,
-    },
     /// The scene file could not be loaded.
     #[error("scene {path}: {reason}")]
     Scene {
@@ -104,9 +93,9 @@ pub struct Opened {
 }
 
 /// Opens `path` for serving: a `.sonn` file is mapped and validated
-/// ([`crate::graph::GraphFile`]) and planned with the wavefront and the scene;
-/// a `.json` graph (tests, synthetic benchmarks) uses the built-in
-/// [`GraphPlanner`] with `cfg.joint_boxes`.
+/// ([`crate::graph::GraphFile`]) and planned with the scene ([`sonn_planner`]);
+/// a `.json` graph (tests, synthetic benchmarks) becomes an in-memory `.sonn`
+/// image planned with `cfg.joint_boxes` ([`build_planner`]).
 pub fn open_planner(path: &Path, cfg: &ServiceConfig) -> Result<Opened, ServeError> {
     let p = path.display().to_string();
     if path.extension().and_then(|e| e.to_str()) == Some("sonn") {
@@ -114,31 +103,11 @@ pub fn open_planner(path: &Path, cfg: &ServiceConfig) -> Result<Opened, ServeErr
             path: p.clone(),
             source,
         })?;
-        let scene = match cfg.scene.as_str() {
-            "" => Some(crate::scene::Scene::table_and_barrier()),
-            "none" => None,
-            f => Some(
-                crate::scene::Scene::from_toml_file(Path::new(f)).map_err(|e| {
-                    ServeError::Scene {
-                        path: f.into(),
-                        reason: e.to_string(),
-                    }
-                })?,
-            ),
-        };
         let dof = file.dof();
         let weights = file.weights().to_vec();
-        let planner = file_planner::FilePlanner::new(
-            file,
-            scene,
-            &cfg.joint_limits,
-            cfg.snap_distance,
-            cfg.max_searches,
-        )
-        .map_err(|source| ServeError::FilePlanner { path: p, source })?
-        .with_search(cfg.search);
+        let planner = sonn_planner(file, cfg, &p)?;
         return Ok(Opened {
-            planner: Box::new(planner),
+            planner,
             dof,
             weights,
         });
@@ -153,8 +122,52 @@ pub fn open_planner(path: &Path, cfg: &ServiceConfig) -> Result<Opened, ServeErr
     })
 }
 
-/// Loads a graph for serving. Stand-in until the mapped `.sonn` reader
-/// lands: a JSON-serialised [`Graph`] (`.json`). Returns the graph and its
+/// The scene of `cfg`: empty = the built-in table and barrier, `none` = no
+/// obstacles, else a scene TOML file.
+pub fn scene_of(cfg: &ServiceConfig) -> Result<Option<crate::scene::Scene>, ServeError> {
+    match cfg.scene.as_str() {
+        "" => Ok(Some(crate::scene::Scene::table_and_barrier())),
+        "none" => Ok(None),
+        f => crate::scene::Scene::from_toml_file(Path::new(f))
+            .map(Some)
+            .map_err(|e| ServeError::Scene {
+                path: f.into(),
+                reason: e.to_string(),
+            }),
+    }
+}
+
+/// The service planner of a mapped `.sonn` file under `cfg`: the UR3's
+/// capsules against `cfg`'s scene ([`SceneCheck`]), or no checks with
+/// `scene = "none"`. `path` names the file in errors.
+pub fn sonn_planner(
+    file: crate::graph::GraphFile,
+    cfg: &ServiceConfig,
+    path: &str,
+) -> Result<Box<dyn Planner>, ServeError> {
+    let err = |source| ServeError::Planner {
+        path: path.into(),
+        source,
+    };
+    let (limits, snap, searches) = (&cfg.joint_limits, cfg.snap_distance, cfg.max_searches);
+    Ok(match scene_of(cfg)? {
+        Some(scene) => {
+            let check = SceneCheck::new(crate::robot::Robot::ur3(), scene);
+            Box::new(
+                crate::plan::Planner::new(file, check, limits, snap, searches)
+                    .map_err(err)?
+                    .with_search(cfg.search),
+            )
+        }
+        None => Box::new(
+            crate::plan::Planner::new(file, NoChecks, limits, snap, searches)
+                .map_err(err)?
+                .with_search(cfg.search),
+        ),
+    })
+}
+
+/// Loads a JSON-serialised [`Graph`] (`.json`). Returns the graph and its
 /// version (CRC-32 of the file, so a changed file gets a new version).
 pub fn load_graph(path: &Path) -> Result<(Graph, u64), ServeError> {
     let p = path.display().to_string();
@@ -178,19 +191,39 @@ pub fn load_graph(path: &Path) -> Result<(Graph, u64), ServeError> {
     Ok((g, crc32fast::hash(&bytes) as u64 | 1 << 32))
 }
 
-/// Builds the planner `sonnplan serve` uses for `graph` under `cfg`
-/// (stand-in scene: `cfg.joint_boxes`).
+/// An in-memory `.sonn` image of `graph` (no kinematics: joint-space checks only).
+pub fn graph_image(graph: &Graph, version: u64) -> Result<crate::graph::GraphFile, String> {
+    use crate::graph::file::{build_image, GraphMeta, NoArm, WriteOptions};
+    let meta = GraphMeta {
+        model_kind: "json".into(),
+        graph_version: version,
+        ..Default::default()
+    };
+    let opts = WriteOptions {
+        scene: None,
+        durable: false,
+        labels: false,
+        ..WriteOptions::default()
+    };
+    let (img, _) =
+        build_image(graph, &meta, &NoArm(graph.dof()), &opts).map_err(|e| e.to_string())?;
+    crate::graph::GraphFile::from_bytes(&img, Default::default()).map_err(|e| e.to_string())
+}
+
+/// The planner `sonnplan serve` uses for a JSON `graph` under `cfg`: its
+/// in-memory `.sonn` image with `cfg.joint_boxes` as the scene.
 pub fn build_planner(
     graph: &Graph,
     version: u64,
     cfg: &ServiceConfig,
-) -> Result<GraphPlanner<JointBoxes>, planner::PlannerError> {
-    GraphPlanner::new(
-        graph,
-        version,
+) -> Result<crate::plan::Planner<JointBoxes>, planner::PlannerError> {
+    let file = graph_image(graph, version).map_err(planner::PlannerError::Image)?;
+    Ok(crate::plan::Planner::new(
+        file,
+        JointBoxes::new(&cfg.joint_boxes),
         &cfg.joint_limits,
         cfg.snap_distance,
         cfg.max_searches,
-        JointBoxes::new(&cfg.joint_boxes),
-    )
+    )?
+    .with_search(cfg.search))
 }

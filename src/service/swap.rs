@@ -30,12 +30,10 @@ use thiserror::Error;
 use tracing::{info, warn};
 
 use super::config::ServiceConfig;
-use super::file_planner::FilePlanner;
 use super::planner::Planner;
 #[cfg(test)]
 use super::planner::PlannerInfo;
 use crate::graph::file::{GraphFile, OpenError, ReadOptions};
-use crate::scene::Scene;
 #[cfg(test)]
 use sonnplan_ipc::{PlanRequest, PlanResponse};
 
@@ -210,47 +208,22 @@ pub fn load_sonn(path: &Path, expect: &Expect, cfg: &ServiceConfig) -> Result<Lo
     let checksum = file.header().payload_crc32 as u64;
     let size = file.file_len() as u64;
     let version = file.graph_version();
-    let scene = scene_of(cfg).map_err(|e| {
+    // The planner owns the mapping: it is unmapped when the planner is
+    // dropped, which hot swap does on the loader thread.
+    let planner = super::sonn_planner(file, cfg, &shown).map_err(|e| {
         Refusal::new(
             RefusalCode::Unservable,
             format!("{shown} cannot be served: {e}"),
         )
     })?;
-    // The planner owns the mapping: it is unmapped when the planner is
-    // dropped, which hot swap does on the loader thread.
-    let planner = FilePlanner::new(
-        file,
-        scene,
-        &cfg.joint_limits,
-        cfg.snap_distance,
-        cfg.max_searches,
-    )
-    .map_err(|e| {
-        Refusal::new(
-            RefusalCode::Unservable,
-            format!("{shown} cannot be served: {e}"),
-        )
-    })?
-    .with_search(cfg.search);
     let abs = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf());
     Ok(Loaded {
-        planner: Box::new(planner),
+        planner,
         path: abs.display().to_string(),
         version,
         checksum,
         size,
     })
-}
-
-/// The scene of `cfg` (as [`super::open_planner`] builds it).
-fn scene_of(cfg: &ServiceConfig) -> Result<Option<Scene>, String> {
-    match cfg.scene.as_str() {
-        "" => Ok(Some(Scene::table_and_barrier())),
-        "none" => Ok(None),
-        f => Scene::from_toml_file(Path::new(f))
-            .map(Some)
-            .map_err(|e| format!("scene {f}: {e}")),
-    }
 }
 
 /// Result of scanning a graph directory at start-up.

@@ -12,11 +12,11 @@ use bytemuck::{Pod, Zeroable};
 /// First 8 bytes of every `.sonn` file.
 pub const MAGIC: [u8; 8] = *b"SONNGRPH";
 /// The format version this build writes.
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2;
 /// The oldest format version this build reads.
 pub const MIN_READ_VERSION: u32 = 1;
 /// The newest format version this build reads.
-pub const MAX_READ_VERSION: u32 = 1;
+pub const MAX_READ_VERSION: u32 = 2;
 /// Every section starts at a multiple of this (a cache line; also satisfies every element type).
 pub const SECTION_ALIGN: usize = 64;
 /// Largest joint count a file may declare (keeps size arithmetic far from overflow).
@@ -126,6 +126,44 @@ pub struct ToolBall {
 }
 const _: () = assert!(std::mem::size_of::<ToolBall>() == 16);
 
+/// What the whole-arm sections (`arm-info`, `edge-arm-box`, `edge-arm-free`)
+/// were computed for (one record, 64 bytes).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
+pub struct ArmInfo {
+    /// Fingerprint of the robot's collision model and the scene the
+    /// `edge-arm-free` flags were computed against (`plan::check::arm_digest`).
+    pub digest: [u8; 32],
+    /// Capsules per edge in `edge-arm-box` (the robot's capsule count).
+    pub n_capsules: u32,
+    /// Margin of the exact check behind `edge-arm-free` (metres): a
+    /// configuration closer than this to an obstacle counted as colliding.
+    pub margin_m: f32,
+    /// Edges whose flag is 0 (collide with the scene).
+    pub n_blocked: u32,
+    /// Zero.
+    pub reserved: [u8; 20],
+}
+const _: () = assert!(std::mem::size_of::<ArmInfo>() == 64);
+
+/// What the hub labels were built on (one record, 64 bytes).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
+pub struct LabelInfo {
+    /// 1 if the labels' graph leaves out the edges whose `edge-arm-free` flag is 0.
+    pub without_arm_blocked: u32,
+    /// Bit 0: hop labels present; bit 1: landmark rows (length metric) present.
+    pub metrics: u32,
+    /// Landmarks per row of the `landmarks` section.
+    pub landmarks: u32,
+    /// Zero.
+    pub reserved: [u32; 13],
+}
+const _: () = assert!(std::mem::size_of::<LabelInfo>() == 64);
+
+/// Axis-aligned box `[min x, min y, min z, max x, max y, max z]` (metres, base frame).
+pub type Aabb = [f32; 6];
+
 /// What a section holds. Codes are stable across versions.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum SectionKind {
@@ -153,11 +191,31 @@ pub enum SectionKind {
     KdPoints,
     /// UTF-8 JSON: model parameters and provenance (optional, informative).
     MetaJson,
+    /// [`ArmInfo`] `× 1`: what the whole-arm sections were computed for (optional).
+    ArmInfo,
+    /// [`Aabb`] `× m·c` (c = `ArmInfo::n_capsules`): for edge `e` and capsule `k`,
+    /// entry `e·c + k` holds every point of capsule `k` at every configuration
+    /// on the edge's straight joint segment (optional).
+    EdgeArmBox,
+    /// `u8 × m`: 1 if the whole arm along the edge is free of the scene named by
+    /// `ArmInfo::digest` (conservative check), 0 if not (optional).
+    EdgeArmFree,
+    /// [`LabelInfo`] `× 1`: what the hub labels were built on (optional, version 2).
+    LabelInfo,
+    /// `u32 × n`: hub rank → neuron (a permutation).
+    HubOrder,
+    /// `u32 × (n+1)`: offsets of each neuron's hop label.
+    LabelHopOffsets,
+    /// `LabelEntry × count` (8 bytes: hub rank u32, hops u16, parent slot u8, 0): hop labels.
+    LabelHopEntries,
+    /// `f32 × n·L` (L = `LabelInfo::landmarks`): joint-space length from each
+    /// landmark to each neuron, row per neuron (`+inf`: unreachable).
+    Landmarks,
 }
 
 impl SectionKind {
     /// Every kind this build knows.
-    pub const ALL: [SectionKind; 12] = [
+    pub const ALL: [SectionKind; 20] = [
         SectionKind::Weights,
         SectionKind::CsrOffsets,
         SectionKind::CsrNeighbors,
@@ -170,6 +228,14 @@ impl SectionKind {
         SectionKind::KdSplit,
         SectionKind::KdPoints,
         SectionKind::MetaJson,
+        SectionKind::ArmInfo,
+        SectionKind::EdgeArmBox,
+        SectionKind::EdgeArmFree,
+        SectionKind::LabelInfo,
+        SectionKind::HubOrder,
+        SectionKind::LabelHopOffsets,
+        SectionKind::LabelHopEntries,
+        SectionKind::Landmarks,
     ];
 
     /// The stable on-disk code.
@@ -187,6 +253,14 @@ impl SectionKind {
             SectionKind::KdSplit => 10,
             SectionKind::KdPoints => 11,
             SectionKind::MetaJson => 100,
+            SectionKind::ArmInfo => 12,
+            SectionKind::EdgeArmBox => 13,
+            SectionKind::EdgeArmFree => 14,
+            SectionKind::LabelInfo => 15,
+            SectionKind::HubOrder => 16,
+            SectionKind::LabelHopOffsets => 17,
+            SectionKind::LabelHopEntries => 18,
+            SectionKind::Landmarks => 19,
         }
     }
 
@@ -208,13 +282,28 @@ impl SectionKind {
             SectionKind::Edges => 8,
             SectionKind::EdgeSweep => 32,
             SectionKind::ToolBall => 16,
-            SectionKind::KdSplit | SectionKind::MetaJson => 1,
+            SectionKind::KdSplit | SectionKind::MetaJson | SectionKind::EdgeArmFree => 1,
+            SectionKind::ArmInfo | SectionKind::LabelInfo => 64,
+            SectionKind::EdgeArmBox => 24,
+            SectionKind::HubOrder | SectionKind::LabelHopOffsets | SectionKind::Landmarks => 4,
+            SectionKind::LabelHopEntries => 8,
         }
     }
 
     /// Whether a version-1 reader needs it.
     pub fn required(self) -> bool {
-        !matches!(self, SectionKind::MetaJson)
+        !matches!(
+            self,
+            SectionKind::MetaJson
+                | SectionKind::ArmInfo
+                | SectionKind::EdgeArmBox
+                | SectionKind::EdgeArmFree
+                | SectionKind::LabelInfo
+                | SectionKind::HubOrder
+                | SectionKind::LabelHopOffsets
+                | SectionKind::LabelHopEntries
+                | SectionKind::Landmarks
+        )
     }
 
     /// Short name for messages and `inspect`.
@@ -232,6 +321,14 @@ impl SectionKind {
             SectionKind::KdSplit => "kd-split",
             SectionKind::KdPoints => "kd-points",
             SectionKind::MetaJson => "meta-json",
+            SectionKind::ArmInfo => "arm-info",
+            SectionKind::EdgeArmBox => "edge-arm-box",
+            SectionKind::EdgeArmFree => "edge-arm-free",
+            SectionKind::LabelInfo => "label-info",
+            SectionKind::HubOrder => "hub-order",
+            SectionKind::LabelHopOffsets => "label-hop-offsets",
+            SectionKind::LabelHopEntries => "label-hop-entries",
+            SectionKind::Landmarks => "landmarks",
         }
     }
 }

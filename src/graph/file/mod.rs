@@ -11,7 +11,9 @@ pub mod kdtree;
 mod open;
 mod write;
 
-pub use format::{fingerprint, EdgeSweep, Header, SectionKind, ToolBall, FORMAT_VERSION};
+pub use format::{
+    fingerprint, Aabb, ArmInfo, EdgeSweep, Header, LabelInfo, SectionKind, ToolBall, FORMAT_VERSION,
+};
 pub use open::{FileStats, FileView, GraphFile, OpenError, ReadOptions};
 pub use write::{
     build_image, edge_sweep, point_segment_distance, publish_bytes, write_graph, GraphMeta,
@@ -30,6 +32,28 @@ pub trait ToolFk {
     /// A conservative bound on how far any point of the tool (the reference point
     /// included) moves along the straight joint segment `qa → qb`.
     fn max_point_displacement(&self, qa: &[f64], qb: &[f64]) -> f64;
+    /// The whole arm, if this is a robot: the writer then stores per-edge
+    /// whole-arm bounds (`edge-arm-box`, `edge-arm-free`).
+    fn arm(&self) -> Option<&crate::robot::Robot> {
+        None
+    }
+}
+
+/// No arm: a joint-space graph with no kinematics (a tool at the origin that
+/// never moves). For graphs planned with joint-space checks only.
+#[derive(Debug, Clone, Copy)]
+pub struct NoArm(pub usize);
+
+impl ToolFk for NoArm {
+    fn dof(&self) -> usize {
+        self.0
+    }
+    fn tool_ball(&self, _q: &[f64]) -> ([f64; 3], f64) {
+        ([0.0; 3], 0.0)
+    }
+    fn max_point_displacement(&self, _qa: &[f64], _qb: &[f64]) -> f64 {
+        0.0
+    }
 }
 
 /// The robot's tool: the reference point is the midpoint of the tool capsule's
@@ -52,5 +76,8 @@ impl ToolFk for crate::robot::Robot {
     }
     fn max_point_displacement(&self, qa: &[f64], qb: &[f64]) -> f64 {
         crate::robot::Robot::max_point_displacement(self, qa, qb)
+    }
+    fn arm(&self) -> Option<&crate::robot::Robot> {
+        Some(self)
     }
 }

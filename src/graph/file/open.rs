@@ -8,7 +8,7 @@ use std::ops::Range;
 use std::path::{Path, PathBuf};
 
 use super::format::{
-    header_crc, model_kind_str, EdgeSweep, Header, SectionEntry, SectionKind, ToolBall,
+    header_crc, model_kind_str, Aabb, ArmInfo, EdgeSweep, Header, LabelInfo, SectionEntry, SectionKind, ToolBall,
     FLAGS_REQUIRED_KNOWN, FLAGS_REQUIRED_MASK, FLAG_REDUCED, HEADER_LEN, MAGIC, MAX_DOF,
     MAX_READ_VERSION, MIN_READ_VERSION, SECTION_ALIGN, SECTION_ENTRY_LEN,
 };
@@ -18,6 +18,18 @@ use super::kdtree::{self, KdError};
 /// service and tests can tell them apart; every message says what to do.
 #[derive(Debug, thiserror::Error)]
 pub enum OpenError {
+    /// The hub-label sections are inconsistent.
+    #[error("hub labels are invalid: {reason}; re-export the file")]
+    Labels {
+        /// What is wrong.
+        reason: &'static str,
+    },
+    /// The whole-arm sections are inconsistent.
+    #[error("whole-arm sections are invalid: {reason}; re-export the file")]
+    ArmSections {
+        /// What is wrong.
+        reason: &'static str,
+    },
     /// The file could not be opened, read or mapped.
     #[error("cannot {op} {path}: {source}")]
     Io {
@@ -242,6 +254,14 @@ struct Sections {
     kd_split: Range<usize>,
     kd_points: Range<usize>,
     meta_json: Option<Range<usize>>,
+    arm_info: Option<Range<usize>>,
+    edge_arm_box: Option<Range<usize>>,
+    edge_arm_free: Option<Range<usize>>,
+    label_info: Option<Range<usize>>,
+    hub_order: Option<Range<usize>>,
+    label_offsets: Option<Range<usize>>,
+    label_entries: Option<Range<usize>>,
+    landmarks: Option<Range<usize>>,
 }
 
 /// A validated, memory-mapped `.sonn` graph. Cheap to query; `Send + Sync`.
@@ -512,7 +532,14 @@ impl GraphFile {
                 SectionKind::CsrNeighbors | SectionKind::CsrEdge => 2 * m,
                 SectionKind::Edges | SectionKind::EdgeLength | SectionKind::EdgeSweep => m,
                 SectionKind::ToolBall | SectionKind::KdPerm | SectionKind::KdSplit => n,
-                SectionKind::MetaJson => e.count,
+                SectionKind::MetaJson
+                | SectionKind::EdgeArmBox
+                | SectionKind::LabelHopEntries
+                | SectionKind::Landmarks => e.count,
+                SectionKind::ArmInfo | SectionKind::LabelInfo => 1,
+                SectionKind::HubOrder => n,
+                SectionKind::LabelHopOffsets => n + 1,
+                SectionKind::EdgeArmFree => m,
             };
             let es = kind.elem_size();
             if e.elem_size != es || e.count != expected || e.len != expected * es as u64 {
@@ -544,6 +571,14 @@ impl GraphFile {
             kd_split: get(SectionKind::KdSplit)?,
             kd_points: get(SectionKind::KdPoints)?,
             meta_json: get(SectionKind::MetaJson).ok(),
+            arm_info: get(SectionKind::ArmInfo).ok(),
+            edge_arm_box: get(SectionKind::EdgeArmBox).ok(),
+            edge_arm_free: get(SectionKind::EdgeArmFree).ok(),
+            label_info: get(SectionKind::LabelInfo).ok(),
+            hub_order: get(SectionKind::HubOrder).ok(),
+            label_offsets: get(SectionKind::LabelHopOffsets).ok(),
+            label_entries: get(SectionKind::LabelHopEntries).ok(),
+            landmarks: get(SectionKind::Landmarks).ok(),
         };
 
         let gf = GraphFile {
@@ -718,7 +753,163 @@ impl GraphFile {
         if let Some(r) = &self.sec.meta_json {
             std::str::from_utf8(&self.map[r.clone()]).map_err(|_| OpenError::MetaNotUtf8)?;
         }
+        self.check_arm_sections()?;
+        self.check_labels()
+    }
+
+    /// Hub labels and landmarks: an info record, a permutation as hub order;
+    /// label offsets rising to the entry count, entries with hubs strictly
+    /// ascending per neuron, hub in range, parent slot within the degree;
+    /// landmark rows `n × L`, each value ≥ 0 or +inf.
+    fn check_labels(&self) -> Result<(), OpenError> {
+        let s = &self.sec;
+        let bad = |reason: &'static str| OpenError::Labels { reason };
+        let any = s.label_info.is_some()
+            || s.hub_order.is_some()
+            || s.label_offsets.is_some()
+            || s.label_entries.is_some()
+            || s.landmarks.is_some();
+        if !any {
+            return Ok(());
+        }
+        let Some(info) = self.label_info() else {
+            return Err(bad("label sections without label-info"));
+        };
+        let n = self.n;
+        let hops = info.metrics & 1 == 1;
+        match (hops, &s.hub_order, &s.label_offsets, &s.label_entries) {
+            (false, None, None, None) => {}
+            (true, Some(order), Some(o), Some(e)) => {
+                let order: &[u32] = self.slice(order);
+                let mut seen = vec![false; n];
+                for &v in order {
+                    if v as usize >= n || std::mem::replace(&mut seen[v as usize], true) {
+                        return Err(bad("hub-order is not a permutation of the neurons"));
+                    }
+                }
+                let off: &[u32] = self.slice(o);
+                let ent: &[crate::plan::labels::LabelEntry] = self.slice(e);
+                if off[0] != 0 || off[n] as usize != ent.len() {
+                    return Err(bad("label offsets do not span the entries"));
+                }
+                let nb = self.offsets();
+                let self_slot = crate::plan::labels::SELF_SLOT;
+                for v in 0..n {
+                    let (a, b) = (off[v] as usize, off[v + 1] as usize);
+                    if b < a || b > ent.len() {
+                        return Err(bad("label offsets decrease"));
+                    }
+                    let deg = nb[v + 1] - nb[v];
+                    let l = &ent[a..b];
+                    let mut prev = None;
+                    for x in l {
+                        if x.hub as usize >= n
+                            || (x.slot != self_slot && x.slot as u32 >= deg)
+                            || prev.is_some_and(|p| p >= x.hub)
+                        {
+                            return Err(bad("a label entry is out of range or out of order"));
+                        }
+                        prev = Some(x.hub);
+                    }
+                }
+            }
+            _ => return Err(bad("label-info and the hop-label sections disagree")),
+        }
+        let lm = info.metrics & 2 == 2;
+        match (lm, &s.landmarks) {
+            (false, None) => {}
+            (true, Some(r)) => {
+                let d: &[f32] = self.slice(r);
+                if info.landmarks == 0 || d.len() != n * info.landmarks as usize {
+                    return Err(bad("landmarks does not hold one row per neuron"));
+                }
+                if d.iter().any(|x| !(*x >= 0.0)) {
+                    return Err(bad("a landmark distance is negative or NaN"));
+                }
+            }
+            _ => return Err(bad("label-info and the landmarks section disagree")),
+        }
         Ok(())
+    }
+
+    /// What the hub labels were built on (`None`: the file has none).
+    pub fn label_info(&self) -> Option<&LabelInfo> {
+        Some(&self.slice::<LabelInfo>(self.sec.label_info.as_ref()?)[0])
+    }
+
+    /// The hop labels (`None`: the file has none).
+    #[inline]
+    pub fn labels(&self) -> Option<crate::plan::labels::Labels<'_>> {
+        Some(crate::plan::labels::Labels {
+            offsets: self.slice(self.sec.label_offsets.as_ref()?),
+            entries: self.slice(self.sec.label_entries.as_ref()?),
+            order: self.slice(self.sec.hub_order.as_ref()?),
+        })
+    }
+
+    /// The landmark rows of the length metric (`None`: the file has none).
+    #[inline]
+    pub fn landmarks(&self) -> Option<crate::plan::labels::Landmarks<'_>> {
+        let info = self.label_info()?;
+        Some(crate::plan::labels::Landmarks {
+            count: info.landmarks as usize,
+            dist: self.slice(self.sec.landmarks.as_ref()?),
+        })
+    }
+
+    /// The whole-arm sections come together: info, one box per edge and
+    /// capsule (finite, min ≤ max), a 0/1 flag per edge.
+    fn check_arm_sections(&self) -> Result<(), OpenError> {
+        let s = &self.sec;
+        let bad = |reason: &'static str| OpenError::ArmSections { reason };
+        let (Some(_), Some(b), Some(f)) = (&s.arm_info, &s.edge_arm_box, &s.edge_arm_free) else {
+            if s.arm_info.is_some() || s.edge_arm_box.is_some() || s.edge_arm_free.is_some() {
+                return Err(bad("only some of arm-info, edge-arm-box, edge-arm-free are present"));
+            }
+            return Ok(());
+        };
+        let info = self.arm_info().expect("present");
+        let m = self.n_edges();
+        let c = info.n_capsules as usize;
+        if c == 0 || c > 64 || (b.len() / 24) != m * c {
+            return Err(bad("edge-arm-box does not hold one box per edge and capsule"));
+        }
+        let flat: &[f32] = self.slice(b);
+        if flat.iter().any(|v| !v.is_finite()) {
+            return Err(bad("edge-arm-box has a NaN or infinite value"));
+        }
+        if flat.chunks_exact(6).any(|x| x[0] > x[3] || x[1] > x[4] || x[2] > x[5]) {
+            return Err(bad("edge-arm-box has a box with min > max"));
+        }
+        let flags: &[u8] = &self.map[f.clone()];
+        if flags.iter().any(|&x| x > 1) {
+            return Err(bad("edge-arm-free has a value other than 0 or 1"));
+        }
+        if flags.iter().filter(|&&x| x == 0).count() != info.n_blocked as usize {
+            return Err(bad("arm-info n_blocked does not count the zero flags"));
+        }
+        if !(info.margin_m.is_finite() && info.margin_m >= 0.0) {
+            return Err(bad("arm-info margin is negative or not finite"));
+        }
+        Ok(())
+    }
+
+    /// What the whole-arm sections were computed for (`None`: the file has none).
+    pub fn arm_info(&self) -> Option<&ArmInfo> {
+        let r = self.sec.arm_info.as_ref()?;
+        Some(&self.slice::<ArmInfo>(r)[0])
+    }
+
+    /// Whole-arm swept boxes, `n_edges × ArmInfo::n_capsules` (`None`: the file has none).
+    #[inline]
+    pub fn edge_arm_boxes(&self) -> Option<&[Aabb]> {
+        Some(self.slice(self.sec.edge_arm_box.as_ref()?))
+    }
+
+    /// Per edge: 1 = whole arm free of the scene of `ArmInfo::digest`, 0 = not.
+    #[inline]
+    pub fn edge_arm_free(&self) -> Option<&[u8]> {
+        Some(&self.map[self.sec.edge_arm_free.as_ref()?.clone()])
     }
 
     #[inline]
@@ -1024,6 +1215,13 @@ impl crate::plan::GraphView for FileView<'_> {
         self.neighbors_of(i)
     }
     #[inline]
+    fn edge_ids(&self, i: usize) -> &[u32] {
+        self.edge_ids_of(i)
+    }
+    fn n_edges(&self) -> usize {
+        self.edges.len()
+    }
+    #[inline]
     fn weight(&self, i: usize, k: usize) -> f64 {
         assert!(k < self.dof);
         self.weights[i * self.dof + k] as f64
@@ -1067,6 +1265,13 @@ impl crate::plan::GraphView for GraphFile {
     #[inline]
     fn neighbors(&self, i: usize) -> &[u32] {
         self.neighbors_of(i)
+    }
+    #[inline]
+    fn edge_ids(&self, i: usize) -> &[u32] {
+        self.edge_ids_of(i)
+    }
+    fn n_edges(&self) -> usize {
+        self.header.n_edges as usize
     }
     #[inline]
     fn weight(&self, i: usize, k: usize) -> f64 {

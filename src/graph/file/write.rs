@@ -12,11 +12,14 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 use super::format::{
-    align_up, header_crc, EdgeSweep, Header, SectionEntry, SectionKind, ToolBall, FLAG_REDUCED,
+    align_up, header_crc, ArmInfo, EdgeSweep, Header, LabelInfo, SectionEntry, SectionKind, ToolBall, FLAG_REDUCED,
     FORMAT_VERSION, HEADER_LEN, MAGIC, MAX_DOF, SECTION_ENTRY_LEN,
 };
 use super::{kdtree, ToolFk};
 use crate::graph::Graph;
+
+/// Landmarks stored for the length metric's A* bound.
+pub const LANDMARKS: usize = 16;
 
 /// Margin added to every sweep radius for rounding the capsule ends to f32 (metres).
 pub const F32_MARGIN_M: f64 = 1e-5;
@@ -41,8 +44,12 @@ pub struct GraphMeta {
 }
 
 /// How to write.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone)]
 pub struct WriteOptions {
+    /// The static scene the per-edge whole-arm flags are computed against
+    /// (only when the forward kinematics is a robot, [`ToolFk::arm`]); `None`
+    /// writes no whole-arm sections.
+    pub scene: Option<crate::scene::Scene>,
     /// Unix permission bits of the published file (default 0o600: owner only).
     pub mode: u32,
     /// Target spacing of FK samples along an edge, as a bound on tool motion (metres).
@@ -51,15 +58,20 @@ pub struct WriteOptions {
     pub max_sweep_samples: usize,
     /// fsync file and directory (turn off only in throwaway tests).
     pub durable: bool,
+    /// Store hub labels (hops and joint-space length) for the exact
+    /// goal-directed search (export time grows by about a second per 10k neurons).
+    pub labels: bool,
 }
 
 impl Default for WriteOptions {
     fn default() -> Self {
         WriteOptions {
+            scene: Some(crate::scene::Scene::table_and_barrier()),
             mode: 0o600,
             sweep_step_m: 0.01,
             max_sweep_samples: 32,
             durable: true,
+            labels: true,
         }
     }
 }
@@ -169,15 +181,7 @@ pub fn build_image(
     let weights: Vec<f32> = graph.weights().iter().map(|&v| v as f32).collect();
     let csr = graph.csr();
     let edges = graph.edges();
-    // CSR entry → edge id: edges are sorted [min, max], so binary search finds each.
-    let mut csr_edge = vec![0u32; csr.neighbors.len()];
-    for i in 0..n {
-        let (lo, hi) = (csr.offsets[i] as usize, csr.offsets[i + 1] as usize);
-        for (e, &j) in csr_edge[lo..hi].iter_mut().zip(&csr.neighbors[lo..hi]) {
-            let key = [(i as u32).min(j), (i as u32).max(j)];
-            *e = edges.binary_search(&key).expect("CSR entry has an edge") as u32;
-        }
-    }
+    let csr_edge = crate::plan::csr_edge_ids(edges, &csr);
     let lengths: Vec<f32> = edges
         .iter()
         .map(|&[a, b]| {
@@ -218,7 +222,46 @@ pub fn build_image(
         sweeps.push(s);
     }
     let kd = kdtree::build(&weights, dof);
-
+    // Whole-arm bounds per edge, from the f32 weights the service plans with.
+    let arm = match (fk.arm(), &options.scene) {
+        (Some(robot), Some(scene)) => {
+            let w64: Vec<f64> = weights.iter().map(|&v| v as f64).collect();
+            let (boxes, flags) = crate::plan::check::arm_sections(robot, scene, &w64, dof, edges);
+            let info = ArmInfo {
+                digest: crate::plan::check::arm_digest(robot, scene),
+                n_capsules: robot.n_capsules() as u32,
+                margin_m: crate::plan::check::ARM_MARGIN_M as f32,
+                n_blocked: flags.iter().filter(|&&f| f == 0).count() as u32,
+                reserved: [0; 20],
+            };
+            Some((info, boxes, flags))
+        }
+        _ => None,
+    };
+    stats.arm_blocked = arm.as_ref().map(|a| a.0.n_blocked as usize);
+    // Hub labels on the graph the service searches: the f32 weights, without
+    // the edges whose whole arm collides.
+    let labels = options.labels.then(|| {
+        use crate::plan::labels::{build, build_landmarks};
+        let g32 = Graph::new(dof, weights.iter().map(|&v| v as f64).collect(), edges.to_vec())
+            .expect("the graph's own edges");
+        let ig = crate::plan::IndexedGraph::new(g32);
+        let mut ex = crate::plan::Exclusion::new(m, 0);
+        if let Some((_, _, flags)) = &arm {
+            for (e, _) in flags.iter().enumerate().filter(|(_, &f)| f == 0) {
+                ex.exclude_always(e as u32);
+            }
+        }
+        let hops = build(&ig, &ex);
+        let lm = build_landmarks(&ig, &ex, LANDMARKS);
+        let info = LabelInfo {
+            without_arm_blocked: arm.is_some() as u32,
+            metrics: hops.is_some() as u32 | 2,
+            landmarks: (lm.len() / n) as u32,
+            reserved: [0; 13],
+        };
+        (info, hops, lm)
+    });
     let mut sections: Vec<(SectionKind, &[u8], u64)> = vec![
         (
             SectionKind::Weights,
@@ -264,6 +307,36 @@ pub fn build_image(
             (n * dof) as u64,
         ),
     ];
+    if let Some((info, boxes, flags)) = &arm {
+        sections.push((SectionKind::ArmInfo, bytemuck::bytes_of(info), 1));
+        sections.push((
+            SectionKind::EdgeArmBox,
+            bytemuck::cast_slice(boxes),
+            boxes.len() as u64,
+        ));
+        sections.push((SectionKind::EdgeArmFree, flags, m as u64));
+    }
+    if let Some((info, hops, lm)) = &labels {
+        sections.push((SectionKind::LabelInfo, bytemuck::bytes_of(info), 1));
+        if let Some(h) = hops {
+            sections.push((
+                SectionKind::HubOrder,
+                bytemuck::cast_slice(&h.order),
+                n as u64,
+            ));
+            sections.push((
+                SectionKind::LabelHopOffsets,
+                bytemuck::cast_slice(&h.offsets),
+                (n + 1) as u64,
+            ));
+            sections.push((
+                SectionKind::LabelHopEntries,
+                bytemuck::cast_slice(&h.entries),
+                h.entries.len() as u64,
+            ));
+        }
+        sections.push((SectionKind::Landmarks, bytemuck::cast_slice(lm), lm.len() as u64));
+    }
     if let Some(j) = &meta.meta_json {
         sections.push((SectionKind::MetaJson, j.as_bytes(), j.len() as u64));
     }
@@ -328,6 +401,8 @@ pub struct SweepStats {
     pub max_radius: f64,
     /// Largest deviation part (metres).
     pub max_deviation: f64,
+    /// Edges whose whole arm collides with the scene (`None`: no whole-arm sections).
+    pub arm_blocked: Option<usize>,
 }
 
 /// The swept-volume bound of the straight joint segment `qa → qb`.

@@ -1,0 +1,132 @@
+//! `sonnplan plan`: one query, in process on a `.sonn` file or against the
+//! running service. What a user types first to try the planner.
+
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+use anyhow::{bail, Context};
+use sonnplan::service::ServiceConfig;
+use sonnplan_ipc::{ClientWait, Detail, PlanRequest, PlanResponse, Status, FLAG_LENGTH_METRIC};
+
+/// Arguments of `sonnplan plan`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// The `.sonn` graph to plan on in this process (or `--service`).
+    #[arg(long, required_unless_present = "service")]
+    pub graph: Option<PathBuf>,
+    /// Ask the running service instead of planning in this process.
+    #[arg(long, conflicts_with = "graph")]
+    pub service: bool,
+    /// Service-name prefix (with `--service`).
+    #[arg(long)]
+    pub prefix: Option<String>,
+    /// Service settings (scene, limits, snap distance; prefix with `--service`).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Start configuration, comma-separated radians (`q0,..,q5`).
+    #[arg(long, allow_hyphen_values = true)]
+    pub start: String,
+    /// Goal configuration, comma-separated radians.
+    #[arg(long, allow_hyphen_values = true)]
+    pub goal: String,
+    /// Shortest in joint-space length instead of hops.
+    #[arg(long)]
+    pub length: bool,
+    /// Deadline (µs).
+    #[arg(long, default_value_t = 100_000)]
+    pub deadline_us: u32,
+    /// Print one JSON object (`status`, `detail`, `waypoints`, ...).
+    #[arg(long, conflicts_with = "csv")]
+    pub json: bool,
+    /// Print the waypoints as CSV (the trajectory format: id, step, joints).
+    #[arg(long)]
+    pub csv: bool,
+}
+
+fn parse_q(s: &str, what: &str) -> anyhow::Result<Vec<f32>> {
+    let q: Result<Vec<f32>, _> = s.split(',').map(|x| x.trim().parse::<f32>()).collect();
+    let q = q.with_context(|| format!("--{what} `{s}`: give comma-separated numbers (radians)"))?;
+    if q.is_empty() || q.len() > sonnplan_ipc::MAX_DOF {
+        bail!("--{what} has {} values; give one per joint (at most {})", q.len(), sonnplan_ipc::MAX_DOF);
+    }
+    Ok(q)
+}
+
+/// Runs `sonnplan plan`.
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let start = parse_q(&args.start, "start")?;
+    let goal = parse_q(&args.goal, "goal")?;
+    if start.len() != goal.len() {
+        bail!("--start has {} joints, --goal {}", start.len(), goal.len());
+    }
+    let mut req = PlanRequest::new(1, &start, &goal, args.deadline_us);
+    if args.length {
+        req.flags |= FLAG_LENGTH_METRIC;
+    }
+    let mut out = Box::<PlanResponse>::default();
+    if args.service {
+        let opts = super::status::client_options(args.config.as_ref(), args.prefix, ClientWait::Event)?;
+        let mut c = sonnplan_ipc::Client::connect_wait(opts, Duration::from_secs(2))
+            .context("no planning service answered; start one with `sonnplan serve --graph FILE.sonn`")?;
+        c.request_with(&req, Duration::from_secs(2), |r| *out = *r)
+            .context("the service did not answer")?;
+    } else {
+        let cfg = match &args.config {
+            Some(p) => ServiceConfig::from_file(p)?,
+            None => ServiceConfig::default(),
+        };
+        let path = args.graph.expect("clap requires --graph without --service");
+        let mut o = sonnplan::service::open_planner(&path, &cfg)
+            .with_context(|| format!("opening {}", path.display()))?;
+        let t0 = Instant::now();
+        o.planner.plan(&req, t0, &mut out);
+        out.compute_ns = t0.elapsed().as_nanos().min(u32::MAX as u128) as u32;
+    }
+    print_response(&out, args.json, args.csv);
+    Ok(())
+}
+
+fn print_response(r: &PlanResponse, json: bool, csv: bool) {
+    let dof = r.dof as usize;
+    let rows: Vec<Vec<f32>> = (0..r.n_waypoints as usize)
+        .map(|i| r.waypoints[i][..dof].to_vec())
+        .collect();
+    let detail = Detail::from_u32(r.detail).map(|d| d.name()).unwrap_or("?");
+    let status = r.status();
+    if json {
+        let v = serde_json::json!({
+            "status": status.name(),
+            "detail": detail,
+            "detail_index": r.detail_index,
+            "searches": r.searches,
+            "excluded_edges": r.excluded_edges,
+            "path_length": r.path_length,
+            "compute_us": r.compute_ns as f64 / 1e3,
+            "waypoints": rows,
+        });
+        println!("{v}");
+    } else if csv {
+        let names: Vec<String> = (0..dof).map(|j| format!("q{j}")).collect();
+        println!("trajectory,step,{}", names.join(","));
+        for (k, w) in rows.iter().enumerate() {
+            let q: Vec<String> = w.iter().map(|x| format!("{x}")).collect();
+            println!("0,{k},{}", q.join(","));
+        }
+    } else {
+        println!(
+            "{} (detail {detail}, {} waypoints, {:.3} rad, {} searches, {:.1} µs)",
+            status.name(),
+            rows.len(),
+            r.path_length,
+            r.searches,
+            r.compute_ns as f64 / 1e3
+        );
+        for w in &rows {
+            let q: Vec<String> = w.iter().map(|x| format!("{x:.4}")).collect();
+            println!("  {}", q.join(", "));
+        }
+    }
+    if status != Status::Ok {
+        std::process::exit(2);
+    }
+}

@@ -1,0 +1,457 @@
+//! The exact goal-directed searches and the structure they read from the
+//! `.sonn` file.
+//!
+//! **Hops: hub labels** (pruned landmark labeling, Akiba, Iwata & Yoshida
+//! 2013), an exact distance oracle. Every node `v` keeps a label: entries
+//! `(hub, d(v, hub), parent slot)` sorted by hub rank, such that for every
+//! pair `s, t` some common hub lies on a shortest `s–t` path, so `d(s, t)` is
+//! a merge of two short sorted lists. The labels come from one pruned BFS per
+//! hub in rank order; a node is labelled only if it is expanded, so its parent
+//! toward the hub carries the same hub one step closer: a path unpacks by
+//! following parents from `s` and from `t` up to the hub, with no search.
+//!
+//! **Length: A\* with landmark bounds (ALT)**. Joint-space-length labels were
+//! four times the hop labels on the demo graph (130 entries per node, 16 MB),
+//! so the length metric keeps `L` landmark distance rows instead (Goldberg &
+//! Harrelson 2005): `h(v) = max_l |d(l, t) − d(l, v)|`.
+//!
+//! Exactness under request-time exclusions: the structures describe the
+//! graph they were built on; with edges excluded, distances only grow, so
+//! label and landmark distances stay admissible, consistent A\* bounds
+//! ([`astar`]): the planner unpacks the label path while nothing is excluded
+//! and runs A\* with the bound after an exclusion.
+
+use super::search::{Exclusion, Scratch};
+use super::GraphView;
+
+/// Which metric: hop count or joint-space length (Euclidean, rad).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Metric {
+    /// Every edge costs 1.
+    Hops = 0,
+    /// An edge costs the Euclidean distance of its two neurons (f32 weights).
+    Length = 1,
+}
+
+/// One hop-label entry as stored in the file (8 bytes).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct LabelEntry {
+    /// Rank of the hub (index into the hub order).
+    pub hub: u32,
+    /// Hops to the hub.
+    pub dist: u16,
+    /// Index in the node's neighbour list of the neighbour one hop closer to
+    /// the hub; [`SELF_SLOT`] for the hub's own entry.
+    pub slot: u8,
+    /// Zero.
+    pub pad: u8,
+}
+const _: () = assert!(std::mem::size_of::<LabelEntry>() == 8);
+
+/// [`LabelEntry::slot`] of a hub's entry for itself.
+pub const SELF_SLOT: u8 = u8::MAX;
+/// Largest degree hub labels can describe (slots are bytes).
+pub const MAX_LABEL_DEGREE: usize = 254;
+
+/// Hop labels of every node: `entries[offsets[v]..offsets[v+1]]` sorted by hub rank.
+#[derive(Debug, Clone, Copy)]
+pub struct Labels<'a> {
+    /// `n + 1` offsets.
+    pub offsets: &'a [u32],
+    /// All entries.
+    pub entries: &'a [LabelEntry],
+    /// Rank → node.
+    pub order: &'a [u32],
+}
+
+/// Hop labels built in memory (export time).
+#[derive(Debug, Clone, Default)]
+pub struct BuiltLabels {
+    /// `n + 1` offsets.
+    pub offsets: Vec<u32>,
+    /// All entries.
+    pub entries: Vec<LabelEntry>,
+    /// Rank → node.
+    pub order: Vec<u32>,
+}
+
+impl BuiltLabels {
+    /// A borrowed view.
+    pub fn view(&self) -> Labels<'_> {
+        Labels {
+            offsets: &self.offsets,
+            entries: &self.entries,
+            order: &self.order,
+        }
+    }
+}
+
+/// Landmark distance rows for A* in the length metric: `dist[v * count + l]`
+/// = length distance from landmark `l` to `v` (`f32::INFINITY`: unreachable).
+#[derive(Debug, Clone, Copy)]
+pub struct Landmarks<'a> {
+    /// Landmarks per row.
+    pub count: usize,
+    /// `n × count`.
+    pub dist: &'a [f32],
+}
+
+impl Landmarks<'_> {
+    /// Lower bound of `d(v, t)`; `None` if the rows prove `t` unreachable from `v`.
+    #[inline]
+    pub fn bound(&self, v: u32, t: u32) -> Option<f32> {
+        let (a, b) = (v as usize * self.count, t as usize * self.count);
+        let mut h = 0.0f32;
+        for l in 0..self.count {
+            let (dv, dt) = (self.dist[a + l], self.dist[b + l]);
+            if dv.is_finite() != dt.is_finite() {
+                return None;
+            }
+            if dv.is_finite() {
+                h = h.max((dt - dv).abs());
+            }
+        }
+        Some(h)
+    }
+}
+
+/// Cost of the step `u → v` in `metric` (f32 like the stored weights).
+#[inline]
+pub fn edge_cost(g: &impl GraphView, metric: Metric, u: usize, v: usize) -> f32 {
+    match metric {
+        Metric::Hops => 1.0,
+        Metric::Length => super::search::step_length2(g, u, v).sqrt() as f32,
+    }
+}
+
+/// The hub order: a few full searches count how often each node lies on a
+/// shortest-path tree (a cheap betweenness estimate), degree breaks ties.
+pub fn hub_order(g: &impl GraphView, ex: &Exclusion) -> Vec<u32> {
+    let n = g.n_neurons();
+    let mut score = vec![0u64; n];
+    let mut sc = Scratch::new(n);
+    let mut sub = vec![0u64; n];
+    let samples = 64.min(n);
+    for k in 0..samples {
+        let root = ((k as u64 * 2_654_435_761) % n as u64) as u32;
+        let reached = super::search::bfs(g, &mut sc, ex, root, None);
+        // Subtree sizes of the BFS tree, leaves first.
+        for &v in &sc.queue[..reached] {
+            sub[v as usize] = 1;
+        }
+        for &v in sc.queue[1..reached].iter().rev() {
+            let p = sc.parent[v as usize] as usize;
+            sub[p] += sub[v as usize];
+        }
+        for &v in &sc.queue[..reached] {
+            score[v as usize] += sub[v as usize];
+        }
+    }
+    let mut order: Vec<u32> = (0..n as u32).collect();
+    order.sort_by_key(|&v| {
+        (
+            std::cmp::Reverse(score[v as usize]),
+            std::cmp::Reverse(g.neighbors(v as usize).len()),
+            v,
+        )
+    });
+    order
+}
+
+/// Builds the hop labels of `g` without the edges in `ex`; `None` if a
+/// degree exceeds [`MAX_LABEL_DEGREE`].
+pub fn build(g: &impl GraphView, ex: &Exclusion) -> Option<BuiltLabels> {
+    let n = g.n_neurons();
+    if (0..n).any(|v| g.neighbors(v).len() > MAX_LABEL_DEGREE) {
+        return None;
+    }
+    let order = hub_order(g, ex);
+    let mut lab: Vec<Vec<LabelEntry>> = vec![Vec::new(); n];
+    // Distances of the current hub's own label, by hub rank (MAX = absent).
+    let mut hub_d = vec![u32::MAX; n];
+    let mut dist = vec![u32::MAX; n];
+    let mut slot = vec![SELF_SLOT; n];
+    let mut touched: Vec<u32> = Vec::new();
+    let mut queue = std::collections::VecDeque::new();
+    for (rank, &h) in order.iter().enumerate() {
+        for e in &lab[h as usize] {
+            hub_d[e.hub as usize] = e.dist as u32;
+        }
+        hub_d[rank] = 0;
+        dist[h as usize] = 0;
+        slot[h as usize] = SELF_SLOT;
+        touched.push(h);
+        queue.push_back(h);
+        while let Some(v) = queue.pop_front() {
+            let d = dist[v as usize];
+            if !settle(&mut lab[v as usize], &hub_d, rank as u32, slot[v as usize], d) {
+                continue;
+            }
+            for (&u, &e) in g.neighbors(v as usize).iter().zip(g.edge_ids(v as usize)) {
+                if ex.contains(e) || dist[u as usize] != u32::MAX {
+                    continue;
+                }
+                dist[u as usize] = d + 1;
+                let k = g.neighbors(u as usize).binary_search(&v).expect("symmetric");
+                slot[u as usize] = k as u8;
+                touched.push(u);
+                queue.push_back(u);
+            }
+        }
+        for &v in &touched {
+            dist[v as usize] = u32::MAX;
+        }
+        touched.clear();
+        for e in &lab[h as usize] {
+            hub_d[e.hub as usize] = u32::MAX;
+        }
+        hub_d[rank] = u32::MAX;
+    }
+    let mut offsets = Vec::with_capacity(n + 1);
+    let mut entries = Vec::new();
+    offsets.push(0u32);
+    for l in &lab {
+        // Pushed in rank order already: sorted by hub.
+        entries.extend_from_slice(l);
+        offsets.push(entries.len() as u32);
+    }
+    Some(BuiltLabels {
+        offsets,
+        entries,
+        order,
+    })
+}
+
+/// `count` landmarks (farthest-point selection in the length metric) and
+/// their distance rows, without the edges in `ex`. Row-major `n × count`.
+pub fn build_landmarks(g: &impl GraphView, ex: &Exclusion, count: usize) -> Vec<f32> {
+    let n = g.n_neurons();
+    let count = count.min(n);
+    let mut rows = vec![f32::INFINITY; n * count];
+    let mut near = vec![f32::INFINITY; n]; // distance to the closest chosen landmark
+    let mut sc = Scratch::new(n);
+    let mut out = Vec::new();
+    let mut next = 0u32;
+    for l in 0..count {
+        let d = dijkstra_all(g, &mut sc, ex, next, &mut out);
+        for v in 0..n {
+            rows[v * count + l] = d[v];
+            near[v] = near[v].min(d[v]);
+        }
+        // Next: the node farthest from every landmark; unreachable ones first.
+        next = (0..n)
+            .max_by(|&a, &b| near[a].total_cmp(&near[b]).then(b.cmp(&a)))
+            .unwrap_or(0) as u32;
+    }
+    rows
+}
+
+/// Length distances from `root` to every node (Dijkstra; export time).
+fn dijkstra_all(
+    g: &impl GraphView,
+    sc: &mut Scratch,
+    ex: &Exclusion,
+    root: u32,
+    out: &mut Vec<u32>,
+) -> Vec<f32> {
+    let n = g.n_neurons();
+    let mut d = vec![f32::INFINITY; n];
+    let zero = |_: u32| Some(0.0);
+    // A* with a zero bound and an unreachable target settles everything.
+    let _ = astar(g, zero, Metric::Length, sc, ex, root, u32::MAX, out);
+    for (v, dv) in d.iter_mut().enumerate() {
+        if sc.marked(v) {
+            *dv = sc.cost[v];
+        }
+    }
+    d
+}
+
+/// Pruned search step: labels `v` with the current hub unless its labels
+/// already certify distance `d` (then it is neither labelled nor expanded).
+#[inline]
+fn settle(lab: &mut Vec<LabelEntry>, hub_d: &[u32], rank: u32, slot: u8, d: u32) -> bool {
+    if lab
+        .iter()
+        .any(|e| hub_d[e.hub as usize].saturating_add(e.dist as u32) <= d)
+    {
+        return false;
+    }
+    lab.push(LabelEntry {
+        hub: rank,
+        dist: d.min(u16::MAX as u32) as u16,
+        slot,
+        pad: 0,
+    });
+    true
+}
+
+impl<'a> Labels<'a> {
+    /// Label of `v`.
+    #[inline]
+    pub fn of(&self, v: u32) -> &'a [LabelEntry] {
+        &self.entries[self.offsets[v as usize] as usize..self.offsets[v as usize + 1] as usize]
+    }
+
+    /// `(d(s, t), hub rank)` through the best common hub; `None` if not connected.
+    #[inline]
+    pub fn query(&self, s: u32, t: u32) -> Option<(u32, u32)> {
+        let (a, b) = (self.of(s), self.of(t));
+        let (mut i, mut j) = (0, 0);
+        let mut best = (u32::MAX, u32::MAX);
+        while i < a.len() && j < b.len() {
+            let (ha, hb) = (a[i].hub, b[j].hub);
+            if ha == hb {
+                let d = a[i].dist as u32 + b[j].dist as u32;
+                if d < best.0 {
+                    best = (d, ha);
+                }
+                i += 1;
+                j += 1;
+            } else if ha < hb {
+                i += 1;
+            } else {
+                j += 1;
+            }
+        }
+        (best.1 != u32::MAX).then_some(best)
+    }
+
+    /// The entry of hub rank `hub` in `v`'s label.
+    #[inline]
+    fn entry(&self, v: u32, hub: u32) -> &'a LabelEntry {
+        let l = self.of(v);
+        let k = l
+            .binary_search_by_key(&hub, |e| e.hub)
+            .expect("a parent toward a hub carries that hub");
+        &l[k]
+    }
+
+    /// The neighbour of `v` one hop closer to hub rank `hub`.
+    #[inline]
+    fn parent(&self, g: &impl GraphView, v: u32, hub: u32) -> u32 {
+        g.neighbors(v as usize)[self.entry(v, hub).slot as usize]
+    }
+
+    /// A shortest path (hops) `s … t` of `g` (the graph the labels were built
+    /// on) into `out` (cleared); false if not connected.
+    pub fn path(&self, g: &impl GraphView, s: u32, t: u32, out: &mut Vec<u32>) -> bool {
+        out.clear();
+        let Some((_, hub)) = self.query(s, t) else {
+            return false;
+        };
+        let h = self.order[hub as usize];
+        let mut v = s;
+        out.push(v);
+        while v != h {
+            v = self.parent(g, v, hub);
+            out.push(v);
+        }
+        let mid = out.len();
+        let mut v = t;
+        while v != h {
+            out.push(v);
+            v = self.parent(g, v, hub);
+        }
+        out[mid..].reverse();
+        true
+    }
+}
+
+/// A* from `s` to `t` over edges not in `ex` with the bound `h(v)` of
+/// `d(v, t)` (`None`: `t` unreachable from `v`). `h` must be admissible and
+/// consistent: label or landmark distances of a graph that contains every
+/// edge not in `ex`, or zero (Dijkstra). Path into `out`; returns its cost.
+#[allow(clippy::too_many_arguments)]
+pub fn astar(
+    g: &impl GraphView,
+    h: impl Fn(u32) -> Option<f32>,
+    metric: Metric,
+    sc: &mut Scratch,
+    ex: &Exclusion,
+    s: u32,
+    t: u32,
+    out: &mut Vec<u32>,
+) -> Option<f32> {
+    out.clear();
+    sc.ensure(g.n_neurons());
+    sc.begin();
+    sc.heap.clear();
+    let hs = h(s)?;
+    sc.visit(s as usize, 0, s);
+    sc.cost[s as usize] = 0.0;
+    push(&mut sc.heap, (hs, s));
+    while let Some((_, v)) = pop(&mut sc.heap) {
+        if sc.marked(v as usize) {
+            continue;
+        }
+        sc.set_mark(v as usize);
+        if v == t {
+            let mut x = t;
+            out.push(x);
+            while x != s {
+                x = sc.parent[x as usize];
+                out.push(x);
+            }
+            out.reverse();
+            return Some(sc.cost[t as usize]);
+        }
+        let gv = sc.cost[v as usize];
+        for (&u, &e) in g.neighbors(v as usize).iter().zip(g.edge_ids(v as usize)) {
+            if ex.contains(e) || sc.marked(u as usize) {
+                continue;
+            }
+            let nd = gv + edge_cost(g, metric, v as usize, u as usize);
+            if !sc.seen(u as usize) || nd < sc.cost[u as usize] {
+                let Some(hu) = h(u) else { continue };
+                sc.visit(u as usize, 0, v);
+                sc.cost[u as usize] = nd;
+                push(&mut sc.heap, (nd + hu, u));
+            }
+        }
+    }
+    None
+}
+
+/// Binary min-heap push on a preallocated vector (no allocation within capacity).
+#[inline]
+fn push(h: &mut Vec<(f32, u32)>, x: (f32, u32)) {
+    h.push(x);
+    let mut i = h.len() - 1;
+    while i > 0 {
+        let p = (i - 1) / 2;
+        if h[p].0 <= h[i].0 {
+            break;
+        }
+        h.swap(p, i);
+        i = p;
+    }
+}
+
+#[inline]
+fn pop(h: &mut Vec<(f32, u32)>) -> Option<(f32, u32)> {
+    let last = h.pop()?;
+    if h.is_empty() {
+        return Some(last);
+    }
+    let top = std::mem::replace(&mut h[0], last);
+    let n = h.len();
+    let mut i = 0;
+    loop {
+        let (l, r) = (2 * i + 1, 2 * i + 2);
+        let mut m = i;
+        if l < n && h[l].0 < h[m].0 {
+            m = l;
+        }
+        if r < n && h[r].0 < h[m].0 {
+            m = r;
+        }
+        if m == i {
+            break;
+        }
+        h.swap(i, m);
+        i = m;
+    }
+    Some(top)
+}

@@ -1,0 +1,585 @@
+//! The request planner: one [`Planner`] over the mapped `.sonn` graph
+//! ([`GraphFile`]), generic over what checks motions ([`MotionCheck`]).
+//!
+//! Per request: validate; check start and goal; snap each once (kd-tree); check
+//! the connecting segments (on a collision, try the next-nearest neurons within
+//! the snap distance); search with the request's [`Exclusion`] (edges always
+//! excluded by the checker stay excluded); check every path edge; exclude a
+//! failing edge and search again until a free path, no path, the search
+//! budget or the deadline. Everything is sized at construction: `plan` does not
+//! allocate (`tests/service_no_alloc.rs`).
+
+use std::time::Instant;
+
+use sonnplan_ipc::{
+    Detail, PlanRequest, PlanResponse, Status, FLAG_LENGTH_METRIC, MAX_DOF, MAX_WAYPOINTS,
+};
+
+use super::check::{CheckError, MotionCheck};
+use super::labels::{self, Metric};
+use super::search::{self, Exclusion, Scratch};
+use super::wavefront::{wavefront, PlanError};
+use crate::graph::GraphFile;
+use crate::service::config::Search;
+use crate::service::planner::{validate, PlannerInfo, Refusal};
+
+/// Neurons tried per end when the nearest one's connecting segment collides.
+pub const SNAP_CANDIDATES: usize = 8;
+
+/// Why a [`Planner`] could not be built.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum PlannerError {
+    /// The graph has more joints than the wire carries.
+    #[error("graph has dof {0}, the wire carries at most {MAX_DOF}")]
+    DofTooLarge(usize),
+    /// Joint limits do not cover every joint.
+    #[error("joint_limits has {limits} entries, the graph has dof {dof}; give one [low, high] per joint")]
+    Limits {
+        /// Entries given.
+        limits: usize,
+        /// Graph dof.
+        dof: usize,
+    },
+    /// The motion checker cannot plan on this file.
+    #[error(transparent)]
+    Check(#[from] CheckError),
+    /// A graph could not be turned into a `.sonn` image (empty, non-finite, too large).
+    #[error("the graph cannot be planned on: {0}")]
+    Image(String),
+}
+
+/// Plans on a mapped `.sonn` graph with the checks of `C`.
+pub struct Planner<C: MotionCheck> {
+    file: GraphFile,
+    checker: C,
+    search: Search,
+    snap: f64,
+    limits: Vec<[f32; 2]>,
+    max_searches: u32,
+    sc: Scratch,
+    ex: Exclusion,
+    path: Vec<u32>,
+    /// How the file's hub labels may be used, per metric.
+    label_use: [LabelUse; 2],
+}
+
+/// How hub labels built at export relate to the edges this planner searches.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LabelUse {
+    /// No labels, or built on edges this planner excludes: not used.
+    None,
+    /// Built on exactly the edges this planner searches: paths come from the
+    /// labels directly (until an edge is excluded in a request).
+    Exact,
+    /// Built on a superset of the searched edges: an A* bound only.
+    Bound,
+}
+
+/// Sets the refusal fields of `out`.
+#[inline]
+pub fn refuse(out: &mut PlanResponse, (s, d, i): Refusal) {
+    out.status = s as u32;
+    out.detail = d as u32;
+    out.detail_index = i;
+    out.n_waypoints = 0;
+}
+
+impl<C: MotionCheck> Planner<C> {
+    /// Builds the planner and every buffer a request needs.
+    pub fn new(
+        file: GraphFile,
+        mut checker: C,
+        limits: &[[f32; 2]],
+        snap_distance: f32,
+        max_searches: u32,
+    ) -> Result<Self, PlannerError> {
+        let dof = file.dof();
+        if dof > MAX_DOF {
+            return Err(PlannerError::DofTooLarge(dof));
+        }
+        if limits.len() < dof {
+            return Err(PlannerError::Limits {
+                limits: limits.len(),
+                dof,
+            });
+        }
+        let n = file.n_neurons();
+        let mut ex = Exclusion::new(file.n_edges(), max_searches as usize + 1);
+        checker.attach(&file, &mut ex)?;
+        let label_use = [Metric::Hops, Metric::Length].map(|m| label_use(&file, &ex, m));
+        Ok(Planner {
+            label_use,
+            checker,
+            search: Search::default(),
+            snap: snap_distance as f64,
+            limits: limits[..dof].to_vec(),
+            max_searches,
+            sc: Scratch::new(n),
+            ex,
+            path: Vec::with_capacity(n),
+            file,
+        })
+    }
+
+    /// With another graph search.
+    pub fn with_search(mut self, search: Search) -> Self {
+        self.search = search;
+        self
+    }
+
+    /// The mapped graph.
+    pub fn file(&self) -> &GraphFile {
+        &self.file
+    }
+
+    /// The motion checker (e.g. for smoothing after a plan: the same checks).
+    pub fn checker_mut(&mut self) -> &mut C {
+        &mut self.checker
+    }
+
+    /// Edges excluded for every request (the checker's static verdicts).
+    pub fn always_excluded(&self) -> usize {
+        self.ex.always_len()
+    }
+
+    /// The neuron path of the last `OK` plan (`b_s … b_g`).
+    pub fn last_path(&self) -> &[u32] {
+        &self.path
+    }
+
+    /// The neuron `q` connects to: the nearest within the snap distance whose
+    /// connecting segment is free (`to_neuron`: q → neuron, else neuron → q).
+    fn connect(&mut self, q: &[f64], to_neuron: bool) -> Result<u32, ConnectError> {
+        let dof = q.len();
+        let (first, _) = self
+            .file
+            .view()
+            .nearest_within(q, self.snap)
+            .ok_or(ConnectError::TooFar)?;
+        if self.segment_to(q, first as u32, to_neuron) {
+            return Ok(first as u32);
+        }
+        // Rare path: the next-nearest neurons within the snap distance, by a
+        // scan into a fixed array (no allocation).
+        let mut cand = [(u32::MAX, f64::INFINITY); SNAP_CANDIDATES];
+        let r2 = self.snap * self.snap;
+        for (i, w) in self.file.weights().chunks_exact(dof).enumerate() {
+            if i == first {
+                continue;
+            }
+            let mut d2 = 0.0;
+            for j in 0..dof {
+                let t = w[j] as f64 - q[j];
+                d2 += t * t;
+            }
+            if d2 > r2 || d2 >= cand[SNAP_CANDIDATES - 1].1 {
+                continue;
+            }
+            let mut k = SNAP_CANDIDATES - 1;
+            while k > 0 && cand[k - 1].1 > d2 {
+                cand[k] = cand[k - 1];
+                k -= 1;
+            }
+            cand[k] = (i as u32, d2);
+        }
+        for &(i, _) in cand.iter().take_while(|c| c.0 != u32::MAX) {
+            if self.segment_to(q, i, to_neuron) {
+                return Ok(i);
+            }
+        }
+        Err(ConnectError::Collides)
+    }
+
+    fn segment_to(&mut self, q: &[f64], i: u32, to_neuron: bool) -> bool {
+        let dof = q.len();
+        let mut w = [0f64; MAX_DOF];
+        for (d, s) in w.iter_mut().zip(self.file.weight_f32(i as usize)) {
+            *d = *s as f64;
+        }
+        let r = if to_neuron {
+            self.checker.segment_free(q, &w[..dof])
+        } else {
+            self.checker.segment_free(&w[..dof], q)
+        };
+        r.is_ok()
+    }
+
+    /// How the file's labels of `metric` are used.
+    pub fn label_use(&self, metric: Metric) -> LabelUse {
+        self.label_use[metric as usize]
+    }
+
+    fn run_search(&mut self, bs: u32, bg: u32, metric: Metric) -> Result<(), PlanError> {
+        let no_path = PlanError::NoPath {
+            start: bs,
+            goal: bg,
+        };
+        let v = self.file.view();
+        let use_ = self.label_use[metric as usize];
+        let usable = self.search == Search::Labels && use_ != LabelUse::None;
+        let (sc, ex, path) = (&mut self.sc, &self.ex, &mut self.path);
+        match metric {
+            Metric::Hops if usable => {
+                let l = self.file.labels().expect("label_use checked it");
+                if use_ == LabelUse::Exact && ex.is_empty() {
+                    return l.path(&v, bs, bg, path).then_some(()).ok_or(no_path);
+                }
+                let h = |x: u32| l.query(x, bg).map(|d| d.0 as f32);
+                return labels::astar(&v, h, metric, sc, ex, bs, bg, path)
+                    .map(|_| ())
+                    .ok_or(no_path);
+            }
+            Metric::Length if usable => {
+                let l = self.file.landmarks().expect("label_use checked it");
+                let h = |x: u32| l.bound(x, bg);
+                return labels::astar(&v, h, metric, sc, ex, bs, bg, path)
+                    .map(|_| ())
+                    .ok_or(no_path);
+            }
+            Metric::Length => {
+                return labels::astar(&v, |_| Some(0.0), metric, sc, ex, bs, bg, path)
+                    .map(|_| ())
+                    .ok_or(no_path);
+            }
+            Metric::Hops => {}
+        }
+        match self.search {
+            Search::Wavefront => {
+                wavefront(&v, &mut self.sc, &self.ex, bs, bg, &mut self.path).map(|_| ())
+            }
+            Search::Bidirectional | Search::Labels => {
+                search::bidirectional(&v, &mut self.sc, &self.ex, bs, bg, Some(&mut self.path))
+                    .map(|_| ())
+                    .ok_or(PlanError::NoPath {
+                        start: bs,
+                        goal: bg,
+                    })
+            }
+        }
+    }
+
+    /// The first path edge that fails its check, if any.
+    fn first_bad_edge(&mut self) -> Option<u32> {
+        for k in 0..self.path.len().saturating_sub(1) {
+            let (u, v) = (self.path[k], self.path[k + 1]);
+            let e = self.file.edge_id(u, v).expect("a path step is an edge");
+            if !self.checker.edge_free(&self.file, e) {
+                return Some(e);
+            }
+        }
+        None
+    }
+
+    /// Plans one request into `out` (the server writes `id`, `graph_version`
+    /// and `compute_ns`); honours `req.deadline_us` counted from `started`.
+    pub fn plan(&mut self, req: &PlanRequest, started: Instant, out: &mut PlanResponse) {
+        let dof = self.file.dof();
+        out.dof = dof as u32;
+        if let Err(r) = validate(req, dof, &self.limits) {
+            return refuse(out, r);
+        }
+        if let Err(r) = self.checker.begin(req) {
+            return refuse(out, r);
+        }
+        let deadline_ns = req.deadline_us as u128 * 1000;
+        let expired = |t: Instant| t.elapsed().as_nanos() > deadline_ns;
+        let mut s = [0f64; MAX_DOF];
+        let mut g = [0f64; MAX_DOF];
+        for j in 0..dof {
+            s[j] = req.start[j] as f64;
+            g[j] = req.goal[j] as f64;
+        }
+        let (s, g) = (&s[..dof], &g[..dof]);
+        if let Err(i) = self.checker.config_free(s) {
+            return refuse(out, (Status::InCollision, Detail::StartInCollision, i));
+        }
+        if let Err(i) = self.checker.config_free(g) {
+            return refuse(out, (Status::InCollision, Detail::GoalInCollision, i));
+        }
+        let bs = match self.connect(s, true) {
+            Ok(b) => b,
+            Err(ConnectError::TooFar) => {
+                return refuse(out, (Status::StartUnreachable, Detail::None, 0))
+            }
+            Err(ConnectError::Collides) => {
+                return refuse(out, (Status::InCollision, Detail::StartSegmentCollides, 0))
+            }
+        };
+        let bg = match self.connect(g, false) {
+            Ok(b) => b,
+            Err(ConnectError::TooFar) => {
+                return refuse(out, (Status::GoalUnreachable, Detail::None, 0))
+            }
+            Err(ConnectError::Collides) => {
+                return refuse(out, (Status::InCollision, Detail::GoalSegmentCollides, 0))
+            }
+        };
+        let metric = if req.flags & FLAG_LENGTH_METRIC != 0 {
+            Metric::Length
+        } else {
+            Metric::Hops
+        };
+        self.ex.clear();
+        let mut searches = 0u32;
+        loop {
+            if expired(started) {
+                return refuse(out, (Status::DeadlineExceeded, Detail::None, 0));
+            }
+            if searches >= self.max_searches {
+                return refuse(out, (Status::InCollision, Detail::None, 0));
+            }
+            searches += 1;
+            out.searches = searches;
+            out.excluded_edges = self.ex.len() as u32;
+            match self.run_search(bs, bg, metric) {
+                Ok(()) => {}
+                Err(PlanError::NoPath { .. }) => {
+                    let st = if self.ex.is_empty() {
+                        Status::NoPath
+                    } else {
+                        Status::InCollision
+                    };
+                    return refuse(out, (st, Detail::None, 0));
+                }
+                // Snapping happened above; the searches return no other error.
+                Err(
+                    PlanError::EmptyGraph
+                    | PlanError::Dof { .. }
+                    | PlanError::StartTooFar { .. }
+                    | PlanError::GoalTooFar { .. },
+                ) => return refuse(out, (Status::Internal, Detail::None, 0)),
+            }
+            if self.path.len() + 2 > MAX_WAYPOINTS {
+                return refuse(out, (Status::PathTooLong, Detail::None, 0));
+            }
+            match self.first_bad_edge() {
+                None => break,
+                Some(e) => {
+                    self.ex.insert(e);
+                }
+            }
+        }
+        if expired(started) {
+            return refuse(out, (Status::DeadlineExceeded, Detail::None, 0));
+        }
+        // Start, path neurons, goal, straight into the response.
+        out.waypoints[0][..dof].copy_from_slice(&req.start[..dof]);
+        let mut row = 1;
+        for &i in &self.path {
+            out.waypoints[row][..dof].copy_from_slice(self.file.weight_f32(i as usize));
+            row += 1;
+        }
+        out.waypoints[row][..dof].copy_from_slice(&req.goal[..dof]);
+        let n = row + 1;
+        out.n_waypoints = n as u32;
+        out.raw_waypoints = n as u32;
+        out.path_length = path_length(&out.waypoints[..n], dof);
+        if metric == Metric::Length {
+            out.done_flags |= FLAG_LENGTH_METRIC;
+        }
+        out.status = Status::Ok as u32;
+    }
+}
+
+/// Joint-space length of a waypoint sequence (sum of Euclidean segment lengths, rad).
+pub fn path_length(rows: &[[f32; MAX_DOF]], dof: usize) -> f32 {
+    let mut len = 0.0f64;
+    for w in rows.windows(2) {
+        let mut d2 = 0.0f64;
+        for j in 0..dof {
+            let t = (w[1][j] - w[0][j]) as f64;
+            d2 += t * t;
+        }
+        len += d2.sqrt();
+    }
+    len as f32
+}
+
+/// How `file`'s labels of `metric` relate to the edges searched with `ex`
+/// (its always layer, at construction).
+fn label_use(file: &GraphFile, ex: &Exclusion, metric: Metric) -> LabelUse {
+    let Some(info) = file.label_info() else {
+        return LabelUse::None;
+    };
+    let present = match metric {
+        Metric::Hops => file.labels().is_some(),
+        Metric::Length => file.landmarks().is_some(),
+    };
+    if !present {
+        return LabelUse::None;
+    }
+    let flags = file.edge_arm_free();
+    let (mut same, mut superset) = (true, true);
+    for e in 0..file.n_edges() as u32 {
+        let left_out = info.without_arm_blocked == 1 && flags.is_some_and(|f| f[e as usize] == 0);
+        let excluded = ex.contains(e);
+        same &= left_out == excluded;
+        // The labels' graph holds every edge we search: bounds stay admissible.
+        superset &= !left_out || excluded;
+    }
+    match (same, superset) {
+        (true, _) => LabelUse::Exact,
+        (false, true) => LabelUse::Bound,
+        _ => LabelUse::None,
+    }
+}
+
+enum ConnectError {
+    TooFar,
+    Collides,
+}
+
+impl<C: MotionCheck> crate::service::Planner for Planner<C> {
+    fn info(&self) -> PlannerInfo {
+        PlannerInfo {
+            ready: true,
+            dof: self.file.dof() as u32,
+            n_neurons: self.file.n_neurons() as u32,
+            n_edges: self.file.n_edges() as u32,
+            version: self.file.graph_version(),
+        }
+    }
+
+    fn plan(&mut self, req: &PlanRequest, started: Instant, out: &mut PlanResponse) {
+        Planner::plan(self, req, started, out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::graph::Graph;
+    use crate::plan::check::{JointBoxes, NoChecks};
+    use crate::service::config::JointBox;
+    use crate::service::graph_image;
+
+    fn line(n: usize) -> Graph {
+        let w: Vec<f64> = (0..n).map(|i| i as f64 * 0.1).collect();
+        let e = (0..n as u32 - 1).map(|i| [i, i + 1]).collect();
+        Graph::new(1, w, e).unwrap()
+    }
+
+    fn planner<C: MotionCheck>(g: &Graph, lim: &[[f32; 2]], c: C) -> Planner<C> {
+        Planner::new(graph_image(g, 1).unwrap(), c, lim, 0.2, 8).unwrap()
+    }
+
+    fn plan<C: MotionCheck>(p: &mut Planner<C>, s: &[f32], g: &[f32]) -> PlanResponse {
+        let mut out = PlanResponse::default();
+        let req = PlanRequest::new(1, s, g, 1_000_000);
+        p.plan(&req, Instant::now(), &mut out);
+        out
+    }
+
+    #[test]
+    fn plans_along_a_line_with_both_searches() {
+        for search in [Search::Bidirectional, Search::Wavefront] {
+            let mut p = planner(&line(5), &[[-1.0, 1.0]], NoChecks).with_search(search);
+            let r = plan(&mut p, &[0.01], &[0.39]);
+            assert_eq!(r.status(), Status::Ok);
+            let ys: Vec<f32> = (0..r.n_waypoints as usize)
+                .map(|i| r.waypoints[i][0])
+                .collect();
+            assert_eq!(ys, vec![0.01, 0.0, 0.1, 0.2, 0.3, 0.4, 0.39]);
+            assert!((r.path_length - 0.38).abs() < 1e-5, "{}", r.path_length);
+            assert_eq!(r.raw_waypoints, r.n_waypoints);
+        }
+    }
+
+    fn square() -> Graph {
+        // Square 0-1-2 and 0-3-2 in 2-D.
+        Graph::new(
+            2,
+            vec![0.0, 0.0, 1.0, 0.0, 1.0, 1.0, 0.0, 1.0],
+            vec![[0, 1], [1, 2], [0, 3], [3, 2]],
+        )
+        .unwrap()
+    }
+
+    fn boxes(lo: [f32; 2], hi: [f32; 2]) -> JointBoxes {
+        JointBoxes::new(&[JointBox {
+            lo: lo.to_vec(),
+            hi: hi.to_vec(),
+        }])
+    }
+
+    #[test]
+    fn excluded_edges_lead_to_detours_or_in_collision() {
+        let lim = [[-5.0, 5.0]; 2];
+        let mut p = planner(&square(), &lim, boxes([0.9, 0.4], [1.1, 0.6]));
+        let out = plan(&mut p, &[0.0, 0.0], &[1.0, 1.0]);
+        assert_eq!(out.status(), Status::Ok);
+        assert_eq!(out.waypoint(2), &[0.0, 1.0]);
+        assert_eq!((out.searches, out.excluded_edges), (2, 1));
+        let mut p = planner(&square(), &lim, boxes([-0.5, 0.4], [1.5, 0.6]));
+        let out = plan(&mut p, &[0.0, 0.0], &[1.0, 1.0]);
+        assert_eq!(out.status(), Status::InCollision);
+        assert_eq!(out.detail, Detail::None as u32);
+        // The next request starts with no exclusions again.
+        let out = plan(&mut p, &[0.0, 0.0], &[1.0, 0.0]);
+        assert_eq!((out.status(), out.searches), (Status::Ok, 1));
+    }
+
+    #[test]
+    fn collisions_at_the_ends_name_their_side() {
+        let lim = [[-5.0, 5.0]; 2];
+        // A box around the start itself.
+        let mut p = planner(&square(), &lim, boxes([-0.15, -0.15], [-0.05, -0.05]));
+        let out = plan(&mut p, &[-0.1, -0.1], &[1.0, 1.0]);
+        assert_eq!(out.detail, Detail::StartInCollision as u32);
+        let out = plan(&mut p, &[1.0, 1.0], &[-0.1, -0.1]);
+        assert_eq!(out.detail, Detail::GoalInCollision as u32);
+        // A thin wall between the start and its nearest neuron 0; neuron 3 is
+        // beyond the snap distance, so no other neuron helps.
+        let mut p = planner(&square(), &lim, boxes([-0.06, -1.0], [-0.04, 1.0]));
+        let out = plan(&mut p, &[-0.1, 0.0], &[1.0, 1.0]);
+        assert_eq!(
+            (out.status(), out.detail),
+            (Status::InCollision, Detail::StartSegmentCollides as u32)
+        );
+        let out = plan(&mut p, &[1.0, 1.0], &[-0.1, 0.0]);
+        assert_eq!(out.detail, Detail::GoalSegmentCollides as u32);
+        assert_eq!(out.n_waypoints, 0);
+    }
+
+    #[test]
+    fn a_blocked_connection_falls_back_to_the_next_neuron() {
+        // Neurons 0 (0,0) and 1 (0,0.15) joined to 2 (1,0); a wall cuts the start
+        // (−0.1, 0.02) from neuron 0 only.
+        let g = Graph::new(
+            2,
+            vec![0.0, 0.0, 0.0, 0.15, 1.0, 0.0],
+            vec![[0, 2], [1, 2]],
+        )
+        .unwrap();
+        let lim = [[-5.0, 5.0]; 2];
+        let mut p = planner(&g, &lim, boxes([-0.06, -1.0], [-0.04, 0.05]));
+        let out = plan(&mut p, &[-0.1, 0.02], &[1.0, 0.0]);
+        assert_eq!(out.status(), Status::Ok);
+        assert_eq!(out.waypoint(1), &[0.0, 0.15]);
+    }
+
+    #[test]
+    fn validation_statuses() {
+        let mut p = planner(&line(3), &[[-1.0, 1.0]], NoChecks);
+        assert_eq!(plan(&mut p, &[f32::NAN], &[0.0]).status(), Status::InvalidRequest);
+        assert_eq!(plan(&mut p, &[2.0], &[0.0]).status(), Status::OutOfLimits);
+        assert_eq!(plan(&mut p, &[-0.9], &[0.0]).status(), Status::StartUnreachable);
+        assert_eq!(plan(&mut p, &[0.0], &[0.9]).status(), Status::GoalUnreachable);
+        let mut out = PlanResponse::default();
+        let mut req = PlanRequest::new(1, &[0.0], &[0.1], 0);
+        p.plan(&req, Instant::now(), &mut out);
+        assert_eq!(
+            (out.status(), out.detail),
+            (Status::InvalidRequest, Detail::ZeroDeadline as u32)
+        );
+        req.deadline_us = 10;
+        req.flags = 1 << 7;
+        p.plan(&req, Instant::now(), &mut out);
+        assert_eq!(out.detail, Detail::UnknownFlags as u32);
+        let g = Graph::new(1, vec![0.0, 0.5], vec![]).unwrap();
+        let mut p = planner(&g, &[[-1.0, 1.0]], NoChecks);
+        assert_eq!(plan(&mut p, &[0.0], &[0.5]).status(), Status::NoPath);
+        let mut p = planner(&line(300), &[[-1.0, 40.0]], NoChecks);
+        assert_eq!(plan(&mut p, &[0.0], &[29.9]).status(), Status::PathTooLong);
+    }
+}

@@ -1,0 +1,126 @@
+//! Every motion of an `OK` answer is free: starts and goals drawn away from
+//! a graph of real training trajectories (they cross the barrier), planned
+//! with the production checks, and every returned segment re-checked densely
+//! by another code path (FK + parry distance at ≤ 1 mm of motion per step),
+//! not by the planner's bounds.
+
+use std::time::Instant;
+
+use rand::{Rng, SeedableRng};
+use sonnplan::data::generate::{generate, GenerateConfig};
+use sonnplan::graph::file::{build_image, GraphMeta, WriteOptions};
+use sonnplan::graph::{Graph, GraphFile};
+use sonnplan::plan::check::SceneCheck;
+use sonnplan::plan::Planner;
+use sonnplan::robot::Robot;
+use sonnplan::scene::Scene;
+use sonnplan_ipc::{Detail, PlanRequest, PlanResponse, Status};
+
+/// Dense re-check: any configuration at ≤ 1 mm steps in collision?
+fn dense_collides(robot: &Robot, scene: &Scene, a: &[f64], b: &[f64]) -> bool {
+    let d = robot.max_point_displacement(a, b);
+    let n = ((d / 0.001).ceil() as usize).max(1);
+    (0..=n).any(|i| {
+        let s = i as f64 / n as f64;
+        let q: Vec<f64> = a.iter().zip(b).map(|(x, y)| x + s * (y - x)).collect();
+        scene.check(robot, &q).is_colliding()
+    })
+}
+
+/// Neurons = the samples of some training trajectories, edges = consecutive samples.
+fn trajectory_graph(robot: &Robot, scene: &Scene) -> Graph {
+    let cfg = GenerateConfig {
+        trajectories: Some(30),
+        ..GenerateConfig::default()
+    };
+    let (data, _) = generate(&cfg, robot, scene).expect("training data");
+    let mut w = Vec::new();
+    let mut e = Vec::new();
+    for t in 0..data.n_trajectories() {
+        let base = (w.len() / 6) as u32;
+        let len = data.trajectory_len(t) as u32;
+        w.extend_from_slice(data.trajectory(t));
+        e.extend((1..len).map(|k| [base + k - 1, base + k]));
+    }
+    Graph::new(6, w, e).unwrap()
+}
+
+#[test]
+fn connecting_segments_through_the_barrier_never_come_back_ok() {
+    let robot = Robot::ur3();
+    let scene = Scene::table_and_barrier();
+    let g = trajectory_graph(&robot, &scene);
+    let (img, _) = build_image(
+        &g,
+        &GraphMeta::default(),
+        &robot,
+        &WriteOptions::default(),
+    )
+    .unwrap();
+    let file = GraphFile::from_bytes(&img, Default::default()).unwrap();
+    let limits: Vec<[f32; 2]> = robot
+        .limits()
+        .iter()
+        .map(|l| [l.lower as f32, l.upper as f32])
+        .collect();
+    let snap = 0.6f32;
+    let mut p = Planner::new(
+        GraphFile::from_bytes(&img, Default::default()).unwrap(),
+        SceneCheck::new(robot.clone(), scene.clone()),
+        &limits,
+        snap,
+        64,
+    )
+    .unwrap();
+    let mut rng = rand::rngs::StdRng::seed_from_u64(7);
+    let n = g.n_neurons();
+    let (mut oks, mut seg_refusals, mut crossing_nearest) = (0, 0, 0);
+    let mut out = Box::<PlanResponse>::default();
+    for _ in 0..400 {
+        let a = rng.random_range(0..n);
+        let b = rng.random_range(0..n);
+        let jitter = |q: &[f64], rng: &mut rand::rngs::StdRng| -> Vec<f32> {
+            q.iter()
+                .map(|x| (x + rng.random_range(-0.25..0.25)) as f32)
+                .collect()
+        };
+        let s = jitter(g.weight(a), &mut rng);
+        let t = jitter(g.weight(b), &mut rng);
+        let s64: Vec<f64> = s.iter().map(|&x| x as f64).collect();
+        // Does the straight segment to the nearest neuron collide (the case under test)?
+        let (near, dist) = file.nearest_neuron(&s64);
+        let near_w: Vec<f64> = g.weight(near).to_vec();
+        let crosses = dist <= snap as f64
+            && !scene.check(&robot, &s64).is_colliding()
+            && dense_collides(&robot, &scene, &s64, &near_w);
+        crossing_nearest += crosses as usize;
+        *out = PlanResponse::default();
+        p.plan(&PlanRequest::new(1, &s, &t, 1_000_000), Instant::now(), &mut out);
+        if out.status() == Status::InCollision && out.detail == Detail::StartSegmentCollides as u32
+        {
+            seg_refusals += 1;
+        }
+        if out.status() != Status::Ok {
+            assert_eq!(out.n_waypoints, 0);
+            continue;
+        }
+        oks += 1;
+        let rows: Vec<Vec<f64>> = (0..out.n_waypoints as usize)
+            .map(|i| out.waypoint(i).iter().map(|&x| x as f64).collect())
+            .collect();
+        for (k, w) in rows.windows(2).enumerate() {
+            assert!(
+                !dense_collides(&robot, &scene, &w[0], &w[1]),
+                "OK path segment {k} of {} collides (start {s:?})",
+                rows.len() - 1
+            );
+        }
+    }
+    assert!(oks > 20, "too few OK answers to say anything: {oks}");
+    assert!(
+        crossing_nearest > 0,
+        "no start had a colliding segment to its nearest neuron: the test does not test"
+    );
+    assert!(seg_refusals + oks > 0);
+    eprintln!("{oks} OK, {crossing_nearest} starts whose nearest-neuron segment collides, {seg_refusals} refused with StartSegmentCollides");
+}
