@@ -152,7 +152,8 @@ fn wrong_magic() {
 
 #[test]
 fn future_and_past_versions_say_which_versions_are_read() {
-    for v in [0u32, 2, 99] {
+    use sonnplan::graph::file::{MAX_READ_VERSION, MIN_READ_VERSION};
+    for v in [0u32, MAX_READ_VERSION + 1, 99] {
         let mut img = good_image();
         let mut h = header(&img);
         h.version = v;
@@ -163,7 +164,8 @@ fn future_and_past_versions_say_which_versions_are_read() {
             matches!(e, OpenError::UnsupportedVersion { found, .. } if found == v),
             "{e}"
         );
-        assert!(e.to_string().contains("reads versions 1..=1"), "{e}");
+        let reads = format!("reads versions {MIN_READ_VERSION}..={MAX_READ_VERSION}");
+        assert!(e.to_string().contains(&reads), "{e}");
     }
 }
 

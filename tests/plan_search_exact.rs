@@ -146,7 +146,7 @@ fn check_graph(g: Graph, rng: &mut rand::rngs::StdRng, pairs: usize) {
                     cut.insert(e);
                 }
             }
-            for _ in 0..k % 5 {
+            for _ in 0..if g.n_edges() == 0 { 0 } else { k % 5 } {
                 let e = g.edges()[rng.random_range(0..g.n_edges())];
                 cut.insert(e);
             }
@@ -171,7 +171,10 @@ fn check_graph(g: Graph, rng: &mut rand::rngs::StdRng, pairs: usize) {
                     assert!(!cut.contains(&e), "A* used an excluded edge");
                 }
                 let c = cost(&g, metric, &p);
-                assert!((c - w).abs() <= 1e-4 * (1.0 + w), "A* {metric:?}: {c} vs {w}");
+                assert!(
+                    (c - w).abs() <= 1e-4 * (1.0 + w),
+                    "A* {metric:?}: {c} vs {w}"
+                );
             }
         }
     }

@@ -27,8 +27,9 @@ fn dense_collides(robot: &Robot, scene: &Scene, a: &[f64], b: &[f64]) -> bool {
     })
 }
 
-/// Neurons = the samples of some training trajectories, edges = consecutive samples.
-fn trajectory_graph(robot: &Robot, scene: &Scene) -> Graph {
+/// Neurons = the samples of some training trajectories, edges = consecutive
+/// samples; with each trajectory's neuron range (trajectories are not joined).
+fn trajectory_graph(robot: &Robot, scene: &Scene) -> (Graph, Vec<std::ops::Range<usize>>) {
     let cfg = GenerateConfig {
         trajectories: Some(30),
         ..GenerateConfig::default()
@@ -36,27 +37,39 @@ fn trajectory_graph(robot: &Robot, scene: &Scene) -> Graph {
     let (data, _) = generate(&cfg, robot, scene).expect("training data");
     let mut w = Vec::new();
     let mut e = Vec::new();
+    let mut ranges = Vec::new();
     for t in 0..data.n_trajectories() {
         let base = (w.len() / 6) as u32;
         let len = data.trajectory_len(t) as u32;
         w.extend_from_slice(data.trajectory(t));
         e.extend((1..len).map(|k| [base + k - 1, base + k]));
+        ranges.push(base as usize..(base + len) as usize);
     }
-    Graph::new(6, w, e).unwrap()
+    // Trajectories share start and end poses: join samples closer than 0.05
+    // rad so that the graph is connected as a learned one would be.
+    let n = w.len() / 6;
+    let d2 = |i: usize, j: usize| {
+        (0..6)
+            .map(|k| (w[i * 6 + k] - w[j * 6 + k]).powi(2))
+            .sum::<f64>()
+    };
+    for i in 0..n {
+        for j in i + 1..n {
+            if d2(i, j) < 0.05f64.powi(2) && !e.contains(&[i as u32, j as u32]) {
+                e.push([i as u32, j as u32]);
+            }
+        }
+    }
+    (Graph::new(6, w, e).unwrap(), ranges)
 }
 
 #[test]
 fn connecting_segments_through_the_barrier_never_come_back_ok() {
     let robot = Robot::ur3();
     let scene = Scene::table_and_barrier();
-    let g = trajectory_graph(&robot, &scene);
-    let (img, _) = build_image(
-        &g,
-        &GraphMeta::default(),
-        &robot,
-        &WriteOptions::default(),
-    )
-    .unwrap();
+    let (g, trajectories) = trajectory_graph(&robot, &scene);
+    let (img, _) =
+        build_image(&g, &GraphMeta::default(), &robot, &WriteOptions::default()).unwrap();
     let file = GraphFile::from_bytes(&img, Default::default()).unwrap();
     let limits: Vec<[f32; 2]> = robot
         .limits()
@@ -73,33 +86,55 @@ fn connecting_segments_through_the_barrier_never_come_back_ok() {
     )
     .unwrap();
     let mut rng = rand::rngs::StdRng::seed_from_u64(7);
-    let n = g.n_neurons();
     let (mut oks, mut seg_refusals, mut crossing_nearest) = (0, 0, 0);
     let mut out = Box::<PlanResponse>::default();
-    for _ in 0..400 {
-        let a = rng.random_range(0..n);
-        let b = rng.random_range(0..n);
-        let jitter = |q: &[f64], rng: &mut rand::rngs::StdRng| -> Vec<f32> {
+    let mut statuses = std::collections::BTreeMap::new();
+    for i in 0..160 {
+        // Both ends on one trajectory (so a path exists), which crosses the barrier.
+        let r = trajectories[rng.random_range(0..trajectories.len())].clone();
+        let a = rng.random_range(r.clone());
+        let b = rng.random_range(r);
+        let jitter = |q: &[f64], amp: f64, rng: &mut rand::rngs::StdRng| -> Vec<f32> {
             q.iter()
-                .map(|x| (x + rng.random_range(-0.25..0.25)) as f32)
+                .map(|x| (x + rng.random_range(-amp..amp)) as f32)
                 .collect()
         };
-        let s = jitter(g.weight(a), &mut rng);
-        let t = jitter(g.weight(b), &mut rng);
-        let s64: Vec<f64> = s.iter().map(|&x| x as f64).collect();
-        // Does the straight segment to the nearest neuron collide (the case under test)?
-        let (near, dist) = file.nearest_neuron(&s64);
-        let near_w: Vec<f64> = g.weight(near).to_vec();
-        let crosses = dist <= snap as f64
-            && !scene.check(&robot, &s64).is_colliding()
-            && dense_collides(&robot, &scene, &s64, &near_w);
+        // Does the straight segment from `s` to its nearest neuron collide
+        // while `s` itself is free (the case under test)?
+        let crosses = |s: &[f32]| {
+            let s64: Vec<f64> = s.iter().map(|&x| x as f64).collect();
+            let (near, dist) = file.nearest_neuron(&s64);
+            dist <= snap as f64
+                && !scene.check(&robot, &s64).is_colliding()
+                && dense_collides(&robot, &scene, &s64, g.weight(near))
+        };
+        let mut s = jitter(g.weight(a), 0.25, &mut rng);
+        if i % 2 == 1 {
+            // Every other start is searched for such a crossing (up to 60 draws).
+            for _ in 0..60 {
+                let c = jitter(g.weight(a), 0.5, &mut rng);
+                if crosses(&c) {
+                    s = c;
+                    break;
+                }
+            }
+        }
+        let t = jitter(g.weight(b), 0.25, &mut rng);
+        let crosses = crosses(&s);
         crossing_nearest += crosses as usize;
         *out = PlanResponse::default();
-        p.plan(&PlanRequest::new(1, &s, &t, 1_000_000), Instant::now(), &mut out);
+        p.plan(
+            &PlanRequest::new(1, &s, &t, 1_000_000),
+            Instant::now(),
+            &mut out,
+        );
         if out.status() == Status::InCollision && out.detail == Detail::StartSegmentCollides as u32
         {
             seg_refusals += 1;
         }
+        *statuses
+            .entry(format!("{:?}/{}", out.status(), out.detail))
+            .or_insert(0) += 1;
         if out.status() != Status::Ok {
             assert_eq!(out.n_waypoints, 0);
             continue;
@@ -116,11 +151,12 @@ fn connecting_segments_through_the_barrier_never_come_back_ok() {
             );
         }
     }
-    assert!(oks > 20, "too few OK answers to say anything: {oks}");
+    assert!(oks > 50, "too few OK answers to say anything: {oks}");
     assert!(
         crossing_nearest > 0,
         "no start had a colliding segment to its nearest neuron: the test does not test"
     );
     assert!(seg_refusals + oks > 0);
+    eprintln!("statuses: {statuses:?}");
     eprintln!("{oks} OK, {crossing_nearest} starts whose nearest-neuron segment collides, {seg_refusals} refused with StartSegmentCollides");
 }

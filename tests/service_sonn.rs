@@ -8,7 +8,7 @@ use std::process::{Command, Stdio};
 use std::time::Duration;
 
 use service_common::*;
-use sonnplan_ipc::{ClientWait, Status};
+use sonnplan_ipc::{ClientWait, Detail, Status};
 
 const T: Duration = Duration::from_secs(5);
 
@@ -45,10 +45,19 @@ fn serves_a_sonn_file() {
         }
     }
     assert!(oks > 0, "no path at all near the upright pose");
-    // Into the table (shoulder_lift 1.5 rad): out of the learned space.
+    // Into the table (shoulder_lift 1.5 rad): refused as a start in collision
+    // with the static scene, before any snapping.
     let out = c
         .plan(&[0.0, 1.5, 0.0, 0.0, 0.0, 0.0], &q(0), 100_000, T)
         .unwrap();
+    assert_eq!(
+        (out.status, out.detail),
+        (Status::InCollision, Detail::StartInCollision as u32)
+    );
+    // Free but far from every neuron (base turned by 3 rad): out of the learned space.
+    let mut far = q(0);
+    far[0] += 3.0;
+    let out = c.plan(&far, &q(0), 100_000, T).unwrap();
     assert_eq!(out.status, Status::StartUnreachable);
 }
 

@@ -47,7 +47,11 @@ fn parse_q(s: &str, what: &str) -> anyhow::Result<Vec<f32>> {
     let q: Result<Vec<f32>, _> = s.split(',').map(|x| x.trim().parse::<f32>()).collect();
     let q = q.with_context(|| format!("--{what} `{s}`: give comma-separated numbers (radians)"))?;
     if q.is_empty() || q.len() > sonnplan_ipc::MAX_DOF {
-        bail!("--{what} has {} values; give one per joint (at most {})", q.len(), sonnplan_ipc::MAX_DOF);
+        bail!(
+            "--{what} has {} values; give one per joint (at most {})",
+            q.len(),
+            sonnplan_ipc::MAX_DOF
+        );
     }
     Ok(q)
 }
@@ -65,9 +69,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     let mut out = Box::<PlanResponse>::default();
     if args.service {
-        let opts = super::status::client_options(args.config.as_ref(), args.prefix, ClientWait::Event)?;
-        let mut c = sonnplan_ipc::Client::connect_wait(opts, Duration::from_secs(2))
-            .context("no planning service answered; start one with `sonnplan serve --graph FILE.sonn`")?;
+        let opts =
+            super::status::client_options(args.config.as_ref(), args.prefix, ClientWait::Event)?;
+        let mut c = sonnplan_ipc::Client::connect_wait(opts, Duration::from_secs(2)).context(
+            "no planning service answered; start one with `sonnplan serve --graph FILE.sonn`",
+        )?;
         c.request_with(&req, Duration::from_secs(2), |r| *out = *r)
             .context("the service did not answer")?;
     } else {

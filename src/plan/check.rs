@@ -246,7 +246,17 @@ pub fn swept_boxes(robot: &Robot, qa: &[f64], qb: &[f64]) -> Vec<Aabb> {
     let total = robot.max_point_displacement(qa, qb);
     let k = ((total / ARM_STEP_M).ceil() as usize).clamp(1, ARM_MAX_SAMPLES);
     let nc = robot.n_capsules();
-    let mut acc = vec![[f64::INFINITY, f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY]; nc];
+    let mut acc = vec![
+        [
+            f64::INFINITY,
+            f64::INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NEG_INFINITY,
+            f64::NEG_INFINITY
+        ];
+        nc
+    ];
     let mut segs = Vec::with_capacity(nc);
     let lerp = |s: f64| -> Vec<f64> { qa.iter().zip(qb).map(|(a, b)| a + s * (b - a)).collect() };
     let mut prev = qa.to_vec();
@@ -266,7 +276,15 @@ pub fn swept_boxes(robot: &Robot, qa: &[f64], qb: &[f64]) -> Vec<Aabb> {
     }
     let m = crate::graph::file::F32_MARGIN_M;
     acc.iter()
-        .map(|x| std::array::from_fn(|j| if j < 3 { (x[j] - m) as f32 } else { (x[j] + m) as f32 }))
+        .map(|x| {
+            std::array::from_fn(|j| {
+                if j < 3 {
+                    (x[j] - m) as f32
+                } else {
+                    (x[j] + m) as f32
+                }
+            })
+        })
         .collect()
 }
 
@@ -410,11 +428,20 @@ impl MotionCheck for SceneCheck {
             });
         }
         self.trust_flags = info.digest == self.digest;
-        let boxes = file.edge_arm_boxes().expect("checked with arm-info at open");
+        let boxes = file
+            .edge_arm_boxes()
+            .expect("checked with arm-info at open");
         let nc = self.n_caps;
         self.union = (0..file.n_edges())
             .map(|e| {
-                let mut u = [f64::INFINITY, f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY];
+                let mut u = [
+                    f64::INFINITY,
+                    f64::INFINITY,
+                    f64::INFINITY,
+                    f64::NEG_INFINITY,
+                    f64::NEG_INFINITY,
+                    f64::NEG_INFINITY,
+                ];
                 for (c, b) in boxes[e * nc..(e + 1) * nc].iter().enumerate() {
                     if self.partial.contains(&c) {
                         continue;

@@ -185,7 +185,13 @@ pub fn build(g: &impl GraphView, ex: &Exclusion) -> Option<BuiltLabels> {
         queue.push_back(h);
         while let Some(v) = queue.pop_front() {
             let d = dist[v as usize];
-            if !settle(&mut lab[v as usize], &hub_d, rank as u32, slot[v as usize], d) {
+            if !settle(
+                &mut lab[v as usize],
+                &hub_d,
+                rank as u32,
+                slot[v as usize],
+                d,
+            ) {
                 continue;
             }
             for (&u, &e) in g.neighbors(v as usize).iter().zip(g.edge_ids(v as usize)) {
@@ -193,7 +199,10 @@ pub fn build(g: &impl GraphView, ex: &Exclusion) -> Option<BuiltLabels> {
                     continue;
                 }
                 dist[u as usize] = d + 1;
-                let k = g.neighbors(u as usize).binary_search(&v).expect("symmetric");
+                let k = g
+                    .neighbors(u as usize)
+                    .binary_search(&v)
+                    .expect("symmetric");
                 slot[u as usize] = k as u8;
                 touched.push(u);
                 queue.push_back(u);

@@ -385,11 +385,9 @@ impl<C: MotionCheck> Planner<C> {
 pub fn path_length(rows: &[[f32; MAX_DOF]], dof: usize) -> f32 {
     let mut len = 0.0f64;
     for w in rows.windows(2) {
-        let mut d2 = 0.0f64;
-        for j in 0..dof {
-            let t = (w[1][j] - w[0][j]) as f64;
-            d2 += t * t;
-        }
+        let d2: f64 = (w[0][..dof].iter().zip(&w[1][..dof]))
+            .map(|(a, b)| ((b - a) as f64).powi(2))
+            .sum();
         len += d2.sqrt();
     }
     len as f32
@@ -480,7 +478,7 @@ mod tests {
                 .map(|i| r.waypoints[i][0])
                 .collect();
             assert_eq!(ys, vec![0.01, 0.0, 0.1, 0.2, 0.3, 0.4, 0.39]);
-            assert!((r.path_length - 0.38).abs() < 1e-5, "{}", r.path_length);
+            assert!((r.path_length - 0.42).abs() < 1e-5, "{}", r.path_length);
             assert_eq!(r.raw_waypoints, r.n_waypoints);
         }
     }
@@ -545,12 +543,7 @@ mod tests {
     fn a_blocked_connection_falls_back_to_the_next_neuron() {
         // Neurons 0 (0,0) and 1 (0,0.15) joined to 2 (1,0); a wall cuts the start
         // (−0.1, 0.02) from neuron 0 only.
-        let g = Graph::new(
-            2,
-            vec![0.0, 0.0, 0.0, 0.15, 1.0, 0.0],
-            vec![[0, 2], [1, 2]],
-        )
-        .unwrap();
+        let g = Graph::new(2, vec![0.0, 0.0, 0.0, 0.15, 1.0, 0.0], vec![[0, 2], [1, 2]]).unwrap();
         let lim = [[-5.0, 5.0]; 2];
         let mut p = planner(&g, &lim, boxes([-0.06, -1.0], [-0.04, 0.05]));
         let out = plan(&mut p, &[-0.1, 0.02], &[1.0, 0.0]);
@@ -561,10 +554,19 @@ mod tests {
     #[test]
     fn validation_statuses() {
         let mut p = planner(&line(3), &[[-1.0, 1.0]], NoChecks);
-        assert_eq!(plan(&mut p, &[f32::NAN], &[0.0]).status(), Status::InvalidRequest);
+        assert_eq!(
+            plan(&mut p, &[f32::NAN], &[0.0]).status(),
+            Status::InvalidRequest
+        );
         assert_eq!(plan(&mut p, &[2.0], &[0.0]).status(), Status::OutOfLimits);
-        assert_eq!(plan(&mut p, &[-0.9], &[0.0]).status(), Status::StartUnreachable);
-        assert_eq!(plan(&mut p, &[0.0], &[0.9]).status(), Status::GoalUnreachable);
+        assert_eq!(
+            plan(&mut p, &[-0.9], &[0.0]).status(),
+            Status::StartUnreachable
+        );
+        assert_eq!(
+            plan(&mut p, &[0.0], &[0.9]).status(),
+            Status::GoalUnreachable
+        );
         let mut out = PlanResponse::default();
         let mut req = PlanRequest::new(1, &[0.0], &[0.1], 0);
         p.plan(&req, Instant::now(), &mut out);

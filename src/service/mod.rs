@@ -26,8 +26,8 @@ use std::path::Path;
 
 use thiserror::Error;
 
-pub use config::{ServiceConfig, WaitMode};
 pub use crate::plan::check::{JointBoxes, NoChecks, SceneCheck};
+pub use config::{ServiceConfig, WaitMode};
 pub use planner::{NotReady, Planner, PlannerInfo};
 pub use server::{Server, Stats};
 

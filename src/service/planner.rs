@@ -108,4 +108,3 @@ impl Planner for NotReady {
         out.dof = req.dof.min(MAX_DOF as u32);
     }
 }
-

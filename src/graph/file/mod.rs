@@ -12,7 +12,8 @@ mod open;
 mod write;
 
 pub use format::{
-    fingerprint, Aabb, ArmInfo, EdgeSweep, Header, LabelInfo, SectionKind, ToolBall, FORMAT_VERSION,
+    fingerprint, Aabb, ArmInfo, EdgeSweep, Header, LabelInfo, SectionKind, ToolBall,
+    FORMAT_VERSION, MAX_READ_VERSION, MIN_READ_VERSION,
 };
 pub use open::{FileStats, FileView, GraphFile, OpenError, ReadOptions};
 pub use write::{

@@ -8,9 +8,9 @@ use std::ops::Range;
 use std::path::{Path, PathBuf};
 
 use super::format::{
-    header_crc, model_kind_str, Aabb, ArmInfo, EdgeSweep, Header, LabelInfo, SectionEntry, SectionKind, ToolBall,
-    FLAGS_REQUIRED_KNOWN, FLAGS_REQUIRED_MASK, FLAG_REDUCED, HEADER_LEN, MAGIC, MAX_DOF,
-    MAX_READ_VERSION, MIN_READ_VERSION, SECTION_ALIGN, SECTION_ENTRY_LEN,
+    header_crc, model_kind_str, Aabb, ArmInfo, EdgeSweep, Header, LabelInfo, SectionEntry,
+    SectionKind, ToolBall, FLAGS_REQUIRED_KNOWN, FLAGS_REQUIRED_MASK, FLAG_REDUCED, HEADER_LEN,
+    MAGIC, MAX_DOF, MAX_READ_VERSION, MIN_READ_VERSION, SECTION_ALIGN, SECTION_ENTRY_LEN,
 };
 use super::kdtree::{self, KdError};
 
@@ -823,7 +823,7 @@ impl GraphFile {
                 if info.landmarks == 0 || d.len() != n * info.landmarks as usize {
                     return Err(bad("landmarks does not hold one row per neuron"));
                 }
-                if d.iter().any(|x| !(*x >= 0.0)) {
+                if d.iter().any(|x| x.is_nan() || *x < 0.0) {
                     return Err(bad("a landmark distance is negative or NaN"));
                 }
             }
@@ -864,7 +864,9 @@ impl GraphFile {
         let bad = |reason: &'static str| OpenError::ArmSections { reason };
         let (Some(_), Some(b), Some(f)) = (&s.arm_info, &s.edge_arm_box, &s.edge_arm_free) else {
             if s.arm_info.is_some() || s.edge_arm_box.is_some() || s.edge_arm_free.is_some() {
-                return Err(bad("only some of arm-info, edge-arm-box, edge-arm-free are present"));
+                return Err(bad(
+                    "only some of arm-info, edge-arm-box, edge-arm-free are present",
+                ));
             }
             return Ok(());
         };
@@ -872,13 +874,18 @@ impl GraphFile {
         let m = self.n_edges();
         let c = info.n_capsules as usize;
         if c == 0 || c > 64 || (b.len() / 24) != m * c {
-            return Err(bad("edge-arm-box does not hold one box per edge and capsule"));
+            return Err(bad(
+                "edge-arm-box does not hold one box per edge and capsule",
+            ));
         }
         let flat: &[f32] = self.slice(b);
         if flat.iter().any(|v| !v.is_finite()) {
             return Err(bad("edge-arm-box has a NaN or infinite value"));
         }
-        if flat.chunks_exact(6).any(|x| x[0] > x[3] || x[1] > x[4] || x[2] > x[5]) {
+        if flat
+            .chunks_exact(6)
+            .any(|x| x[0] > x[3] || x[1] > x[4] || x[2] > x[5])
+        {
             return Err(bad("edge-arm-box has a box with min > max"));
         }
         let flags: &[u8] = &self.map[f.clone()];

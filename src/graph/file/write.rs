@@ -12,8 +12,8 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 use super::format::{
-    align_up, header_crc, ArmInfo, EdgeSweep, Header, LabelInfo, SectionEntry, SectionKind, ToolBall, FLAG_REDUCED,
-    FORMAT_VERSION, HEADER_LEN, MAGIC, MAX_DOF, SECTION_ENTRY_LEN,
+    align_up, header_crc, ArmInfo, EdgeSweep, Header, LabelInfo, SectionEntry, SectionKind,
+    ToolBall, FLAG_REDUCED, FORMAT_VERSION, HEADER_LEN, MAGIC, MAX_DOF, SECTION_ENTRY_LEN,
 };
 use super::{kdtree, ToolFk};
 use crate::graph::Graph;
@@ -243,8 +243,12 @@ pub fn build_image(
     // the edges whose whole arm collides.
     let labels = options.labels.then(|| {
         use crate::plan::labels::{build, build_landmarks};
-        let g32 = Graph::new(dof, weights.iter().map(|&v| v as f64).collect(), edges.to_vec())
-            .expect("the graph's own edges");
+        let g32 = Graph::new(
+            dof,
+            weights.iter().map(|&v| v as f64).collect(),
+            edges.to_vec(),
+        )
+        .expect("the graph's own edges");
         let ig = crate::plan::IndexedGraph::new(g32);
         let mut ex = crate::plan::Exclusion::new(m, 0);
         if let Some((_, _, flags)) = &arm {
@@ -335,7 +339,11 @@ pub fn build_image(
                 h.entries.len() as u64,
             ));
         }
-        sections.push((SectionKind::Landmarks, bytemuck::cast_slice(lm), lm.len() as u64));
+        sections.push((
+            SectionKind::Landmarks,
+            bytemuck::cast_slice(lm),
+            lm.len() as u64,
+        ));
     }
     if let Some(j) = &meta.meta_json {
         sections.push((SectionKind::MetaJson, j.as_bytes(), j.len() as u64));
