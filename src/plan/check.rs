@@ -12,7 +12,13 @@
 //!    same call serves any straight joint segment (shortcut smoothing).
 //! 4. [`MotionCheck::edge_free`] on every path edge, made cheap by the bounds
 //!    stored per edge in the `.sonn` file. A failing edge is excluded for this
-//!    request and the search runs again (lazy invalidation).
+//!    request and the search runs again (lazy invalidation). For the static
+//!    scene, [`SceneCheck`] boxes the tool's swept capsule and each arm
+//!    capsule's sweep (about twenty box tests, nanoseconds); only an edge whose
+//!    boxes meet an obstacle reads the exact verdicts: the whole arm's stored in
+//!    the file, the tool's computed with parry once at attach. Edges failing
+//!    either are excluded for every request at attach, so a search never
+//!    offers them.
 //!
 //! # Adding a check
 //! Wrap a checker: implement [`MotionCheck`] for a struct holding the inner
@@ -346,15 +352,13 @@ pub struct SceneCheck {
     digest: [u8; 32],
     /// The file's per-edge flags were computed for this robot and scene.
     trust_flags: bool,
+    /// Per edge of the attached file: 1 if tool and whole arm are free of the
+    /// static scene ([`SceneCheck::static_edge_free`], once at attach).
+    edge_ok: Vec<u8>,
     n_caps: usize,
     frames: Vec<Isometry3<f64>>,
     segs: Vec<([f64; 3], [f64; 3], f64)>,
     stack: Vec<(f64, f64)>,
-    /// Per edge of the attached file: the union of the boxes of the capsules
-    /// checked against every obstacle (one test rejects most edges).
-    union: Vec<[f64; 6]>,
-    /// Capsules with an exemption: tested one by one.
-    partial: Vec<usize>,
 }
 
 impl SceneCheck {
@@ -367,16 +371,10 @@ impl SceneCheck {
             frames: Vec::with_capacity(robot.n_links()),
             segs: Vec::with_capacity(n_caps),
             stack: Vec::with_capacity(64),
-            union: Vec::new(),
-            partial: (0..n_caps)
-                .filter(|&c| {
-                    let no = scene.obstacles().len();
-                    mask[c * no..(c + 1) * no].iter().any(|m| !m)
-                })
-                .collect(),
             mask,
             digest,
             trust_flags: false,
+            edge_ok: Vec::new(),
             n_caps,
             robot,
             scene,
@@ -408,6 +406,39 @@ impl SceneCheck {
         let f = |p: [f32; 3]| [p[0] as f64, p[1] as f64, p[2] as f64];
         !self.scene.capsule_hits(f(s.a), f(s.b), s.radius as f64)
     }
+    /// Whether edge `e` of `file` is free of the static scene: the tool's swept
+    /// capsule and each arm capsule's swept box against the obstacles' boxes
+    /// (about twenty box tests clear a typical edge); where a box meets an
+    /// obstacle, the exact verdicts: the tool's by parry, the whole arm's
+    /// stored in the file for this scene (another scene: the boxes decide).
+    fn static_edge_free(&self, file: &GraphFile, e: u32) -> bool {
+        let boxes = file.edge_arm_boxes().expect("checked at attach");
+        let nc = self.n_caps;
+        let arm = &boxes[e as usize * nc..(e as usize + 1) * nc];
+        let t = file.edge_sweep(e as usize);
+        let r = t.radius;
+        let tool: Aabb = std::array::from_fn(|j| {
+            let (a, b) = (t.a[j % 3], t.b[j % 3]);
+            if j < 3 {
+                a.min(b) - r
+            } else {
+                a.max(b) + r
+            }
+        });
+        let tool_clear = !self.scene.aabb_hits(
+            std::array::from_fn(|k| tool[k] as f64),
+            std::array::from_fn(|k| tool[k + 3] as f64),
+        );
+        if tool_clear && !boxes_hit(&self.scene, arm, &self.mask) {
+            return true;
+        }
+        if !tool_clear && !self.tool_sweep_free(file, e) {
+            return false;
+        }
+        !boxes_hit(&self.scene, arm, &self.mask)
+            || (self.trust_flags
+                && file.edge_arm_free().expect("checked at attach")[e as usize] == 1)
+    }
 }
 
 impl MotionCheck for SceneCheck {
@@ -418,7 +449,7 @@ impl MotionCheck for SceneCheck {
                 robot: self.robot.dof(),
             });
         }
-        let (Some(info), Some(flags)) = (file.arm_info(), file.edge_arm_free()) else {
+        let (Some(info), Some(_)) = (file.arm_info(), file.edge_arm_free()) else {
             return Err(CheckError::NoArmBounds);
         };
         if info.n_capsules as usize != self.n_caps {
@@ -428,44 +459,13 @@ impl MotionCheck for SceneCheck {
             });
         }
         self.trust_flags = info.digest == self.digest;
-        let boxes = file
-            .edge_arm_boxes()
-            .expect("checked with arm-info at open");
-        let nc = self.n_caps;
-        self.union = (0..file.n_edges())
-            .map(|e| {
-                let mut u = [
-                    f64::INFINITY,
-                    f64::INFINITY,
-                    f64::INFINITY,
-                    f64::NEG_INFINITY,
-                    f64::NEG_INFINITY,
-                    f64::NEG_INFINITY,
-                ];
-                for (c, b) in boxes[e * nc..(e + 1) * nc].iter().enumerate() {
-                    if self.partial.contains(&c) {
-                        continue;
-                    }
-                    for j in 0..3 {
-                        u[j] = u[j].min(b[j] as f64);
-                        u[j + 3] = u[j + 3].max(b[j + 3] as f64);
-                    }
-                }
-                u
-            })
+        // The scene is static: each edge's verdict is computed once, here, and
+        // an edge that fails is never offered by a search.
+        self.edge_ok = (0..file.n_edges() as u32)
+            .map(|e| self.static_edge_free(file, e) as u8)
             .collect();
-        for e in 0..file.n_edges() {
-            let blocked = if self.trust_flags {
-                flags[e] == 0
-            } else {
-                // Another scene: the boxes alone decide (conservative).
-                boxes_hit(
-                    &self.scene,
-                    &boxes[e * self.n_caps..(e + 1) * self.n_caps],
-                    &self.mask,
-                )
-            };
-            if blocked {
+        for (e, ok) in self.edge_ok.iter().enumerate() {
+            if *ok == 0 {
                 always.exclude_always(e as u32);
             }
         }
@@ -516,40 +516,7 @@ impl MotionCheck for SceneCheck {
         Ok(())
     }
 
-    fn edge_free(&mut self, file: &GraphFile, e: u32) -> bool {
-        if !self.tool_sweep_free(file, e) {
-            return false;
-        }
-        let boxes = file.edge_arm_boxes().expect("checked at attach");
-        let e = e as usize;
-        let nc = self.n_caps;
-        let u = &self.union[e];
-        let union_clear = self.scene.obstacles().iter().all(|o| {
-            let (lo, hi) = o.aabb();
-            (0..3).any(|k| u[k] > hi[k] || u[k + 3] < lo[k])
-        });
-        if union_clear {
-            let no = self.scene.obstacles().len();
-            let partial_clear = self.partial.iter().all(|&c| {
-                let x = &boxes[e * nc + c];
-                self.scene.obstacles().iter().enumerate().all(|(o, ob)| {
-                    let (lo, hi) = ob.aabb();
-                    !self.mask[c * no + o]
-                        || (0..3).any(|k| (x[k] as f64) > hi[k] || (x[k + 3] as f64) < lo[k])
-                })
-            });
-            if partial_clear {
-                return true;
-            }
-        }
-        if !boxes_hit(
-            &self.scene,
-            &boxes[e * self.n_caps..(e + 1) * self.n_caps],
-            &self.mask,
-        ) {
-            return true;
-        }
-        // The box bound meets the scene; the exact result stored for this scene decides.
-        self.trust_flags && file.edge_arm_free().expect("checked at attach")[e] == 1
+    fn edge_free(&mut self, _file: &GraphFile, e: u32) -> bool {
+        self.edge_ok[e as usize] == 1
     }
 }

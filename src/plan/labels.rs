@@ -53,6 +53,8 @@ const _: () = assert!(std::mem::size_of::<LabelEntry>() == 8);
 pub const SELF_SLOT: u8 = u8::MAX;
 /// Largest degree hub labels can describe (slots are bytes).
 pub const MAX_LABEL_DEGREE: usize = 254;
+/// Most label entries per node on average before [`build`] gives up.
+pub const MAX_MEAN_LABEL: usize = 128;
 
 /// Hop labels of every node: `entries[offsets[v]..offsets[v+1]]` sorted by hub rank.
 #[derive(Debug, Clone, Copy)]
@@ -160,12 +162,17 @@ pub fn hub_order(g: &impl GraphView, ex: &Exclusion) -> Vec<u32> {
 }
 
 /// Builds the hop labels of `g` without the edges in `ex`; `None` if a
-/// degree exceeds [`MAX_LABEL_DEGREE`].
+/// degree exceeds [`MAX_LABEL_DEGREE`] or the labels exceed
+/// [`MAX_MEAN_LABEL`] entries per node on average.
 pub fn build(g: &impl GraphView, ex: &Exclusion) -> Option<BuiltLabels> {
     let n = g.n_neurons();
     if (0..n).any(|v| g.neighbors(v).len() > MAX_LABEL_DEGREE) {
         return None;
     }
+    // Labels grow quadratically on long chains with a poor hub order: give up
+    // (the planner then searches without them) rather than stall the export.
+    let budget = n.saturating_mul(MAX_MEAN_LABEL);
+    let mut total = 0usize;
     let order = hub_order(g, ex);
     let mut lab: Vec<Vec<LabelEntry>> = vec![Vec::new(); n];
     // Distances of the current hub's own label, by hub rank (MAX = absent).
@@ -193,6 +200,10 @@ pub fn build(g: &impl GraphView, ex: &Exclusion) -> Option<BuiltLabels> {
                 d,
             ) {
                 continue;
+            }
+            total += 1;
+            if total > budget {
+                return None;
             }
             for (&u, &e) in g.neighbors(v as usize).iter().zip(g.edge_ids(v as usize)) {
                 if ex.contains(e) || dist[u as usize] != u32::MAX {

@@ -220,6 +220,14 @@ impl Percentiles {
             max: *v.last().expect("non-empty") as f64 / 1e3,
         }
     }
+
+    /// One line: `p50 … p90 … p99 … p99.9 … max … µs`.
+    pub fn summary(&self) -> String {
+        format!(
+            "p50 {:.1}  p90 {:.1}  p99 {:.1}  p99.9 {:.1}  max {:.1} µs",
+            self.p50, self.p90, self.p99, self.p999, self.max
+        )
+    }
 }
 
 /// A benchmark's result (`--json` prints exactly this object).
@@ -252,12 +260,7 @@ impl BenchReport {
             .iter()
             .map(|(k, v)| format!("{k} {v}"))
             .collect();
-        let f = |p: &Percentiles| {
-            format!(
-                "p50 {:.1}  p90 {:.1}  p99 {:.1}  p99.9 {:.1}  max {:.1} µs",
-                p.p50, p.p90, p.p99, p.p999, p.max
-            )
-        };
+        let f = Percentiles::summary;
         format!(
             "{} requests, {} errors; statuses: {}\nround trip:     {}\nserver compute: {}\ngraph versions seen: {:?} ({} regressions; max round trip at a swap {:.1} µs)",
             self.requests,
