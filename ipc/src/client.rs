@@ -75,6 +75,10 @@ pub enum ClientError {
         /// iceoryx2's reason.
         reason: String,
     },
+    /// The runtime directory or shared memory cannot be trusted or used
+    /// (another user's, open to others, squatted).
+    #[error(transparent)]
+    Runtime(#[from] crate::runtime::RuntimeError),
     /// No response within the timeout.
     #[error("no response within {0:?}; the server may be busy, dead or restarting")]
     Timeout(Duration),
@@ -98,7 +102,10 @@ fn ipc_err<E: std::fmt::Debug>(what: &'static str) -> impl FnOnce(E) -> ClientEr
 }
 
 /// Loads the iceoryx2 config explicitly: a given file, else the built-in
-/// defaults. Also pins iceoryx2's process-global config to the same values:
+/// defaults pointed at this user's private root and prefix
+/// ([`crate::runtime`]); then checks the root (created 0700 if missing,
+/// refused if another user owns it or it is open to others) and the shared
+/// memory under its prefix. Also pins iceoryx2's process-global config to the same values:
 /// iceoryx2 0.10 falls back to `Config::global_config()` (which searches
 /// `./config/iceoryx2.toml` first) when cleaning up a dead node whose details
 /// are unreadable.
@@ -107,20 +114,23 @@ pub fn load_iceoryx2_config(path: Option<&std::path::Path>) -> Result<Config, Cl
         path: p.to_string(),
         reason: format!("{e:?}"),
     };
-    match path {
+    let cfg = match path {
         None => {
-            let cfg = Config::default();
+            let mut cfg = Config::default();
+            crate::runtime::apply_defaults(&mut cfg)?;
             pin_global(&cfg);
-            Ok(cfg)
+            cfg
         }
         Some(p) => {
             let s = p.to_string_lossy();
             let fp = FilePath::new(s.as_bytes()).map_err(|e| cfg_err(&s, &e))?;
             let cfg = Config::from_file(&fp).map_err(|e| cfg_err(&s, &e))?;
             let _ = Config::setup_global_config_from_file(&fp);
-            Ok(cfg)
+            cfg
         }
-    }
+    };
+    crate::runtime::check(&cfg)?;
+    Ok(cfg)
 }
 
 /// Sets iceoryx2's global config to `cfg` (once per process) through a

@@ -11,6 +11,7 @@
 
 pub mod client;
 pub mod names;
+pub mod runtime;
 pub mod swap;
 
 pub use client::{Client, ClientError, ClientOptions, ClientWait, PlanOutcome};

@@ -21,6 +21,13 @@ use iceoryx2::prelude::*;
 
 use crate::{GraphNotice, PATH_BYTES};
 
+/// Largest graph version the service, `publish` and every file accept:
+/// 2^53 − 1, so a version is exact in every client's number type (JSON,
+/// Python floats, JavaScript) and `version + 1` can never wrap a `u64`.
+/// Versions above it are refused wherever they enter (notice, header, file
+/// name, `--version`).
+pub const MAX_GRAPH_VERSION: u64 = (1 << 53) - 1;
+
 /// Bytes in [`SwapState::reason`].
 pub const REASON_BYTES: usize = 256;
 /// `size_of::<SwapState>()` (checked by a test and by the C/Python mirrors).

@@ -18,5 +18,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     } else {
         println!("{}", r.summary());
     }
+    if let Some(why) = r.failure() {
+        anyhow::bail!(why);
+    }
     Ok(())
 }

@@ -48,7 +48,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(d) = &args.graph_dir {
         cfg.swap.graph_dir = d.display().to_string();
     }
-    // Hot swap (issue 7): start-up graph from --graph or the graph directory.
+    // First: one server per prefix (fails fast, before any graph is read).
+    let _lock = service::claim_prefix(&cfg)?;
+    // Start-up graph from --graph or the graph directory.
     let (planner, initial) = service::swap::startup(args.graph.as_deref(), &cfg)?;
     if args.graph.is_none() && initial.path.is_empty() {
         tracing::warn!("no graph yet: answering NOT_READY until one is published");

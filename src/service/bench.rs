@@ -245,6 +245,29 @@ pub struct BenchReport {
 }
 
 impl BenchReport {
+    /// Requests that failed: no response (timeout, transport error) or an
+    /// answer that says the service could not plan at all (NOT_READY,
+    /// INTERNAL, an unknown status). Planned refusals (NO_PATH, …) are answers.
+    pub fn failures(&self) -> u64 {
+        let bad = [Status::NotReady, Status::Internal, Status::Unknown];
+        self.errors
+            + bad
+                .iter()
+                .map(|s| self.statuses.get(s.name()).copied().unwrap_or(0))
+                .sum::<u64>()
+    }
+
+    /// Why the run counts as failed (for a non-zero exit), if it does.
+    pub fn failure(&self) -> Option<String> {
+        let failed = self.failures();
+        (failed > 0).then(|| {
+            format!(
+                "{failed} of {} requests failed (no response within the timeout, or NOT_READY/INTERNAL); is the service running and serving a graph?",
+                self.requests
+            )
+        })
+    }
+
     /// A readable summary.
     pub fn summary(&self) -> String {
         let st: Vec<String> = self

@@ -43,13 +43,17 @@ pub enum ServeError {
     #[error(transparent)]
     Config(#[from] config::ConfigError),
     /// An iceoryx2 call failed.
-    #[error("iceoryx2 {what} failed: {reason}; is another `sonnplan serve` using this prefix, or is /dev/shm full?")]
+    #[error("iceoryx2 {what} failed: {reason}; is /dev/shm full, or did an incompatible sonnplan build leave services under this prefix?")]
     Ipc {
         /// Which call.
         what: &'static str,
         /// iceoryx2's reason.
         reason: String,
     },
+    /// The runtime directory, its shared memory or the prefix cannot be used
+    /// (another user's, squatted, or another server serves the prefix).
+    #[error(transparent)]
+    Runtime(#[from] sonnplan_ipc::runtime::RuntimeError),
     /// The graph file could not be read.
     #[error("cannot read graph {path}: {reason}")]
     GraphRead {
@@ -90,6 +94,28 @@ pub enum ServeError {
         /// Why.
         reason: String,
     },
+}
+
+/// The iceoryx2 config of `cfg`, its root checked ([`sonnplan_ipc::runtime`]).
+pub fn iceoryx2_config(cfg: &ServiceConfig) -> Result<iceoryx2::prelude::Config, ServeError> {
+    sonnplan_ipc::client::load_iceoryx2_config(cfg.iceoryx2_config_path().as_deref()).map_err(|e| {
+        match e {
+            sonnplan_ipc::ClientError::Runtime(r) => ServeError::Runtime(r),
+            e => ServeError::Ipc {
+                what: "iceoryx2 config",
+                reason: e.to_string(),
+            },
+        }
+    })
+}
+
+/// Claims `cfg.prefix` for this process: a second `sonnplan serve` on the
+/// same prefix is refused, naming the first one's pid. Hold the lock for as
+/// long as the service runs; it dies with the process.
+pub fn claim_prefix(cfg: &ServiceConfig) -> Result<sonnplan_ipc::runtime::PrefixLock, ServeError> {
+    let config = iceoryx2_config(cfg)?;
+    let names = sonnplan_ipc::ServiceNames::new(&cfg.prefix);
+    Ok(sonnplan_ipc::runtime::lock_prefix(&config, &names.prefix)?)
 }
 
 /// A graph opened for serving: its planner and a copy of its neuron weights
@@ -158,6 +184,17 @@ pub fn open_planner(path: &Path, cfg: &ServiceConfig) -> Result<Opened, ServeErr
 /// version (CRC-32 of the file, so a changed file gets a new version).
 pub fn load_graph(path: &Path) -> Result<(Graph, u64), ServeError> {
     let p = path.display().to_string();
+    // A FIFO or device would block `read` (or never end): regular files only.
+    match std::fs::metadata(path) {
+        Ok(m) if !m.is_file() => {
+            return Err(ServeError::GraphRead {
+                path: p,
+                reason: "not a regular file (a FIFO, device or directory?); pass a graph file"
+                    .into(),
+            })
+        }
+        _ => {}
+    }
     let bytes = std::fs::read(path).map_err(|e| ServeError::GraphRead {
         path: p.clone(),
         reason: e.to_string(),

@@ -24,8 +24,10 @@ use thiserror::Error;
 use super::swap::{list_versions, parse_version_name, version_file_name, SwapError};
 use crate::graph::file::format::{header_crc, Header, HEADER_LEN};
 use crate::graph::file::{
-    publish_bytes, GraphFile, OpenError, ReadOptions, WriteError, WriteOptions,
+    publish_with, GraphFile, OpenError, OpenPolicy, ReadOptions, WriteError, WriteOptions,
 };
+use sonnplan_ipc::swap::MAX_GRAPH_VERSION;
+use std::io::Write as _;
 
 /// Why publishing failed.
 #[derive(Debug, Error)]
@@ -57,6 +59,9 @@ pub enum PublishError {
     /// Writing the file failed.
     #[error(transparent)]
     Write(#[from] WriteError),
+    /// A version outside 1 ..= 2^53 − 1 (`sonnplan_ipc::swap::MAX_GRAPH_VERSION`).
+    #[error("version {0} is out of range: versions are 1 ..= {MAX_GRAPH_VERSION} (2^53 - 1); publish a smaller version, or start a new graph directory when it is used up")]
+    VersionRange(u64),
     /// The path does not fit the notice.
     #[error("path {0} is longer than {max} bytes; use a shorter graph directory", max = sonnplan_ipc::PATH_BYTES)]
     PathTooLong(String),
@@ -124,25 +129,31 @@ pub fn clean_stale_temps(dir: &Path) -> usize {
     n
 }
 
-fn header_of(bytes: &[u8]) -> Header {
-    if bytes.len() >= HEADER_LEN {
-        bytemuck::pod_read_unaligned(&bytes[..HEADER_LEN])
+/// `v` if it is a version the service accepts (1 ..= [`MAX_GRAPH_VERSION`]).
+pub fn check_version(v: u64) -> Result<u64, PublishError> {
+    if (1..=MAX_GRAPH_VERSION).contains(&v) {
+        Ok(v)
     } else {
-        bytemuck::Zeroable::zeroed()
+        Err(PublishError::VersionRange(v))
     }
 }
 
 /// The version a new graph gets in `dir`: above every version named there and
-/// at least `at_least`.
-pub fn next_version(dir: &Path, at_least: u64) -> Result<u64, SwapError> {
-    Ok((max_version(dir)? + 1).max(at_least))
+/// at least `at_least`; never above [`MAX_GRAPH_VERSION`] (no wrap-around).
+pub fn next_version(dir: &Path, at_least: u64) -> Result<u64, PublishError> {
+    // Names above the maximum are not listed, so `+ 1` cannot overflow.
+    check_version((max_version(dir)? + 1).max(at_least))
 }
 
 /// Places `src` in `dir` as `graph-v<version>.sonn` (atomic; never replacing
 /// a file). `version`: explicit, or the next free one (at least the header's).
 /// The header's version is set to the chosen one (header CRC resealed).
-/// `unchecked` copies the bytes as they are, without validation or header
-/// change (to test the service's refusals).
+/// The source is validated where it lies (mapped, not read into memory) and
+/// written out once from that mapping; a file already in `dir` under its
+/// version name is not copied at all.
+/// `unchecked` copies the bytes as they are (kernel-side copy), without
+/// validation or header change, to test the service's refusals; its version
+/// is explicit or the next free one, never the unvalidated header's.
 pub fn place_file(
     src: &Path,
     dir: &Path,
@@ -151,49 +162,94 @@ pub fn place_file(
     opts: &WriteOptions,
 ) -> Result<Placed, PublishError> {
     clean_stale_temps(dir);
-    let mut bytes = std::fs::read(src).map_err(|source| PublishError::Read {
+    if let Some(v) = version {
+        check_version(v)?;
+    }
+    let read_err = |source| PublishError::Read {
         path: src.into(),
         source,
-    })?;
-    if !unchecked {
-        GraphFile::from_bytes(&bytes, ReadOptions::default()).map_err(|source| {
-            PublishError::Invalid {
-                path: src.into(),
-                source,
-            }
-        })?;
-    }
-    let mut h = header_of(&bytes);
+    };
     let dir_abs = std::fs::canonicalize(dir).unwrap_or_else(|_| dir.to_path_buf());
-    let src_abs = std::fs::canonicalize(src).unwrap_or_else(|_| src.to_path_buf());
-    // A trainer's file already in the directory under its version name is
-    // announced as it is.
+    let src_abs = std::fs::canonicalize(src).map_err(read_err)?;
+    // A trainer's file already in the directory under its version name.
     let named = (src_abs.parent() == Some(dir_abs.as_path()))
         .then(|| src_abs.file_name()?.to_str().and_then(parse_version_name))
         .flatten();
+    if unchecked {
+        let version = match (version, named) {
+            (Some(v), _) => v,
+            (None, Some(v)) => v,
+            (None, None) => next_version(dir, 1)?,
+        };
+        let target = dir_abs.join(version_file_name(version));
+        let mut f = std::fs::File::open(&src_abs).map_err(read_err)?;
+        let md = f.metadata().map_err(read_err)?;
+        if !md.is_file() {
+            return Err(read_err(std::io::Error::other(
+                "not a regular file; publish a graph file",
+            )));
+        }
+        // The notice's checksum and dof are the header's claims (for the
+        // service to check); zero when there is no header.
+        let mut hb = [0u8; HEADER_LEN];
+        let h: Header = match std::io::Read::read_exact(&mut f, &mut hb) {
+            Ok(()) => bytemuck::pod_read_unaligned(&hb),
+            Err(_) => bytemuck::Zeroable::zeroed(),
+        };
+        let in_place = src_abs == target;
+        if !in_place {
+            if target.exists() {
+                return Err(PublishError::Exists(target));
+            }
+            let mut f = std::fs::File::open(&src_abs).map_err(read_err)?;
+            publish_with(&target, opts, |out| std::io::copy(&mut f, out).map(|_| ()))?;
+        }
+        return Ok(Placed {
+            version,
+            path: target,
+            size: md.len(),
+            checksum: h.payload_crc32 as u64,
+            dof: h.dof,
+            copied: !in_place,
+        });
+    }
+    let file = GraphFile::open_guarded(
+        &src_abs,
+        ReadOptions::default(),
+        OpenPolicy {
+            map_in_place: true,
+            ..Default::default()
+        },
+    )
+    .map_err(|source| PublishError::Invalid {
+        path: src.into(),
+        source,
+    })?;
+    let mut h = *file.header();
     let version = match (version, named) {
         (Some(v), _) => v,
-        (None, Some(v)) if unchecked || h.graph_version == v => v,
+        (None, Some(v)) if h.graph_version == v => v,
         (None, _) => next_version(dir, h.graph_version)?,
     };
     let target = dir_abs.join(version_file_name(version));
-    let in_place = src_abs == target && (unchecked || h.graph_version == version);
+    let in_place = src_abs == target && h.graph_version == version;
     if !in_place {
         if target.exists() {
             return Err(PublishError::Exists(target));
         }
-        if !unchecked && h.graph_version != version {
-            // The version is in the header, covered by the header CRC only.
-            h.graph_version = version;
-            h.header_crc32 = header_crc(&h);
-            bytes[..HEADER_LEN].copy_from_slice(bytemuck::bytes_of(&h));
-        }
-        publish_bytes(&target, &bytes, opts)?;
+        // The version is in the header, covered by the header CRC only.
+        h.graph_version = version;
+        h.header_crc32 = header_crc(&h);
+        let body = &file.image()[HEADER_LEN..];
+        publish_with(&target, opts, |out| {
+            out.write_all(bytemuck::bytes_of(&h))?;
+            out.write_all(body)
+        })?;
     }
     Ok(Placed {
         version,
         path: target,
-        size: bytes.len() as u64,
+        size: file.file_len() as u64,
         checksum: h.payload_crc32 as u64,
         dof: h.dof,
         copied: !in_place,

@@ -271,7 +271,7 @@ pub fn run(a: &RetrainArgs) -> Result<RetrainReport, RetrainError> {
         cfg.iceoryx2_config_path(),
     )?;
     let active = ann.active_version().unwrap_or(0);
-    let version = next_version(&dir, active + 1)?;
+    let version = next_version(&dir, active.saturating_add(1))?;
     let meta = model.graph_meta(
         robot.name(),
         data.digest(),

@@ -101,12 +101,7 @@ impl Server {
         planner: Box<dyn Planner>,
         graph_path: &str,
     ) -> Result<Server, ServeError> {
-        let config =
-            sonnplan_ipc::client::load_iceoryx2_config(cfg.iceoryx2_config_path().as_deref())
-                .map_err(|e| ServeError::Ipc {
-                    what: "iceoryx2 config",
-                    reason: e.to_string(),
-                })?;
+        let config = super::iceoryx2_config(&cfg)?;
         let node = NodeBuilder::new()
             .config(&config)
             .create::<ipc::Service>()

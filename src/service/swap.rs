@@ -24,7 +24,9 @@ use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::prelude::*;
-use sonnplan_ipc::swap::{notice_event, notice_service, state_service, NOTICE_BUFFER};
+use sonnplan_ipc::swap::{
+    notice_event, notice_service, state_service, MAX_GRAPH_VERSION, NOTICE_BUFFER,
+};
 use sonnplan_ipc::{GraphNotice, RefusalCode, ServiceNames, SwapState};
 use thiserror::Error;
 use tracing::{info, warn};
@@ -34,7 +36,7 @@ use super::file_planner::FilePlanner;
 use super::planner::Planner;
 #[cfg(test)]
 use super::planner::PlannerInfo;
-use crate::graph::file::{GraphFile, OpenError, ReadOptions};
+use crate::graph::file::{GraphFile, OpenError, OpenPolicy, ReadOptions};
 use crate::scene::Scene;
 #[cfg(test)]
 use sonnplan_ipc::{PlanRequest, PlanResponse};
@@ -53,6 +55,12 @@ pub struct SwapSettings {
     /// Loader thread wake-up period (ms) when no notice arrives: bounds how
     /// late an old graph is released and the state is republished.
     pub loader_poll_ms: u64,
+    /// Largest graph file accepted (bytes; checked with `fstat` before reading).
+    pub max_graph_bytes: u64,
+    /// Time bound on opening, validating and building one graph (ms): a file
+    /// on a stalled file system is refused after it and never delays the next
+    /// notice or shutdown.
+    pub load_timeout_ms: u64,
 }
 
 impl Default for SwapSettings {
@@ -61,6 +69,8 @@ impl Default for SwapSettings {
             graph_dir: String::new(),
             robot: String::new(),
             loader_poll_ms: 10,
+            max_graph_bytes: 4 << 30,
+            load_timeout_ms: 10_000,
         }
     }
 }
@@ -120,7 +130,7 @@ pub fn parse_version_name(name: &str) -> Option<u64> {
     if d.is_empty() || !d.bytes().all(|b| b.is_ascii_digit()) {
         return None;
     }
-    d.parse().ok()
+    d.parse().ok().filter(|&v| v <= MAX_GRAPH_VERSION)
 }
 
 /// The `graph-v*.sonn` files of `dir`, newest version first.
@@ -178,13 +188,23 @@ fn robot_of(meta: Option<&str>) -> Option<String> {
     v.get("robot")?.as_str().map(str::to_string)
 }
 
-/// Maps and validates `path`, checks dof and robot, builds the planner.
+/// Opens and validates `path` ([`GraphFile::open_guarded`]: no blocking,
+/// regular files of a trusted owner only, header first, size bound, private
+/// copy), checks dof and robot, builds the planner. Symbolic links are
+/// resolved first and the resolved path is opened without following links.
 pub fn load_sonn(path: &Path, expect: &Expect, cfg: &ServiceConfig) -> Result<Loaded, Refusal> {
     let shown = path.display().to_string();
-    let file = GraphFile::open_with(
-        path,
+    let abs = std::fs::canonicalize(path)
+        .map_err(|e| Refusal::new(RefusalCode::Invalid, format!("{shown}: cannot open: {e}")))?;
+    let file = GraphFile::open_guarded(
+        &abs,
         ReadOptions {
             expect_dof: Some(expect.dof),
+        },
+        OpenPolicy {
+            max_len: Some(cfg.swap.max_graph_bytes),
+            no_follow: true,
+            map_in_place: false,
         },
     )
     .map_err(|e| match e {
@@ -232,7 +252,6 @@ pub fn load_sonn(path: &Path, expect: &Expect, cfg: &ServiceConfig) -> Result<Lo
         )
     })?
     .with_search(cfg.search);
-    let abs = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf());
     Ok(Loaded {
         planner: Box::new(planner),
         path: abs.display().to_string(),
@@ -240,6 +259,92 @@ pub fn load_sonn(path: &Path, expect: &Expect, cfg: &ServiceConfig) -> Result<Lo
         checksum,
         size,
     })
+}
+
+/// [`load_sonn`] on a worker thread, bounded by `[swap] load_timeout_ms`
+/// and by `stop`: a file that stalls (a hung network or FUSE file system)
+/// is refused when the bound passes and its worker is left to finish or hang
+/// on its own; the caller goes on (next notice, shutdown) either way.
+pub fn load_bounded(
+    path: &Path,
+    expect: &Expect,
+    cfg: &ServiceConfig,
+    stop: &AtomicBool,
+) -> Result<Loaded, Refusal> {
+    let (tx, rx) = std::sync::mpsc::sync_channel(1);
+    let (p, e, c) = (path.to_path_buf(), expect.clone(), cfg.clone());
+    std::thread::Builder::new()
+        .name("sonnplan-load".into())
+        .spawn(move || {
+            let _ = tx.send(load_sonn(&p, &e, &c));
+        })
+        .map_err(|e| {
+            Refusal::new(
+                RefusalCode::Unservable,
+                format!(
+                    "cannot start a loader worker: {e}; the machine is out of threads or memory"
+                ),
+            )
+        })?;
+    let limit = Duration::from_millis(cfg.swap.load_timeout_ms.max(1));
+    let t0 = Instant::now();
+    loop {
+        match rx.recv_timeout(Duration::from_millis(20)) {
+            Ok(r) => return r,
+            Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => {
+                return Err(Refusal::new(
+                    RefusalCode::Unservable,
+                    format!(
+                        "{}: the loader worker failed (a bug); publish again",
+                        path.display()
+                    ),
+                ))
+            }
+            Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {}
+        }
+        if stop.load(Ordering::Acquire) {
+            return Err(Refusal::new(
+                RefusalCode::Unservable,
+                "the service is stopping",
+            ));
+        }
+        if t0.elapsed() >= limit {
+            return Err(Refusal::new(
+                RefusalCode::Invalid,
+                format!(
+                    "{}: not loaded within {} ms (`[swap] load_timeout_ms`): a stalled or very slow file system? Put graphs on local storage",
+                    path.display(),
+                    limit.as_millis()
+                ),
+            ));
+        }
+    }
+}
+
+/// `path` resolved (symbolic links followed), refused unless it names a file
+/// directly inside `dir` (already canonical): a notice or a directory entry
+/// cannot make the service open anything outside its graph directory.
+pub fn resolve_in_dir(path: &Path, dir: &Path) -> Result<PathBuf, Refusal> {
+    let outside = || {
+        Refusal::new(
+            RefusalCode::BadPath,
+            format!(
+                "{} is not a file of the graph directory {} (symbolic links resolved); publish into the graph directory",
+                path.display(),
+                dir.display()
+            ),
+        )
+    };
+    let abs = std::fs::canonicalize(path).map_err(|e| {
+        Refusal::new(
+            RefusalCode::Invalid,
+            format!("{}: cannot open: {e}", path.display()),
+        )
+    })?;
+    if abs.parent() != Some(dir) {
+        return Err(outside());
+    }
+    Ok(abs)
 }
 
 /// The scene of `cfg` (as [`super::open_planner`] builds it).
@@ -266,8 +371,15 @@ pub struct Scan {
 /// are not listed; a file that fails validation is skipped with its reason).
 pub fn scan_graph_dir(dir: &Path, expect: &Expect, cfg: &ServiceConfig) -> Result<Scan, SwapError> {
     let mut skipped = Vec::new();
+    let canon = std::fs::canonicalize(dir).map_err(|source| SwapError::Dir {
+        path: dir.into(),
+        source,
+    })?;
+    let never = AtomicBool::new(false);
     for (ver, p) in list_versions(dir)? {
-        match load_sonn(&p, expect, cfg) {
+        let loaded =
+            resolve_in_dir(&p, &canon).and_then(|abs| load_bounded(&abs, expect, cfg, &never));
+        match loaded {
             Ok(l) if l.version == ver => {
                 return Ok(Scan {
                     loaded: Some(l),
@@ -322,10 +434,12 @@ pub fn startup(
     let expect = Expect::from_config(cfg);
     if let Some(p) = graph {
         if p.extension().and_then(|e| e.to_str()) == Some("sonn") {
-            let l = load_sonn(p, &expect, cfg).map_err(|refusal| StartupError::Refused {
-                path: p.into(),
-                refusal,
-            })?;
+            let never = AtomicBool::new(false);
+            let l =
+                load_bounded(p, &expect, cfg, &never).map_err(|refusal| StartupError::Refused {
+                    path: p.into(),
+                    refusal,
+                })?;
             return Ok(loaded_initial(l));
         }
         let (g, version) = super::load_graph(p)?;
@@ -614,6 +728,8 @@ struct Loader {
     wake: Option<iceoryx2::port::notifier::Notifier<ipc::Service>>,
     /// Highest version handed to the request loop (or active at start).
     floor: u64,
+    /// The graph directory, canonical (`None`: no directory, no notices taken).
+    dir: Option<PathBuf>,
     /// (version, path) of graphs handed over, for the published state.
     handed: Vec<(u64, String)>,
     view: SwapState,
@@ -662,6 +778,16 @@ impl Loader {
             }
         };
         let expect = Expect::from_config(&cfg);
+        let dir = if cfg.swap.graph_dir.is_empty() {
+            None
+        } else {
+            Some(
+                std::fs::canonicalize(&cfg.swap.graph_dir).map_err(|source| SwapError::Dir {
+                    path: PathBuf::from(&cfg.swap.graph_dir),
+                    source,
+                })?,
+            )
+        };
         let mut view = SwapState {
             active_version: initial.version,
             active_checksum: initial.checksum,
@@ -678,6 +804,7 @@ impl Loader {
             state_pub,
             wake,
             floor: initial.version,
+            dir,
             handed: vec![(initial.version, initial.path)],
             view,
             published_active: u64::MAX,
@@ -697,6 +824,10 @@ impl Loader {
                         let n = *s.payload();
                         drop(s);
                         self.consider(&n);
+                        // Every notice counts, ignored repeats included.
+                        if let Ok(mut g) = self.shared.loader_view.lock() {
+                            *g = self.view;
+                        }
                     }
                     Ok(None) => break,
                     Err(e) => {
@@ -769,6 +900,18 @@ impl Loader {
                 ),
             );
         };
+        if n.version > MAX_GRAPH_VERSION {
+            return self.refuse(
+                n,
+                Refusal::new(
+                    RefusalCode::NoticeMismatch,
+                    format!(
+                        "version {} is above the largest accepted, {MAX_GRAPH_VERSION} (2^53 - 1); publish a smaller version",
+                        n.version
+                    ),
+                ),
+            );
+        }
         let path = path.to_string();
         if n.version <= self.floor {
             let active = self.shared.active_version.load(Ordering::Acquire);
@@ -792,29 +935,38 @@ impl Loader {
                 ),
             );
         }
-        if n.dof as usize != self.expect.dof {
+        let Some(dir) = self.dir.clone() else {
             return self.refuse(
                 n,
                 Refusal::new(
-                    RefusalCode::DofMismatch,
-                    format!(
-                        "the notice announces dof {}, the service plans for dof {}; train for this robot",
-                        n.dof, self.expect.dof
-                    ),
+                    RefusalCode::BadPath,
+                    "this service has no graph directory, so it takes no notices; start it with `--graph-dir` (or `[swap] graph_dir`)",
                 ),
             );
-        }
+        };
+        let abs = match resolve_in_dir(Path::new(&path), &dir) {
+            Ok(a) => a,
+            Err(r) => return self.refuse(n, r),
+        };
         self.view.loading_version = n.version;
         if let Ok(mut g) = self.shared.loader_view.lock() {
             *g = self.view;
         }
         let t0 = Instant::now();
-        let loaded = match load_sonn(Path::new(&path), &self.expect, &self.cfg) {
+        // The notice's dof is only compared after the file validated: a
+        // garbage notice or header gets the file's own defect, not a
+        // `dof_mismatch` with a nonsense dof.
+        let loaded = match load_bounded(&abs, &self.expect, &self.cfg, &self.shared.stop) {
             Ok(l) => l,
             Err(r) => return self.refuse(n, r),
         };
         let mismatch = if loaded.version != n.version {
             Some(format!("header version {}", loaded.version))
+        } else if n.dof as usize != self.expect.dof {
+            Some(format!(
+                "the notice announces dof {}, the file has {}",
+                n.dof, self.expect.dof
+            ))
         } else if loaded.size != n.size {
             Some(format!(
                 "file has {} bytes, the notice says {}",

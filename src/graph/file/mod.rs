@@ -12,10 +12,10 @@ mod open;
 mod write;
 
 pub use format::{fingerprint, EdgeSweep, Header, SectionKind, ToolBall, FORMAT_VERSION};
-pub use open::{FileStats, FileView, GraphFile, OpenError, ReadOptions};
+pub use open::{FileStats, FileView, GraphFile, OpenError, OpenPolicy, ReadOptions};
 pub use write::{
-    build_image, edge_sweep, point_segment_distance, publish_bytes, write_graph, GraphMeta,
-    SweepStats, WriteError, WriteOptions, WriteReport, F32_MARGIN_M,
+    build_image, edge_sweep, point_segment_distance, publish_bytes, publish_with, write_graph,
+    GraphMeta, SweepStats, WriteError, WriteOptions, WriteReport, F32_MARGIN_M,
 };
 
 /// The forward kinematics the writer needs to bound the tool's sweep along each

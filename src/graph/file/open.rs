@@ -1,4 +1,6 @@
-//! Opening a `.sonn` file: map it, validate it once, then read it in place.
+//! Opening a `.sonn` file: check it before reading it (no blocking, regular
+//! file, trusted owner and mode, header first), copy it into private memory,
+//! validate it once, then read it in place.
 //!
 //! Every check that the accessors rely on happens in [`GraphFile::open`]; after
 //! it, slices are handed out without further checks beyond Rust's own bounds
@@ -13,6 +15,7 @@ use super::format::{
     MAX_READ_VERSION, MIN_READ_VERSION, SECTION_ALIGN, SECTION_ENTRY_LEN,
 };
 use super::kdtree::{self, KdError};
+use sonnplan_ipc::swap::MAX_GRAPH_VERSION;
 
 /// Why a `.sonn` file was refused. One variant per defect class, so that the
 /// service and tests can tell them apart; every message says what to do.
@@ -45,11 +48,32 @@ pub enum OpenError {
         /// Bytes present.
         actual: u64,
     },
-    /// Not a `.sonn` file.
-    #[error("not a .sonn graph file (magic {found:02x?}, expected \"SONNGRPH\"); pass a file written by `sonnplan export`")]
-    BadMagic {
-        /// The first 8 bytes.
-        found: [u8; 8],
+    /// Not a `.sonn` file. The message never quotes the file's bytes: the
+    /// file may be something the reader must not disclose.
+    #[error("not a .sonn graph file (it does not start with \"SONNGRPH\"); pass a file written by `sonnplan export`")]
+    BadMagic,
+    /// Not a regular file (a FIFO, device, socket, directory or symbolic link).
+    #[error("the file is a {kind}, not a regular file; graphs are regular files written by `sonnplan export` or `sonnplan publish`")]
+    NotRegular {
+        /// What it is.
+        kind: &'static str,
+    },
+    /// The file is owned by another user, or others may write it: whoever
+    /// controls it could change the graph under the service.
+    #[error("the file {why}; refusing a graph another user controls: {fix}")]
+    Untrusted {
+        /// What is wrong (owner or mode).
+        why: String,
+        /// What to do.
+        fix: &'static str,
+    },
+    /// The file is larger than the reader accepts.
+    #[error("the file has {len} bytes, more than the {max} accepted; raise the limit (`[swap] max_graph_bytes`) if the graph is really that large")]
+    TooLarge {
+        /// Its length.
+        len: u64,
+        /// The limit.
+        max: u64,
     },
     /// A format version this build cannot read.
     #[error(
@@ -228,6 +252,20 @@ pub struct ReadOptions {
     pub expect_dof: Option<usize>,
 }
 
+/// How a file is opened ([`GraphFile::open_guarded`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct OpenPolicy {
+    /// Refuse files longer than this (checked with `fstat`, before reading).
+    pub max_len: Option<u64>,
+    /// Refuse a path whose last component is a symbolic link (`O_NOFOLLOW`).
+    pub no_follow: bool,
+    /// Map the file (read-only, exactly the declared length) instead of
+    /// copying it: no private copy, but a truncation of the file while it is
+    /// mapped kills the process with SIGBUS. For short-lived tools reading a
+    /// file of their own (`publish`), never for the service.
+    pub map_in_place: bool,
+}
+
 #[derive(Debug, Clone, Default)]
 struct Sections {
     weights: Range<usize>,
@@ -246,7 +284,8 @@ struct Sections {
 
 /// A validated, memory-mapped `.sonn` graph. Cheap to query; `Send + Sync`.
 pub struct GraphFile {
-    /// The file (or, for [`GraphFile::from_bytes`], an anonymous copy): page-aligned.
+    /// A private anonymous copy of the file (copy-on-load, so truncating the
+    /// file cannot reach it): page-aligned.
     map: memmap2::Mmap,
     /// Hot-path section starts in 4-byte words of the whole mapping.
     off32: usize,
@@ -273,14 +312,141 @@ impl std::fmt::Debug for GraphFile {
     }
 }
 
+/// The header checks that need nothing but the header and the file's length:
+/// run before anything is read beyond the header (so a huge or hostile file
+/// costs nothing more), and again in validation.
+fn check_header(h: &Header, file_len: u64) -> Result<(), OpenError> {
+    if h.magic != MAGIC {
+        return Err(OpenError::BadMagic);
+    }
+    if !(MIN_READ_VERSION..=MAX_READ_VERSION).contains(&h.version) {
+        return Err(OpenError::UnsupportedVersion {
+            found: h.version,
+            min: MIN_READ_VERSION,
+            max: MAX_READ_VERSION,
+            hint: if h.version > MAX_READ_VERSION {
+                "the file is newer than this build: upgrade sonnplan"
+            } else {
+                "the file is too old: re-export it with this build"
+            },
+        });
+    }
+    let computed = header_crc(&h);
+    if computed != h.header_crc32 {
+        return Err(OpenError::HeaderChecksum {
+            stored: h.header_crc32,
+            computed,
+        });
+    }
+    if h.file_len > file_len {
+        return Err(OpenError::Truncated {
+            expected: h.file_len,
+            actual: file_len,
+        });
+    }
+    if h.file_len < file_len {
+        return Err(OpenError::TrailingBytes {
+            expected: h.file_len,
+            actual: file_len,
+        });
+    }
+    if !h.file_len.is_multiple_of(SECTION_ALIGN as u64) {
+        return Err(OpenError::BadHeader {
+            field: "file_len",
+            value: h.file_len,
+            expected: "a multiple of 64 (the last section is padded)",
+        });
+    }
+    if h.header_len as usize != HEADER_LEN {
+        return Err(OpenError::BadHeader {
+            field: "header_len",
+            value: h.header_len as u64,
+            expected: "192 in version 1",
+        });
+    }
+    let unknown_required = h.flags & FLAGS_REQUIRED_MASK & !FLAGS_REQUIRED_KNOWN;
+    if unknown_required != 0 {
+        return Err(OpenError::UnknownRequiredFlags {
+            flags: unknown_required,
+        });
+    }
+    if h.dof == 0 || h.dof > MAX_DOF {
+        return Err(OpenError::BadHeader {
+            field: "dof",
+            value: h.dof as u64,
+            expected: "1..=64",
+        });
+    }
+    if h.n_neurons == 0 || h.n_neurons >= u32::MAX as u64 {
+        return Err(OpenError::BadHeader {
+            field: "n_neurons",
+            value: h.n_neurons,
+            expected: "1..2^32-1",
+        });
+    }
+    if h.n_edges >= (u32::MAX / 2) as u64 {
+        return Err(OpenError::BadHeader {
+            field: "n_edges",
+            value: h.n_edges,
+            expected: "< 2^31",
+        });
+    }
+    if h.section_table_offset != HEADER_LEN as u64 {
+        return Err(OpenError::BadHeader {
+            field: "section_table_offset",
+            value: h.section_table_offset,
+            expected: "192 (right after the header)",
+        });
+    }
+    if h.section_count > 1024 {
+        return Err(OpenError::BadHeader {
+            field: "section_count",
+            value: h.section_count as u64,
+            expected: "at most 1024",
+        });
+    }
+    if h.graph_version > MAX_GRAPH_VERSION {
+        return Err(OpenError::BadHeader {
+            field: "graph_version",
+            value: h.graph_version,
+            expected: "at most 2^53 - 1 (sonnplan_ipc::swap::MAX_GRAPH_VERSION)",
+        });
+    }
+    Ok(())
+}
+
 impl GraphFile {
-    /// Maps and validates `path`.
+    /// Reads and validates `path` (see [`GraphFile::open_guarded`]).
     pub fn open(path: impl AsRef<Path>) -> Result<GraphFile, OpenError> {
         GraphFile::open_with(path, ReadOptions::default())
     }
 
-    /// Maps and validates `path`, with extra expectations (the robot's dof).
+    /// Reads and validates `path`, with extra expectations (the robot's dof).
     pub fn open_with(path: impl AsRef<Path>, opts: ReadOptions) -> Result<GraphFile, OpenError> {
+        GraphFile::open_guarded(path, opts, OpenPolicy::default())
+    }
+
+    /// Reads and validates `path` under `policy`. In this order, so that no
+    /// file can stall, exhaust or fool the reader:
+    /// 1. open without blocking (`O_NONBLOCK`: a FIFO does not wait for a
+    ///    writer) and, with [`OpenPolicy::no_follow`], without following a
+    ///    symbolic link;
+    /// 2. `fstat`: refuse anything but a regular file, a file owned by another
+    ///    user than ours or root, a file group or others may write, a file
+    ///    above [`OpenPolicy::max_len`];
+    /// 3. read the header alone and check it (magic, versions, header CRC,
+    ///    declared length = actual length, counts);
+    /// 4. copy exactly the declared length into private anonymous memory
+    ///    (copy-on-load: a file truncated or rewritten later cannot reach the
+    ///    graph in use, so no SIGBUS) and validate that copy in full.
+    pub fn open_guarded(
+        path: impl AsRef<Path>,
+        opts: ReadOptions,
+        policy: OpenPolicy,
+    ) -> Result<GraphFile, OpenError> {
+        use std::os::unix::fs::{
+            FileExt as _, FileTypeExt as _, MetadataExt as _, OpenOptionsExt as _,
+        };
         let path = path.as_ref();
         let io = |op: &'static str| {
             move |source| OpenError::Io {
@@ -289,24 +455,112 @@ impl GraphFile {
                 source,
             }
         };
-        let file = std::fs::File::open(path).map_err(io("open"))?;
-        let len = file.metadata().map_err(io("stat"))?.len();
+        let mut flags = libc::O_NONBLOCK | libc::O_CLOEXEC;
+        if policy.no_follow {
+            flags |= libc::O_NOFOLLOW;
+        }
+        let file = match std::fs::OpenOptions::new()
+            .read(true)
+            .custom_flags(flags)
+            .open(path)
+        {
+            Ok(f) => f,
+            Err(e) if policy.no_follow && e.raw_os_error() == Some(libc::ELOOP) => {
+                return Err(OpenError::NotRegular {
+                    kind: "symbolic link",
+                })
+            }
+            Err(e) => return Err(io("open")(e)),
+        };
+        let md = file.metadata().map_err(io("stat"))?;
+        let ft = md.file_type();
+        if !ft.is_file() {
+            let kind = if ft.is_fifo() {
+                "FIFO"
+            } else if ft.is_dir() {
+                "directory"
+            } else if ft.is_socket() {
+                "socket"
+            } else if ft.is_block_device() || ft.is_char_device() {
+                "device"
+            } else {
+                "special file"
+            };
+            return Err(OpenError::NotRegular { kind });
+        }
+        // SAFETY: geteuid has no preconditions and cannot fail.
+        let me = unsafe { libc::geteuid() };
+        if md.uid() != me && md.uid() != 0 {
+            return Err(OpenError::Untrusted {
+                why: format!(
+                    "is owned by uid {}, not by this process's user (uid {me}) or root",
+                    md.uid()
+                ),
+                fix: "have the service's user write it (or copy it and publish the copy)",
+            });
+        }
+        if md.mode() & 0o022 != 0 {
+            return Err(OpenError::Untrusted {
+                why: format!(
+                    "is writable by {} (mode {:04o})",
+                    if md.mode() & 0o002 != 0 {
+                        "others"
+                    } else {
+                        "its group"
+                    },
+                    md.mode() & 0o7777
+                ),
+                fix: "`chmod go-w` it",
+            });
+        }
+        let len = md.len();
+        if let Some(max) = policy.max_len {
+            if len > max {
+                return Err(OpenError::TooLarge { len, max });
+            }
+        }
         if len < HEADER_LEN as u64 {
             return Err(OpenError::Truncated {
                 expected: HEADER_LEN as u64,
                 actual: len,
             });
         }
-        // SAFETY: the mapping is read-only and we only ever read it through
-        // `&[u8]`. The one hazard of a file mapping is another process changing
-        // or truncating the file while it is mapped (a truncation turns reads
-        // into SIGBUS). sonnplan never does that: the trainer writes every graph
-        // to a fresh temporary file and renames it into place (`write.rs`), so a
-        // published inode is never modified; a rename or unlink of the name keeps
-        // our inode alive. Files are 0600, so only the owning user could break
-        // this rule, by hand.
-        let map =
-            unsafe { memmap2::MmapOptions::new().populate().map(&file) }.map_err(io("map"))?;
+        let mut hb = [0u8; HEADER_LEN];
+        file.read_exact_at(&mut hb, 0)
+            .map_err(io("read the header of"))?;
+        let h: Header = bytemuck::pod_read_unaligned(&hb);
+        check_header(&h, len)?;
+        if policy.map_in_place {
+            // SAFETY: read-only mapping read through `&[u8]` only; see
+            // `OpenPolicy::map_in_place` for the truncation hazard its users accept.
+            let map = unsafe {
+                memmap2::MmapOptions::new()
+                    .len(h.file_len as usize)
+                    .map(&file)
+            }
+            .map_err(io("map"))?;
+            return GraphFile::validate(map, Some(path.to_path_buf()), opts);
+        }
+        // Copy-on-load: exactly the declared length (= the length checked above).
+        let mut m =
+            memmap2::MmapMut::map_anon(h.file_len as usize).map_err(io("allocate memory for"))?;
+        let mut done = 0usize;
+        while done < m.len() {
+            let end = (done + (8 << 20)).min(m.len());
+            match file.read_at(&mut m[done..end], done as u64) {
+                Ok(0) => {
+                    // Cut short while we read it.
+                    return Err(OpenError::Truncated {
+                        expected: h.file_len,
+                        actual: done as u64,
+                    });
+                }
+                Ok(k) => done += k,
+                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+                Err(e) => return Err(io("read")(e)),
+            }
+        }
+        let map = m.make_read_only().map_err(io("protect the copy of"))?;
         GraphFile::validate(map, Some(path.to_path_buf()), opts)
     }
 
@@ -347,95 +601,7 @@ impl GraphFile {
             });
         }
         let h: Header = bytemuck::pod_read_unaligned(&bytes[..HEADER_LEN]);
-        if h.magic != MAGIC {
-            return Err(OpenError::BadMagic { found: h.magic });
-        }
-        if !(MIN_READ_VERSION..=MAX_READ_VERSION).contains(&h.version) {
-            return Err(OpenError::UnsupportedVersion {
-                found: h.version,
-                min: MIN_READ_VERSION,
-                max: MAX_READ_VERSION,
-                hint: if h.version > MAX_READ_VERSION {
-                    "the file is newer than this build: upgrade sonnplan"
-                } else {
-                    "the file is too old: re-export it with this build"
-                },
-            });
-        }
-        let computed = header_crc(&h);
-        if computed != h.header_crc32 {
-            return Err(OpenError::HeaderChecksum {
-                stored: h.header_crc32,
-                computed,
-            });
-        }
-        if h.file_len > file_len {
-            return Err(OpenError::Truncated {
-                expected: h.file_len,
-                actual: file_len,
-            });
-        }
-        if h.file_len < file_len {
-            return Err(OpenError::TrailingBytes {
-                expected: h.file_len,
-                actual: file_len,
-            });
-        }
-        if !h.file_len.is_multiple_of(SECTION_ALIGN as u64) {
-            return Err(OpenError::BadHeader {
-                field: "file_len",
-                value: h.file_len,
-                expected: "a multiple of 64 (the last section is padded)",
-            });
-        }
-        if h.header_len as usize != HEADER_LEN {
-            return Err(OpenError::BadHeader {
-                field: "header_len",
-                value: h.header_len as u64,
-                expected: "192 in version 1",
-            });
-        }
-        let unknown_required = h.flags & FLAGS_REQUIRED_MASK & !FLAGS_REQUIRED_KNOWN;
-        if unknown_required != 0 {
-            return Err(OpenError::UnknownRequiredFlags {
-                flags: unknown_required,
-            });
-        }
-        if h.dof == 0 || h.dof > MAX_DOF {
-            return Err(OpenError::BadHeader {
-                field: "dof",
-                value: h.dof as u64,
-                expected: "1..=64",
-            });
-        }
-        if h.n_neurons == 0 || h.n_neurons >= u32::MAX as u64 {
-            return Err(OpenError::BadHeader {
-                field: "n_neurons",
-                value: h.n_neurons,
-                expected: "1..2^32-1",
-            });
-        }
-        if h.n_edges >= (u32::MAX / 2) as u64 {
-            return Err(OpenError::BadHeader {
-                field: "n_edges",
-                value: h.n_edges,
-                expected: "< 2^31",
-            });
-        }
-        if h.section_table_offset != HEADER_LEN as u64 {
-            return Err(OpenError::BadHeader {
-                field: "section_table_offset",
-                value: h.section_table_offset,
-                expected: "192 (right after the header)",
-            });
-        }
-        if h.section_count > 1024 {
-            return Err(OpenError::BadHeader {
-                field: "section_count",
-                value: h.section_count as u64,
-                expected: "at most 1024",
-            });
-        }
+        check_header(&h, file_len)?;
         let table_end = HEADER_LEN + h.section_count as usize * SECTION_ENTRY_LEN;
         if table_end > bytes.len() {
             return Err(OpenError::Truncated {
@@ -725,6 +891,11 @@ impl GraphFile {
     fn slice<T: bytemuck::Pod>(&self, r: &Range<usize>) -> &[T] {
         // Alignment and length were checked at open; this cannot fail.
         bytemuck::cast_slice(&self.map[r.clone()])
+    }
+
+    /// The whole validated image (header included), as read.
+    pub fn image(&self) -> &[u8] {
+        &self.map
     }
 
     /// The header.

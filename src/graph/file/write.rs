@@ -414,6 +414,17 @@ pub fn write_graph(
 /// Publishes `bytes` at `path` atomically with `options.mode` (also used by tools
 /// that copy a validated image).
 pub fn publish_bytes(path: &Path, bytes: &[u8], options: &WriteOptions) -> Result<(), WriteError> {
+    publish_with(path, options, |f| f.write_all(bytes))
+}
+
+/// Like [`publish_bytes`], with the contents written by `fill` into the
+/// temporary file (e.g. a header and a borrowed body, or a kernel-side copy
+/// of another file), so no whole image has to be assembled in memory.
+pub fn publish_with(
+    path: &Path,
+    options: &WriteOptions,
+    fill: impl FnOnce(&mut std::fs::File) -> std::io::Result<()>,
+) -> Result<(), WriteError> {
     static COUNTER: AtomicU64 = AtomicU64::new(0);
     let io = |op: &'static str, p: &Path| {
         let p = p.to_path_buf();
@@ -449,7 +460,7 @@ pub fn publish_bytes(path: &Path, bytes: &[u8], options: &WriteOptions) -> Resul
         // The umask may have cleared bits of `mode`; set them exactly.
         f.set_permissions(std::fs::Permissions::from_mode(options.mode))
             .map_err(io("chmod", &tmp))?;
-        f.write_all(bytes).map_err(io("write", &tmp))?;
+        fill(&mut f).map_err(io("write", &tmp))?;
         if options.durable {
             f.sync_all().map_err(io("fsync", &tmp))?;
         }

@@ -69,5 +69,8 @@ fn main() -> anyhow::Result<()> {
     } else {
         println!("{}", r.summary());
     }
+    if let Some(why) = r.failure() {
+        anyhow::bail!(why);
+    }
     Ok(())
 }
