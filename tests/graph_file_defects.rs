@@ -144,7 +144,7 @@ fn flipped_byte_in_each_section() {
 fn wrong_magic() {
     let mut img = good_image();
     img[0] = b'X';
-    assert!(matches!(open_err(&img), OpenError::BadMagic { .. }));
+    assert!(matches!(open_err(&img), OpenError::BadMagic));
 }
 
 #[test]

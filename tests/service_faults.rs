@@ -103,14 +103,22 @@ fn shared_memory_is_owner_only() {
     assert_eq!(ok_request(&mut c, 1), Status::Ok);
     let uid = unsafe { libc::geteuid() };
     let mut checked = 0;
-    for root in ["/dev/shm", "/tmp/iceoryx2", "/tmp/iceoryx2/services"] {
-        let Ok(rd) = std::fs::read_dir(root) else {
+    let root = sonnplan_ipc::runtime::runtime_dir().join("iceoryx2");
+    let prefix = sonnplan_ipc::runtime::iceoryx2_prefix();
+    let dirs = [
+        std::path::PathBuf::from("/dev/shm"),
+        root.clone(),
+        root.join("services"),
+    ];
+    for root in &dirs {
+        let root = root.display();
+        let Ok(rd) = std::fs::read_dir(root.to_string()) else {
             continue;
         };
         for e in rd.flatten() {
             let name = e.file_name().to_string_lossy().to_string();
             let Ok(md) = e.metadata() else { continue };
-            if !name.starts_with("iox2_") || md.uid() != uid || !md.is_file() {
+            if !name.starts_with(&prefix) || md.uid() != uid || !md.is_file() {
                 continue;
             }
             if md.modified().map(|m| m < t0).unwrap_or(true) {

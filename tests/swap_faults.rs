@@ -6,7 +6,7 @@
 mod swap_common;
 
 use std::process::Stdio;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use sonnplan::graph::file::GraphFile;
 use sonnplan::service::swap::list_versions;
@@ -14,37 +14,6 @@ use sonnplan_ipc::{ClientWait, Status};
 use swap_common::*;
 
 const T: Duration = Duration::from_secs(30);
-
-fn bench(prefix: &str, pairs: &std::path::Path, requests: u64, extra: &[&str]) -> Proc {
-    Proc(
-        sonnplan()
-            .args(["bench", "--json", "--wait", "spin", "--rate", "2000"])
-            // A generous deadline: this tests loss, not a loaded VM's latency.
-            .args(["--deadline-us", "1000000"])
-            .args(["--requests", &requests.to_string()])
-            .arg("--pairs")
-            .arg(pairs)
-            .args(["--prefix", prefix])
-            .args(extra)
-            .env("RUST_LOG", "warn")
-            .stdout(Stdio::piped())
-            .stderr(Stdio::inherit())
-            .spawn()
-            .unwrap(),
-    )
-}
-
-fn finish(mut p: Proc, limit: Duration) -> serde_json::Value {
-    let t0 = Instant::now();
-    while p.0.try_wait().unwrap().is_none() {
-        assert!(t0.elapsed() < limit, "client ran over {limit:?}");
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    let mut out = String::new();
-    use std::io::Read;
-    p.0.stdout.take().unwrap().read_to_string(&mut out).unwrap();
-    serde_json::from_str(out.trim()).unwrap_or_else(|e| panic!("{e}: {out}"))
-}
 
 fn versions_seen(j: &serde_json::Value) -> Vec<u64> {
     j["graph_versions_seen"]
@@ -74,7 +43,7 @@ fn publisher_killed_mid_write_leaves_no_half_file_and_the_service_serving() {
     let _srv = serve(&prefix, &s, "spin");
     let mut c = connect(&prefix, ClientWait::Spin);
     let pairs = pairs_file(s.dir.path());
-    let client = bench(&prefix, &pairs, 16_000, &["--timeout-ms", "5000"]);
+    let client = load_client(&prefix, &pairs, 16_000, 2000, &["--timeout-ms", "5000"]);
     wait_status(&mut c, T, "the client sending", |st| st.requests > 200);
     let gd = s.graphs.display().to_string();
     let mut mid_write = 0;
@@ -122,7 +91,7 @@ fn publisher_killed_mid_write_leaves_no_half_file_and_the_service_serving() {
     assert_eq!(j["result"]["outcome"], "active", "{j}");
     assert_eq!(temps(&s.graphs), 0, "stale temporaries removed");
     let v = j["published"]["version"].as_u64().unwrap();
-    let j = finish(client, Duration::from_secs(60));
+    let j = finish_json(client, Duration::from_secs(60));
     assert_eq!(j["errors"], 0, "{j}");
     assert_eq!(j["statuses"]["OK"], 16_000, "{j}");
     assert_eq!(j["graph_version_regressions"], 0, "{j}");
@@ -141,10 +110,11 @@ fn service_killed_and_restarted_mid_load_comes_back_on_newest_valid_graph() {
     let pairs = pairs_file(s.dir.path());
     // Client-side timeout + resend: a request in flight when the server dies
     // is sent again to the restarted one.
-    let client = bench(
+    let client = load_client(
         &prefix,
         &pairs,
         12_000,
+        2000,
         &["--timeout-ms", "200", "--retry-ms", "30000"],
     );
     wait_status(&mut c, T, "the client sending", |st| st.requests > 200);
@@ -194,7 +164,7 @@ fn service_killed_and_restarted_mid_load_comes_back_on_newest_valid_graph() {
         st.pid == second.pid()
     });
     assert_eq!(st.swap.active_version, 3, "newest valid graph, v4 skipped");
-    let j = finish(client, Duration::from_secs(90));
+    let j = finish_json(client, Duration::from_secs(90));
     assert_eq!(j["errors"], 0, "{j}");
     assert_eq!(j["statuses"]["OK"], 12_000, "{j}");
     assert_eq!(versions_seen(&j), vec![1, 2, 3], "{j}");

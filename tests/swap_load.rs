@@ -5,7 +5,6 @@
 
 mod swap_common;
 
-use std::process::Stdio;
 use std::time::{Duration, Instant};
 
 use sonnplan_ipc::{ClientWait, RefusalCode, Status};
@@ -22,20 +21,7 @@ fn ten_plus_swaps_under_load_lose_no_request() {
     let mut c = connect(&prefix, ClientWait::Spin);
     let pairs = pairs_file(s.dir.path());
     let requests = 24_000u64;
-    let client = Proc(
-        sonnplan()
-            .args(["bench", "--json", "--wait", "spin", "--timeout-ms", "5000"])
-            .args(["--deadline-us", "1000000"])
-            .args(["--rate", "3000", "--requests", &requests.to_string()])
-            .arg("--pairs")
-            .arg(&pairs)
-            .args(["--prefix", &prefix])
-            .env("RUST_LOG", "warn")
-            .stdout(Stdio::piped())
-            .stderr(Stdio::inherit())
-            .spawn()
-            .unwrap(),
-    );
+    let client = load_client(&prefix, &pairs, requests, 3000, &["--timeout-ms", "5000"]);
     wait_status(&mut c, T, "the client sending", |st| st.requests > 200);
 
     let gd = s.graphs.display().to_string();
@@ -112,8 +98,7 @@ fn ten_plus_swaps_under_load_lose_no_request() {
     assert_eq!(st.swap.swaps, 12);
     assert_eq!(st.swap.refusals, 1);
 
-    let out = wait_child(client, Duration::from_secs(60));
-    let j: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+    let j = finish_json(client, Duration::from_secs(60));
     assert_eq!(j["requests"], requests, "{j}");
     assert_eq!(j["errors"], 0, "lost requests: {j}");
     assert_eq!(j["statuses"]["OK"], requests, "failed requests: {j}");
@@ -162,18 +147,176 @@ fn ten_plus_swaps_under_load_lose_no_request() {
     assert_eq!(st.statuses[Status::Ok as usize], st.requests);
 }
 
-/// Waits for a child's exit (bounded), returns its stdout.
-fn wait_child(mut p: Proc, limit: Duration) -> String {
-    let t0 = Instant::now();
-    loop {
-        if p.0.try_wait().unwrap().is_some() {
-            break;
-        }
-        assert!(t0.elapsed() < limit, "client ran over {limit:?}");
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    let mut out = String::new();
-    use std::io::Read;
-    p.0.stdout.take().unwrap().read_to_string(&mut out).unwrap();
-    out
+/// `sonnplan publish FILE --unchecked --json [extra]`: (success, JSON).
+fn publish_json(
+    prefix: &str,
+    gd: &str,
+    file: &std::path::Path,
+    extra: &[&str],
+) -> (bool, serde_json::Value, String) {
+    let mut args = vec![
+        "publish",
+        file.to_str().unwrap(),
+        "--json",
+        "--prefix",
+        prefix,
+        "--graph-dir",
+        gd,
+    ];
+    args.extend_from_slice(extra);
+    let (ok, out, err) = run(&args, T);
+    let j = serde_json::from_str(out.trim()).unwrap_or(serde_json::Value::Null);
+    (ok, j, err)
+}
+
+/// The peak resident memory of a process (kB, `VmHWM`).
+fn peak_rss_kb(pid: u32) -> u64 {
+    let s = std::fs::read_to_string(format!("/proc/{pid}/status")).unwrap();
+    s.lines()
+        .find_map(|l| l.strip_prefix("VmHWM:"))
+        .and_then(|v| v.trim().trim_end_matches("kB").trim().parse().ok())
+        .unwrap()
+}
+
+/// Every hostile file and process of the trust boundary, one after the
+/// other, while a latency client sends at 3 kHz: a FIFO, a 10 GiB sparse
+/// file, a file quoting a secret, a symbolic link out of the graph directory,
+/// a group-writable file, a second server on the prefix, a repeated notice,
+/// versions at and above the maximum. Each is refused with its reason, the
+/// service keeps serving, and not one request fails.
+#[test]
+fn hostile_files_and_processes_under_load_lose_no_request() {
+    use sonnplan_ipc::swap::MAX_GRAPH_VERSION;
+    use std::os::unix::fs::PermissionsExt as _;
+    let s = setup();
+    write_version(&s.graphs, &chain_graph(100, 0), 1);
+    let prefix = unique_prefix("hostile");
+    let srv = serve(&prefix, &s, "spin");
+    let mut c = connect(&prefix, ClientWait::Spin);
+    let pairs = pairs_file(s.dir.path());
+    let requests = 30_000u64;
+    let client = load_client(&prefix, &pairs, requests, 3000, &["--timeout-ms", "5000"]);
+    wait_status(&mut c, T, "the client sending", |st| st.requests > 200);
+    let gd = s.graphs.display().to_string();
+    let refused =
+        |c: &mut sonnplan_ipc::Client, j: &serde_json::Value, code: RefusalCode, what: &str| {
+            assert_eq!(j["result"]["outcome"], "refused", "{what}: {j}");
+            assert_eq!(j["result"]["code"], code.name(), "{what}: {j}");
+            let st = c.status(T).unwrap();
+            assert!(st.ready == 1, "{what}: still serving");
+            println!("{what}: {}", j["result"]["reason"]);
+            j["result"]["reason"].as_str().unwrap().to_string()
+        };
+
+    // A FIFO: refused at once (the loader used to hang in `open`).
+    let fifo = s.graphs.join("graph-v000002.sonn");
+    let cpath = std::ffi::CString::new(fifo.to_str().unwrap()).unwrap();
+    assert_eq!(unsafe { libc::mkfifo(cpath.as_ptr(), 0o600) }, 0);
+    let (ok, j, _) = publish_json(&prefix, &gd, &fifo, &["--unchecked"]);
+    assert!(!ok);
+    assert!(refused(&mut c, &j, RefusalCode::Invalid, "FIFO").contains("FIFO"));
+
+    // A 10 GiB sparse file that starts like a valid graph: refused from its
+    // header and length, without reading it (bounded memory).
+    let good = write_version(s.dir.path(), &chain_graph(100, 3), 3);
+    let huge = s.graphs.join("graph-v000003.sonn");
+    std::fs::copy(&good, &huge).unwrap();
+    std::fs::File::options()
+        .write(true)
+        .open(&huge)
+        .unwrap()
+        .set_len(10 << 30)
+        .unwrap();
+    let (ok, j, _) = publish_json(&prefix, &gd, &huge, &["--unchecked"]);
+    assert!(!ok);
+    let r = refused(&mut c, &j, RefusalCode::Invalid, "10 GiB sparse file");
+    assert!(r.contains("bytes"), "{r}");
+    let rss = peak_rss_kb(srv.pid());
+    assert!(
+        rss < 512 * 1024,
+        "the service's peak RSS is {rss} kB: it read the sparse file"
+    );
+
+    // A file of secret text: refused without quoting it (and not as a
+    // `dof_mismatch` from a garbage header).
+    let secret = s.graphs.join("graph-v000004.sonn");
+    std::fs::write(&secret, "SECRET-PASSWORD=hunter2\n".repeat(20)).unwrap();
+    let (ok, j, _) = publish_json(&prefix, &gd, &secret, &["--unchecked"]);
+    assert!(!ok);
+    let r = refused(&mut c, &j, RefusalCode::Invalid, "secret text");
+    assert!(
+        !r.contains("SECRET") && !r.contains("53, 45") && !r.contains("53 45"),
+        "{r}"
+    );
+    assert!(!r.to_lowercase().contains("[53"), "{r}");
+
+    // A symbolic link out of the graph directory: never followed.
+    let link = s.graphs.join("graph-v000005.sonn");
+    std::os::unix::fs::symlink("/etc/passwd", &link).unwrap();
+    let (ok, j, _) = publish_json(&prefix, &gd, &link, &["--unchecked"]);
+    assert!(!ok);
+    let r = refused(&mut c, &j, RefusalCode::BadPath, "symlink to /etc/passwd");
+    assert!(!r.contains("root:"), "{r}");
+
+    // A group-writable graph: anyone in the group could change it.
+    let gw = write_version(&s.graphs, &chain_graph(100, 6), 6);
+    std::fs::set_permissions(&gw, std::fs::Permissions::from_mode(0o664)).unwrap();
+    let (ok, j, _) = publish_json(&prefix, &gd, &gw, &["--unchecked"]);
+    assert!(!ok);
+    let r = refused(&mut c, &j, RefusalCode::Invalid, "group-writable file");
+    assert!(r.contains("writable by its group"), "{r}");
+
+    // A second server on the prefix refuses to start, naming the first.
+    let (ok, _, err) = run(
+        &[
+            "serve",
+            "--prefix",
+            &prefix,
+            "--config",
+            s.config.to_str().unwrap(),
+            "--graph-dir",
+            &gd,
+        ],
+        T,
+    );
+    assert!(!ok, "a second server started");
+    assert!(err.contains(&format!("pid {}", srv.pid())), "{err}");
+
+    // A valid graph still goes in; its repeat is ignored but counted.
+    let v7 = write_version(&s.graphs, &chain_graph(100, 7), 7);
+    let (ok, j, err) = publish_json(&prefix, &gd, &v7, &[]);
+    assert!(ok, "{j} {err}");
+    let before = c.status(T).unwrap().swap;
+    assert_eq!(before.active_version, 7);
+    let (_, j, _) = publish_json(&prefix, &gd, &v7, &["--wait-ms", "300"]);
+    assert_eq!(j["result"]["outcome"], "active", "{j}");
+    let after = wait_status(&mut c, T, "the repeat counted", |st| {
+        st.swap.notices > before.notices
+    })
+    .swap;
+    assert_eq!(after.notices, before.notices + 1);
+    assert_eq!(after.refusals, before.refusals, "a repeat is not a refusal");
+
+    // Versions: the maximum is accepted, above it nothing wraps.
+    let max = MAX_GRAPH_VERSION.to_string();
+    let (ok, j, err) = publish_json(&prefix, &gd, &good, &["--version", &max]);
+    assert!(ok, "{j} {err}");
+    assert_eq!(c.status(T).unwrap().swap.active_version, MAX_GRAPH_VERSION);
+    let above = (MAX_GRAPH_VERSION + 1).to_string();
+    let (ok, _, err) = publish_json(&prefix, &gd, &good, &["--version", &above]);
+    assert!(!ok && err.contains("out of range"), "{err}");
+    let (ok, _, err) = publish_json(&prefix, &gd, &good, &[]);
+    assert!(
+        !ok && err.contains("out of range"),
+        "the next version would pass the maximum: {err}"
+    );
+    let (ok, _, err) = publish_json(&prefix, &gd, &good, &["--version", "18446744073709551615"]);
+    assert!(!ok && err.contains("out of range"), "{err}");
+    assert_eq!(c.status(T).unwrap().swap.active_version, MAX_GRAPH_VERSION);
+
+    let j = finish_json(client, Duration::from_secs(90));
+    assert_eq!(j["requests"], requests, "{j}");
+    assert_eq!(j["errors"], 0, "lost requests: {j}");
+    assert_eq!(j["statuses"]["OK"], requests, "failed requests: {j}");
+    assert_eq!(j["graph_version_regressions"], 0, "{j}");
 }

@@ -28,6 +28,7 @@ use crate::graph::file::{
 };
 use sonnplan_ipc::swap::MAX_GRAPH_VERSION;
 use std::io::Write as _;
+use std::os::unix::fs::OpenOptionsExt as _;
 
 /// Why publishing failed.
 #[derive(Debug, Error)]
@@ -182,21 +183,26 @@ pub fn place_file(
             (None, None) => next_version(dir, 1)?,
         };
         let target = dir_abs.join(version_file_name(version));
-        let mut f = std::fs::File::open(&src_abs).map_err(read_err)?;
+        let in_place = src_abs == target;
+        // Without blocking: the file may be a FIFO planted to test the service.
+        let mut f = std::fs::OpenOptions::new()
+            .read(true)
+            .custom_flags(libc::O_NONBLOCK)
+            .open(&src_abs)
+            .map_err(read_err)?;
         let md = f.metadata().map_err(read_err)?;
-        if !md.is_file() {
+        // The notice's checksum and dof are the header's claims (for the
+        // service to check); zero when there is no header.
+        let mut hb = [0u8; HEADER_LEN];
+        let h: Header = match md.is_file() && std::io::Read::read_exact(&mut f, &mut hb).is_ok() {
+            true => bytemuck::pod_read_unaligned(&hb),
+            false => bytemuck::Zeroable::zeroed(),
+        };
+        if !md.is_file() && !in_place {
             return Err(read_err(std::io::Error::other(
                 "not a regular file; publish a graph file",
             )));
         }
-        // The notice's checksum and dof are the header's claims (for the
-        // service to check); zero when there is no header.
-        let mut hb = [0u8; HEADER_LEN];
-        let h: Header = match std::io::Read::read_exact(&mut f, &mut hb) {
-            Ok(()) => bytemuck::pod_read_unaligned(&hb),
-            Err(_) => bytemuck::Zeroable::zeroed(),
-        };
-        let in_place = src_abs == target;
         if !in_place {
             if target.exists() {
                 return Err(PublishError::Exists(target));

@@ -69,7 +69,7 @@ impl Default for SwapSettings {
             graph_dir: String::new(),
             robot: String::new(),
             loader_poll_ms: 10,
-            max_graph_bytes: 4 << 30,
+            max_graph_bytes: 1 << 30,
             load_timeout_ms: 10_000,
         }
     }

@@ -214,3 +214,37 @@ pub fn pairs_file(dir: &Path) -> PathBuf {
     std::fs::write(&p, "0.001 0 0.5 0\n0.2 0 0.01 0\n0.1 0 0.9 0\n").unwrap();
     p
 }
+
+/// A latency client (`sonnplan bench --json`, spinning, 1 s deadline: this
+/// measures loss, not a loaded VM's latency) at `rate` Hz.
+pub fn load_client(prefix: &str, pairs: &Path, requests: u64, rate: u32, extra: &[&str]) -> Proc {
+    Proc(
+        sonnplan()
+            .args(["bench", "--json", "--wait", "spin"])
+            .args(["--rate", &rate.to_string()])
+            .args(["--deadline-us", "1000000"])
+            .args(["--requests", &requests.to_string()])
+            .arg("--pairs")
+            .arg(pairs)
+            .args(["--prefix", prefix])
+            .args(extra)
+            .env("RUST_LOG", "warn")
+            .stdout(Stdio::piped())
+            .stderr(Stdio::inherit())
+            .spawn()
+            .unwrap(),
+    )
+}
+
+/// Waits (≤ `limit`) for a [`load_client`] to exit; its JSON report.
+pub fn finish_json(mut p: Proc, limit: Duration) -> serde_json::Value {
+    let t0 = Instant::now();
+    while p.0.try_wait().unwrap().is_none() {
+        assert!(t0.elapsed() < limit, "client ran over {limit:?}");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let mut out = String::new();
+    use std::io::Read;
+    p.0.stdout.take().unwrap().read_to_string(&mut out).unwrap();
+    serde_json::from_str(out.trim()).unwrap_or_else(|e| panic!("{e}: {out}"))
+}

@@ -331,7 +331,7 @@ fn check_header(h: &Header, file_len: u64) -> Result<(), OpenError> {
             },
         });
     }
-    let computed = header_crc(&h);
+    let computed = header_crc(h);
     if computed != h.header_crc32 {
         return Err(OpenError::HeaderChecksum {
             stored: h.header_crc32,
