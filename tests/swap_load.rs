@@ -147,37 +147,6 @@ fn ten_plus_swaps_under_load_lose_no_request() {
     assert_eq!(st.statuses[Status::Ok as usize], st.requests);
 }
 
-/// `sonnplan publish FILE --unchecked --json [extra]`: (success, JSON).
-fn publish_json(
-    prefix: &str,
-    gd: &str,
-    file: &std::path::Path,
-    extra: &[&str],
-) -> (bool, serde_json::Value, String) {
-    let mut args = vec![
-        "publish",
-        file.to_str().unwrap(),
-        "--json",
-        "--prefix",
-        prefix,
-        "--graph-dir",
-        gd,
-    ];
-    args.extend_from_slice(extra);
-    let (ok, out, err) = run(&args, T);
-    let j = serde_json::from_str(out.trim()).unwrap_or(serde_json::Value::Null);
-    (ok, j, err)
-}
-
-/// The peak resident memory of a process (kB, `VmHWM`).
-fn peak_rss_kb(pid: u32) -> u64 {
-    let s = std::fs::read_to_string(format!("/proc/{pid}/status")).unwrap();
-    s.lines()
-        .find_map(|l| l.strip_prefix("VmHWM:"))
-        .and_then(|v| v.trim().trim_end_matches("kB").trim().parse().ok())
-        .unwrap()
-}
-
 /// Every hostile file and process of the trust boundary, one after the
 /// other, while a latency client sends at 3 kHz: a FIFO, a 10 GiB sparse
 /// file, a file quoting a secret, a symbolic link out of the graph directory,
@@ -194,7 +163,8 @@ fn hostile_files_and_processes_under_load_lose_no_request() {
     let srv = serve(&prefix, &s, "spin");
     let mut c = connect(&prefix, ClientWait::Spin);
     let pairs = pairs_file(s.dir.path());
-    let requests = 30_000u64;
+    // 20 s at 3 kHz: longer than the sequence (checked at its end).
+    let requests = 60_000u64;
     let client = load_client(&prefix, &pairs, requests, 3000, &["--timeout-ms", "5000"]);
     wait_status(&mut c, T, "the client sending", |st| st.requests > 200);
     let gd = s.graphs.display().to_string();
@@ -210,8 +180,7 @@ fn hostile_files_and_processes_under_load_lose_no_request() {
 
     // A FIFO: refused at once (the loader used to hang in `open`).
     let fifo = s.graphs.join("graph-v000002.sonn");
-    let cpath = std::ffi::CString::new(fifo.to_str().unwrap()).unwrap();
-    assert_eq!(unsafe { libc::mkfifo(cpath.as_ptr(), 0o600) }, 0);
+    mkfifo(&fifo);
     let (ok, j, _) = publish_json(&prefix, &gd, &fifo, &["--unchecked"]);
     assert!(!ok);
     assert!(refused(&mut c, &j, RefusalCode::Invalid, "FIFO").contains("FIFO"));
@@ -267,18 +236,7 @@ fn hostile_files_and_processes_under_load_lose_no_request() {
     assert!(r.contains("writable by its group"), "{r}");
 
     // A second server on the prefix refuses to start, naming the first.
-    let (ok, _, err) = run(
-        &[
-            "serve",
-            "--prefix",
-            &prefix,
-            "--config",
-            s.config.to_str().unwrap(),
-            "--graph-dir",
-            &gd,
-        ],
-        T,
-    );
+    let (ok, err) = serve_refused(&prefix, &s);
     assert!(!ok, "a second server started");
     assert!(err.contains(&format!("pid {}", srv.pid())), "{err}");
 
@@ -314,6 +272,11 @@ fn hostile_files_and_processes_under_load_lose_no_request() {
     assert!(!ok && err.contains("out of range"), "{err}");
     assert_eq!(c.status(T).unwrap().swap.active_version, MAX_GRAPH_VERSION);
 
+    let mut client = client;
+    assert!(
+        client.0.try_wait().unwrap().is_none(),
+        "the load client ended before the hostile sequence did: raise `requests`"
+    );
     let j = finish_json(client, Duration::from_secs(90));
     assert_eq!(j["requests"], requests, "{j}");
     assert_eq!(j["errors"], 0, "lost requests: {j}");

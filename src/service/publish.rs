@@ -22,13 +22,12 @@ use sonnplan_ipc::{
 use thiserror::Error;
 
 use super::swap::{list_versions, parse_version_name, version_file_name, SwapError};
-use crate::graph::file::format::{header_crc, Header, HEADER_LEN};
+use crate::graph::file::format::{header_crc, Header, HEADER_LEN, MAGIC};
 use crate::graph::file::{
     publish_with, GraphFile, OpenError, OpenPolicy, ReadOptions, WriteError, WriteOptions,
 };
 use sonnplan_ipc::swap::MAX_GRAPH_VERSION;
 use std::io::Write as _;
-use std::os::unix::fs::OpenOptionsExt as _;
 
 /// Why publishing failed.
 #[derive(Debug, Error)]
@@ -152,9 +151,7 @@ pub fn next_version(dir: &Path, at_least: u64) -> Result<u64, PublishError> {
 /// The source is validated where it lies (mapped, not read into memory) and
 /// written out once from that mapping; a file already in `dir` under its
 /// version name is not copied at all.
-/// `unchecked` copies the bytes as they are (kernel-side copy), without
-/// validation or header change, to test the service's refusals; its version
-/// is explicit or the next free one, never the unvalidated header's.
+/// `unchecked`: see [`place_unchecked`].
 pub fn place_file(
     src: &Path,
     dir: &Path,
@@ -171,54 +168,14 @@ pub fn place_file(
         source,
     };
     let dir_abs = std::fs::canonicalize(dir).unwrap_or_else(|_| dir.to_path_buf());
+    if unchecked {
+        return place_unchecked(src, &dir_abs, version, opts);
+    }
     let src_abs = std::fs::canonicalize(src).map_err(read_err)?;
     // A trainer's file already in the directory under its version name.
     let named = (src_abs.parent() == Some(dir_abs.as_path()))
         .then(|| src_abs.file_name()?.to_str().and_then(parse_version_name))
         .flatten();
-    if unchecked {
-        let version = match (version, named) {
-            (Some(v), _) => v,
-            (None, Some(v)) => v,
-            (None, None) => next_version(dir, 1)?,
-        };
-        let target = dir_abs.join(version_file_name(version));
-        let in_place = src_abs == target;
-        // Without blocking: the file may be a FIFO planted to test the service.
-        let mut f = std::fs::OpenOptions::new()
-            .read(true)
-            .custom_flags(libc::O_NONBLOCK)
-            .open(&src_abs)
-            .map_err(read_err)?;
-        let md = f.metadata().map_err(read_err)?;
-        // The notice's checksum and dof are the header's claims (for the
-        // service to check); zero when there is no header.
-        let mut hb = [0u8; HEADER_LEN];
-        let h: Header = match md.is_file() && std::io::Read::read_exact(&mut f, &mut hb).is_ok() {
-            true => bytemuck::pod_read_unaligned(&hb),
-            false => bytemuck::Zeroable::zeroed(),
-        };
-        if !md.is_file() && !in_place {
-            return Err(read_err(std::io::Error::other(
-                "not a regular file; publish a graph file",
-            )));
-        }
-        if !in_place {
-            if target.exists() {
-                return Err(PublishError::Exists(target));
-            }
-            let mut f = std::fs::File::open(&src_abs).map_err(read_err)?;
-            publish_with(&target, opts, |out| std::io::copy(&mut f, out).map(|_| ()))?;
-        }
-        return Ok(Placed {
-            version,
-            path: target,
-            size: md.len(),
-            checksum: h.payload_crc32 as u64,
-            dof: h.dof,
-            copied: !in_place,
-        });
-    }
     let file = GraphFile::open_guarded(
         &src_abs,
         ReadOptions::default(),
@@ -256,6 +213,94 @@ pub fn place_file(
         version,
         path: target,
         size: file.file_len() as u64,
+        checksum: h.payload_crc32 as u64,
+        dof: h.dof,
+        copied: !in_place,
+    })
+}
+
+/// [`place_file`] with `unchecked`: the bytes as they are, to test the
+/// service's refusals. A file already in `dir` under a version name is
+/// announced as it lies, without following it (a symbolic link, a FIFO stay
+/// what they are, for the service to refuse); anything else is copied
+/// (kernel-side) from a regular file. The version is explicit or the next
+/// free one, never the unvalidated header's; the notice's checksum and dof
+/// are the header's claims only when the file starts like a graph.
+fn place_unchecked(
+    src: &Path,
+    dir_abs: &Path,
+    version: Option<u64>,
+    opts: &WriteOptions,
+) -> Result<Placed, PublishError> {
+    use std::os::unix::fs::OpenOptionsExt as _;
+    let read_err = |source| PublishError::Read {
+        path: src.into(),
+        source,
+    };
+    // The name as given, its directory resolved: not the link's target.
+    let name = src
+        .file_name()
+        .ok_or_else(|| read_err(std::io::Error::other("no file name; publish a graph file")))?;
+    let parent = match src.parent().filter(|p| !p.as_os_str().is_empty()) {
+        Some(p) => std::fs::canonicalize(p).map_err(read_err)?,
+        None => std::env::current_dir().map_err(read_err)?,
+    };
+    let src_abs = parent.join(name);
+    let named = (parent == dir_abs)
+        .then(|| name.to_str().and_then(parse_version_name))
+        .flatten();
+    let version = match (version, named) {
+        (Some(v), _) => v,
+        (None, Some(v)) => v,
+        (None, None) => next_version(dir_abs, 1)?,
+    };
+    let target = dir_abs.join(version_file_name(version));
+    let in_place = src_abs == target;
+    // Without blocking or following a link: the file may be a FIFO or a
+    // link planted to test the service.
+    let opened = std::fs::OpenOptions::new()
+        .read(true)
+        .custom_flags(libc::O_NONBLOCK | libc::O_NOFOLLOW | libc::O_CLOEXEC)
+        .open(&src_abs);
+    let (mut f, md) = match opened {
+        Ok(f) => {
+            let md = f.metadata().map_err(read_err)?;
+            (Some(f), md)
+        }
+        Err(e) if in_place && e.raw_os_error() == Some(libc::ELOOP) => {
+            (None, std::fs::symlink_metadata(&src_abs).map_err(read_err)?)
+        }
+        Err(e) => return Err(read_err(e)),
+    };
+    let mut hb = [0u8; HEADER_LEN];
+    let claims = md.is_file()
+        && f.as_mut()
+            .is_some_and(|f| std::io::Read::read_exact(f, &mut hb).is_ok());
+    let h: Header = match claims {
+        true => bytemuck::pod_read_unaligned(&hb),
+        false => bytemuck::Zeroable::zeroed(),
+    };
+    let h = if h.magic == MAGIC {
+        h
+    } else {
+        bytemuck::Zeroable::zeroed()
+    };
+    if !in_place {
+        let Some(mut f) = f.filter(|_| md.is_file()) else {
+            return Err(read_err(std::io::Error::other(
+                "not a regular file; publish a graph file",
+            )));
+        };
+        if target.exists() {
+            return Err(PublishError::Exists(target));
+        }
+        std::io::Seek::rewind(&mut f).map_err(read_err)?;
+        publish_with(&target, opts, |out| std::io::copy(&mut f, out).map(|_| ()))?;
+    }
+    Ok(Placed {
+        version,
+        path: target,
+        size: if md.is_file() { md.len() } else { 0 },
         checksum: h.payload_crc32 as u64,
         dof: h.dof,
         copied: !in_place,

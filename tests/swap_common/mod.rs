@@ -123,6 +123,11 @@ pub fn sonnplan() -> Command {
 
 /// Spawns `sonnplan serve --graph-dir` with the test config.
 pub fn serve(prefix: &str, s: &Setup, mode: &str) -> Proc {
+    serve_logging(prefix, s, mode, Stdio::inherit())
+}
+
+/// [`serve`] with its log (stderr, `RUST_LOG=warn`) sent to `log`.
+pub fn serve_logging(prefix: &str, s: &Setup, mode: &str, log: impl Into<Stdio>) -> Proc {
     let mut c = sonnplan();
     c.args(["serve", "--mode", mode, "--prefix", prefix])
         .arg("--config")
@@ -131,7 +136,7 @@ pub fn serve(prefix: &str, s: &Setup, mode: &str) -> Proc {
         .arg(&s.graphs)
         .env("RUST_LOG", "warn")
         .stdout(Stdio::null())
-        .stderr(Stdio::inherit());
+        .stderr(log);
     Proc(c.spawn().expect("spawn sonnplan serve"))
 }
 
@@ -178,14 +183,39 @@ pub fn wait_status(
     );
 }
 
-/// Runs `sonnplan <args>` to completion (bounded by `limit`), returns (success, stdout, stderr).
-pub fn run(args: &[&str], limit: Duration) -> (bool, String, String) {
-    let mut child = sonnplan()
+/// `sonnplan <args>` spawned with stdout and stderr piped.
+pub fn spawn_piped(args: &[&str]) -> Child {
+    sonnplan()
         .args(args)
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
-        .unwrap();
+        .unwrap()
+}
+
+/// `sonnplan serve` on `prefix` with the test config and graph directory,
+/// expected to refuse to start: (success, stderr).
+pub fn serve_refused(prefix: &str, s: &Setup) -> (bool, String) {
+    let (ok, _, err) = run(
+        &[
+            "serve",
+            "--prefix",
+            prefix,
+            "--config",
+            s.config.to_str().unwrap(),
+            "--graph-dir",
+            s.graphs.to_str().unwrap(),
+            "--max-requests",
+            "0",
+        ],
+        Duration::from_secs(30),
+    );
+    (ok, err)
+}
+
+/// Runs `sonnplan <args>` to completion (bounded by `limit`), returns (success, stdout, stderr).
+pub fn run(args: &[&str], limit: Duration) -> (bool, String, String) {
+    let mut child = spawn_piped(args);
     let t0 = Instant::now();
     loop {
         if let Some(_st) = child.try_wait().unwrap() {
@@ -206,6 +236,35 @@ pub fn run(args: &[&str], limit: Duration) -> (bool, String, String) {
         }
         std::thread::sleep(Duration::from_millis(5));
     }
+}
+
+/// `sonnplan publish FILE --json --prefix P --graph-dir GD [extra]`:
+/// (success, its JSON or `Null`, stderr).
+pub fn publish_json(
+    prefix: &str,
+    gd: &str,
+    file: &std::path::Path,
+    extra: &[&str],
+) -> (bool, serde_json::Value, String) {
+    let mut args = vec![
+        "publish",
+        file.to_str().unwrap(),
+        "--json",
+        "--prefix",
+        prefix,
+        "--graph-dir",
+        gd,
+    ];
+    args.extend_from_slice(extra);
+    let (ok, out, err) = run(&args, Duration::from_secs(30));
+    let j = serde_json::from_str(out.trim()).unwrap_or(serde_json::Value::Null);
+    (ok, j, err)
+}
+
+/// Makes a FIFO at `p` (a hostile "graph").
+pub fn mkfifo(p: &Path) {
+    let c = std::ffi::CString::new(p.to_str().unwrap()).unwrap();
+    assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o600) }, 0);
 }
 
 /// A pairs file for the chain graphs: (0.001,0) → (0.5,0).
@@ -246,5 +305,29 @@ pub fn finish_json(mut p: Proc, limit: Duration) -> serde_json::Value {
     let mut out = String::new();
     use std::io::Read;
     p.0.stdout.take().unwrap().read_to_string(&mut out).unwrap();
-    serde_json::from_str(out.trim()).unwrap_or_else(|e| panic!("{e}: {out}"))
+    let j: serde_json::Value =
+        serde_json::from_str(out.trim()).unwrap_or_else(|e| panic!("{e}: {out}"));
+    // `bench` fails (non-zero exit) exactly when a request got no answer or
+    // a NOT_READY/INTERNAL one.
+    let failed = j["errors"].as_u64().unwrap()
+        + ["NOT_READY", "INTERNAL", "UNKNOWN"]
+            .iter()
+            .map(|s| j["statuses"][s].as_u64().unwrap_or(0))
+            .sum::<u64>();
+    let ok = p.0.wait().unwrap().success();
+    assert_eq!(
+        ok,
+        failed == 0,
+        "bench exit status {ok} for {failed} failures: {j}"
+    );
+    j
+}
+
+/// The peak resident memory of a process (kB, `VmHWM`).
+pub fn peak_rss_kb(pid: u32) -> u64 {
+    let s = std::fs::read_to_string(format!("/proc/{pid}/status")).unwrap();
+    s.lines()
+        .find_map(|l| l.strip_prefix("VmHWM:"))
+        .and_then(|v| v.trim().trim_end_matches("kB").trim().parse().ok())
+        .unwrap()
 }
