@@ -483,3 +483,72 @@ fn bench_exits_non_zero_when_requests_fail() {
     );
     assert!(!ok, "{err}");
 }
+
+#[test]
+fn versions_above_the_maximum_never_reach_the_service_and_unchecked_takes_no_header_version() {
+    use sonnplan::service::publish::{Announcer, Outcome, Placed};
+    use sonnplan_ipc::swap::MAX_GRAPH_VERSION;
+    let s = setup();
+    let v1 = write_version(&s.graphs, &chain_graph(100, 0), 1);
+    let prefix = unique_prefix("versions");
+    let _srv = serve(&prefix, &s, "event");
+    let mut c = connect(&prefix, ClientWait::Spin);
+    let gd = s.graphs.display().to_string();
+    // A notice from a publisher that skips the range check (not `sonnplan
+    // publish`): the service refuses it and keeps its floor.
+    let mut ann = Announcer::new(&prefix, None).unwrap();
+    for version in [MAX_GRAPH_VERSION + 1, u64::MAX] {
+        let placed = Placed {
+            version,
+            path: v1.clone(),
+            size: std::fs::metadata(&v1).unwrap().len(),
+            checksum: 0,
+            dof: 2,
+            copied: false,
+        };
+        let sent = ann.announce(&placed).unwrap();
+        match ann.wait_outcome(version, sent, T) {
+            Outcome::Refused { code, reason } => {
+                assert_eq!(code, "notice_mismatch", "{reason}");
+                assert!(reason.contains("above the largest accepted"), "{reason}");
+            }
+            o => panic!("version {version}: {o:?}"),
+        }
+    }
+    // The floor did not move: the next version is still taken.
+    let v2 = write_version(&s.graphs, &chain_graph(100, 2), 2);
+    let (ok, j, err) = publish_json(&prefix, &gd, &v2, &[]);
+    assert!(ok, "{j} {err}");
+    assert_eq!(c.status(T).unwrap().swap.active_version, 2);
+    // `--unchecked` names the next free version, not the header's 999.
+    let v999 = write_version(s.dir.path(), &chain_graph(100, 9), 999);
+    let (_, j, _) = publish_json(&prefix, &gd, &v999, &["--unchecked"]);
+    assert_eq!(j["published"]["version"], 3, "{j}");
+    assert_eq!(j["result"]["code"], "notice_mismatch", "{j}");
+}
+
+#[test]
+fn a_graph_truncated_under_the_service_does_not_crash_it() {
+    let s = setup();
+    let v1 = write_version(&s.graphs, &chain_graph(100, 0), 1);
+    let prefix = unique_prefix("truncate");
+    let srv = serve(&prefix, &s, "event");
+    let mut c = connect(&prefix, ClientWait::Spin);
+    let pairs = pairs_file(s.dir.path());
+    assert_eq!(
+        wait_status(&mut c, T, "serving", |st| st.ready == 1).pid,
+        srv.pid()
+    );
+    // Cut the served file to nothing in place (a mapped file would SIGBUS).
+    std::fs::set_permissions(&v1, std::fs::Permissions::from_mode(0o644)).unwrap();
+    std::fs::File::options()
+        .write(true)
+        .open(&v1)
+        .unwrap()
+        .set_len(0)
+        .unwrap();
+    let j = finish_json(load_client(&prefix, &pairs, 300, 1000, &[]), T);
+    assert_eq!(j["statuses"]["OK"], 300, "{j}");
+    let st = c.status(T).unwrap();
+    assert_eq!((st.pid, st.swap.active_version), (srv.pid(), 1));
+}
