@@ -544,6 +544,9 @@ impl GraphFile {
         // Copy-on-load: exactly the declared length (= the length checked above).
         let mut m =
             memmap2::MmapMut::map_anon(h.file_len as usize).map_err(io("allocate memory for"))?;
+        // Huge pages where the kernel allows them: faulting in 4 KiB pages
+        // dominated the copy of large graphs (best effort).
+        let _ = m.advise(memmap2::Advice::HugePage);
         let mut done = 0usize;
         while done < m.len() {
             let end = (done + (8 << 20)).min(m.len());
