@@ -36,8 +36,10 @@ fn temps(dir: &std::path::Path) -> usize {
 fn publisher_killed_mid_write_leaves_no_half_file_and_the_service_serving() {
     let s = setup();
     write_version(&s.graphs, &chain_graph(100, 0), 1);
-    // A large source file, so that copying it (write + fsync) takes a while.
-    let big = write_version(s.dir.path(), &chain_graph(40_000, 0), 1);
+    // A large source file, so that copying it (write + fsync) takes a while:
+    // mostly isolated neurons, whose hub labels are cheap to build (a
+    // 40,000-neuron chain did not finish writing in 20 minutes).
+    let big = write_version(s.dir.path(), &chain_graph(100, 40_000), 1);
     let big_s = big.display().to_string();
     let prefix = unique_prefix("killpub");
     let _srv = serve(&prefix, &s, "spin");
