@@ -43,7 +43,7 @@ typedef enum SonnplanError {
     SONNPLAN_E_NOT_FOUND = 3,     /* no service under the prefix: is `sonnplan serve` running? */
     SONNPLAN_E_TIMEOUT = 4,       /* no response within the timeout (server busy, dead, restarting) */
     SONNPLAN_E_IPC = 5,           /* an iceoryx2 call failed */
-    SONNPLAN_E_CONFIG = 6,        /* the iceoryx2 config file could not be loaded */
+    SONNPLAN_E_CONFIG = 6,        /* the iceoryx2 config file could not be loaded, or the runtime directory or shared memory is not this user's */
     SONNPLAN_E_WRONG_THREAD = 7,  /* the client was opened on another thread */
     SONNPLAN_E_PANIC = 8          /* a bug inside the library, caught at the boundary */
 } SonnplanError;

@@ -42,7 +42,8 @@ pub const SONNPLAN_E_NOT_FOUND: i32 = 3;
 pub const SONNPLAN_E_TIMEOUT: i32 = 4;
 /// An iceoryx2 call failed.
 pub const SONNPLAN_E_IPC: i32 = 5;
-/// The iceoryx2 config file could not be loaded.
+/// The iceoryx2 config file could not be loaded, or the runtime directory
+/// or shared memory is not this user's (the message says which).
 pub const SONNPLAN_E_CONFIG: i32 = 6;
 /// The client was opened on another thread.
 pub const SONNPLAN_E_WRONG_THREAD: i32 = 7;
@@ -106,7 +107,9 @@ fn set_error(code: i32, msg: &str) {
 
 fn from_client_error(e: ClientError) -> Failure {
     let code = match e {
-        ClientError::Config { .. } => SONNPLAN_E_CONFIG,
+        // A runtime directory or shared memory that is not ours: a setup
+        // problem of the caller's environment, like a bad config.
+        ClientError::Config { .. } | ClientError::Runtime(_) => SONNPLAN_E_CONFIG,
         ClientError::NotFound { .. } => SONNPLAN_E_NOT_FOUND,
         ClientError::Ipc { .. } => SONNPLAN_E_IPC,
         ClientError::Timeout(_) => SONNPLAN_E_TIMEOUT,
