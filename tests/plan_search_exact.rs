@@ -195,3 +195,24 @@ fn labels_and_astar_are_exact_on_a_knn_graph() {
     let g = sonnplan::service::bench::synthetic_graph(1500, 6, 4, -1.0, 1.0, 5);
     check_graph(g, &mut rng, 150);
 }
+
+#[test]
+fn labels_on_a_long_chain_stay_within_their_budget() {
+    // A chain is the worst case of pruned labeling with a poor hub order; the
+    // builder must either stay within its budget or give up (no labels).
+    let n = 20_000u32;
+    let w: Vec<f64> = (0..n).map(|i| i as f64 * 0.01).collect();
+    let e: Vec<[u32; 2]> = (1..n).map(|i| [i - 1, i]).collect();
+    let g = Graph::new(1, w, e).unwrap();
+    let ig = IndexedGraph::new(g.clone());
+    let none = Exclusion::new(g.n_edges(), 0);
+    if let Some(l) = build(&ig, &none) {
+        let mean = l.entries.len() as f64 / n as f64;
+        assert!(mean <= sonnplan::plan::labels::MAX_MEAN_LABEL as f64, "{mean}");
+        let lv = l.view();
+        for (s, t) in [(0, n - 1), (17, 12_345), (n / 2, 3)] {
+            let d = lv.query(s, t).expect("a chain is connected").0;
+            assert_eq!(d, s.abs_diff(t));
+        }
+    }
+}

@@ -449,6 +449,25 @@ class Timeout(Exception):
     """No response within the timeout (server busy, dead or restarting)."""
 
 
+def runtime_dir() -> str:
+    """Where the service's iceoryx2 root lives, resolved as the Rust
+    ``sonnplan_ipc::runtime::runtime_dir``: ``$SONNPLAN_RUNTIME_DIR``, else
+    ``$XDG_RUNTIME_DIR/sonnplan``, else ``/run/sonnplan`` for root, else
+    ``<tmp>/sonnplan-<uid>``."""
+    d = os.environ.get("SONNPLAN_RUNTIME_DIR")
+    if d:
+        return d
+    d = os.environ.get("XDG_RUNTIME_DIR")
+    if d:
+        return os.path.join(d, "sonnplan")
+    uid = os.geteuid()
+    if uid == 0:
+        return "/run/sonnplan"
+    import tempfile
+
+    return os.path.join(tempfile.gettempdir(), f"sonnplan-{uid}")
+
+
 class Client:
     """A connection to the planning service.
 
@@ -466,7 +485,10 @@ class Client:
         if iceoryx2_config:
             cfg = iox2.config.from_file(iox2.FilePath.new(iceoryx2_config))
         else:
+            # The service's root and prefix (sonnplan_ipc::runtime in Rust).
             cfg = iox2.config.default()
+            cfg.global_cfg.root_path = iox2.Path.new(os.path.join(runtime_dir(), "iceoryx2") + "/")
+            cfg.global_cfg.prefix = iox2.FileName.new(f"sonnplan{os.geteuid()}_")
         self.names = ServiceNames(prefix)
         self._node = iox2.NodeBuilder.new().config(cfg).create(iox2.ServiceType.Ipc)
         svc = (
