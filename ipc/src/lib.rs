@@ -12,6 +12,7 @@
 pub mod client;
 pub mod names;
 pub mod swap;
+pub mod trajectory;
 
 pub use client::{Client, ClientError, ClientOptions, ClientWait, PlanOutcome};
 pub use names::ServiceNames;

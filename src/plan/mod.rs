@@ -7,6 +7,8 @@
 
 pub mod bidir;
 pub mod reduction;
+pub mod smooth;
+pub mod timing;
 pub mod wavefront;
 
 pub use bidir::BiWavefront;

@@ -151,6 +151,48 @@ pub struct CollisionConfig {
     pub capsule: Vec<CapsuleSpec>,
     /// The end-effector capsule (checked like the others, listed last).
     pub tool: CapsuleSpec,
+    /// The `[dynamics]` table of the same file: acceleration (and jerk)
+    /// limits for timed trajectories; `None` when the file has none.
+    #[serde(default)]
+    pub dynamics: Option<Dynamics>,
+}
+
+/// Joint acceleration and optional jerk limits (`[dynamics]` in
+/// `configs/robot.toml`); velocity limits come from the URDF.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Dynamics {
+    /// Largest joint acceleration (rad/s²), one per joint, positive.
+    pub max_acceleration: Vec<f64>,
+    /// Largest joint jerk (rad/s³), one per joint, positive; `None` = not limited.
+    #[serde(default)]
+    pub max_jerk: Option<Vec<f64>>,
+}
+
+impl Dynamics {
+    /// Checks the values and that each list has `dof` entries (the message names the key).
+    pub fn check(&self, dof: usize) -> Result<(), String> {
+        let lists = [
+            ("max_acceleration", Some(&self.max_acceleration)),
+            ("max_jerk", self.max_jerk.as_ref()),
+        ];
+        for (key, v) in lists {
+            let Some(v) = v else { continue };
+            if v.len() != dof {
+                return Err(format!(
+                    "dynamics.{key} has {} entries, the robot has {dof} joints; give one per joint",
+                    v.len()
+                ));
+            }
+            if let Some(j) = v.iter().position(|x| !(x.is_finite() && *x > 0.0)) {
+                return Err(format!(
+                    "dynamics.{key}[{j}] = {} must be finite and positive",
+                    v[j]
+                ));
+            }
+        }
+        Ok(())
+    }
 }
 
 impl CollisionConfig {
@@ -172,6 +214,13 @@ impl CollisionConfig {
                     ),
                 });
             }
+        }
+        if let Some(d) = &cfg.dynamics {
+            d.check(d.max_acceleration.len())
+                .map_err(|message| RobotError::CollisionConfig {
+                    path: path.to_string(),
+                    message,
+                })?;
         }
         Ok(cfg)
     }
@@ -227,6 +276,7 @@ pub struct Robot {
     /// Frames attached by fixed joints off the chain: name -> (chain link index, offset).
     side_frames: HashMap<String, (usize, Isometry3<f64>)>,
     capsules: Vec<BoundCapsule>,
+    dynamics: Option<Dynamics>,
     /// `reach[j]`: an upper bound on the distance from joint `j`'s origin to any point
     /// of any capsule moved by joint `j` (radius included).
     reach: Vec<f64>,
@@ -428,6 +478,7 @@ impl Robot {
             joint_step,
             side_frames,
             capsules: Vec::new(),
+            dynamics: None,
             reach: Vec::new(),
         };
         robot.set_collision(collision)?;
@@ -456,7 +507,15 @@ impl Robot {
                 radius: c.radius,
             });
         }
+        if let Some(d) = &collision.dynamics {
+            d.check(self.dof())
+                .map_err(|message| RobotError::CollisionConfig {
+                    path: "<collision config>".into(),
+                    message,
+                })?;
+        }
         self.capsules = caps;
+        self.dynamics = collision.dynamics;
         self.reach = self.compute_reach();
         Ok(())
     }
@@ -505,6 +564,11 @@ impl Robot {
     /// Joint limits in chain order.
     pub fn limits(&self) -> &[JointLimit] {
         &self.limits
+    }
+
+    /// Acceleration and jerk limits (`[dynamics]` of the collision config), if given.
+    pub fn dynamics(&self) -> Option<&Dynamics> {
+        self.dynamics.as_ref()
     }
 
     /// Checks length, finiteness and position limits of `q`.
@@ -662,6 +726,37 @@ mod tests {
         assert_eq!(r.limits()[2].upper, std::f64::consts::PI);
         assert_eq!(r.limits()[0].velocity, 2.16);
         assert_eq!(r.capsules(&[0.0; 6]).last().unwrap().link, "tool0");
+    }
+
+    #[test]
+    fn dynamics_are_read_and_checked() {
+        let r = Robot::ur3();
+        let d = r
+            .dynamics()
+            .expect("the embedded robot.toml has [dynamics]");
+        assert_eq!(d.max_acceleration, vec![5.0; 6]);
+        assert_eq!(d.max_jerk, None);
+        let base = UR3_COLLISION_TOML.split("[dynamics]").next().unwrap();
+        let bad = |tail: &str| {
+            CollisionConfig::from_toml_str(&format!("{base}[dynamics]\n{tail}"), "t")
+                .and_then(|c| Robot::from_urdf_str(UR3_URDF, "tool0", c))
+                .unwrap_err()
+                .to_string()
+        };
+        let e = bad("max_acceleration = [5.0, 5.0]\n");
+        assert!(
+            e.contains("max_acceleration has 2 entries") && e.contains("6 joints"),
+            "{e}"
+        );
+        let e = bad("max_acceleration = [5.0, 5.0, 5.0, 5.0, 5.0, -1.0]\n");
+        assert!(e.contains("max_acceleration[5]"), "{e}");
+        let e = bad("max_acceleration = [5.0, 5.0, 5.0, 5.0, 5.0, 5.0]\nmax_jerk = [1.0]\n");
+        assert!(e.contains("max_jerk has 1 entries"), "{e}");
+        let e = bad("max_accel = [5.0]\n");
+        assert!(e.contains("max_accel"), "{e}");
+        let none = CollisionConfig::from_toml_str(base, "t").unwrap();
+        let r = Robot::from_urdf_str(UR3_URDF, "tool0", none).unwrap();
+        assert!(r.dynamics().is_none());
     }
 
     #[test]
