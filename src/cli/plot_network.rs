@@ -9,8 +9,12 @@ use sonnplan::data::read_csv;
 use sonnplan::graph::Graph;
 use sonnplan::metrics::Query;
 use sonnplan::plan::reduction::{reduce, DEFAULT_THRESHOLD};
+use sonnplan::plan::smooth::smooth;
+use sonnplan::plan::timing::{time_path, Limits};
 use sonnplan::plan::{IndexedGraph, Wavefront};
 use sonnplan::sonn::checkpoint::Checkpoint;
+use sonnplan_ipc::trajectory::{path_length, Trajectory};
+use sonnplan_ipc::{MAX_DOF, MAX_WAYPOINTS};
 
 /// Arguments of `sonnplan plot network`.
 #[derive(clap::Args)]
@@ -47,6 +51,17 @@ pub struct PathArgs {
     /// Plan on the unreduced graph.
     #[arg(long)]
     pub unreduced: bool,
+    /// Also draw the shortcut-smoothed path (blue) beside the raw one (red);
+    /// every shortcut passes the conservative whole-arm sweep check.
+    #[arg(long)]
+    pub smooth: bool,
+    /// Clearance (m) the smoothing's whole-arm check demands.
+    #[arg(long, default_value_t = 0.005)]
+    pub margin: f64,
+    /// Also write the timed trajectory (smoothed with `--smooth`, else raw):
+    /// joint positions and velocities over time, to this PNG.
+    #[arg(long)]
+    pub timing: Option<PathBuf>,
     /// Output PNG.
     #[arg(long)]
     pub out: PathBuf,
@@ -162,12 +177,58 @@ pub fn path(a: PathArgs) -> anyhow::Result<()> {
         let t = robot.tool_pose(w).translation.vector;
         [t.x, t.y, t.z]
     };
-    let path: Vec<[f64; 3]> = out
-        .iter()
-        .map(|&i| tool(ig.graph.weight(i as usize)))
-        .collect();
+    // Start, neurons, goal: the rows the service answers with.
+    let dof = ig.graph.dof();
+    let mut rows = vec![[0f32; MAX_DOF]; MAX_WAYPOINTS];
+    let n_raw = out.len() + 2;
+    if n_raw > MAX_WAYPOINTS || dof != robot.dof() {
+        bail!("the path has {n_raw} rows of dof {dof}; this picture needs at most {MAX_WAYPOINTS} rows of the UR3's 6 joints");
+    }
+    let put = |r: &mut [f32; MAX_DOF], q: &[f64]| {
+        for (d, s) in r.iter_mut().zip(q) {
+            *d = *s as f32;
+        }
+    };
+    put(&mut rows[0], &q.start);
+    for (k, &i) in out.iter().enumerate() {
+        put(&mut rows[k + 1], ig.graph.weight(i as usize));
+    }
+    put(&mut rows[n_raw - 1], &q.goal);
+    let raw = rows[..n_raw].to_vec();
+    let smoothed = if a.smooth {
+        let f = |x: &[f32]| x.iter().map(|&v| v as f64).collect::<Vec<_>>();
+        let far = std::time::Instant::now() + std::time::Duration::from_secs(60);
+        let sm = smooth(&mut rows, n_raw, dof, far, |x, y| {
+            scene.segment_free(&robot, &f(x), &f(y), a.margin).is_ok()
+        });
+        Some(rows[..sm.n].to_vec())
+    } else {
+        None
+    };
+    // Straight joint-space segments are curves for the tool: sample them.
+    let curve = |rows: &[[f32; MAX_DOF]]| -> Vec<[f64; 3]> {
+        let mut pts = vec![];
+        for w in rows.windows(2) {
+            for k in 0..20 {
+                let t = k as f64 / 20.0;
+                let qq: Vec<f64> = (0..dof)
+                    .map(|j| w[0][j] as f64 + t * (w[1][j] as f64 - w[0][j] as f64))
+                    .collect();
+                pts.push(tool(&qq));
+            }
+        }
+        let last: Vec<f64> = rows[rows.len() - 1][..dof]
+            .iter()
+            .map(|&v| v as f64)
+            .collect();
+        pts.push(tool(&last));
+        pts
+    };
+    let path = curve(&raw);
+    let smooth_path = smoothed.as_deref().map(curve);
     // Scene extent: the obstacles' boxes and the path.
     let mut pts = path.clone();
+    pts.extend(smooth_path.iter().flatten());
     for o in scene.obstacles() {
         let (lo, hi) = o.aabb();
         pts.push(lo);
@@ -252,11 +313,45 @@ pub fn path(a: PathArgs) -> anyhow::Result<()> {
         }
     }
     let xyz: Vec<(f64, f64, f64)> = path.iter().map(|p| (p[0], p[2], p[1])).collect();
-    chart.draw_series(std::iter::once(PathElement::new(
-        xyz.clone(),
-        RED.stroke_width(3),
-    )))?;
-    chart.draw_series(xyz.iter().map(|&p| Circle::new(p, 3, RED.filled())))?;
+    chart
+        .draw_series(std::iter::once(PathElement::new(
+            xyz.clone(),
+            RED.stroke_width(3),
+        )))?
+        .label(format!(
+            "raw: {} rows, {:.2} rad",
+            raw.len(),
+            path_length(&raw, dof)
+        ))
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], RED.stroke_width(3)));
+    let corner = |r: &[f32; MAX_DOF]| {
+        let t = tool(&r[..dof].iter().map(|&v| v as f64).collect::<Vec<_>>());
+        (t[0], t[2], t[1])
+    };
+    chart.draw_series(raw.iter().map(|r| Circle::new(corner(r), 3, RED.filled())))?;
+    if let (Some(sp), Some(sm)) = (&smooth_path, &smoothed) {
+        let blue = RGBColor(30, 80, 220);
+        chart
+            .draw_series(std::iter::once(PathElement::new(
+                sp.iter().map(|p| (p[0], p[2], p[1])).collect::<Vec<_>>(),
+                blue.stroke_width(3),
+            )))?
+            .label(format!(
+                "smoothed: {} rows, {:.2} rad",
+                sm.len(),
+                path_length(sm, dof)
+            ))
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 18, y)], blue.stroke_width(3))
+            });
+        chart.draw_series(sm.iter().map(|r| Circle::new(corner(r), 4, blue.filled())))?;
+    }
+    chart
+        .configure_series_labels()
+        .label_font(("sans-serif", 18))
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK.mix(0.3))
+        .draw()?;
     let s = tool(&q.start);
     let e = tool(&q.goal);
     chart.draw_series([
@@ -265,9 +360,38 @@ pub fn path(a: PathArgs) -> anyhow::Result<()> {
     ])?;
     root.present()?;
     println!(
-        "wrote {} ({} neurons; start green, goal blue)",
+        "wrote {} ({} neurons; start green, goal blue{})",
         a.out.display(),
-        out.len()
+        out.len(),
+        match &smoothed {
+            Some(sm) => format!(
+                "; raw {:.3} rad, smoothed {:.3} rad in {} rows",
+                path_length(&raw, dof),
+                path_length(sm, dof),
+                sm.len()
+            ),
+            None => String::new(),
+        }
     );
+    if let Some(tp) = &a.timing {
+        let limits = Limits::from_robot(&robot)?;
+        let timed = smoothed.as_deref().unwrap_or(&raw);
+        let mut times = vec![0f32; timed.len()];
+        let d = time_path(timed, &limits, &mut times);
+        let tr = Trajectory::new(timed, &times, dof)?;
+        let what = if smoothed.is_some() {
+            "smoothed"
+        } else {
+            "raw"
+        };
+        sonnplan::plot::trajectory::plot_timing(
+            tp,
+            &tr,
+            &limits,
+            robot.joint_names(),
+            &format!("{what} path, {d:.2} s"),
+        )?;
+        println!("wrote {} ({what} path timed: {d:.3} s)", tp.display());
+    }
     Ok(())
 }

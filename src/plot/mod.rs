@@ -6,6 +6,7 @@
 //! paper's coverage view) and [`PlotError`]. [`data`] draws training data.
 
 pub mod data;
+pub mod trajectory;
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
