@@ -8,7 +8,7 @@
 use std::time::{Duration, Instant};
 
 use rand::{Rng, SeedableRng};
-use sonnplan::plan::smooth::smooth;
+use sonnplan::plan::smooth::{smooth, SegmentCheck};
 use sonnplan::plan::timing::{time_path, Limits};
 use sonnplan::robot::{ik::tool_down_pose, Robot};
 use sonnplan::scene::Scene;
@@ -24,6 +24,18 @@ fn f64s(q: &[f32]) -> Vec<f64> {
 
 fn sweep_free(r: &Robot, s: &Scene, a: &[f32], b: &[f32]) -> bool {
     s.segment_free(r, &f64s(a), &f64s(b), MARGIN).is_ok()
+}
+
+/// The conservative sweep check, with configuration probes.
+struct Sweep<'a>(&'a Robot, &'a Scene);
+
+impl SegmentCheck for Sweep<'_> {
+    fn segment_free(&mut self, a: &[f32], b: &[f32]) -> bool {
+        sweep_free(self.0, self.1, a, b)
+    }
+    fn config_free(&mut self, q: &[f32]) -> bool {
+        !self.1.check(self.0, &f64s(q)).is_colliding()
+    }
 }
 
 /// A zig-zag joint path from one side of the barrier to the other, over it:
@@ -101,13 +113,14 @@ fn densely_free(r: &Robot, s: &Scene, rows: &[[f32; MAX_DOF]]) -> Result<(), Str
 fn smoothing_shortens_never_lengthens_and_never_collides() {
     let (r, s) = (Robot::ur3(), Scene::table_and_barrier());
     let mut ratios = vec![];
+    let mut probed = 0;
     for seed in 0..6 {
         let raw = raw_path(&r, &s, seed);
         let n = raw.len();
         let mut rows = [[0f32; MAX_DOF]; MAX_WAYPOINTS];
         rows[..n].copy_from_slice(&raw);
         let until = Instant::now() + Duration::from_secs(60);
-        let out = smooth(&mut rows, n, 6, until, |a, b| sweep_free(&r, &s, a, b));
+        let out = smooth(&mut rows, n, 6, until, &mut Sweep(&r, &s));
         assert!(out.finished && out.n >= 2);
         let smoothed = &rows[..out.n];
         assert_eq!(smoothed[0], raw[0]);
@@ -123,11 +136,13 @@ fn smoothing_shortens_never_lengthens_and_never_collides() {
         // Deterministic: the same input gives the same output.
         let mut again = [[0f32; MAX_DOF]; MAX_WAYPOINTS];
         again[..n].copy_from_slice(&raw);
-        let out2 = smooth(&mut again, n, 6, until, |a, b| sweep_free(&r, &s, a, b));
+        let out2 = smooth(&mut again, n, 6, until, &mut Sweep(&r, &s));
         assert_eq!(out, out2);
         assert_eq!(&again[..out2.n], smoothed);
         ratios.push(l1 / l0);
+        probed += out.probed_out;
     }
+    assert!(probed > 0, "the probes never rejected a candidate");
     // The zig-zag noise is worth removing: every path gets clearly shorter.
     assert!(ratios.iter().all(|&x| x < 0.9), "{ratios:?}");
 }

@@ -198,7 +198,7 @@ pub fn path(a: PathArgs) -> anyhow::Result<()> {
     let smoothed = if a.smooth {
         let f = |x: &[f32]| x.iter().map(|&v| v as f64).collect::<Vec<_>>();
         let far = std::time::Instant::now() + std::time::Duration::from_secs(60);
-        let sm = smooth(&mut rows, n_raw, dof, far, |x, y| {
+        let sm = smooth(&mut rows, n_raw, dof, far, &mut |x: &[f32], y: &[f32]| {
             scene.segment_free(&robot, &f(x), &f(y), a.margin).is_ok()
         });
         Some(rows[..sm.n].to_vec())

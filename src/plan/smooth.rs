@@ -1,22 +1,30 @@
 //! Shortcut smoothing of a waypoint path by straight joint-space segments.
 //!
-//! Two deterministic stages, each segment it introduces passing the caller's
-//! check (the same one the path's own segments passed):
+//! Deterministic stages, each segment they introduce passing the caller's
+//! [`SegmentCheck`] (the same check the path's own segments passed):
 //!
-//! 1. **Greedy farthest-reachable shortcut.** From the current corner, the
-//!    farthest later waypoint that a free straight segment reaches becomes the
-//!    next corner (checked from the far end, so one free check per corner;
-//!    O(n²) checks at worst). The next waypoint is always reachable: it is the
-//!    path's own, already checked segment.
-//! 2. **Corner cutting.** A corner `c` between `p` and `q` is replaced by
-//!    `a = c + t(p − c)` and `b = c + t(q − c)` if the segment `a → b` is free
-//!    (`t` = 1/2, then 1/4); a few passes. `p → a` and `b → q` lie on segments
-//!    already checked, so only `a → b` is new.
+//! 1. **Shortcut, coarse.** From the current corner, a binary search over the
+//!    later waypoints for the farthest one a free straight segment reaches
+//!    (the goal is tried first); O(log n) checks per corner. It assumes
+//!    reachability falls off with distance along the path; where it does not,
+//!    it finds a nearer shortcut, never a wrong one.
+//! 2. **Shortcut, exact greedy.** On the few corners left: the farthest later
+//!    corner reachable, tried from the far end.
+//! 3. **Corner cutting.** A corner `c` between `p` and `q` is replaced by
+//!    `a = c + t(p − c)` and `b = c + t(q − c)` if `a → b` is free (`t` = 1/2,
+//!    then 1/4); a few passes. `p → a` and `b → q` lie on segments already
+//!    checked, so only `a → b` is new.
 //!
-//! By the triangle inequality neither stage lengthens the path. The work is
-//! in place (rows are compacted or shifted inside the caller's buffer), and
-//! bounded by a deadline checked before every segment check: on expiry the
-//! current path, which is always complete and checked, is kept and
+//! The next waypoint is always reachable (the path's own, checked segment), so
+//! every stage keeps a complete path, and by the triangle inequality none
+//! lengthens it. A candidate is first probed at a few configurations along it
+//! ([`SegmentCheck::config_free`]): one colliding configuration rejects it for
+//! the price of one forward-kinematics call instead of a full sweep check.
+//! Probes only reject; a segment is accepted by the sweep check alone.
+//!
+//! The work is in place (rows are compacted or shifted inside the caller's
+//! buffer) and bounded by a deadline checked before every check: on expiry
+//! the current path, always complete and checked, is kept and
 //! [`Smoothed::finished`] is false.
 
 use std::time::Instant;
@@ -30,15 +38,40 @@ pub const CUT_FRACTIONS: [f32; 2] = [0.5, 0.25];
 /// A corner whose cut at `t = 1/2` would save less joint-space length (rad)
 /// than this is left alone (not worth a check).
 pub const MIN_CUT_GAIN: f32 = 1e-3;
+/// Probe positions along a candidate, in the order tried (van der Corput).
+pub const PROBES: [f32; 7] = [0.5, 0.25, 0.75, 0.125, 0.625, 0.375, 0.875];
+/// One probe per this much joint-space length (rad) of the candidate, up to
+/// all of [`PROBES`].
+pub const PROBE_SPACING: f32 = 0.2;
+
+/// The checks smoothing runs on a candidate segment.
+pub trait SegmentCheck {
+    /// True only if the straight segment `a → b` passes the path's checks.
+    fn segment_free(&mut self, a: &[f32], b: &[f32]) -> bool;
+    /// False if configuration `q` collides. Used only to reject a candidate
+    /// before [`SegmentCheck::segment_free`]; the default rejects nothing.
+    fn config_free(&mut self, _q: &[f32]) -> bool {
+        true
+    }
+}
+
+/// A closure is a segment check without probes.
+impl<F: FnMut(&[f32], &[f32]) -> bool> SegmentCheck for F {
+    fn segment_free(&mut self, a: &[f32], b: &[f32]) -> bool {
+        self(a, b)
+    }
+}
 
 /// What [`smooth`] did.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct Smoothed {
     /// Rows of the smoothed path (`rows[..n]`).
     pub n: usize,
-    /// Both stages ran to the end before the deadline.
+    /// Every stage ran to the end before the deadline.
     pub finished: bool,
-    /// Segment checks made.
+    /// Candidates rejected by a probe.
+    pub probed_out: u32,
+    /// Full segment checks made.
     pub checks: u32,
 }
 
@@ -51,90 +84,152 @@ fn dist(a: &[f32], b: &[f32]) -> f32 {
         .sqrt()
 }
 
-/// Smooths the path `rows[..n]` (each row `dof` long) in place and returns
-/// its new row count; `rows[n..]` is room for corner cutting (rows beyond the
-/// buffer's end are never written, so a full buffer only shortcuts).
-/// `free(a, b)` must be true only if the straight segment `a → b` passes the
-/// path's checks. First and last rows are kept; nothing is allocated.
-pub fn smooth<F>(
+/// Probes, then checks `a → b`; `None` once the deadline has passed.
+fn try_segment<C: SegmentCheck + ?Sized>(
+    a: &[f32],
+    b: &[f32],
+    until: Instant,
+    check: &mut C,
+    out: &mut Smoothed,
+) -> Option<bool> {
+    if Instant::now() >= until {
+        return None;
+    }
+    let dof = a.len();
+    let probes = ((dist(a, b) / PROBE_SPACING).ceil() as usize).clamp(1, PROBES.len());
+    let mut q = [0f32; MAX_DOF];
+    for &t in &PROBES[..probes] {
+        for j in 0..dof {
+            q[j] = a[j] + t * (b[j] - a[j]);
+        }
+        if !check.config_free(&q[..dof]) {
+            out.probed_out += 1;
+            return Some(false);
+        }
+    }
+    out.checks += 1;
+    Some(check.segment_free(a, b))
+}
+
+/// One shortcut pass over `rows[..n]`; returns the new row count, or `Err`
+/// with it once the deadline passed (the path is then complete, partly
+/// shortcut). `binary`: stage 1's search, else stage 2's.
+fn shortcut_pass<C: SegmentCheck + ?Sized>(
     rows: &mut [[f32; MAX_DOF]],
     n: usize,
     dof: usize,
     until: Instant,
-    mut free: F,
-) -> Smoothed
-where
-    F: FnMut(&[f32], &[f32]) -> bool,
-{
+    binary: bool,
+    check: &mut C,
+    out: &mut Smoothed,
+) -> Result<usize, usize> {
+    // rows[..=w] is the new prefix; rows[i + 1..n] are untouched rows of the
+    // input, and rows[w] is input row i (w <= i).
+    let (mut w, mut i) = (0usize, 0usize);
+    while i + 1 < n {
+        let corner = rows[w];
+        let mut reach = |j: usize, rows: &[[f32; MAX_DOF]], out: &mut Smoothed| {
+            try_segment(&corner[..dof], &rows[j][..dof], until, check, out)
+        };
+        // Largest j known reachable, smallest j known not (or n).
+        let (mut lo, mut hi) = (i + 1, n);
+        if binary {
+            while lo + 1 < hi {
+                // The goal first, then halving.
+                let mid = if hi == n { n - 1 } else { (lo + hi) / 2 };
+                match reach(mid, rows, out) {
+                    None => {
+                        rows.copy_within(i + 1..n, w + 1);
+                        return Err(w + n - i);
+                    }
+                    Some(true) => lo = mid,
+                    Some(false) => hi = mid,
+                }
+            }
+        } else {
+            let mut j = n - 1;
+            while j > i + 1 {
+                match reach(j, rows, out) {
+                    None => {
+                        rows.copy_within(i + 1..n, w + 1);
+                        return Err(w + n - i);
+                    }
+                    Some(true) => {
+                        lo = j;
+                        break;
+                    }
+                    Some(false) => j -= 1,
+                }
+            }
+        }
+        w += 1;
+        rows[w] = rows[lo];
+        i = lo;
+    }
+    Ok(w + 1)
+}
+
+/// Smooths the path `rows[..n]` (each row `dof` long) in place and reports
+/// its new row count; `rows[n..]` is room for corner cutting (rows beyond
+/// the buffer's end are never written, so a full buffer only shortcuts).
+/// First and last rows are kept; nothing is allocated.
+pub fn smooth<C: SegmentCheck + ?Sized>(
+    rows: &mut [[f32; MAX_DOF]],
+    n: usize,
+    dof: usize,
+    until: Instant,
+    check: &mut C,
+) -> Smoothed {
     let mut out = Smoothed {
         n,
-        finished: false,
-        checks: 0,
+        ..Smoothed::default()
     };
     if n < 3 {
         out.finished = true;
         return out;
     }
-    // Stage 1. rows[..=w] is the new prefix; rows[i + 1..n] are untouched
-    // original rows, rows[w] is original row i (w <= i).
-    let (mut w, mut i) = (0usize, 0usize);
-    while i + 1 < n {
-        let corner = rows[w];
-        let mut next = i + 1;
-        let mut j = n - 1;
-        while j > i + 1 {
-            if Instant::now() >= until {
-                rows.copy_within(i + 1..n, w + 1);
-                out.n = w + n - i;
+    for binary in [true, false] {
+        match shortcut_pass(rows, out.n, dof, until, binary, check, &mut out) {
+            Ok(m) => out.n = m,
+            Err(m) => {
+                out.n = m;
                 return out;
             }
-            out.checks += 1;
-            if free(&corner[..dof], &rows[j][..dof]) {
-                next = j;
-                break;
-            }
-            j -= 1;
         }
-        w += 1;
-        rows[w] = rows[next];
-        i = next;
     }
-    let mut n = w + 1;
-    out.n = n;
-    // Stage 2.
+    let mut n = out.n;
     for _ in 0..CUT_PASSES {
         let mut cut_any = false;
         let mut k = 1;
         while k + 1 < n && n < rows.len() {
             let (p, c, q) = (rows[k - 1], rows[k], rows[k + 1]);
-            let half = |t: f32| -> ([f32; MAX_DOF], [f32; MAX_DOF]) {
-                let mut a = c;
-                let mut b = c;
+            let cut = |t: f32| -> ([f32; MAX_DOF], [f32; MAX_DOF]) {
+                let (mut a, mut b) = (c, c);
                 for j in 0..dof {
                     a[j] = c[j] + t * (p[j] - c[j]);
                     b[j] = c[j] + t * (q[j] - c[j]);
                 }
                 (a, b)
             };
-            let (a, b) = half(0.5);
+            let (a, b) = cut(0.5);
             let gain = dist(&a[..dof], &c[..dof]) + dist(&c[..dof], &b[..dof])
                 - dist(&a[..dof], &b[..dof]);
             if gain >= MIN_CUT_GAIN {
                 for t in CUT_FRACTIONS {
-                    if Instant::now() >= until {
-                        return out;
-                    }
-                    let (a, b) = half(t);
-                    out.checks += 1;
-                    if free(&a[..dof], &b[..dof]) {
-                        rows.copy_within(k + 1..n, k + 2);
-                        rows[k] = a;
-                        rows[k + 1] = b;
-                        n += 1;
-                        out.n = n;
-                        k += 1;
-                        cut_any = true;
-                        break;
+                    let (a, b) = cut(t);
+                    match try_segment(&a[..dof], &b[..dof], until, check, &mut out) {
+                        None => return out,
+                        Some(false) => {}
+                        Some(true) => {
+                            rows.copy_within(k + 1..n, k + 2);
+                            rows[k] = a;
+                            rows[k + 1] = b;
+                            n += 1;
+                            out.n = n;
+                            k += 1;
+                            cut_any = true;
+                            break;
+                        }
                     }
                 }
             }
@@ -169,7 +264,7 @@ mod tests {
     #[test]
     fn straight_free_segment_is_the_identity() {
         let mut r = rows(&[[0.0, 0.0], [1.0, 2.0]]);
-        let s = smooth(&mut r, 2, 2, later(), |_, _| true);
+        let s = smooth(&mut r, 2, 2, later(), &mut |_: &[f32], _: &[f32]| true);
         assert_eq!((s.n, s.finished, s.checks), (2, true, 0));
         assert_eq!(
             (r[0][..2].to_vec(), r[1][..2].to_vec()),
@@ -177,7 +272,7 @@ mod tests {
         );
         // Collinear points on a free line: the same motion, from start to goal.
         let mut r = rows(&[[0.0, 0.0], [0.25, 0.5], [0.5, 1.0], [1.0, 2.0]]);
-        let s = smooth(&mut r, 4, 2, later(), |_, _| true);
+        let s = smooth(&mut r, 4, 2, later(), &mut |_: &[f32], _: &[f32]| true);
         assert_eq!(s.n, 2);
         assert_eq!(r[1][..2], [1.0, 2.0]);
     }
@@ -202,7 +297,13 @@ mod tests {
         }
         let mut r = rows(&pts);
         let before = path_length(&r[..pts.len()], 2);
-        let s = smooth(&mut r, pts.len(), 2, later(), wall);
+        let s = smooth(
+            &mut r,
+            pts.len(),
+            2,
+            later(),
+            &mut |a: &[f32], b: &[f32]| wall(a, b),
+        );
         assert!(s.finished);
         let after = path_length(&r[..s.n], 2);
         assert!(after < before - 1e-3, "{after} vs {before}");
@@ -217,18 +318,24 @@ mod tests {
     fn an_expired_deadline_returns_the_whole_path() {
         let pts: Vec<[f32; 2]> = (0..10).map(|k| [k as f32, (k % 2) as f32]).collect();
         let mut r = rows(&pts);
-        let s = smooth(&mut r, 10, 2, Instant::now(), |_, _| true);
+        let s = smooth(
+            &mut r,
+            10,
+            2,
+            Instant::now(),
+            &mut |_: &[f32], _: &[f32]| true,
+        );
         assert!(!s.finished);
         assert_eq!(s.n, 10);
         for (k, p) in pts.iter().enumerate() {
             assert_eq!(r[k][..2], p[..]);
         }
-        // The deadline passes during the 8th check (which then succeeds):
-        // the path is start → row 3 (first shortcut) → the rest unchanged.
+        // The deadline passes during the 8th check (which then succeeds): the
+        // binary pass ends (0 → 3 → 6 → 9), the exact pass stops at once.
         let mut r = rows(&pts);
         let mut calls = 0;
         let until = Instant::now() + Duration::from_millis(20);
-        let s = smooth(&mut r, 10, 2, until, |a, b| {
+        let s = smooth(&mut r, 10, 2, until, &mut |a: &[f32], b: &[f32]| {
             calls += 1;
             if calls == 8 {
                 while Instant::now() < until {
@@ -240,6 +347,49 @@ mod tests {
         assert!(!s.finished);
         assert_eq!(s.checks, 8);
         let xs: Vec<f32> = r[..s.n].iter().map(|q| q[0]).collect();
-        assert_eq!(xs, vec![0.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0]);
+        assert_eq!(xs, vec![0.0, 3.0, 6.0, 9.0]);
+    }
+
+    /// A wall check with probes that counts what it was asked.
+    struct Probed {
+        configs: u32,
+        segments: u32,
+    }
+
+    impl SegmentCheck for Probed {
+        fn segment_free(&mut self, a: &[f32], b: &[f32]) -> bool {
+            self.segments += 1;
+            // Free unless it crosses x = 1 below y = 1.
+            !(a[0] < 1.0 && b[0] > 1.0 && a[1].min(b[1]) < 1.0)
+        }
+        fn config_free(&mut self, q: &[f32]) -> bool {
+            self.configs += 1;
+            !((0.9..=1.1).contains(&q[0]) && q[1] < 1.0)
+        }
+    }
+
+    #[test]
+    fn probes_reject_before_the_segment_check_and_never_accept() {
+        // (0,0) → (1,1.5) → (2,0) in steps; the straight line crosses the wall
+        // at its midpoint, which the first probe sees.
+        let mut pts = vec![];
+        for k in 0..=4 {
+            pts.push([0.25 * k as f32, 0.375 * k as f32]);
+        }
+        for k in 1..=4 {
+            pts.push([1.0 + 0.25 * k as f32, 1.5 - 0.375 * k as f32]);
+        }
+        let mut r = rows(&pts);
+        let mut c = Probed {
+            configs: 0,
+            segments: 0,
+        };
+        let s = smooth(&mut r, pts.len(), 2, later(), &mut c);
+        assert!(s.finished && s.probed_out > 0);
+        assert_eq!(s.checks, c.segments);
+        assert!(s.n >= 3, "the wall keeps a corner");
+        for k in 0..s.n - 1 {
+            assert!(c.segment_free(&r[k], &r[k + 1]), "segment {k}");
+        }
     }
 }
