@@ -53,7 +53,13 @@ fn example_controller_and_latency_client() {
         String::from_utf8_lossy(&out.stderr)
     );
     assert!(text.contains("status OK (53 waypoints"), "{text}");
-    assert!(text.trim_end().ends_with("path valid"));
+    assert!(text.contains("\npath valid\n"), "{text}");
+    // The smoothed, timed request on this 2-joint test graph: answered and
+    // executed, or refused as a flag combination (no timing limits for it).
+    assert!(
+        text.contains("at 500 Hz") || text.contains("does not time paths"),
+        "{text}"
+    );
 
     // A goal in another component: the controller reports NO_PATH and fails.
     let out = Command::new(&controller)
