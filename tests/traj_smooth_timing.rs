@@ -194,8 +194,9 @@ fn timing_respects_the_limits_on_random_paths_at_1_khz() {
         let mut rows = vec![[0f32; MAX_DOF]; n];
         let scale = [0.01, 0.3, 2.0][case % 3];
         for i in 1..n {
-            for j in 0..6 {
-                rows[i][j] = rows[i - 1][j] + rng.random_range(-scale..scale);
+            let prev = rows[i - 1];
+            for (d, p) in rows[i].iter_mut().zip(&prev).take(6) {
+                *d = p + rng.random_range(-scale..scale);
             }
         }
         if case % 7 == 0 {

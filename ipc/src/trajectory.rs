@@ -181,7 +181,7 @@ impl<'a> Trajectory<'a> {
     /// The segment `i` (from waypoint `i` to `i + 1`) that is moving at `t`,
     /// or `None` before the start and from the end on (at rest).
     pub fn segment_at(&self, t: f64) -> Option<usize> {
-        if !(t >= 0.0) {
+        if t.is_nan() || t < 0.0 {
             return None;
         }
         // Last i with times[i] <= t; a zero-length segment is skipped this way.
@@ -206,8 +206,8 @@ impl<'a> Trajectory<'a> {
             } else {
                 &self.rows[0]
             };
-            for j in 0..self.dof {
-                out.q[j] = r[j] as f64;
+            for (d, s) in out.q.iter_mut().zip(&r[..self.dof]) {
+                *d = *s as f64;
             }
             return;
         };
@@ -270,6 +270,7 @@ mod tests {
     }
 
     #[test]
+    #[allow(clippy::needless_range_loop)] // joints index rows and samples alike
     fn sampler_matches_the_formula_and_its_derivatives() {
         let mut rows = [[0.0f32; MAX_DOF]; 3];
         rows[1][..2].copy_from_slice(&[0.4, -0.2]);

@@ -67,7 +67,7 @@ fn fill(
     }
     let mut out = [f64::INFINITY; MAX_DOF];
     for (j, &x) in v.iter().enumerate() {
-        if !(x > 0.0) || (!allow_inf && !x.is_finite()) {
+        if x.is_nan() || x <= 0.0 || (!allow_inf && !x.is_finite()) {
             return Err(TimingError::BadValue {
                 what,
                 joint: j,
