@@ -26,13 +26,15 @@ pub struct Pair {
 }
 
 impl Pair {
-    fn request(&self, id: u64, deadline_us: u32) -> PlanRequest {
-        PlanRequest::new(
+    fn request(&self, id: u64, deadline_us: u32, flags: u32) -> PlanRequest {
+        let mut r = PlanRequest::new(
             id,
             &self.start[..self.dof],
             &self.goal[..self.dof],
             deadline_us,
-        )
+        );
+        r.flags = flags;
+        r
     }
 }
 
@@ -281,6 +283,8 @@ pub struct BenchOptions {
     pub rate_hz: Option<f64>,
     /// Per-request deadline (µs).
     pub deadline_us: u32,
+    /// `FLAG_*` bits of every request.
+    pub flags: u32,
     /// Per-request timeout.
     pub timeout: Duration,
     /// Resend after a timeout until this much time passed for one request
@@ -367,7 +371,7 @@ pub fn run_ipc(client: &mut Client, pairs: &[Pair], opts: &BenchOptions) -> Benc
         pace(t0, i, opts.rate_hz);
         let pair = &pairs[i as usize % pairs.len()];
         let id = client.next_id();
-        let req = pair.request(id, opts.deadline_us);
+        let req = pair.request(id, opts.deadline_us, opts.flags);
         let ts = Instant::now();
         let f = |r: &PlanResponse| (r.status(), r.compute_ns, r.graph_version);
         let res = match opts.retry_total {
@@ -397,7 +401,7 @@ pub fn run_in_process(
     for i in 0..opts.requests {
         pace(t0, i, opts.rate_hz);
         let pair = &pairs[i as usize % pairs.len()];
-        let req = pair.request(i + 1, opts.deadline_us);
+        let req = pair.request(i + 1, opts.deadline_us, opts.flags);
         let ts = Instant::now();
         *out = PlanResponse::default();
         planner.plan(&req, ts, &mut out);
@@ -471,6 +475,12 @@ pub struct BenchArgs {
     /// Seed of the pairs drawn from the graph.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Ask for smoothed paths (`FLAG_SMOOTH`).
+    #[arg(long)]
+    pub smooth: bool,
+    /// Ask for timed paths (`FLAG_TIMED`).
+    #[arg(long)]
+    pub timed: bool,
 }
 
 /// Why a benchmark could not run.
@@ -549,6 +559,11 @@ pub fn run_args(a: &BenchArgs) -> Result<BenchReport, BenchError> {
         requests: a.requests,
         rate_hz: a.rate,
         deadline_us: a.deadline_us,
+        flags: if a.smooth {
+            sonnplan_ipc::FLAG_SMOOTH
+        } else {
+            0
+        } | if a.timed { sonnplan_ipc::FLAG_TIMED } else { 0 },
         timeout,
         retry_total: a.retry_ms.map(Duration::from_millis),
     };
