@@ -6,6 +6,7 @@
 //! the service (where it must not allocate per request).
 
 pub mod bidir;
+pub mod finish;
 pub mod reduction;
 pub mod smooth;
 pub mod timing;
