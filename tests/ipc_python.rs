@@ -209,6 +209,66 @@ print(f"{max(abs(sample(w, t, k / 100000)[2][1]) for k in range(300001)):.5f}")
 }
 
 #[test]
+fn python_client_gets_a_smoothed_timed_trajectory() {
+    let mut sv = serve_sonn("pytimed", 400);
+    let (g, rust) = (&sv.graph, &mut sv.client);
+    let q = |i: usize| g.weight(i).iter().map(|&x| x as f32).collect::<Vec<f32>>();
+    let (s, t) = (q(2), q(397));
+    let mut req = sonnplan_ipc::PlanRequest::new(1, &s, &t, 1_000_000);
+    req.flags = sonnplan_ipc::FLAG_SMOOTH | sonnplan_ipc::FLAG_TIMED;
+    let mut want = Box::<sonnplan_ipc::PlanResponse>::default();
+    rust.request_with(&req, Duration::from_secs(10), |r| *want = *r)
+        .unwrap();
+    assert_eq!(want.status(), sonnplan_ipc::Status::Ok);
+    let n = want.n_waypoints as usize;
+    let list = |v: &[f32]| {
+        let s: Vec<String> = v.iter().map(|x| format!("{x:?}")).collect();
+        format!("[{}]", s.join(", "))
+    };
+    let got = py(&format!(
+        r#"from sonnplan_ipc import Client, FLAG_SMOOTH, FLAG_TIMED
+c = Client(prefix={prefix:?})
+r = c.plan({s}, {t}, deadline_us=1_000_000, flags=FLAG_SMOOTH | FLAG_TIMED)
+print(r.status.name, r.done_flags & (FLAG_SMOOTH | FLAG_TIMED), r.n_waypoints, r.raw_waypoints)
+print(' '.join(repr(x) for x in r.times))
+q, qd, qdd = r.sample(r.duration_s)
+print(' '.join(repr(x) for x in q), max(abs(x) for x in qd + qdd))
+"#,
+        prefix = sv.prefix,
+        s = list(&s),
+        t = list(&t),
+    ));
+    let l: Vec<&str> = got.lines().collect();
+    assert_eq!(
+        l[0],
+        format!(
+            "OK {} {n} {}",
+            want.done_flags & req.flags,
+            want.raw_waypoints
+        ),
+        "{got}"
+    );
+    assert!(want.done_flags & sonnplan_ipc::FLAG_TIMED != 0);
+    let times: Vec<f32> = l[1].split(' ').map(|x| x.parse().unwrap()).collect();
+    if want.done_flags & sonnplan_ipc::FLAG_SMOOTH != 0 {
+        // Both smoothings finished: the same deterministic answer.
+        assert_eq!(
+            times,
+            want.times[..n],
+            "Python and Rust got different times"
+        );
+    }
+    assert_eq!(times[0], 0.0);
+    assert!(times.windows(2).all(|w| w[1] > w[0]), "{times:?}");
+    // At the end: at the goal, at rest.
+    let end: Vec<f64> = l[2].split(' ').map(|x| x.parse().unwrap()).collect();
+    for j in 0..6 {
+        assert!((end[j] - t[j] as f64).abs() < 1e-5, "joint {j}: {}", end[j]);
+    }
+    assert!(end[6] < 1e-9, "moving at the end: {}", end[6]);
+}
+
+#[test]
 fn python_client_plans_against_a_real_server() {
     let dir = tempfile::tempdir().unwrap();
     let (gp, cp) = write_inputs(dir.path(), &status_graph(), STATUS_CONFIG);

@@ -15,7 +15,7 @@ use std::time::{Duration, Instant};
 
 use service_common::*;
 use sonnplan::service::{build_planner, Server, ServiceConfig};
-use sonnplan_ipc::{ClientWait, PlanRequest, Status};
+use sonnplan_ipc::{ClientWait, PlanRequest, Status, FLAG_SMOOTH, FLAG_TIMED};
 
 struct Counting;
 
@@ -54,12 +54,14 @@ const WARM: u64 = 200;
 const N: u64 = 5_000;
 
 fn reqs() -> [PlanRequest; 5] {
+    let mut smooth = PlanRequest::new(0, &[0.001, 0.0], &[0.5, 0.0], 100_000);
+    smooth.flags = FLAG_SMOOTH;
     [
-        PlanRequest::new(0, &[0.001, 0.0], &[0.5, 0.0], 100_000), // OK
-        PlanRequest::new(0, &[0.0, 0.0], &[2.0, 0.0], 100_000),   // IN_COLLISION
-        PlanRequest::new(0, &[0.0, 0.0], &[0.0, 2.0], 100_000),   // NO_PATH
-        PlanRequest::new(0, &[f32::NAN, 0.0], &[0.0, 2.0], 100),  // INVALID
-        PlanRequest::new(0, &[3.0, 3.0], &[3.9, 3.9], 100_000),   // OK, long BFS
+        smooth,                                                  // OK, smoothed
+        PlanRequest::new(0, &[0.0, 0.0], &[2.0, 0.0], 100_000),  // IN_COLLISION
+        PlanRequest::new(0, &[0.0, 0.0], &[0.0, 2.0], 100_000),  // NO_PATH
+        PlanRequest::new(0, &[f32::NAN, 0.0], &[0.0, 2.0], 100), // INVALID
+        PlanRequest::new(0, &[3.0, 3.0], &[3.9, 3.9], 100_000),  // OK, long BFS
     ]
 }
 
@@ -102,8 +104,14 @@ fn file_planner_does_not_allocate() {
             ..ServiceConfig::default()
         };
         let mut opened = sonnplan::service::open_planner(&path, &cfg).unwrap();
+        // Plain, and smoothed and timed (the scene check of every shortcut).
         let rs: Vec<PlanRequest> = (0..20)
             .map(|k| PlanRequest::new(0, &q(k), &q(399 - k), 100_000))
+            .chain((0..10).map(|k| {
+                let mut r = PlanRequest::new(0, &q(k), &q(399 - k), 100_000);
+                r.flags = FLAG_SMOOTH | FLAG_TIMED;
+                r
+            }))
             .chain([PlanRequest::new(
                 0,
                 &[0.0, 1.5, 0.0, 0.0, 0.0, 0.0],
@@ -117,14 +125,22 @@ fn file_planner_does_not_allocate() {
         }
         COUNT_HERE.with(|c| c.set(true));
         let before = allocs();
+        let mut smoothed = 0u64;
         for i in 0..2_000 {
             *out = Default::default();
             opened
                 .planner
                 .plan(&rs[i % rs.len()], Instant::now(), &mut out);
+            let both = FLAG_SMOOTH | FLAG_TIMED;
+            smoothed += (out.status() == Status::Ok && out.done_flags & both == both) as u64;
         }
         let n = allocs() - before;
         COUNT_HERE.with(|c| c.set(false));
+        assert_eq!(
+            smoothed,
+            2_000 / rs.len() as u64 * 10,
+            "smoothed, timed OK answers"
+        );
         assert_eq!(
             n, 0,
             "file planner ({search:?}) heap allocations over 2000 requests"

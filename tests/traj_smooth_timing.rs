@@ -1,160 +1,21 @@
-//! Smoothing against the real scene and timing against the joint limits.
-//!
-//! Smoothing uses the conservative sweep check (`Scene::segment_free`, the
-//! inflated-capsule bound) as its segment check; the result is re-checked by
-//! a different code path: FK + parry distance queries (`Scene::check`) at
-//! every configuration 1 mm of capsule motion apart.
+//! Timing against the joint limits, sampled at 1 kHz: on random paths, and
+//! on smoothed, timed answers of a real `sonnplan serve` over iceoryx2
+//! (never longer than the raw path, deterministic, at rest at both ends, the
+//! deadline honoured with `done_flags` telling an unfinished smoothing).
+//! That smoothed paths never collide is in `planner_safety.rs` (dense re-check).
 
-use std::time::{Duration, Instant};
+mod service_common;
+
+use std::time::Duration;
 
 use rand::{Rng, SeedableRng};
-use sonnplan::plan::smooth::{smooth, SegmentCheck};
+use service_common::*;
 use sonnplan::plan::timing::{time_path, Limits};
-use sonnplan::robot::{ik::tool_down_pose, Robot};
-use sonnplan::scene::Scene;
-use sonnplan_ipc::trajectory::{path_length, Trajectory};
-use sonnplan_ipc::{MAX_DOF, MAX_WAYPOINTS};
-
-const REF: [f64; 6] = [0.5, -1.3, 1.6, -1.9, -1.57, 0.0];
-const MARGIN: f64 = 0.005;
-
-fn f64s(q: &[f32]) -> Vec<f64> {
-    q.iter().map(|&x| x as f64).collect()
-}
-
-fn sweep_free(r: &Robot, s: &Scene, a: &[f32], b: &[f32]) -> bool {
-    s.segment_free(r, &f64s(a), &f64s(b), MARGIN).is_ok()
-}
-
-/// The conservative sweep check, with configuration probes.
-struct Sweep<'a>(&'a Robot, &'a Scene);
-
-impl SegmentCheck for Sweep<'_> {
-    fn segment_free(&mut self, a: &[f32], b: &[f32]) -> bool {
-        sweep_free(self.0, self.1, a, b)
-    }
-    fn config_free(&mut self, q: &[f32]) -> bool {
-        !self.1.check(self.0, &f64s(q)).is_colliding()
-    }
-}
-
-/// A zig-zag joint path from one side of the barrier to the other, over it:
-/// tool-down poses along up–across–down with joint noise, every segment free.
-fn raw_path(r: &Robot, s: &Scene, seed: u64) -> Vec<[f32; MAX_DOF]> {
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-    let x = rng.random_range(0.26..0.40);
-    let (y0, y1) = (rng.random_range(0.11..0.2), -rng.random_range(0.11..0.2));
-    let (z0, top) = (rng.random_range(0.10..0.14), rng.random_range(0.24..0.32));
-    let mut tool = vec![];
-    let k = 8;
-    for i in 0..=k {
-        tool.push([x, y0, z0 + (top - z0) * i as f64 / k as f64]);
-    }
-    for i in 1..=k {
-        tool.push([x, y0 + (y1 - y0) * i as f64 / k as f64, top]);
-    }
-    for i in 1..=k {
-        tool.push([x, y1, top + (z0 - top) * i as f64 / k as f64]);
-    }
-    let mut prev = REF.to_vec();
-    let mut path: Vec<[f32; MAX_DOF]> = vec![];
-    for (i, p) in tool.iter().enumerate() {
-        let q = r
-            .ik_nearest(&tool_down_pose(*p, 0.0), &prev)
-            .expect("reachable");
-        prev = q.clone();
-        let mut row = [0f32; MAX_DOF];
-        for j in 0..6 {
-            row[j] = q[j] as f32;
-        }
-        let ends = i == 0 || i + 1 == tool.len();
-        let mut noisy = row;
-        if !ends {
-            for v in noisy.iter_mut().take(6) {
-                *v += rng.random_range(-0.08..0.08);
-            }
-        }
-        let last = path.last().copied();
-        let ok = |c: &[f32; MAX_DOF]| {
-            !s.check(r, &f64s(&c[..6])).is_colliding()
-                && last.is_none_or(|l| sweep_free(r, s, &l[..6], &c[..6]))
-        };
-        if ok(&noisy) {
-            path.push(noisy);
-        } else {
-            assert!(
-                ok(&row),
-                "seed {seed}: the unperturbed pose {i} must be free"
-            );
-            path.push(row);
-        }
-    }
-    path
-}
-
-/// Independent dense re-check: no penetration at any configuration along the
-/// path, sampled so that no capsule point moves more than 1 mm between samples.
-fn densely_free(r: &Robot, s: &Scene, rows: &[[f32; MAX_DOF]]) -> Result<(), String> {
-    for (k, w) in rows.windows(2).enumerate() {
-        let (a, b) = (f64s(&w[0][..6]), f64s(&w[1][..6]));
-        let n = (r.max_point_displacement(&a, &b) / 0.001).ceil().max(1.0) as usize;
-        for i in 0..=n {
-            let t = i as f64 / n as f64;
-            let q: Vec<f64> = a.iter().zip(&b).map(|(x, y)| x + t * (y - x)).collect();
-            if let c @ sonnplan::scene::ConfigCheck::Colliding { .. } = s.check(r, &q) {
-                return Err(format!("segment {k} at {t:.3}: {c:?}"));
-            }
-        }
-    }
-    Ok(())
-}
-
-#[test]
-fn smoothing_shortens_never_lengthens_and_never_collides() {
-    let (r, s) = (Robot::ur3(), Scene::table_and_barrier());
-    let mut ratios = vec![];
-    let mut probed = 0;
-    for seed in 0..6 {
-        let raw = raw_path(&r, &s, seed);
-        let n = raw.len();
-        let mut rows = [[0f32; MAX_DOF]; MAX_WAYPOINTS];
-        rows[..n].copy_from_slice(&raw);
-        let until = Instant::now() + Duration::from_secs(60);
-        let out = smooth(&mut rows, n, 6, until, &mut Sweep(&r, &s));
-        assert!(out.finished && out.n >= 2);
-        let smoothed = &rows[..out.n];
-        assert_eq!(smoothed[0], raw[0]);
-        assert_eq!(smoothed[out.n - 1], raw[n - 1]);
-        let (l0, l1) = (path_length(&raw, 6), path_length(smoothed, 6));
-        assert!(l1 <= l0 * (1.0 + 1e-6), "seed {seed}: {l1} > {l0}");
-        // Through the barrier is not free, so a corner must remain.
-        assert!(
-            out.n >= 3,
-            "seed {seed}: shortcut straight through the barrier"
-        );
-        densely_free(&r, &s, smoothed).unwrap_or_else(|e| panic!("seed {seed}: {e}"));
-        // Deterministic: the same input gives the same output.
-        let mut again = [[0f32; MAX_DOF]; MAX_WAYPOINTS];
-        again[..n].copy_from_slice(&raw);
-        let out2 = smooth(&mut again, n, 6, until, &mut Sweep(&r, &s));
-        assert_eq!(out, out2);
-        assert_eq!(&again[..out2.n], smoothed);
-        ratios.push(l1 / l0);
-        probed += out.probed_out;
-    }
-    assert!(probed > 0, "the probes never rejected a candidate");
-    // The zig-zag noise is worth removing: every path gets clearly shorter.
-    assert!(ratios.iter().all(|&x| x < 0.9), "{ratios:?}");
-}
-
-#[test]
-fn the_raw_path_recheck_catches_a_shortcut_through_the_barrier() {
-    // The re-check itself must be able to fail: start → goal straight collides.
-    let (r, s) = (Robot::ur3(), Scene::table_and_barrier());
-    let raw = raw_path(&r, &s, 1);
-    assert!(densely_free(&r, &s, &raw).is_ok());
-    assert!(densely_free(&r, &s, &[raw[0], *raw.last().unwrap()]).is_err());
-}
+use sonnplan::robot::Robot;
+use sonnplan_ipc::trajectory::Trajectory;
+use sonnplan_ipc::{
+    ClientWait, Detail, PlanRequest, PlanResponse, Status, FLAG_SMOOTH, FLAG_TIMED, MAX_DOF,
+};
 
 fn check_limits(rows: &[[f32; MAX_DOF]], lim: &Limits, times: &[f32]) -> (f64, f64, f64) {
     let dof = lim.dof();
@@ -214,4 +75,137 @@ fn timing_respects_the_limits_on_random_paths_at_1_khz() {
     }
     // Not trivially slow: the binding limit is (nearly) reached.
     assert!(best.0 > 0.99 && best.1 > 0.99, "{best:?}");
+}
+
+fn ask(c: &mut sonnplan_ipc::Client, req: &PlanRequest) -> Box<PlanResponse> {
+    let mut out = Box::<PlanResponse>::default();
+    c.request_with(req, Duration::from_secs(10), |r| *out = *r)
+        .expect("the service answers");
+    out
+}
+
+#[test]
+fn served_smoothed_timed_trajectories_respect_the_limits() {
+    let mut sv = serve_sonn("traj", 400);
+    let (g, c) = (&sv.graph, &mut sv.client);
+    let lim = Limits::from_robot(&Robot::ur3()).unwrap();
+    let q = |i: usize| g.weight(i).iter().map(|&x| x as f32).collect::<Vec<f32>>();
+    let (mut oks, mut shorter, mut durations) = (0, 0, vec![]);
+    for k in 0..20 {
+        let (s, t) = (q(k), q(399 - k));
+        let raw = ask(c, &PlanRequest::new(k as u64, &s, &t, 1_000_000));
+        if raw.status() != Status::Ok {
+            continue;
+        }
+        let mut req = PlanRequest::new(1000 + k as u64, &s, &t, 1_000_000);
+        req.flags = FLAG_SMOOTH | FLAG_TIMED;
+        let r = ask(c, &req);
+        assert_eq!(r.status(), Status::Ok, "pair {k}");
+        assert!(r.done_flags & FLAG_TIMED != 0);
+        assert_eq!(r.raw_waypoints, raw.n_waypoints);
+        assert!(r.path_length <= raw.path_length * (1.0 + 1e-6));
+        shorter += usize::from(r.path_length < raw.path_length * 0.99);
+        let n = r.n_waypoints as usize;
+        assert_eq!((r.waypoint(0), r.waypoint(n - 1)), (&s[..], &t[..]));
+        assert_eq!(r.times[0], 0.0);
+        assert_eq!(r.duration_s, r.times[n - 1]);
+        let tr = Trajectory::from_response(&r).unwrap();
+        let (pv, pa, d) = check_limits(&r.waypoints[..n], &lim, &r.times[..n]);
+        assert!(pv <= 1.0 && pa <= 1.0);
+        // At rest, at the start and the goal, at both ends.
+        for (at, q) in [(0.0, &s), (d, &t)] {
+            let st = tr.sample(at);
+            for (j, &qj) in q.iter().enumerate() {
+                assert!((st.q[j] - qj as f64).abs() < 1e-6, "t {at} joint {j}");
+                assert_eq!((st.qd[j], st.qdd[j]), (0.0, 0.0), "t {at} joint {j}");
+            }
+        }
+        durations.push(d);
+        // Deterministic: the same request, the same answer (when both finished).
+        let again = ask(c, &req);
+        if r.done_flags & FLAG_SMOOTH != 0 && again.done_flags & FLAG_SMOOTH != 0 {
+            assert_eq!(again.n_waypoints, r.n_waypoints);
+            assert_eq!(again.waypoints[..n], r.waypoints[..n]);
+            assert_eq!(again.times[..n], r.times[..n]);
+        }
+        oks += 1;
+    }
+    assert!(oks >= 10, "only {oks} OK answers");
+    assert!(shorter > 0, "smoothing never shortened a path");
+    durations.sort_by(f64::total_cmp);
+    eprintln!(
+        "{oks} smoothed, timed answers; median duration {:.3} s",
+        durations[durations.len() / 2]
+    );
+}
+
+#[test]
+fn served_smoothing_honours_the_deadline() {
+    let mut sv = serve_sonn("trajdl", 400);
+    let (g, c) = (&sv.graph, &mut sv.client);
+    let q = |i: usize| g.weight(i).iter().map(|&x| x as f32).collect::<Vec<f32>>();
+    let (s, t) = (q(3), q(396));
+    let raw = ask(c, &PlanRequest::new(1, &s, &t, 1_000_000));
+    assert_eq!(raw.status(), Status::Ok);
+    // Ever larger deadlines: too short to plan, time to plan but not to
+    // finish smoothing, time for both. Each answer is a refusal or a whole,
+    // never longer path; done_flags tells which smoothings finished.
+    let (mut exceeded, mut unfinished, mut finished) = (0, 0, 0);
+    for us in 1..=600u32 {
+        let mut req = PlanRequest::new(10 + us as u64, &s, &t, us);
+        req.flags = FLAG_SMOOTH;
+        let r = ask(c, &req);
+        match r.status() {
+            Status::DeadlineExceeded => {
+                exceeded += 1;
+                continue;
+            }
+            Status::Ok => {}
+            other => panic!("deadline {us} µs: {other:?}"),
+        }
+        let n = r.n_waypoints as usize;
+        assert!(n >= 2 && r.raw_waypoints == raw.n_waypoints);
+        assert_eq!((r.waypoint(0), r.waypoint(n - 1)), (&s[..], &t[..]));
+        assert!(r.path_length <= raw.path_length * (1.0 + 1e-6));
+        if r.done_flags & FLAG_SMOOTH != 0 {
+            finished += 1;
+        } else {
+            unfinished += 1;
+        }
+    }
+    eprintln!("deadline sweep: {exceeded} exceeded, {unfinished} unfinished, {finished} finished");
+    assert!(exceeded > 0 && finished > 0, "{exceeded} {finished}");
+    assert!(
+        unfinished > 0,
+        "no deadline fell between planning and the end of smoothing"
+    );
+}
+
+#[test]
+fn timing_without_limits_is_a_clear_refusal() {
+    // A JSON graph has no robot, so no velocity or acceleration limits.
+    let dir = tempfile::tempdir().unwrap();
+    let (gp, cp) = write_inputs(dir.path(), &status_graph(), STATUS_CONFIG);
+    let prefix = unique_prefix("trajjson");
+    let _srv = serve(&prefix, Some(&gp), Some(&cp), "event");
+    let c = &mut connect(&prefix, ClientWait::Event);
+    let mut req = PlanRequest::new(1, &[0.001, 0.0], &[0.5, 0.0], 100_000);
+    req.flags = FLAG_TIMED | FLAG_SMOOTH;
+    let r = ask(c, &req);
+    assert_eq!(
+        (r.status(), r.detail, r.n_waypoints),
+        (Status::InvalidRequest, Detail::FlagCombination as u32, 0)
+    );
+    // Smoothing alone needs no limits: the joint boxes are its checks.
+    req.flags = FLAG_SMOOTH;
+    let r = ask(c, &req);
+    let raw = ask(c, &PlanRequest::new(2, &[0.001, 0.0], &[0.5, 0.0], 100_000));
+    assert_eq!(r.status(), Status::Ok);
+    assert!(r.done_flags & FLAG_SMOOTH != 0 && r.done_flags & FLAG_TIMED == 0);
+    assert!(
+        r.n_waypoints < raw.n_waypoints,
+        "{} vs {}",
+        r.n_waypoints,
+        raw.n_waypoints
+    );
 }

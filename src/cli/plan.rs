@@ -6,7 +6,10 @@ use std::time::{Duration, Instant};
 
 use anyhow::{bail, Context};
 use sonnplan::service::ServiceConfig;
-use sonnplan_ipc::{ClientWait, Detail, PlanRequest, PlanResponse, Status, FLAG_LENGTH_METRIC};
+use sonnplan_ipc::{
+    ClientWait, Detail, PlanRequest, PlanResponse, Status, FLAG_LENGTH_METRIC, FLAG_SMOOTH,
+    FLAG_TIMED,
+};
 
 /// Arguments of `sonnplan plan`.
 #[derive(clap::Args)]
@@ -32,6 +35,14 @@ pub struct Args {
     /// Shortest in joint-space length instead of hops.
     #[arg(long)]
     pub length: bool,
+    /// Shortcut-smooth the path (within the deadline; every shortcut passes
+    /// the path's own checks).
+    #[arg(long)]
+    pub smooth: bool,
+    /// Time the path: seconds from the start per waypoint, within the URDF
+    /// velocity and `[dynamics]` acceleration limits.
+    #[arg(long)]
+    pub timed: bool,
     /// Deadline (µs).
     #[arg(long, default_value_t = 100_000)]
     pub deadline_us: u32,
@@ -64,8 +75,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         bail!("--start has {} joints, --goal {}", start.len(), goal.len());
     }
     let mut req = PlanRequest::new(1, &start, &goal, args.deadline_us);
-    if args.length {
-        req.flags |= FLAG_LENGTH_METRIC;
+    for (on, flag) in [
+        (args.length, FLAG_LENGTH_METRIC),
+        (args.smooth, FLAG_SMOOTH),
+        (args.timed, FLAG_TIMED),
+    ] {
+        if on {
+            req.flags |= flag;
+        }
     }
     let mut out = Box::<PlanResponse>::default();
     if args.service {
@@ -99,6 +116,8 @@ fn print_response(r: &PlanResponse, json: bool, csv: bool) {
         .collect();
     let detail = Detail::from_u32(r.detail).map(|d| d.name()).unwrap_or("?");
     let status = r.status();
+    let smoothed = r.done_flags & FLAG_SMOOTH != 0;
+    let times = (r.done_flags & FLAG_TIMED != 0).then(|| &r.times[..rows.len()]);
     if json {
         let v = serde_json::json!({
             "status": status.name(),
@@ -108,7 +127,11 @@ fn print_response(r: &PlanResponse, json: bool, csv: bool) {
             "excluded_edges": r.excluded_edges,
             "path_length": r.path_length,
             "compute_us": r.compute_ns as f64 / 1e3,
+            "done_flags": r.done_flags,
+            "raw_waypoints": r.raw_waypoints,
+            "duration_s": r.duration_s,
             "waypoints": rows,
+            "times": times,
         });
         println!("{v}");
     } else if csv {
@@ -119,17 +142,32 @@ fn print_response(r: &PlanResponse, json: bool, csv: bool) {
             println!("0,{k},{}", q.join(","));
         }
     } else {
+        let mut extra = String::new();
+        if r.raw_waypoints != r.n_waypoints || smoothed {
+            let done = if smoothed {
+                "smoothed"
+            } else {
+                "smoothing unfinished"
+            };
+            extra += &format!(", {done} from {} rows", r.raw_waypoints);
+        }
+        if times.is_some() {
+            extra += &format!(", {:.3} s", r.duration_s);
+        }
         println!(
-            "{} (detail {detail}, {} waypoints, {:.3} rad, {} searches, {:.1} µs)",
+            "{} (detail {detail}, {} waypoints, {:.3} rad, {} searches, {:.1} µs{extra})",
             status.name(),
             rows.len(),
             r.path_length,
             r.searches,
             r.compute_ns as f64 / 1e3
         );
-        for w in &rows {
+        for (k, w) in rows.iter().enumerate() {
             let q: Vec<String> = w.iter().map(|x| format!("{x:.4}")).collect();
-            println!("  {}", q.join(", "));
+            match times {
+                Some(t) => println!("  {:8.4} s  {}", t[k], q.join(", ")),
+                None => println!("  {}", q.join(", ")),
+            }
         }
     }
     if status != Status::Ok {

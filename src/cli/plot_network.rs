@@ -8,6 +8,7 @@ use plotters::prelude::*;
 use sonnplan::data::read_csv;
 use sonnplan::graph::Graph;
 use sonnplan::metrics::Query;
+use sonnplan::plan::check::SceneCheck;
 use sonnplan::plan::reduction::{reduce, DEFAULT_THRESHOLD};
 use sonnplan::plan::smooth::smooth;
 use sonnplan::plan::timing::{time_path, Limits};
@@ -52,12 +53,9 @@ pub struct PathArgs {
     #[arg(long)]
     pub unreduced: bool,
     /// Also draw the shortcut-smoothed path (blue) beside the raw one (red);
-    /// every shortcut passes the conservative whole-arm sweep check.
+    /// every shortcut passes the service's whole-arm segment check.
     #[arg(long)]
     pub smooth: bool,
-    /// Clearance (m) the smoothing's whole-arm check demands.
-    #[arg(long, default_value_t = 0.005)]
-    pub margin: f64,
     /// Also write the timed trajectory (smoothed with `--smooth`, else raw):
     /// joint positions and velocities over time, to this PNG.
     #[arg(long)]
@@ -196,11 +194,9 @@ pub fn path(a: PathArgs) -> anyhow::Result<()> {
     put(&mut rows[n_raw - 1], &q.goal);
     let raw = rows[..n_raw].to_vec();
     let smoothed = if a.smooth {
-        let f = |x: &[f32]| x.iter().map(|&v| v as f64).collect::<Vec<_>>();
         let far = std::time::Instant::now() + std::time::Duration::from_secs(60);
-        let sm = smooth(&mut rows, n_raw, dof, far, &mut |x: &[f32], y: &[f32]| {
-            scene.segment_free(&robot, &f(x), &f(y), a.margin).is_ok()
-        });
+        let mut check = SceneCheck::new(robot.clone(), scene.clone());
+        let sm = smooth(&mut rows, n_raw, dof, far, &mut check);
         Some(rows[..sm.n].to_vec())
     } else {
         None

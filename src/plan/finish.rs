@@ -8,15 +8,17 @@ use std::time::Instant;
 use sonnplan_ipc::trajectory::path_length;
 use sonnplan_ipc::{PlanResponse, FLAG_SMOOTH, FLAG_TIMED};
 
-use super::smooth::{smooth, SegmentCheck, Smoothed};
+use super::check::MotionCheck;
+use super::smooth::{smooth, Smoothed};
 use super::timing::{time_path, Limits};
 
 /// Finishes `out`, whose rows `waypoints[..n]` (each `dof` long) are the
-/// checked path: smooths it with `check` until `until` if `flags` asks,
+/// checked path: smooths it with `check` (the checks the path passed) until
+/// `until` if `flags` asks,
 /// times it with `timing` if `flags` asks (the caller refuses `FLAG_TIMED`
 /// without limits beforehand). Returns what smoothing did (`None` if not asked).
 /// Allocates nothing.
-pub fn finish<C: SegmentCheck + ?Sized>(
+pub fn finish<C: MotionCheck + ?Sized>(
     flags: u32,
     out: &mut PlanResponse,
     n: usize,

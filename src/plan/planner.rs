@@ -9,15 +9,18 @@
 //! budget or the deadline. Everything is sized at construction: `plan` does not
 //! allocate (`tests/service_no_alloc.rs`).
 
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use sonnplan_ipc::{
-    Detail, PlanRequest, PlanResponse, Status, FLAG_LENGTH_METRIC, MAX_DOF, MAX_WAYPOINTS,
+    Detail, PlanRequest, PlanResponse, Status, FLAG_LENGTH_METRIC, FLAG_TIMED, MAX_DOF,
+    MAX_WAYPOINTS,
 };
 
 use super::check::{CheckError, MotionCheck};
+use super::finish::finish;
 use super::labels::{self, Metric};
 use super::search::{self, Exclusion, Scratch};
+use super::timing::Limits;
 use super::wavefront::{wavefront, PlanError};
 use crate::graph::GraphFile;
 use crate::service::config::Search;
@@ -61,6 +64,8 @@ pub struct Planner<C: MotionCheck> {
     path: Vec<u32>,
     /// How the file's hub labels may be used, per metric.
     label_use: [LabelUse; 2],
+    /// Joint limits for `FLAG_TIMED` (none: the flag is refused).
+    timing: Option<Limits>,
 }
 
 /// How hub labels built at export relate to the edges this planner searches.
@@ -118,7 +123,15 @@ impl<C: MotionCheck> Planner<C> {
             ex,
             path: Vec::with_capacity(n),
             file,
+            timing: None,
         })
+    }
+
+    /// With time parameterisation (`FLAG_TIMED`) under `limits`; limits for
+    /// another dof are not used (the flag is then refused as a flag combination).
+    pub fn with_timing(mut self, limits: Limits) -> Self {
+        self.timing = (limits.dof() == self.file.dof()).then_some(limits);
+        self
     }
 
     /// With another graph search.
@@ -278,6 +291,9 @@ impl<C: MotionCheck> Planner<C> {
         if let Err(r) = validate(req, dof, &self.limits) {
             return refuse(out, r);
         }
+        if req.flags & FLAG_TIMED != 0 && self.timing.is_none() {
+            return refuse(out, (Status::InvalidRequest, Detail::FlagCombination, 0));
+        }
         if let Err(r) = self.checker.begin(req) {
             return refuse(out, r);
         }
@@ -370,27 +386,23 @@ impl<C: MotionCheck> Planner<C> {
             row += 1;
         }
         out.waypoints[row][..dof].copy_from_slice(&req.goal[..dof]);
-        let n = row + 1;
-        out.n_waypoints = n as u32;
-        out.raw_waypoints = n as u32;
-        out.path_length = path_length(&out.waypoints[..n], dof);
+        // Smoothing (its checks are this checker's) and timing, within the deadline.
+        let until = started + Duration::from_micros(req.deadline_us as u64);
+        let timing = self.timing.as_ref();
+        finish(
+            req.flags,
+            out,
+            row + 1,
+            dof,
+            until,
+            &mut self.checker,
+            timing,
+        );
         if metric == Metric::Length {
             out.done_flags |= FLAG_LENGTH_METRIC;
         }
         out.status = Status::Ok as u32;
     }
-}
-
-/// Joint-space length of a waypoint sequence (sum of Euclidean segment lengths, rad).
-pub fn path_length(rows: &[[f32; MAX_DOF]], dof: usize) -> f32 {
-    let mut len = 0.0f64;
-    for w in rows.windows(2) {
-        let d2: f64 = (w[0][..dof].iter().zip(&w[1][..dof]))
-            .map(|(a, b)| ((b - a) as f64).powi(2))
-            .sum();
-        len += d2.sqrt();
-    }
-    len as f32
 }
 
 /// How `file`'s labels of `metric` relate to the edges searched with `ex`

@@ -1,7 +1,8 @@
 //! Shortcut smoothing of a waypoint path by straight joint-space segments.
 //!
-//! Deterministic stages, each segment they introduce passing the caller's
-//! [`SegmentCheck`] (the same check the path's own segments passed):
+//! Deterministic stages, each segment they introduce passing the planner's
+//! [`MotionCheck::segment_free`] (the check the path's connecting segments
+//! passed: whole arm against the scene and the request's obstacles):
 //!
 //! 1. **Shortcut, coarse.** From the current corner, a binary search over the
 //!    later waypoints for the farthest one a free straight segment reaches
@@ -18,7 +19,7 @@
 //! The next waypoint is always reachable (the path's own, checked segment), so
 //! every stage keeps a complete path, and by the triangle inequality none
 //! lengthens it. A candidate is first probed at a few configurations along it
-//! ([`SegmentCheck::config_free`]): one colliding configuration rejects it for
+//! ([`MotionCheck::config_free`]): one colliding configuration rejects it for
 //! the price of one forward-kinematics call instead of a full sweep check.
 //! Probes only reject; a segment is accepted by the sweep check alone.
 //!
@@ -30,6 +31,8 @@
 use std::time::Instant;
 
 use sonnplan_ipc::MAX_DOF;
+
+use super::check::MotionCheck;
 
 /// Corner-cutting passes after the shortcut.
 pub const CUT_PASSES: usize = 2;
@@ -43,24 +46,6 @@ pub const PROBES: [f32; 7] = [0.5, 0.25, 0.75, 0.125, 0.625, 0.375, 0.875];
 /// One probe per this much joint-space length (rad) of the candidate, up to
 /// all of [`PROBES`].
 pub const PROBE_SPACING: f32 = 0.2;
-
-/// The checks smoothing runs on a candidate segment.
-pub trait SegmentCheck {
-    /// True only if the straight segment `a → b` passes the path's checks.
-    fn segment_free(&mut self, a: &[f32], b: &[f32]) -> bool;
-    /// False if configuration `q` collides. Used only to reject a candidate
-    /// before [`SegmentCheck::segment_free`]; the default rejects nothing.
-    fn config_free(&mut self, _q: &[f32]) -> bool {
-        true
-    }
-}
-
-/// A closure is a segment check without probes.
-impl<F: FnMut(&[f32], &[f32]) -> bool> SegmentCheck for F {
-    fn segment_free(&mut self, a: &[f32], b: &[f32]) -> bool {
-        self(a, b)
-    }
-}
 
 /// What [`smooth`] did.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -84,8 +69,19 @@ fn dist(a: &[f32], b: &[f32]) -> f32 {
         .sqrt()
 }
 
+/// `q` widened to the checker's `f64` (the rows are what the client gets,
+/// so their exact values are checked).
+#[inline]
+fn widen(q: &[f32]) -> [f64; MAX_DOF] {
+    let mut w = [0f64; MAX_DOF];
+    for (d, s) in w.iter_mut().zip(q) {
+        *d = *s as f64;
+    }
+    w
+}
+
 /// Probes, then checks `a → b`; `None` once the deadline has passed.
-fn try_segment<C: SegmentCheck + ?Sized>(
+fn try_segment<C: MotionCheck + ?Sized>(
     a: &[f32],
     b: &[f32],
     until: Instant,
@@ -97,24 +93,25 @@ fn try_segment<C: SegmentCheck + ?Sized>(
     }
     let dof = a.len();
     let probes = ((dist(a, b) / PROBE_SPACING).ceil() as usize).clamp(1, PROBES.len());
-    let mut q = [0f32; MAX_DOF];
+    let (wa, wb) = (widen(a), widen(b));
+    let mut q = [0f64; MAX_DOF];
     for &t in &PROBES[..probes] {
         for j in 0..dof {
-            q[j] = a[j] + t * (b[j] - a[j]);
+            q[j] = wa[j] + t as f64 * (wb[j] - wa[j]);
         }
-        if !check.config_free(&q[..dof]) {
+        if check.config_free(&q[..dof]).is_err() {
             out.probed_out += 1;
             return Some(false);
         }
     }
     out.checks += 1;
-    Some(check.segment_free(a, b))
+    Some(check.segment_free(&wa[..dof], &wb[..dof]).is_ok())
 }
 
 /// One shortcut pass over `rows[..n]`; returns the new row count, or `Err`
 /// with it once the deadline passed (the path is then complete, partly
 /// shortcut). `binary`: stage 1's search, else stage 2's.
-fn shortcut_pass<C: SegmentCheck + ?Sized>(
+fn shortcut_pass<C: MotionCheck + ?Sized>(
     rows: &mut [[f32; MAX_DOF]],
     n: usize,
     dof: usize,
@@ -173,7 +170,7 @@ fn shortcut_pass<C: SegmentCheck + ?Sized>(
 /// its new row count; `rows[n..]` is room for corner cutting (rows beyond
 /// the buffer's end are never written, so a full buffer only shortcuts).
 /// First and last rows are kept; nothing is allocated.
-pub fn smooth<C: SegmentCheck + ?Sized>(
+pub fn smooth<C: MotionCheck + ?Sized>(
     rows: &mut [[f32; MAX_DOF]],
     n: usize,
     dof: usize,
@@ -246,6 +243,10 @@ pub fn smooth<C: SegmentCheck + ?Sized>(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::graph::GraphFile;
+    use crate::plan::check::{CheckError, JointBoxes, NoChecks};
+    use crate::plan::search::Exclusion;
+    use crate::service::config::JointBox;
     use sonnplan_ipc::trajectory::path_length;
     use std::time::Duration;
 
@@ -261,10 +262,22 @@ mod tests {
         Instant::now() + Duration::from_secs(10)
     }
 
+    /// The wall x ∈ [0.9, 1.1], y < 1 in joint space.
+    fn wall() -> JointBoxes {
+        JointBoxes::new(&[JointBox {
+            lo: vec![0.9, -10.0],
+            hi: vec![1.1, 1.0],
+        }])
+    }
+
+    fn free(c: &mut JointBoxes, a: &[f32], b: &[f32]) -> bool {
+        c.segment_free(&widen(a)[..2], &widen(b)[..2]).is_ok()
+    }
+
     #[test]
     fn straight_free_segment_is_the_identity() {
         let mut r = rows(&[[0.0, 0.0], [1.0, 2.0]]);
-        let s = smooth(&mut r, 2, 2, later(), &mut |_: &[f32], _: &[f32]| true);
+        let s = smooth(&mut r, 2, 2, later(), &mut NoChecks);
         assert_eq!((s.n, s.finished, s.checks), (2, true, 0));
         assert_eq!(
             (r[0][..2].to_vec(), r[1][..2].to_vec()),
@@ -272,22 +285,15 @@ mod tests {
         );
         // Collinear points on a free line: the same motion, from start to goal.
         let mut r = rows(&[[0.0, 0.0], [0.25, 0.5], [0.5, 1.0], [1.0, 2.0]]);
-        let s = smooth(&mut r, 4, 2, later(), &mut |_: &[f32], _: &[f32]| true);
+        let s = smooth(&mut r, 4, 2, later(), &mut NoChecks);
         assert_eq!(s.n, 2);
         assert_eq!(r[1][..2], [1.0, 2.0]);
     }
 
     #[test]
     fn a_wall_keeps_its_corner_and_the_path_gets_shorter() {
-        // A wall x ∈ [0.9, 1.1], y < 1 between (0,0) and (2,0); the path goes
-        // around it over (1, 1.5) in many small steps.
-        let wall = |a: &[f32], b: &[f32]| {
-            (0..=1000).all(|k| {
-                let t = k as f32 / 1000.0;
-                let (x, y) = (a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]));
-                !(0.9..=1.1).contains(&x) || y >= 1.0
-            })
-        };
+        // Between (0,0) and (2,0); the path goes around the wall over (1, 1.5)
+        // in many small steps.
         let mut pts = vec![];
         for k in 0..=10 {
             pts.push([0.1 * k as f32, 0.15 * k as f32]);
@@ -297,20 +303,52 @@ mod tests {
         }
         let mut r = rows(&pts);
         let before = path_length(&r[..pts.len()], 2);
-        let s = smooth(
-            &mut r,
-            pts.len(),
-            2,
-            later(),
-            &mut |a: &[f32], b: &[f32]| wall(a, b),
-        );
-        assert!(s.finished);
+        let mut c = wall();
+        let s = smooth(&mut r, pts.len(), 2, later(), &mut c);
+        assert!(s.finished && s.probed_out > 0, "{s:?}");
         let after = path_length(&r[..s.n], 2);
         assert!(after < before - 1e-3, "{after} vs {before}");
+        assert!(s.n >= 3, "the wall keeps a corner");
         assert_eq!(r[0][..2], [0.0, 0.0]);
         assert_eq!(r[s.n - 1][..2], [2.0, 0.0]);
         for k in 0..s.n - 1 {
-            assert!(wall(&r[k], &r[k + 1]), "segment {k} crosses the wall");
+            assert!(
+                free(&mut c, &r[k], &r[k + 1]),
+                "segment {k} crosses the wall"
+            );
+        }
+    }
+
+    /// Segments reach at most 3 along joint 0; the deadline passes during
+    /// segment check `slow_at`.
+    struct Reach3 {
+        calls: u32,
+        slow_at: u32,
+        until: Instant,
+    }
+
+    impl MotionCheck for Reach3 {
+        fn attach(&mut self, _: &GraphFile, _: &mut Exclusion) -> Result<(), CheckError> {
+            Ok(())
+        }
+        fn config_free(&mut self, _: &[f64]) -> Result<(), u32> {
+            Ok(())
+        }
+        fn segment_free(&mut self, a: &[f64], b: &[f64]) -> Result<(), u32> {
+            self.calls += 1;
+            if self.calls == self.slow_at {
+                while Instant::now() < self.until {
+                    std::hint::spin_loop();
+                }
+            }
+            if b[0] - a[0] <= 3.0 {
+                Ok(())
+            } else {
+                Err(0)
+            }
+        }
+        fn edge_free(&mut self, _: &GraphFile, _: u32) -> bool {
+            true
         }
     }
 
@@ -318,13 +356,7 @@ mod tests {
     fn an_expired_deadline_returns_the_whole_path() {
         let pts: Vec<[f32; 2]> = (0..10).map(|k| [k as f32, (k % 2) as f32]).collect();
         let mut r = rows(&pts);
-        let s = smooth(
-            &mut r,
-            10,
-            2,
-            Instant::now(),
-            &mut |_: &[f32], _: &[f32]| true,
-        );
+        let s = smooth(&mut r, 10, 2, Instant::now(), &mut NoChecks);
         assert!(!s.finished);
         assert_eq!(s.n, 10);
         for (k, p) in pts.iter().enumerate() {
@@ -333,63 +365,16 @@ mod tests {
         // The deadline passes during the 8th check (which then succeeds): the
         // binary pass ends (0 → 3 → 6 → 9), the exact pass stops at once.
         let mut r = rows(&pts);
-        let mut calls = 0;
         let until = Instant::now() + Duration::from_millis(20);
-        let s = smooth(&mut r, 10, 2, until, &mut |a: &[f32], b: &[f32]| {
-            calls += 1;
-            if calls == 8 {
-                while Instant::now() < until {
-                    std::hint::spin_loop();
-                }
-            }
-            b[0] - a[0] <= 3.0
-        });
+        let mut c = Reach3 {
+            calls: 0,
+            slow_at: 8,
+            until,
+        };
+        let s = smooth(&mut r, 10, 2, until, &mut c);
         assert!(!s.finished);
         assert_eq!(s.checks, 8);
         let xs: Vec<f32> = r[..s.n].iter().map(|q| q[0]).collect();
         assert_eq!(xs, vec![0.0, 3.0, 6.0, 9.0]);
-    }
-
-    /// A wall check with probes that counts what it was asked.
-    struct Probed {
-        configs: u32,
-        segments: u32,
-    }
-
-    impl SegmentCheck for Probed {
-        fn segment_free(&mut self, a: &[f32], b: &[f32]) -> bool {
-            self.segments += 1;
-            // Free unless it crosses x = 1 below y = 1.
-            !(a[0] < 1.0 && b[0] > 1.0 && a[1].min(b[1]) < 1.0)
-        }
-        fn config_free(&mut self, q: &[f32]) -> bool {
-            self.configs += 1;
-            !((0.9..=1.1).contains(&q[0]) && q[1] < 1.0)
-        }
-    }
-
-    #[test]
-    fn probes_reject_before_the_segment_check_and_never_accept() {
-        // (0,0) → (1,1.5) → (2,0) in steps; the straight line crosses the wall
-        // at its midpoint, which the first probe sees.
-        let mut pts = vec![];
-        for k in 0..=4 {
-            pts.push([0.25 * k as f32, 0.375 * k as f32]);
-        }
-        for k in 1..=4 {
-            pts.push([1.0 + 0.25 * k as f32, 1.5 - 0.375 * k as f32]);
-        }
-        let mut r = rows(&pts);
-        let mut c = Probed {
-            configs: 0,
-            segments: 0,
-        };
-        let s = smooth(&mut r, pts.len(), 2, later(), &mut c);
-        assert!(s.finished && s.probed_out > 0);
-        assert_eq!(s.checks, c.segments);
-        assert!(s.n >= 3, "the wall keeps a corner");
-        for k in 0..s.n - 1 {
-            assert!(c.segment_free(&r[k], &r[k + 1]), "segment {k}");
-        }
     }
 }

@@ -150,19 +150,26 @@ pub fn sonn_planner(
         source,
     };
     let (limits, snap, searches) = (&cfg.joint_limits, cfg.snap_distance, cfg.max_searches);
+    let robot = crate::robot::Robot::ur3();
+    // FLAG_TIMED under the UR3's URDF velocity and [dynamics] limits (a file
+    // of another dof is refused the flag).
+    let timing = crate::plan::timing::Limits::from_robot(&robot)
+        .expect("the built-in UR3 config has a [dynamics] table");
     Ok(match scene_of(cfg)? {
         Some(scene) => {
-            let check = SceneCheck::new(crate::robot::Robot::ur3(), scene);
+            let check = SceneCheck::new(robot, scene);
             Box::new(
                 crate::plan::Planner::new(file, check, limits, snap, searches)
                     .map_err(err)?
-                    .with_search(cfg.search),
+                    .with_search(cfg.search)
+                    .with_timing(timing),
             )
         }
         None => Box::new(
             crate::plan::Planner::new(file, NoChecks, limits, snap, searches)
                 .map_err(err)?
-                .with_search(cfg.search),
+                .with_search(cfg.search)
+                .with_timing(timing),
         ),
     })
 }

@@ -49,11 +49,6 @@ pub fn validate(req: &PlanRequest, dof: usize, limits: &[[f32; 2]]) -> Result<()
     if req.flags & !KNOWN_FLAGS != 0 {
         return inv(Detail::UnknownFlags, 0);
     }
-    // Known on the wire, not yet carried out by this planner.
-    let unsupported = sonnplan_ipc::FLAG_SMOOTH | sonnplan_ipc::FLAG_TIMED;
-    if req.flags & unsupported != 0 {
-        return inv(Detail::FlagCombination, 0);
-    }
     if req.deadline_us == 0 {
         return inv(Detail::ZeroDeadline, 0);
     }

@@ -153,3 +153,36 @@ pub fn write_sonn(path: &Path, n: usize) -> Graph {
     .unwrap();
     g
 }
+
+/// A `sonnplan serve` of a [`write_sonn`] graph and a client connected to it.
+pub struct ServedSonn {
+    /// Holds the `.sonn` file.
+    pub dir: tempfile::TempDir,
+    /// The served graph.
+    pub graph: Graph,
+    /// The server (killed on drop).
+    pub server: Proc,
+    /// Its service prefix.
+    pub prefix: String,
+    /// A connected client.
+    pub client: Client,
+}
+
+/// [`write_sonn`] with `n` neurons into a temporary directory, served
+/// (event mode, default config: the UR3 against the table and barrier)
+/// under a prefix made from `name`.
+pub fn serve_sonn(name: &str, n: usize) -> ServedSonn {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("g.sonn");
+    let graph = write_sonn(&path, n);
+    let prefix = unique_prefix(name);
+    let server = serve(&prefix, Some(&path), None, "event");
+    let client = connect(&prefix, ClientWait::Event);
+    ServedSonn {
+        dir,
+        graph,
+        server,
+        prefix,
+        client,
+    }
+}
