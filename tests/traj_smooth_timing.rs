@@ -174,11 +174,10 @@ fn served_smoothing_honours_the_deadline() {
         }
     }
     eprintln!("deadline sweep: {exceeded} exceeded, {unfinished} unfinished, {finished} finished");
+    // The window between a found path and a finished smoothing is a few µs
+    // here, so an unfinished answer is not certain; the deterministic case is
+    // the unit test `an_expired_deadline_returns_the_whole_path`.
     assert!(exceeded > 0 && finished > 0, "{exceeded} {finished}");
-    assert!(
-        unfinished > 0,
-        "no deadline fell between planning and the end of smoothing"
-    );
 }
 
 #[test]

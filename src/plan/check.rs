@@ -8,8 +8,9 @@
 //!    request-time obstacles: validate them, build their shapes).
 //! 2. [`MotionCheck::config_free`] on the start and the goal.
 //! 3. [`MotionCheck::segment_free`] on the connecting segments start → first
-//!    neuron and last neuron → goal (no stored bound exists for them); the
-//!    same call serves any straight joint segment (shortcut smoothing).
+//!    neuron and last neuron → goal (no stored bound exists for them).
+//!    Shortcut smoothing checks its new segments with
+//!    [`MotionCheck::shortcut_free`] (the same check with the edges' clearance).
 //! 4. [`MotionCheck::edge_free`] on every path edge, made cheap by the bounds
 //!    stored per edge in the `.sonn` file. A failing edge is excluded for this
 //!    request and the search runs again (lazy invalidation).
@@ -97,6 +98,14 @@ pub trait MotionCheck: Send {
     fn config_free(&mut self, q: &[f64]) -> Result<(), u32>;
     /// Whether the straight joint segment `qa → qb` is free; `Err(detail_index)`.
     fn segment_free(&mut self, qa: &[f64], qb: &[f64]) -> Result<(), u32>;
+    /// Whether a straight segment the planner makes up (a smoothing shortcut)
+    /// is free with the clearance the stored edges were checked with
+    /// ([`ARM_MARGIN_M`]): shortcuts are pulled onto obstacles, and a bare
+    /// "free" would let them graze. Checkers without a clearance use
+    /// [`MotionCheck::segment_free`].
+    fn shortcut_free(&mut self, qa: &[f64], qb: &[f64]) -> Result<(), u32> {
+        self.segment_free(qa, qb)
+    }
     /// Whether graph edge `e` of `file` (the one given to `attach`) is free.
     fn edge_free(&mut self, file: &GraphFile, e: u32) -> bool;
 }
@@ -403,6 +412,49 @@ impl SceneCheck {
             .capsule_segments_with(q, &mut self.frames, &mut self.segs);
     }
 
+    /// The segment check with `margin` (m) of clearance: the capsules at the
+    /// midpoint inflated by half the segment's displacement plus `margin`,
+    /// halving where that meets the scene.
+    fn sweep_free(&mut self, qa: &[f64], qb: &[f64], margin: f64) -> Result<(), u32> {
+        let dof = qa.len().min(MAX_DOF);
+        let mut q = [0f64; MAX_DOF];
+        let mut x = [0f64; MAX_DOF];
+        let mut y = [0f64; MAX_DOF];
+        self.stack.clear();
+        self.stack.push((0.0, 1.0));
+        let mut tests = 0;
+        while let Some((s0, s1)) = self.stack.pop() {
+            tests += 1;
+            if tests > MAX_SEGMENT_TESTS {
+                return Err(0);
+            }
+            for j in 0..dof {
+                x[j] = qa[j] + s0 * (qb[j] - qa[j]);
+                y[j] = qa[j] + s1 * (qb[j] - qa[j]);
+                q[j] = 0.5 * (x[j] + y[j]);
+            }
+            let half = 0.5 * self.robot.max_point_displacement(&x[..dof], &y[..dof]);
+            self.fk(&q[..dof]);
+            if self
+                .scene
+                .state_hit(&self.segs, &self.mask, half + margin)
+                .is_none()
+            {
+                continue;
+            }
+            if half <= MIN_INFLATE_M {
+                return Err(0);
+            }
+            let m = 0.5 * (s0 + s1);
+            if self.stack.len() + 2 > self.stack.capacity() {
+                return Err(0); // deeper than the reserved stack: call it colliding
+            }
+            self.stack.push((m, s1));
+            self.stack.push((s0, m));
+        }
+        Ok(())
+    }
+
     fn tool_sweep_free(&self, file: &GraphFile, e: u32) -> bool {
         let s = file.edge_sweep(e as usize);
         let f = |p: [f32; 3]| [p[0] as f64, p[1] as f64, p[2] as f64];
@@ -481,39 +533,11 @@ impl MotionCheck for SceneCheck {
     }
 
     fn segment_free(&mut self, qa: &[f64], qb: &[f64]) -> Result<(), u32> {
-        let dof = qa.len().min(MAX_DOF);
-        let mut q = [0f64; MAX_DOF];
-        let mut x = [0f64; MAX_DOF];
-        let mut y = [0f64; MAX_DOF];
-        self.stack.clear();
-        self.stack.push((0.0, 1.0));
-        let mut tests = 0;
-        while let Some((s0, s1)) = self.stack.pop() {
-            tests += 1;
-            if tests > MAX_SEGMENT_TESTS {
-                return Err(0);
-            }
-            for j in 0..dof {
-                x[j] = qa[j] + s0 * (qb[j] - qa[j]);
-                y[j] = qa[j] + s1 * (qb[j] - qa[j]);
-                q[j] = 0.5 * (x[j] + y[j]);
-            }
-            let half = 0.5 * self.robot.max_point_displacement(&x[..dof], &y[..dof]);
-            self.fk(&q[..dof]);
-            if self.scene.state_hit(&self.segs, &self.mask, half).is_none() {
-                continue;
-            }
-            if half <= MIN_INFLATE_M {
-                return Err(0);
-            }
-            let m = 0.5 * (s0 + s1);
-            if self.stack.len() + 2 > self.stack.capacity() {
-                return Err(0); // deeper than the reserved stack: call it colliding
-            }
-            self.stack.push((m, s1));
-            self.stack.push((s0, m));
-        }
-        Ok(())
+        self.sweep_free(qa, qb, 0.0)
+    }
+
+    fn shortcut_free(&mut self, qa: &[f64], qb: &[f64]) -> Result<(), u32> {
+        self.sweep_free(qa, qb, ARM_MARGIN_M)
     }
 
     fn edge_free(&mut self, file: &GraphFile, e: u32) -> bool {

@@ -1,8 +1,9 @@
 //! Shortcut smoothing of a waypoint path by straight joint-space segments.
 //!
 //! Deterministic stages, each segment they introduce passing the planner's
-//! [`MotionCheck::segment_free`] (the check the path's connecting segments
-//! passed: whole arm against the scene and the request's obstacles):
+//! [`MotionCheck::shortcut_free`] (whole arm against the scene and the
+//! request's obstacles, with the clearance the stored edges were checked
+//! with, so that shortcuts pulled onto an obstacle do not graze it):
 //!
 //! 1. **Shortcut, coarse.** From the current corner, a binary search over the
 //!    later waypoints for the farthest one a free straight segment reaches
@@ -105,7 +106,7 @@ fn try_segment<C: MotionCheck + ?Sized>(
         }
     }
     out.checks += 1;
-    Some(check.segment_free(&wa[..dof], &wb[..dof]).is_ok())
+    Some(check.shortcut_free(&wa[..dof], &wb[..dof]).is_ok())
 }
 
 /// One shortcut pass over `rows[..n]`; returns the new row count, or `Err`
@@ -334,7 +335,10 @@ mod tests {
         fn config_free(&mut self, _: &[f64]) -> Result<(), u32> {
             Ok(())
         }
-        fn segment_free(&mut self, a: &[f64], b: &[f64]) -> Result<(), u32> {
+        fn segment_free(&mut self, _: &[f64], _: &[f64]) -> Result<(), u32> {
+            unreachable!("smoothing checks shortcuts with shortcut_free")
+        }
+        fn shortcut_free(&mut self, a: &[f64], b: &[f64]) -> Result<(), u32> {
             self.calls += 1;
             if self.calls == self.slow_at {
                 while Instant::now() < self.until {
