@@ -13,6 +13,7 @@ pub mod client;
 pub mod names;
 pub mod runtime;
 pub mod swap;
+pub mod trajectory;
 
 pub use client::{Client, ClientError, ClientOptions, ClientWait, PlanOutcome};
 pub use names::ServiceNames;

@@ -9,10 +9,13 @@
 
 pub mod bidir;
 pub mod check;
+pub mod finish;
 pub mod labels;
 pub mod planner;
 pub mod reduction;
 pub mod search;
+pub mod smooth;
+pub mod timing;
 pub mod wavefront;
 
 pub use bidir::BiWavefront;

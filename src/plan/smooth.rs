@@ -1,0 +1,384 @@
+//! Shortcut smoothing of a waypoint path by straight joint-space segments.
+//!
+//! Deterministic stages, each segment they introduce passing the planner's
+//! [`MotionCheck::shortcut_free`] (whole arm against the scene and the
+//! request's obstacles, with the clearance the stored edges were checked
+//! with, so that shortcuts pulled onto an obstacle do not graze it):
+//!
+//! 1. **Shortcut, coarse.** From the current corner, a binary search over the
+//!    later waypoints for the farthest one a free straight segment reaches
+//!    (the goal is tried first); O(log n) checks per corner. It assumes
+//!    reachability falls off with distance along the path; where it does not,
+//!    it finds a nearer shortcut, never a wrong one.
+//! 2. **Shortcut, exact greedy.** On the few corners left: the farthest later
+//!    corner reachable, tried from the far end.
+//! 3. **Corner cutting.** A corner `c` between `p` and `q` is replaced by
+//!    `a = c + t(p − c)` and `b = c + t(q − c)` if `a → b` is free (`t` = 1/2,
+//!    then 1/4); a few passes. `p → a` and `b → q` lie on segments already
+//!    checked, so only `a → b` is new.
+//!
+//! The next waypoint is always reachable (the path's own, checked segment), so
+//! every stage keeps a complete path, and by the triangle inequality none
+//! lengthens it. A candidate is first probed at a few configurations along it
+//! ([`MotionCheck::config_free`]): one colliding configuration rejects it for
+//! the price of one forward-kinematics call instead of a full sweep check.
+//! Probes only reject; a segment is accepted by the sweep check alone.
+//!
+//! The work is in place (rows are compacted or shifted inside the caller's
+//! buffer) and bounded by a deadline checked before every check: on expiry
+//! the current path, always complete and checked, is kept and
+//! [`Smoothed::finished`] is false.
+
+use std::time::Instant;
+
+use sonnplan_ipc::MAX_DOF;
+
+use super::check::MotionCheck;
+
+/// Corner-cutting passes after the shortcut.
+pub const CUT_PASSES: usize = 2;
+/// Fractions tried per corner, largest first.
+pub const CUT_FRACTIONS: [f32; 2] = [0.5, 0.25];
+/// A corner whose cut at `t = 1/2` would save less joint-space length (rad)
+/// than this is left alone (not worth a check).
+pub const MIN_CUT_GAIN: f32 = 1e-3;
+/// Probe positions along a candidate, in the order tried (van der Corput).
+pub const PROBES: [f32; 7] = [0.5, 0.25, 0.75, 0.125, 0.625, 0.375, 0.875];
+/// One probe per this much joint-space length (rad) of the candidate, up to
+/// all of [`PROBES`].
+pub const PROBE_SPACING: f32 = 0.2;
+
+/// What [`smooth`] did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Smoothed {
+    /// Rows of the smoothed path (`rows[..n]`).
+    pub n: usize,
+    /// Every stage ran to the end before the deadline.
+    pub finished: bool,
+    /// Candidates rejected by a probe.
+    pub probed_out: u32,
+    /// Full segment checks made.
+    pub checks: u32,
+}
+
+#[inline]
+fn dist(a: &[f32], b: &[f32]) -> f32 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y) * (x - y))
+        .sum::<f32>()
+        .sqrt()
+}
+
+/// `q` widened to the checker's `f64` (the rows are what the client gets,
+/// so their exact values are checked).
+#[inline]
+fn widen(q: &[f32]) -> [f64; MAX_DOF] {
+    let mut w = [0f64; MAX_DOF];
+    for (d, s) in w.iter_mut().zip(q) {
+        *d = *s as f64;
+    }
+    w
+}
+
+/// Probes, then checks `a → b`; `None` once the deadline has passed.
+fn try_segment<C: MotionCheck + ?Sized>(
+    a: &[f32],
+    b: &[f32],
+    until: Instant,
+    check: &mut C,
+    out: &mut Smoothed,
+) -> Option<bool> {
+    if Instant::now() >= until {
+        return None;
+    }
+    let dof = a.len();
+    let probes = ((dist(a, b) / PROBE_SPACING).ceil() as usize).clamp(1, PROBES.len());
+    let (wa, wb) = (widen(a), widen(b));
+    let mut q = [0f64; MAX_DOF];
+    for &t in &PROBES[..probes] {
+        for j in 0..dof {
+            q[j] = wa[j] + t as f64 * (wb[j] - wa[j]);
+        }
+        if check.config_free(&q[..dof]).is_err() {
+            out.probed_out += 1;
+            return Some(false);
+        }
+    }
+    out.checks += 1;
+    Some(check.shortcut_free(&wa[..dof], &wb[..dof]).is_ok())
+}
+
+/// One shortcut pass over `rows[..n]`; returns the new row count, or `Err`
+/// with it once the deadline passed (the path is then complete, partly
+/// shortcut). `binary`: stage 1's search, else stage 2's.
+fn shortcut_pass<C: MotionCheck + ?Sized>(
+    rows: &mut [[f32; MAX_DOF]],
+    n: usize,
+    dof: usize,
+    until: Instant,
+    binary: bool,
+    check: &mut C,
+    out: &mut Smoothed,
+) -> Result<usize, usize> {
+    // rows[..=w] is the new prefix; rows[i + 1..n] are untouched rows of the
+    // input, and rows[w] is input row i (w <= i).
+    let (mut w, mut i) = (0usize, 0usize);
+    while i + 1 < n {
+        let corner = rows[w];
+        let mut reach = |j: usize, rows: &[[f32; MAX_DOF]], out: &mut Smoothed| {
+            try_segment(&corner[..dof], &rows[j][..dof], until, check, out)
+        };
+        // Largest j known reachable, smallest j known not (or n).
+        let (mut lo, mut hi) = (i + 1, n);
+        if binary {
+            while lo + 1 < hi {
+                // The goal first, then halving.
+                let mid = if hi == n { n - 1 } else { (lo + hi) / 2 };
+                match reach(mid, rows, out) {
+                    None => {
+                        rows.copy_within(i + 1..n, w + 1);
+                        return Err(w + n - i);
+                    }
+                    Some(true) => lo = mid,
+                    Some(false) => hi = mid,
+                }
+            }
+        } else {
+            let mut j = n - 1;
+            while j > i + 1 {
+                match reach(j, rows, out) {
+                    None => {
+                        rows.copy_within(i + 1..n, w + 1);
+                        return Err(w + n - i);
+                    }
+                    Some(true) => {
+                        lo = j;
+                        break;
+                    }
+                    Some(false) => j -= 1,
+                }
+            }
+        }
+        w += 1;
+        rows[w] = rows[lo];
+        i = lo;
+    }
+    Ok(w + 1)
+}
+
+/// Smooths the path `rows[..n]` (each row `dof` long) in place and reports
+/// its new row count; `rows[n..]` is room for corner cutting (rows beyond
+/// the buffer's end are never written, so a full buffer only shortcuts).
+/// First and last rows are kept; nothing is allocated.
+pub fn smooth<C: MotionCheck + ?Sized>(
+    rows: &mut [[f32; MAX_DOF]],
+    n: usize,
+    dof: usize,
+    until: Instant,
+    check: &mut C,
+) -> Smoothed {
+    let mut out = Smoothed {
+        n,
+        ..Smoothed::default()
+    };
+    if n < 3 {
+        out.finished = true;
+        return out;
+    }
+    for binary in [true, false] {
+        match shortcut_pass(rows, out.n, dof, until, binary, check, &mut out) {
+            Ok(m) => out.n = m,
+            Err(m) => {
+                out.n = m;
+                return out;
+            }
+        }
+    }
+    let mut n = out.n;
+    for _ in 0..CUT_PASSES {
+        let mut cut_any = false;
+        let mut k = 1;
+        while k + 1 < n && n < rows.len() {
+            let (p, c, q) = (rows[k - 1], rows[k], rows[k + 1]);
+            let cut = |t: f32| -> ([f32; MAX_DOF], [f32; MAX_DOF]) {
+                let (mut a, mut b) = (c, c);
+                for j in 0..dof {
+                    a[j] = c[j] + t * (p[j] - c[j]);
+                    b[j] = c[j] + t * (q[j] - c[j]);
+                }
+                (a, b)
+            };
+            let (a, b) = cut(0.5);
+            let gain = dist(&a[..dof], &c[..dof]) + dist(&c[..dof], &b[..dof])
+                - dist(&a[..dof], &b[..dof]);
+            if gain >= MIN_CUT_GAIN {
+                for t in CUT_FRACTIONS {
+                    let (a, b) = cut(t);
+                    match try_segment(&a[..dof], &b[..dof], until, check, &mut out) {
+                        None => return out,
+                        Some(false) => {}
+                        Some(true) => {
+                            rows.copy_within(k + 1..n, k + 2);
+                            rows[k] = a;
+                            rows[k + 1] = b;
+                            n += 1;
+                            out.n = n;
+                            k += 1;
+                            cut_any = true;
+                            break;
+                        }
+                    }
+                }
+            }
+            k += 1;
+        }
+        if !cut_any {
+            break;
+        }
+    }
+    out.finished = true;
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::graph::GraphFile;
+    use crate::plan::check::{CheckError, JointBoxes, NoChecks};
+    use crate::plan::search::Exclusion;
+    use crate::service::config::JointBox;
+    use sonnplan_ipc::trajectory::path_length;
+    use std::time::Duration;
+
+    fn rows(pts: &[[f32; 2]]) -> Vec<[f32; MAX_DOF]> {
+        let mut v = vec![[0.0; MAX_DOF]; 64];
+        for (r, p) in v.iter_mut().zip(pts) {
+            r[..2].copy_from_slice(p);
+        }
+        v
+    }
+
+    fn later() -> Instant {
+        Instant::now() + Duration::from_secs(10)
+    }
+
+    /// The wall x ∈ [0.9, 1.1], y < 1 in joint space.
+    fn wall() -> JointBoxes {
+        JointBoxes::new(&[JointBox {
+            lo: vec![0.9, -10.0],
+            hi: vec![1.1, 1.0],
+        }])
+    }
+
+    fn free(c: &mut JointBoxes, a: &[f32], b: &[f32]) -> bool {
+        c.segment_free(&widen(a)[..2], &widen(b)[..2]).is_ok()
+    }
+
+    #[test]
+    fn straight_free_segment_is_the_identity() {
+        let mut r = rows(&[[0.0, 0.0], [1.0, 2.0]]);
+        let s = smooth(&mut r, 2, 2, later(), &mut NoChecks);
+        assert_eq!((s.n, s.finished, s.checks), (2, true, 0));
+        assert_eq!(
+            (r[0][..2].to_vec(), r[1][..2].to_vec()),
+            (vec![0.0, 0.0], vec![1.0, 2.0])
+        );
+        // Collinear points on a free line: the same motion, from start to goal.
+        let mut r = rows(&[[0.0, 0.0], [0.25, 0.5], [0.5, 1.0], [1.0, 2.0]]);
+        let s = smooth(&mut r, 4, 2, later(), &mut NoChecks);
+        assert_eq!(s.n, 2);
+        assert_eq!(r[1][..2], [1.0, 2.0]);
+    }
+
+    #[test]
+    fn a_wall_keeps_its_corner_and_the_path_gets_shorter() {
+        // Between (0,0) and (2,0); the path goes around the wall over (1, 1.5)
+        // in many small steps.
+        let mut pts = vec![];
+        for k in 0..=10 {
+            pts.push([0.1 * k as f32, 0.15 * k as f32]);
+        }
+        for k in 1..=10 {
+            pts.push([1.0 + 0.1 * k as f32, 1.5 - 0.15 * k as f32]);
+        }
+        let mut r = rows(&pts);
+        let before = path_length(&r[..pts.len()], 2);
+        let mut c = wall();
+        let s = smooth(&mut r, pts.len(), 2, later(), &mut c);
+        assert!(s.finished && s.probed_out > 0, "{s:?}");
+        let after = path_length(&r[..s.n], 2);
+        assert!(after < before - 1e-3, "{after} vs {before}");
+        assert!(s.n >= 3, "the wall keeps a corner");
+        assert_eq!(r[0][..2], [0.0, 0.0]);
+        assert_eq!(r[s.n - 1][..2], [2.0, 0.0]);
+        for k in 0..s.n - 1 {
+            assert!(
+                free(&mut c, &r[k], &r[k + 1]),
+                "segment {k} crosses the wall"
+            );
+        }
+    }
+
+    /// Segments reach at most 3 along joint 0; the deadline passes during
+    /// segment check `slow_at`.
+    struct Reach3 {
+        calls: u32,
+        slow_at: u32,
+        until: Instant,
+    }
+
+    impl MotionCheck for Reach3 {
+        fn attach(&mut self, _: &GraphFile, _: &mut Exclusion) -> Result<(), CheckError> {
+            Ok(())
+        }
+        fn config_free(&mut self, _: &[f64]) -> Result<(), u32> {
+            Ok(())
+        }
+        fn segment_free(&mut self, _: &[f64], _: &[f64]) -> Result<(), u32> {
+            unreachable!("smoothing checks shortcuts with shortcut_free")
+        }
+        fn shortcut_free(&mut self, a: &[f64], b: &[f64]) -> Result<(), u32> {
+            self.calls += 1;
+            if self.calls == self.slow_at {
+                while Instant::now() < self.until {
+                    std::hint::spin_loop();
+                }
+            }
+            if b[0] - a[0] <= 3.0 {
+                Ok(())
+            } else {
+                Err(0)
+            }
+        }
+        fn edge_free(&mut self, _: &GraphFile, _: u32) -> bool {
+            true
+        }
+    }
+
+    #[test]
+    fn an_expired_deadline_returns_the_whole_path() {
+        let pts: Vec<[f32; 2]> = (0..10).map(|k| [k as f32, (k % 2) as f32]).collect();
+        let mut r = rows(&pts);
+        let s = smooth(&mut r, 10, 2, Instant::now(), &mut NoChecks);
+        assert!(!s.finished);
+        assert_eq!(s.n, 10);
+        for (k, p) in pts.iter().enumerate() {
+            assert_eq!(r[k][..2], p[..]);
+        }
+        // The deadline passes during the 8th check (which then succeeds): the
+        // binary pass ends (0 → 3 → 6 → 9), the exact pass stops at once.
+        let mut r = rows(&pts);
+        let until = Instant::now() + Duration::from_millis(20);
+        let mut c = Reach3 {
+            calls: 0,
+            slow_at: 8,
+            until,
+        };
+        let s = smooth(&mut r, 10, 2, until, &mut c);
+        assert!(!s.finished);
+        assert_eq!(s.checks, 8);
+        let xs: Vec<f32> = r[..s.n].iter().map(|q| q[0]).collect();
+        assert_eq!(xs, vec![0.0, 3.0, 6.0, 9.0]);
+    }
+}
