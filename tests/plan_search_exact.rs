@@ -208,7 +208,10 @@ fn labels_on_a_long_chain_stay_within_their_budget() {
     let none = Exclusion::new(g.n_edges(), 0);
     if let Some(l) = build(&ig, &none) {
         let mean = l.entries.len() as f64 / n as f64;
-        assert!(mean <= sonnplan::plan::labels::MAX_MEAN_LABEL as f64, "{mean}");
+        assert!(
+            mean <= sonnplan::plan::labels::MAX_MEAN_LABEL as f64,
+            "{mean}"
+        );
         let lv = l.view();
         for (s, t) in [(0, n - 1), (17, 12_345), (n / 2, 3)] {
             let d = lv.query(s, t).expect("a chain is connected").0;

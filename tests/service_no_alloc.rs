@@ -151,8 +151,11 @@ fn file_planner_does_not_allocate() {
 /// A bare iceoryx2 echo server making the same calls as `Server::poll_once`.
 fn echo_allocations(prefix: &str) -> u64 {
     use iceoryx2::prelude::*;
+    // The root and prefix every sonnplan party uses (the client connects there).
+    let mut cfg = Config::default();
+    sonnplan_ipc::runtime::apply_defaults(&mut cfg).unwrap();
     let node = NodeBuilder::new()
-        .config(&Config::default())
+        .config(&cfg)
         .create::<ipc::Service>()
         .unwrap();
     let names = sonnplan_ipc::ServiceNames::new(prefix);

@@ -8,15 +8,16 @@ use std::process::Command;
 
 use service_common::*;
 
-/// A workspace tool binary beside `sonnplan`; built on demand (with the
-/// cargo that builds these tests) when `cargo test` ran for this package only.
+/// A workspace tool binary beside `sonnplan`, built (with the cargo that builds
+/// these tests) every time: `cargo test` does not build other packages'
+/// binaries, so one left from an earlier build may be stale.
 fn tool(name: &str, package: &str) -> PathBuf {
     let dir = PathBuf::from(env!("CARGO_BIN_EXE_sonnplan"))
         .parent()
         .unwrap()
         .to_path_buf();
     let exe = dir.join(name);
-    if !exe.exists() {
+    {
         // Same profile as this test binary, so the tool lands beside `sonnplan`.
         let mut args = vec!["build", "-p", package];
         if dir.ends_with("release") {
