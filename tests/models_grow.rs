@@ -316,6 +316,9 @@ fn mgng_neuron_count_formula_without_deletion() {
     assert_eq!(g.n_edges(), m.n_edges());
 }
 
+/// Self-comparison, not an oracle: MGNG and γ-GNG share `growing::ContextGng`, so this
+/// only checks the parameter plumbing (K = 1, win counters) of the two wrappers. The
+/// independent check of the growth step is `mgng_step_matches_independent_listing`.
 #[test]
 fn gamma_gng_depth_one_is_mgng_step_by_step() {
     let data = synthetic(12, 20, 6);
@@ -329,6 +332,7 @@ fn gamma_gng_depth_one_is_mgng_step_by_step() {
         depth: 1,
         lambda: 7,
         max_edge_age: 6,
+        insertion: sonnplan::sonn::growing::Insertion::WinCounter,
         ..Default::default()
     };
     let init = Init {

@@ -27,6 +27,10 @@ pub struct Args {
     /// Generator settings TOML (keys of `GenerateConfig`; flags override seed/trajectories).
     #[arg(long)]
     pub config: Option<PathBuf>,
+    /// Trajectory family: `paper` (lift, via over the barrier, lower; the default) or
+    /// `planner` (private random vias, varied tool orientation, smoothed piecewise-linear).
+    #[arg(long)]
+    pub style: Option<sonnplan::data::Style>,
     /// Output CSV.
     #[arg(long)]
     pub out: PathBuf,
@@ -52,6 +56,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         None => GenerateConfig::default(),
     };
     cfg.seed = args.seed;
+    if let Some(style) = args.style {
+        cfg.style = style;
+    }
     if args.trajectories.is_some() {
         cfg.trajectories = args.trajectories;
     }
@@ -68,8 +75,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         args.out.display()
     );
     println!(
-        "  grid: {} starts x {} targets (5 cm lattice, both sides of the barrier), seed {}",
-        report.starts, report.targets, cfg.seed
+        "  style {}; grid: {} starts x {} targets (5 cm lattice, both sides of the barrier), seed {}",
+        cfg.style.name(),
+        report.starts,
+        report.targets,
+        cfg.seed
     );
     println!(
         "  candidates {}: kept {}, rejected {} (IK failed {}, joint limits {}, collision {}, too fast {})",
@@ -84,7 +94,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     println!(
         "  largest joint step {:.4} rad (bound {} rad){}; time step {} s; collision margin {} m",
         report.max_step_seen,
-        cfg.max_step,
+        match cfg.style {
+            sonnplan::data::Style::Paper => cfg.max_step,
+            sonnplan::data::Style::Planner => cfg.planner.max_step,
+        },
         if args.interpolate > 0 {
             format!(
                 " before interpolation, /{} after",

@@ -19,6 +19,24 @@
 //!    velocity limit; every segment between consecutive samples collision-free for
 //!    the whole arm by [`Scene::segment_free`] with `margin`.
 //!
+//! The `planner` style ([`Style::Planner`], `sonnplan generate --style planner`) keeps the
+//! same start/target lattice and pairs but makes each trajectory look like a sampling
+//! planner's output rather than one spline family:
+//!
+//! 1. Start and target poses get their own tool orientation: a random yaw about the
+//!    vertical and a random tilt of the tool axis away from straight down (≤ `tilt_max`).
+//! 2. One to `via_max` Cartesian via points private to the trajectory (random fraction of
+//!    the way in polar coordinates, random radial offset, random height, random
+//!    orientation); no lift point is shared between trajectories of one start.
+//! 3. The joint waypoints are joined by straight joint-space segments (an RRT-like
+//!    piecewise-linear path), smoothed by `smooth_passes` of Chaikin corner cutting
+//!    (endpoints kept) and resampled at a constant Chebyshev speed with a per-trajectory
+//!    random sample spacing in `step_min..step_max`: the step bound (`planner.max_step`)
+//!    is its own setting, not tied to the 10° reduction threshold.
+//! 4. The same acceptance as the paper style (limits, step and velocity bound, every
+//!    segment collision-free for the whole arm by [`Scene::segment_free`]). A rejected
+//!    candidate is redrawn up to `attempts` times with new random vias.
+//!
 //! Candidates are evaluated in parallel (rayon) but each one depends only on the seed
 //! and its index, and results are collected in candidate order: the output is
 //! deterministic for a seed whatever the thread count.
@@ -34,11 +52,91 @@ use std::f64::consts::PI;
 use std::time::{Duration, Instant};
 use thiserror::Error;
 
+/// Which family of trajectories the generator makes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Style {
+    /// Lift, via over the barrier, lower: one C¹ spline family, tool pointing down.
+    #[default]
+    Paper,
+    /// Planner-like: private random via points, varied tool orientation, smoothed
+    /// piecewise-linear joint paths at a constant speed.
+    Planner,
+}
+
+impl Style {
+    /// The CLI name (`paper`, `planner`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Style::Paper => "paper",
+            Style::Planner => "planner",
+        }
+    }
+}
+
+impl std::str::FromStr for Style {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "paper" => Ok(Style::Paper),
+            "planner" => Ok(Style::Planner),
+            _ => Err(format!("unknown style '{s}': choose paper or planner")),
+        }
+    }
+}
+
+/// Settings of the planner style (`[planner]` in a generator TOML).
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct PlannerStyle {
+    /// Largest tilt of the tool axis away from straight down (rad).
+    pub tilt_max: f64,
+    /// Largest tool yaw offset from radial (rad), uniform in ±yaw_max.
+    pub yaw_max: f64,
+    /// Most private via points per trajectory (at least one).
+    pub via_max: usize,
+    /// Lowest and highest tool0 height of a via point (m).
+    pub via_height: [f64; 2],
+    /// Largest radial offset of a via point from the polar line start–target (m).
+    pub via_radial: f64,
+    /// Chaikin corner-cutting passes over the joint polyline.
+    pub smooth_passes: usize,
+    /// Per-trajectory sample spacing (Chebyshev rad) is uniform in `[step_min, step_max]`.
+    pub step_min: f64,
+    /// See `step_min`.
+    pub step_max: f64,
+    /// Largest allowed joint change between consecutive samples (rad).
+    pub max_step: f64,
+    /// Redraws of a rejected candidate's random vias.
+    pub attempts: usize,
+}
+
+impl Default for PlannerStyle {
+    fn default() -> Self {
+        PlannerStyle {
+            tilt_max: 0.5,
+            yaw_max: 0.8,
+            via_max: 3,
+            via_height: [0.16, 0.34],
+            via_radial: 0.08,
+            smooth_passes: 2,
+            step_min: 0.03,
+            step_max: 0.14,
+            max_step: 0.3,
+            attempts: 6,
+        }
+    }
+}
+
 /// Parameters of the generator; the defaults reproduce the paper's scale
 /// (36 starts × 36 targets = 1,296 candidates, 1,230 kept by default; 21–81 samples each, about 41 on average).
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct GenerateConfig {
+    /// Trajectory family (`paper` default, `planner`).
+    pub style: Style,
+    /// Settings used by the planner style only.
+    pub planner: PlannerStyle,
     /// Seed of all random choices (direction, via height, order).
     pub seed: u64,
     /// Keep at most this many trajectories (a seeded subset); `None` = all feasible.
@@ -79,6 +177,8 @@ pub struct GenerateConfig {
 impl Default for GenerateConfig {
     fn default() -> Self {
         GenerateConfig {
+            style: Style::Paper,
+            planner: PlannerStyle::default(),
             seed: 1,
             // The paper's scale: its GNG counts (4 + 4·N/20 = 10149) imply
             // N ≈ 50,700 samples per run, ≈ 1,230 trajectories of ≈ 41 samples.
@@ -238,6 +338,43 @@ fn validate(cfg: &GenerateConfig) -> Result<(), GenerateError> {
             return Err(GenerateError::BadConfig { key, why });
         }
     }
+    if cfg.style == Style::Planner {
+        let ps = &cfg.planner;
+        let checks: [(&'static str, bool, &'static str); 5] = [
+            (
+                "planner.step_min",
+                pos(ps.step_min) && ps.step_max.is_finite() && ps.step_max >= ps.step_min,
+                "must be positive and at most planner.step_max (rad)",
+            ),
+            (
+                "planner.max_step",
+                pos(ps.max_step),
+                "must be positive (rad)",
+            ),
+            (
+                "planner.via_height",
+                ps.via_height.iter().all(|v| v.is_finite()) && ps.via_height[1] >= ps.via_height[0],
+                "must be [low, high] with low <= high (m)",
+            ),
+            (
+                "planner.tilt_max",
+                [ps.tilt_max, ps.yaw_max, ps.via_radial]
+                    .iter()
+                    .all(|v| v.is_finite() && *v >= 0.0),
+                "tilt_max, yaw_max and via_radial must be finite and non-negative",
+            ),
+            (
+                "planner.attempts",
+                ps.attempts >= 1 && ps.via_max >= 1,
+                "attempts and via_max must be at least 1",
+            ),
+        ];
+        for (key, ok, why) in checks {
+            if !ok {
+                return Err(GenerateError::BadConfig { key, why });
+            }
+        }
+    }
     if cfg.trajectories == Some(0) {
         return Err(GenerateError::BadConfig {
             key: "trajectories",
@@ -354,6 +491,150 @@ fn candidate(
         let s = min_jerk(k as f64 / (n - 1) as f64);
         catmull_rom(&qs, &knots, s, &mut flat[k * dof..(k + 1) * dof]);
     }
+    accept(cfg, robot, scene, flat, cfg.max_step)
+}
+
+/// A tool pose at `p`: straight down turned by `yaw` about the vertical, then the tool
+/// axis tilted by `tilt` about the horizontal axis at angle `dir`.
+fn tilted_pose(p: [f64; 3], yaw: f64, tilt: f64, dir: f64) -> nalgebra::Isometry3<f64> {
+    use nalgebra::{Unit, UnitQuaternion, Vector3};
+    let down = tool_down_pose(p, yaw);
+    let axis = Unit::new_normalize(Vector3::new(dir.cos(), dir.sin(), 0.0));
+    let r = UnitQuaternion::from_axis_angle(&axis, tilt) * down.rotation;
+    nalgebra::Isometry3::from_parts(down.translation, r)
+}
+
+/// One pass of Chaikin corner cutting; the end points stay.
+fn chaikin(pts: &[Vec<f64>]) -> Vec<Vec<f64>> {
+    let mut out = Vec::with_capacity(2 * pts.len());
+    out.push(pts[0].clone());
+    for w in pts.windows(2) {
+        let lerp = |t: f64| -> Vec<f64> {
+            w[0].iter()
+                .zip(&w[1])
+                .map(|(a, b)| a + t * (b - a))
+                .collect()
+        };
+        out.push(lerp(0.25));
+        out.push(lerp(0.75));
+    }
+    out.push(pts[pts.len() - 1].clone());
+    out
+}
+
+fn chebyshev(a: &[f64], b: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()))
+}
+
+/// `n` samples at equal Chebyshev arc length along the polyline `pts`.
+fn resample(pts: &[Vec<f64>], n: usize, dof: usize) -> Vec<f64> {
+    let mut cum = vec![0.0];
+    for w in pts.windows(2) {
+        cum.push(cum[cum.len() - 1] + chebyshev(&w[0], &w[1]).max(1e-12));
+    }
+    let total = cum[cum.len() - 1];
+    let mut flat = Vec::with_capacity(n * dof);
+    let mut seg = 0;
+    for k in 0..n {
+        let s = total * k as f64 / (n - 1) as f64;
+        while seg + 2 < cum.len() && cum[seg + 1] < s {
+            seg += 1;
+        }
+        let t = ((s - cum[seg]) / (cum[seg + 1] - cum[seg])).clamp(0.0, 1.0);
+        flat.extend(
+            pts[seg]
+                .iter()
+                .zip(&pts[seg + 1])
+                .map(|(a, b)| a + t * (b - a)),
+        );
+    }
+    flat
+}
+
+/// Builds and checks one planner-style candidate from `a` to `b`; `seed` drives every
+/// random choice of this candidate (redraws included).
+fn planner_candidate(
+    cfg: &GenerateConfig,
+    robot: &Robot,
+    scene: &Scene,
+    a: [f64; 2],
+    b: [f64; 2],
+    seed: u64,
+) -> Result<(Vec<f64>, f64), Reject> {
+    let ps = &cfg.planner;
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut last = Reject::Ik;
+    for _ in 0..ps.attempts.max(1) {
+        match planner_attempt(cfg, robot, scene, a, b, &mut rng) {
+            Ok(r) => return Ok(r),
+            Err(e) => last = e,
+        }
+    }
+    Err(last)
+}
+
+fn planner_attempt(
+    cfg: &GenerateConfig,
+    robot: &Robot,
+    scene: &Scene,
+    a: [f64; 2],
+    b: [f64; 2],
+    rng: &mut ChaCha8Rng,
+) -> Result<(Vec<f64>, f64), Reject> {
+    let ps = &cfg.planner;
+    let orient = |p: [f64; 3], rng: &mut ChaCha8Rng| {
+        let yaw = yaw_at(p) + rng.random_range(-ps.yaw_max..=ps.yaw_max);
+        let tilt = rng.random_range(0.0..=ps.tilt_max);
+        let dir = rng.random_range(0.0..2.0 * PI);
+        tilted_pose(p, yaw, tilt, dir)
+    };
+    let (ra, rb) = (a[0].hypot(a[1]), b[0].hypot(b[1]));
+    let (aa, ab) = (a[1].atan2(a[0]), b[1].atan2(b[0]));
+    let n_via = rng.random_range(1..=ps.via_max.max(1));
+    let mut fr: Vec<f64> = (0..n_via).map(|_| rng.random_range(0.15..0.85)).collect();
+    fr.sort_by(f64::total_cmp);
+    let mut poses = vec![orient([a[0], a[1], cfg.tool_height], rng)];
+    for f in fr {
+        let r = ra + f * (rb - ra) + rng.random_range(-ps.via_radial..=ps.via_radial);
+        let ang = aa + f * (ab - aa);
+        let z = rng.random_range(ps.via_height[0]..=ps.via_height[1]);
+        poses.push(orient([r * ang.cos(), r * ang.sin(), z], rng));
+    }
+    poses.push(orient([b[0], b[1], cfg.tool_height], rng));
+    let mut qs: Vec<Vec<f64>> = Vec::with_capacity(poses.len());
+    let mut reference = reference_for(a[0], a[1]).to_vec();
+    for pose in &poses {
+        let q = robot.ik_nearest(pose, &reference).ok_or(Reject::Ik)?;
+        // Stay on the reference's wrist branch (q4 < 0), as the paper style does.
+        if q[4] >= 0.0 {
+            return Err(Reject::Ik);
+        }
+        reference = q.clone();
+        qs.push(q);
+    }
+    for _ in 0..ps.smooth_passes {
+        qs = chaikin(&qs);
+    }
+    let dof = robot.dof();
+    let arc: f64 = qs.windows(2).map(|w| chebyshev(&w[0], &w[1])).sum();
+    let step = rng.random_range(ps.step_min..=ps.step_max);
+    let n = ((arc / step).ceil() as usize + 1).clamp(cfg.samples, cfg.max_samples);
+    let flat = resample(&qs, n, dof);
+    accept(cfg, robot, scene, flat, ps.max_step)
+}
+
+/// The acceptance shared by both styles: limits, step and velocity bound, whole-arm
+/// collision check of every segment. Returns the samples and their largest step.
+fn accept(
+    cfg: &GenerateConfig,
+    robot: &Robot,
+    scene: &Scene,
+    flat: Vec<f64>,
+    step_bound: f64,
+) -> Result<(Vec<f64>, f64), Reject> {
+    let dof = robot.dof();
     for q in flat.chunks_exact(dof) {
         robot.check_limits(q).map_err(|_| Reject::Limits)?;
     }
@@ -362,7 +643,7 @@ fn candidate(
         for j in 0..dof {
             let d = (w[dof + j] - w[j]).abs();
             max_step = max_step.max(d);
-            if d > cfg.max_step || d / cfg.dt > robot.limits()[j].velocity {
+            if d > step_bound || d / cfg.dt > robot.limits()[j].velocity {
                 return Err(Reject::TooFast);
             }
         }
@@ -423,8 +704,17 @@ pub fn generate(
         let chunk = (missing + missing / 8 + 8).min(pairs.len() - next);
         let results: Vec<Result<(Vec<f64>, f64), Reject>> = pairs[next..next + chunk]
             .par_iter()
-            .map(|(a, b, extra)| {
-                let r = candidate(cfg, robot, scene, *a, *b, *extra);
+            .enumerate()
+            .map(|(k, (a, b, extra))| {
+                let r = match cfg.style {
+                    Style::Paper => candidate(cfg, robot, scene, *a, *b, *extra),
+                    Style::Planner => {
+                        // Each candidate's own stream: the seed and its position only.
+                        let idx = (next + k) as u64;
+                        let seed = cfg.seed ^ idx.wrapping_mul(0x9E37_79B9_7F4A_7C15);
+                        planner_candidate(cfg, robot, scene, *a, *b, seed)
+                    }
+                };
                 if r.is_ok() {
                     bar.inc(1);
                 }

@@ -13,5 +13,5 @@ pub mod interpolate;
 
 pub use csv::{parse_csv, read_csv, write_csv, CsvError};
 pub use dataset::{Dataset, DatasetError, Sample};
-pub use generate::{generate, GenerateConfig, GenerateError, GenerateReport};
+pub use generate::{generate, GenerateConfig, GenerateError, GenerateReport, PlannerStyle, Style};
 pub use interpolate::interpolate;

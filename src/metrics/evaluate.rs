@@ -7,7 +7,7 @@ use std::time::Instant;
 use serde::Serialize;
 
 use super::{c_measure, components, path_metrics, quantization_error, topographic_error};
-use super::{PathStats, Query};
+use super::{sequence_preservation, PathStats, Query, SequenceStats};
 use crate::data::Dataset;
 use crate::graph::Graph;
 use crate::plan::reduction::{reduce, DEFAULT_THRESHOLD};
@@ -94,6 +94,8 @@ pub struct Evaluation {
     pub paths_unreduced: PathStats,
     /// Bidirectional planner vs reference.
     pub bidirectional: BidirSummary,
+    /// Path preservation along the training trajectories (unreduced graph).
+    pub sequence: SequenceStats,
     /// Wall time of this evaluation (s).
     pub seconds: f64,
 }
@@ -165,6 +167,7 @@ pub fn evaluate(g: &Graph, data: &Dataset, opts: &EvalOptions) -> Evaluation {
         paths,
         paths_unreduced,
         bidirectional,
+        sequence: sequence_preservation(g, data),
         seconds: t0.elapsed().as_secs_f64(),
     }
 }

@@ -9,9 +9,11 @@
 mod evaluate;
 mod paths;
 mod quality;
+mod sequence;
 
 pub use evaluate::{evaluate, BidirSummary, EvalOptions, Evaluation, ReductionSummary};
 pub use paths::{path_metrics, PathMetrics, PathStats, Query};
 pub use quality::{
     c_measure, components, quantization_error, topographic_error, CmReport, Nearest,
 };
+pub use sequence::{sequence_preservation, shortest_length, SequenceStats, FAR_HOPS};

@@ -61,6 +61,10 @@ pub struct PathMetrics {
     pub jumps_over_10deg: usize,
     /// `length / ‖w_g − w_s‖` (1 when start and goal neuron coincide).
     pub detour: f64,
+    /// `length` over the shortest weighted path between the same two neurons in the
+    /// same graph (Dijkstra on Euclidean edge lengths); 1 = the wavefront's hop-minimal
+    /// path is also the shortest in joint space.
+    pub detour_best: f64,
 }
 
 impl PathMetrics {
@@ -87,6 +91,13 @@ impl PathMetrics {
             } else {
                 1.0
             },
+            detour_best: {
+                let (a, b) = (path[0] as usize, *path.last().expect("non-empty") as usize);
+                match super::shortest_length(&g.graph, &g.csr, a, b) {
+                    Some(best) if best > 0.0 => length / best,
+                    _ => 1.0,
+                }
+            },
         }
     }
 }
@@ -110,8 +121,10 @@ pub struct PathStats {
     pub max_jump_deg_max: f64,
     /// Mean number of steps above 10° per path.
     pub jumps_over_10deg_mean: f64,
-    /// Median detour ratio.
+    /// Median detour ratio (path length over the straight line between its ends).
     pub detour_median: f64,
+    /// Median of [`PathMetrics::detour_best`] (path length over the graph's shortest).
+    pub detour_best_median: f64,
     /// Median planning time per query (µs; snap + wave + descent).
     pub plan_us_median: f64,
 }
@@ -174,6 +187,7 @@ pub fn path_metrics(g: &IndexedGraph, queries: &[Query], wf: &mut Wavefront) -> 
             ok.iter().map(|p| p.jumps_over_10deg as f64).sum::<f64>() / ok.len() as f64
         },
         detour_median: median(col(|p| p.detour)),
+        detour_best_median: median(col(|p| p.detour_best)),
         plan_us_median: median(times),
     }
 }

@@ -1,16 +1,19 @@
-//! γ-GNG (SPEC §6; Estévez & Vergara 2013): MGNG's growth with the merge context
-//! replaced by a γ-context of depth K. With K = 1 it is MGNG step by step (same code,
-//! [`super::growing::ContextGng`]).
+//! γ-GNG (SPEC §6; Estévez & Vergara 2013): the growth of [`super::growing::ContextGng`]
+//! with a γ-context of depth K. Insertion defaults to Fritzke errors (`gng-error`); with
+//! `insertion = "win-counter"` and K = 1 it runs MGNG's code path.
 
 use serde::{Deserialize, Serialize};
 
 use super::context::ContextReset;
 use super::distance::Norm;
-use super::growing::{ContextGng, EntropyAlpha, GrowthConfig, Insertion};
+use super::growing::{
+    ContextGng, ContextInit, EntropyAlpha, GrowthConfig, Insertion, MergedDistance, SecondWinner,
+};
 use super::{Init, Model, ModelKind, ParamError};
 use crate::graph::Graph;
 
-/// γ-GNG parameters. `Default` is the paper run with depth K = 3 [D].
+/// γ-GNG parameters. `Default` is the paper run with depth K = 3 [D] and Fritzke error
+/// insertion (changed from SPEC §13.17's win counters by the study's evidence).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct GammaGngParams {
@@ -43,8 +46,15 @@ pub struct GammaGngParams {
     pub context_reset: ContextReset,
     /// Number of blocked winners #B.
     pub blocked: usize,
-    /// `win-counter` (MGNG, default) or `gng-error` (Fritzke errors, option `GngErrorInsertion`).
+    /// `gng-error` (Fritzke errors, the default since the study: docs/models-grow.md) or
+    /// `win-counter` (MGNG's rule, SPEC §13.17 as written).
     pub insertion: Insertion,
+    /// Second winner from the merged distance (`merged`, the listing) or by weight only (`weight`).
+    pub second: SecondWinner,
+    /// `squared` (SPEC) or `plain` (non-squared) merged distance.
+    pub merged_distance: MergedDistance,
+    /// Start neurons' contexts: `weight` (c = w) or `random` (in the data's bounding box).
+    pub context_init: ContextInit,
     /// Entropy-controlled α (off by default).
     pub entropy_alpha: Option<EntropyAlpha>,
 }
@@ -66,8 +76,11 @@ impl Default for GammaGngParams {
             depth: 3,
             context_reset: ContextReset::First,
             blocked: 0,
-            insertion: Insertion::WinCounter,
+            insertion: Insertion::GngError,
             entropy_alpha: None,
+            second: SecondWinner::Merged,
+            merged_distance: MergedDistance::Squared,
+            context_init: ContextInit::Weight,
         }
     }
 }
@@ -97,6 +110,9 @@ impl GammaGngParams {
             beta: self.beta,
             reset: self.context_reset,
             entropy_alpha: self.entropy_alpha.clone(),
+            second: self.second,
+            merged: self.merged_distance,
+            context_init: self.context_init,
         }
     }
 }

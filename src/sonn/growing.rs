@@ -381,6 +381,7 @@ impl Neurons {
         xinv: f64,
         g: &[f64],
         a: &[f64],
+        plain: bool,
     ) -> f64 {
         let (mut s, mut p) = (0.0, 0.0);
         for (col, &xv) in self.w.iter().zip(x) {
@@ -397,10 +398,10 @@ impl Neurons {
                 let diff = g[k * dof + d] - self.c[k * dof + d][i];
                 part += diff * diff;
             }
-            cx += a[k + 1] * part;
+            cx += a[k + 1] * if plain { part.sqrt() } else { part };
         }
-        match norm {
-            Norm::Euclid => a[0] * s + cx,
+        let dw = match norm {
+            Norm::Euclid => s.sqrt(),
             Norm::EuclidCos => {
                 let wi = self.winv[i];
                 let cos = if wi == 0.0 || xinv == 0.0 {
@@ -408,9 +409,16 @@ impl Neurons {
                 } else {
                     1.0 - p * xinv * wi
                 };
-                let dw = s.sqrt() + cos;
-                a[0] * dw * dw + cx
+                s.sqrt() + cos
             }
+        };
+        if plain {
+            a[0] * dw + cx
+        } else if norm == Norm::Euclid {
+            // Keep the squared form bit-identical to the block pass (no sqrt round trip).
+            a[0] * s + cx
+        } else {
+            a[0] * dw * dw + cx
         }
     }
 
@@ -440,13 +448,14 @@ impl Neurons {
         a: &[f64],
         hints: &[usize],
         lb: &mut Vec<f64>,
+        plain: bool,
     ) -> (usize, usize, f64) {
         let n = self.len();
         let xinv = inv_norm(x);
         if a[0] <= 0.0 {
             // No weight term, no bound: full scan.
             let d: Vec<f64> = (0..n)
-                .map(|i| self.distance_one(i, norm, x, xinv, g, a))
+                .map(|i| self.distance_one(i, norm, x, xinv, g, a, plain))
                 .collect();
             let (s1, s2) = two_best(&d, &[]);
             return (s1, s2, d[s1]);
@@ -465,7 +474,7 @@ impl Neurons {
         probe.sort_unstable();
         probe.dedup();
         for &i in &probe {
-            let d = self.distance_one(i, norm, x, xinv, g, a);
+            let d = self.distance_one(i, norm, x, xinv, g, a, plain);
             if d < u1 {
                 u2 = u1;
                 u1 = d;
@@ -474,14 +483,19 @@ impl Neurons {
             }
         }
         // Slack for rounding between the bound and the exact formula.
-        let thr = u2 / a[0] * (1.0 + 1e-9) + 1e-300;
+        // Squared form: d ≥ a0‖x−w‖²; plain form: d ≥ a0‖x−w‖, i.e. ‖x−w‖² ≤ (U/a0)².
+        let thr = if plain {
+            (u2 / a[0]).powi(2) * (1.0 + 1e-9) + 1e-300
+        } else {
+            u2 / a[0] * (1.0 + 1e-9) + 1e-300
+        };
         let (mut b1, mut b2) = (usize::MAX, usize::MAX);
         let (mut v1, mut v2) = (f64::INFINITY, f64::INFINITY);
         for (i, &l) in lb.iter().enumerate() {
             if l > thr {
                 continue;
             }
-            let v = self.distance_one(i, norm, x, xinv, g, a);
+            let v = self.distance_one(i, norm, x, xinv, g, a, plain);
             if v < v2 {
                 if v < v1 {
                     b2 = b1;
@@ -497,7 +511,7 @@ impl Neurons {
         if b1 == usize::MAX || b2 == usize::MAX || !thr.is_finite() {
             // NaN/inf data: fall back to the full scan.
             let d: Vec<f64> = (0..n)
-                .map(|i| self.distance_one(i, norm, x, xinv, g, a))
+                .map(|i| self.distance_one(i, norm, x, xinv, g, a, plain))
                 .collect();
             let (s1, s2) = two_best(&d, &[]);
             return (s1, s2, d[s1]);
@@ -657,6 +671,39 @@ fn entropy_state(cfg: &GrowthConfig, run_len: u64) -> (f64, Option<EntropyState>
 }
 
 /// Everything a [`ContextGng`] needs besides the data (built from MGNG or γ-GNG params).
+/// How the second winner s is chosen (SPEC §5 line 6 reads it off the merged distance).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SecondWinner {
+    /// The second smallest merged (context) distance, as the listing.
+    #[default]
+    Merged,
+    /// The nearest weight other than r (plain Euclidean), as in GNG.
+    Weight,
+}
+
+/// The form of the merged distance.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum MergedDistance {
+    /// `α_0·Dw² + Σ α_k‖C_k − c^k‖²` (SPEC §5/§6).
+    #[default]
+    Squared,
+    /// `α_0·Dw + Σ α_k‖C_k − c^k‖` (the non-squared reading).
+    Plain,
+}
+
+/// The contexts of the start neurons.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ContextInit {
+    /// `c = w` (SPEC §0.3).
+    #[default]
+    Weight,
+    /// Uniform in the data's per-joint bounding box (Tambos' random contexts).
+    Random,
+}
+
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct GrowthConfig {
     /// Winner learning rate ε_w.
@@ -691,6 +738,15 @@ pub struct GrowthConfig {
     pub reset: ContextReset,
     /// Optional entropy control of α.
     pub entropy_alpha: Option<EntropyAlpha>,
+    /// How the second winner is chosen.
+    #[serde(default)]
+    pub second: SecondWinner,
+    /// Squared (default) or plain merged distance.
+    #[serde(default)]
+    pub merged: MergedDistance,
+    /// Start neurons' contexts.
+    #[serde(default)]
+    pub context_init: ContextInit,
 }
 
 /// A growing network with γ-context (K = 1: merge context): MGNG's 18-step listing
@@ -819,9 +875,31 @@ impl ContextGng {
         let mut rng = ChaCha8Rng::seed_from_u64(init.seed);
         let picks = rand::seq::index::sample(&mut rng, data.n_samples(), cfg.start_size);
         let mut neurons = Neurons::new(dof, cfg.depth);
+        let (mut lo, mut hi) = (vec![f64::INFINITY; dof], vec![f64::NEG_INFINITY; dof]);
+        if cfg.context_init == ContextInit::Random {
+            for q in data.flat().chunks_exact(dof) {
+                for j in 0..dof {
+                    lo[j] = lo[j].min(q[j]);
+                    hi[j] = hi[j].max(q[j]);
+                }
+            }
+        }
         for k in picks.iter() {
             let w = data.sample(k);
-            let c: Vec<f64> = w.iter().copied().cycle().take(cfg.depth * dof).collect();
+            let c: Vec<f64> = match cfg.context_init {
+                ContextInit::Weight => w.iter().copied().cycle().take(cfg.depth * dof).collect(),
+                ContextInit::Random => (0..cfg.depth * dof)
+                    .map(|m| {
+                        use rand::Rng;
+                        let j = m % dof;
+                        if hi[j] > lo[j] {
+                            rng.random_range(lo[j]..=hi[j])
+                        } else {
+                            lo[j]
+                        }
+                    })
+                    .collect(),
+            };
             neurons.push(w, &c, 0.0);
         }
         let (alpha, entropy) = entropy_state(&cfg, data.n_samples() as u64);
@@ -969,8 +1047,9 @@ impl ContextGng {
     /// context (exact; blocking applies to the winner only). Changes no state.
     pub fn select(&mut self, x: &[f64]) -> (usize, usize, f64) {
         let a: Vec<f64> = (0..=self.cfg.depth).map(|k| self.ctx.alpha_k(k)).collect();
+        let plain = self.cfg.merged == MergedDistance::Plain;
         let mut buf = std::mem::take(&mut self.scratch);
-        let out = if self.recent.is_empty() && !self.exhaustive {
+        let (r, mut s, d) = if self.recent.is_empty() && !self.exhaustive {
             let mut hints = Vec::with_capacity(16);
             if let Some((r, s)) = self.hint {
                 hints.push(r);
@@ -979,17 +1058,43 @@ impl ContextGng {
                     hints.extend(self.edges.neighbors(r).iter().map(|&(n, _)| n as usize));
                 }
             }
-            self.neurons
-                .best_two(self.cfg.norm, x, &self.ctx.global, &a, &hints, &mut buf)
+            self.neurons.best_two(
+                self.cfg.norm,
+                x,
+                &self.ctx.global,
+                &a,
+                &hints,
+                &mut buf,
+                plain,
+            )
         } else {
-            self.neurons
-                .distances(self.cfg.norm, x, &self.ctx.global, &a, &mut buf);
+            if plain {
+                let xinv = inv_norm(x);
+                buf.clear();
+                buf.extend((0..self.neurons.len()).map(|i| {
+                    self.neurons
+                        .distance_one(i, self.cfg.norm, x, xinv, &self.ctx.global, &a, true)
+                }));
+            } else {
+                self.neurons
+                    .distances(self.cfg.norm, x, &self.ctx.global, &a, &mut buf);
+            }
             let blocked: Vec<usize> = self.recent.iter().copied().collect();
             let (r, s) = two_best(&buf, &blocked);
             (r, s, buf[r])
         };
+        if self.cfg.second == SecondWinner::Weight {
+            self.neurons.weight_d2(x, &mut buf);
+            let mut best = f64::INFINITY;
+            for (i, &v) in buf.iter().enumerate() {
+                if i != r && v < best {
+                    best = v;
+                    s = i;
+                }
+            }
+        }
         self.scratch = buf;
-        out
+        (r, s, d)
     }
 
     /// One step of the listing with sample `x` (SPEC §5 lines 6–16).
@@ -1200,6 +1305,9 @@ mod tests {
                 beta: 0.7,
                 reset: ContextReset::First,
                 entropy_alpha: None,
+                second: SecondWinner::Merged,
+                merged: MergedDistance::Squared,
+                context_init: ContextInit::Weight,
             };
             let init = Init {
                 data: &d,
@@ -1252,6 +1360,9 @@ mod tests {
                 beta: 0.7,
                 reset: ContextReset::First,
                 entropy_alpha: None,
+                second: SecondWinner::Merged,
+                merged: MergedDistance::Squared,
+                context_init: ContextInit::Weight,
             };
             let init = Init {
                 data: &d,

@@ -8,7 +8,9 @@ use serde::{Deserialize, Serialize};
 
 use super::context::ContextReset;
 use super::distance::Norm;
-use super::growing::{ContextGng, EntropyAlpha, GrowthConfig, Insertion};
+use super::growing::{
+    ContextGng, ContextInit, EntropyAlpha, GrowthConfig, Insertion, MergedDistance, SecondWinner,
+};
 use super::{Init, Model, ModelKind, ParamError};
 use crate::graph::Graph;
 
@@ -42,6 +44,12 @@ pub struct MgngParams {
     pub context_reset: ContextReset,
     /// Number of blocked winners #B.
     pub blocked: usize,
+    /// Second winner from the merged distance (`merged`, the listing) or by weight only (`weight`).
+    pub second: SecondWinner,
+    /// `squared` (SPEC) or `plain` (non-squared) merged distance.
+    pub merged_distance: MergedDistance,
+    /// Start neurons' contexts: `weight` (c = w) or `random` (in the data's bounding box).
+    pub context_init: ContextInit,
     /// Entropy-controlled α (off by default: MGNG's "entropy" is its insertion rule).
     pub entropy_alpha: Option<EntropyAlpha>,
 }
@@ -63,6 +71,9 @@ impl Default for MgngParams {
             context_reset: ContextReset::First,
             blocked: 0,
             entropy_alpha: None,
+            second: SecondWinner::Merged,
+            merged_distance: MergedDistance::Squared,
+            context_init: ContextInit::Weight,
         }
     }
 }
@@ -108,6 +119,9 @@ impl MgngParams {
             beta: self.beta,
             reset: self.context_reset,
             entropy_alpha: self.entropy_alpha.clone(),
+            second: self.second,
+            merged: self.merged_distance,
+            context_init: self.context_init,
         }
     }
 }

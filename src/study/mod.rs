@@ -13,12 +13,12 @@
 
 pub mod paper;
 mod plot;
+pub mod qualitative;
 mod report;
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use rayon::prelude::*;
 use serde::Serialize;
 use thiserror::Error;
 
@@ -42,6 +42,8 @@ pub enum TableId {
     GngParams,
     /// "SONN comparison": every model with its paper preset.
     Models,
+    /// Model readings: one preset per open reading of the spec, beside its baseline.
+    Readings,
 }
 
 impl TableId {
@@ -50,6 +52,7 @@ impl TableId {
         match self {
             TableId::GngParams => "gng-params",
             TableId::Models => "models",
+            TableId::Readings => "readings",
         }
     }
 }
@@ -61,7 +64,9 @@ pub enum TableChoice {
     GngParams,
     /// Only the model comparison.
     Models,
-    /// Both.
+    /// Only the model readings.
+    Readings,
+    /// All three.
     All,
 }
 
@@ -71,6 +76,7 @@ impl std::str::FromStr for TableChoice {
         match s {
             "gng-params" => Ok(TableChoice::GngParams),
             "models" => Ok(TableChoice::Models),
+            "readings" => Ok(TableChoice::Readings),
             "all" => Ok(TableChoice::All),
             _ => Err(StudyError::UnknownTable(s.to_string())),
         }
@@ -81,7 +87,7 @@ impl std::str::FromStr for TableChoice {
 #[derive(Debug, Error)]
 pub enum StudyError {
     /// `--table` is not one of the three choices.
-    #[error("unknown table '{0}': choose gng-params, models or all")]
+    #[error("unknown table '{0}': choose gng-params, models, readings or all")]
     UnknownTable(String),
     /// A `--models` name is not a model type.
     #[error("unknown model '{name}' in --models: choose from {valid}")]
@@ -161,6 +167,103 @@ pub struct RowSpec {
     pub preset: Preset,
     /// The paper's numbers for this row, if the paper has the row.
     pub paper: Option<PaperRow>,
+    /// For a reading: what it asks and the row (`table/id`) it is compared with.
+    pub reading: Option<ReadingInfo>,
+}
+
+/// What a reading row tests.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ReadingInfo {
+    /// The question, in one line.
+    pub question: &'static str,
+    /// The baseline row, `table/id`.
+    pub baseline: &'static str,
+}
+
+/// The model readings: preset file, question, baseline row, paper row to compare with.
+pub const READINGS: [(&str, &str, &str, &str); 11] = [
+    (
+        "mgng-second-by-weight",
+        "MGNG with the second winner by weight distance only",
+        "models/mgng",
+        "mgng",
+    ),
+    (
+        "mgng-no-expiry",
+        "MGNG without edge expiry",
+        "models/mgng",
+        "mgng",
+    ),
+    (
+        "mgng-random-contexts",
+        "MGNG with random initial contexts",
+        "models/mgng",
+        "mgng",
+    ),
+    (
+        "mgng-plain-distance",
+        "MGNG with the non-squared merged distance",
+        "models/mgng",
+        "mgng",
+    ),
+    (
+        "mgng-alpha0",
+        "MGNG with α = 0 and win counters (insertion without context)",
+        "models/mgng",
+        "mgng",
+    ),
+    (
+        "mgng-gng-error",
+        "MGNG with Fritzke error insertion (γ-GNG, K = 1)",
+        "models/mgng",
+        "mgng",
+    ),
+    (
+        "gamma-gng-win-counter",
+        "γ-GNG with the former default, win-counter insertion",
+        "models/gamma-gng",
+        "gamma-gng",
+    ),
+    (
+        "gng-1.6-block-second",
+        "GNG 1.6 with blocking of s1 and s2",
+        "gng-params/1.6",
+        "1.6",
+    ),
+    (
+        "gng-9.1-block-second",
+        "GNG 9.1 with blocking of s1 and s2",
+        "gng-params/9.1",
+        "9.1",
+    ),
+    (
+        "gng-9.2-block-second",
+        "GNG 9.2 with blocking of s1 and s2",
+        "gng-params/9.2",
+        "9.2",
+    ),
+    (
+        "msom-entropy-alpha",
+        "MSOM with entropy-controlled α",
+        "models/msom",
+        "msom",
+    ),
+];
+
+fn reading_text(id: &str) -> &'static str {
+    match id {
+        "mgng-second-by-weight" => include_str!("../../configs/presets/mgng-second-by-weight.toml"),
+        "mgng-no-expiry" => include_str!("../../configs/presets/mgng-no-expiry.toml"),
+        "mgng-random-contexts" => include_str!("../../configs/presets/mgng-random-contexts.toml"),
+        "mgng-plain-distance" => include_str!("../../configs/presets/mgng-plain-distance.toml"),
+        "mgng-alpha0" => include_str!("../../configs/presets/mgng-alpha0.toml"),
+        "mgng-gng-error" => include_str!("../../configs/presets/mgng-gng-error.toml"),
+        "gamma-gng-win-counter" => include_str!("../../configs/presets/gamma-gng-win-counter.toml"),
+        "gng-1.6-block-second" => include_str!("../../configs/presets/gng-1.6-block-second.toml"),
+        "gng-9.1-block-second" => include_str!("../../configs/presets/gng-9.1-block-second.toml"),
+        "gng-9.2-block-second" => include_str!("../../configs/presets/gng-9.2-block-second.toml"),
+        _ => include_str!("../../configs/presets/msom-entropy-alpha.toml"),
+    }
 }
 
 impl RowSpec {
@@ -168,8 +271,8 @@ impl RowSpec {
     pub fn label(&self) -> String {
         format!("{}/{}", self.table.name(), self.id)
     }
-    fn file_stem(&self) -> String {
-        format!("{}-{}", self.table.name(), self.id)
+    fn file_stem(&self, data: &str) -> String {
+        format!("{data}-{}-{}", self.table.name(), self.id)
     }
 }
 
@@ -248,6 +351,7 @@ pub fn plan(table: TableChoice, models: Option<&[ModelKind]>) -> Result<Plan, St
                 kind: ModelKind::Gng,
                 preset,
                 paper: paper::gng_param_row(test),
+                reading: None,
             });
         }
     }
@@ -279,6 +383,7 @@ pub fn plan(table: TableChoice, models: Option<&[ModelKind]>) -> Result<Plan, St
                     kind,
                     preset,
                     paper: paper::comparison_row(kind),
+                    reading: None,
                 }),
                 Err(e @ PresetError::NoDefault(_)) => skipped.push(skip(e.to_string())),
                 Err(source) => {
@@ -288,6 +393,31 @@ pub fn plan(table: TableChoice, models: Option<&[ModelKind]>) -> Result<Plan, St
                     })
                 }
             }
+        }
+    }
+    if matches!(table, TableChoice::Readings | TableChoice::All) {
+        for (id, question, baseline, paper_id) in READINGS {
+            let preset =
+                Preset::parse(reading_text(id), &format!("<built-in {id}>")).map_err(|source| {
+                    StudyError::Preset {
+                        row: format!("readings/{id}"),
+                        source,
+                    }
+                })?;
+            let paper = paper::gng_param_row(paper_id).or_else(|| {
+                paper_id
+                    .parse::<ModelKind>()
+                    .ok()
+                    .and_then(paper::comparison_row)
+            });
+            rows.push(RowSpec {
+                table: TableId::Readings,
+                id: id.to_string(),
+                kind: preset.model.kind,
+                preset,
+                paper,
+                reading: Some(ReadingInfo { question, baseline }),
+            });
         }
     }
     if rows.is_empty() {
@@ -314,6 +444,8 @@ pub struct StudyOptions {
 /// The measured result of one row.
 #[derive(Debug, Clone, Serialize)]
 pub struct RowResult {
+    /// The data set's name (`paper`, `planner`, or `given` for `--data`).
+    pub data: String,
     /// Its table.
     pub table: TableId,
     /// The row label.
@@ -344,6 +476,19 @@ pub struct RowResult {
     pub evaluation: Evaluation,
     /// The paper's numbers for the row.
     pub paper: Option<PaperRow>,
+    /// For a reading: its question and baseline.
+    pub reading: Option<ReadingInfo>,
+}
+
+/// One data set of a study.
+#[derive(Debug, Clone)]
+pub struct DataSet {
+    /// Its name in the report and in file names (`paper`, `planner`, `given`).
+    pub name: String,
+    /// The trajectories.
+    pub data: Dataset,
+    /// Where it came from.
+    pub info: DataInfo,
 }
 
 /// CPU time of the calling thread (s); NaN where the OS does not say.
@@ -364,10 +509,11 @@ fn thread_cpu_seconds() -> f64 {
 /// Trains, checkpoints and evaluates one row.
 pub fn run_row(
     spec: &RowSpec,
-    data: &Dataset,
+    set: &DataSet,
     opts: &StudyOptions,
 ) -> Result<RowResult, StudyError> {
-    let row = spec.label();
+    let data = &set.data;
+    let row = format!("{} ({})", spec.label(), set.name);
     let mut cfg = spec.preset.train.clone();
     if let Some(r) = opts.runs {
         cfg.runs = r;
@@ -401,7 +547,7 @@ pub fn run_row(
     })?;
     let (train_seconds, train_cpu_seconds) =
         (t0.elapsed().as_secs_f64(), thread_cpu_seconds() - c0);
-    let checkpoint = format!("{}.ckpt", spec.file_stem());
+    let checkpoint = format!("{}.ckpt", spec.file_stem(&set.name));
     Checkpoint {
         kind: spec.kind,
         data_digest: data.digest(),
@@ -417,6 +563,7 @@ pub fn run_row(
     let m = model.model();
     let evaluation = evaluate(&m.graph(), data, &opts.eval);
     let result = RowResult {
+        data: set.name.clone(),
         table: spec.table,
         id: spec.id.clone(),
         model: spec.kind,
@@ -432,9 +579,12 @@ pub fn run_row(
         checkpoint,
         evaluation,
         paper: spec.paper,
+        reading: spec.reading,
     };
     write_json(
-        &opts.out_dir.join(format!("{}.json", spec.file_stem())),
+        &opts
+            .out_dir
+            .join(format!("{}.json", spec.file_stem(&set.name))),
         &result,
     )?;
     Ok(result)
@@ -453,6 +603,11 @@ pub struct DataInfo {
     pub samples: usize,
     /// `Dataset::digest()` in hex (checkpoints record it).
     pub digest: String,
+    /// Data span: RMS distance of the samples to their mean (rad); QE / span compares
+    /// data sets of different extent.
+    pub span: f64,
+    /// Generator style, if generated.
+    pub style: Option<String>,
 }
 
 impl DataInfo {
@@ -464,8 +619,31 @@ impl DataInfo {
             trajectories: data.n_trajectories(),
             samples: data.n_samples(),
             digest: format!("{:016x}", data.digest()),
+            span: span(data),
+            style: None,
         }
     }
+}
+
+/// RMS distance of the samples to their mean (rad).
+pub fn span(data: &Dataset) -> f64 {
+    let dof = data.dof();
+    let n = data.n_samples();
+    if n == 0 {
+        return f64::NAN;
+    }
+    let mut mean = vec![0.0; dof];
+    for q in data.flat().chunks_exact(dof) {
+        for (m, v) in mean.iter_mut().zip(q) {
+            *m += v / n as f64;
+        }
+    }
+    let ss: f64 = data
+        .flat()
+        .chunks_exact(dof)
+        .map(|q| crate::sonn::distance::dist2(q, &mean))
+        .sum();
+    (ss / n as f64).sqrt()
 }
 
 /// The machine a study ran on (best effort from `/proc`; `None` where unknown).
@@ -515,8 +693,8 @@ impl MachineInfo {
 pub struct StudyReport {
     /// The command line that produced it.
     pub command: String,
-    /// The data set.
-    pub data: DataInfo,
+    /// The data sets, by name.
+    pub data: Vec<(String, DataInfo)>,
     /// Evaluation settings.
     pub eval: EvalOptions,
     /// The `--runs` override, if any (the paper's `#R` otherwise).
@@ -527,6 +705,8 @@ pub struct StudyReport {
     pub rows: Vec<RowResult>,
     /// Rows this build could not run.
     pub skipped: Vec<Skipped>,
+    /// The 3-joint, 15-trajectory qualitative experiment, per data set (empty: not run).
+    pub qualitative: Vec<qualitative::Qualitative>,
     /// Wall time of the whole study (s).
     pub seconds: f64,
 }
@@ -535,6 +715,13 @@ impl StudyReport {
     /// The rows of one table.
     pub fn table(&self, t: TableId) -> impl Iterator<Item = &RowResult> {
         self.rows.iter().filter(move |r| r.table == t)
+    }
+
+    /// The row `table/id` on data set `data`.
+    pub fn row(&self, data: &str, label: &str) -> Option<&RowResult> {
+        self.rows
+            .iter()
+            .find(|r| r.data == data && format!("{}/{}", r.table.name(), r.id) == label)
     }
 }
 
@@ -549,6 +736,8 @@ pub enum Progress<'a> {
         total: usize,
         /// The row.
         spec: &'a RowSpec,
+        /// The data set's name.
+        data: &'a str,
     },
     /// A row is done.
     Finished {
@@ -561,11 +750,26 @@ pub enum Progress<'a> {
     },
 }
 
-/// Runs every row of `plan` (up to `opts.jobs` at a time); results keep the plan's order.
-/// Stops at the first failing row (the others already running finish).
+/// A rough cost of a row (CPU s on the paper-scale data), to start the longest first.
+fn cost(spec: &RowSpec) -> f64 {
+    let base = match spec.kind {
+        ModelKind::GammaSom => 35.0,
+        ModelKind::Mng => 32.0,
+        ModelKind::Sgng => 30.0,
+        ModelKind::Ng => 26.0,
+        ModelKind::Msom => 20.0,
+        ModelKind::Som => 12.0,
+        _ => 6.0,
+    };
+    base * spec.preset.train.runs.max(1) as f64 * 4f64.powi(spec.preset.train.interpolate as i32)
+}
+
+/// Runs every row of `plan` on every data set (up to `opts.jobs` at a time, longest
+/// first); results keep the order data set × plan. Stops starting rows after the first
+/// failure (rows already running finish).
 pub fn run(
     plan: &Plan,
-    data: &Dataset,
+    sets: &[DataSet],
     opts: &StudyOptions,
     on_progress: &(dyn Fn(Progress<'_>) + Sync),
 ) -> Result<Vec<RowResult>, StudyError> {
@@ -573,31 +777,58 @@ pub fn run(
         path: opts.out_dir.display().to_string(),
         source,
     })?;
-    let total = plan.rows.len();
-    let work = || {
-        plan.rows
-            .par_iter()
-            .enumerate()
-            .map(|(index, spec)| {
-                on_progress(Progress::Started { index, total, spec });
-                let r = run_row(spec, data, opts)?;
-                on_progress(Progress::Finished {
-                    index,
-                    total,
-                    result: &r,
-                });
-                Ok(r)
-            })
-            .collect::<Result<Vec<_>, StudyError>>()
+    let jobs: Vec<(usize, usize)> = (0..sets.len())
+        .flat_map(|d| (0..plan.rows.len()).map(move |r| (d, r)))
+        .collect();
+    let total = jobs.len();
+    let mut order: Vec<usize> = (0..total).collect();
+    order.sort_by(|&a, &b| cost(&plan.rows[jobs[b].1]).total_cmp(&cost(&plan.rows[jobs[a].1])));
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let failed = std::sync::atomic::AtomicBool::new(false);
+    let slots: Vec<std::sync::Mutex<Option<Result<RowResult, StudyError>>>> =
+        (0..total).map(|_| std::sync::Mutex::new(None)).collect();
+    let worker = || loop {
+        use std::sync::atomic::Ordering::SeqCst;
+        if failed.load(SeqCst) {
+            return;
+        }
+        let k = next.fetch_add(1, SeqCst);
+        let Some(&index) = order.get(k) else { return };
+        let (d, r) = jobs[index];
+        let spec = &plan.rows[r];
+        on_progress(Progress::Started {
+            index,
+            total,
+            spec,
+            data: &sets[d].name,
+        });
+        let res = run_row(spec, &sets[d], opts);
+        match &res {
+            Ok(result) => on_progress(Progress::Finished {
+                index,
+                total,
+                result,
+            }),
+            Err(_) => failed.store(true, SeqCst),
+        }
+        *slots[index]
+            .lock()
+            .expect("no panics while holding the slot") = Some(res);
     };
-    match rayon::ThreadPoolBuilder::new()
-        .num_threads(opts.jobs.max(1))
-        .build()
-    {
-        Ok(pool) => pool.install(work),
-        // No new threads available: run in the global pool.
-        Err(_) => work(),
+    std::thread::scope(|s| {
+        for _ in 0..opts.jobs.max(1).min(total.max(1)) {
+            s.spawn(worker);
+        }
+    });
+    let mut out = Vec::with_capacity(total);
+    for slot in slots {
+        match slot.into_inner().expect("no panics while holding the slot") {
+            Some(Ok(r)) => out.push(r),
+            Some(Err(e)) => return Err(e),
+            None => {}
+        }
     }
+    Ok(out)
 }
 
 /// Writes `value` as pretty JSON.
@@ -619,5 +850,27 @@ pub fn write_outputs(report: &StudyReport, dir: &Path) -> Result<(), StudyError>
     write_json(&dir.join("study.json"), report)?;
     write_text(&dir.join("study.md"), &markdown(report, "study.png"))?;
     plot_study(report, &dir.join("study.png"))?;
+    Ok(())
+}
+
+/// Copies the report and its pictures from `out` into `docs` (`docs/study.md`,
+/// `docs/study.png`, `docs/qualitative-*.png`), so that one command regenerates the page.
+pub fn write_docs(report: &StudyReport, out: &Path, docs: &Path) -> Result<(), StudyError> {
+    std::fs::create_dir_all(docs).map_err(|source| StudyError::Io {
+        path: docs.display().to_string(),
+        source,
+    })?;
+    write_text(&docs.join("study.md"), &markdown(report, "study.png"))?;
+    let mut pics = vec!["study.png".to_string()];
+    for q in &report.qualitative {
+        pics.push(q.h1_png.clone());
+        pics.push(q.models_png.clone());
+    }
+    for p in pics {
+        std::fs::copy(out.join(&p), docs.join(&p)).map_err(|source| StudyError::Io {
+            path: docs.join(&p).display().to_string(),
+            source,
+        })?;
+    }
     Ok(())
 }

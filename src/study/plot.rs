@@ -158,8 +158,19 @@ fn draw_panel<DB: DrawingBackend>(
 pub fn plot_study(rep: &StudyReport, path: &std::path::Path) -> Result<(), PlotError> {
     register_fonts();
     let ps = path.display().to_string();
-    let gng: Vec<&RowResult> = rep.table(TableId::GngParams).collect();
-    let models: Vec<&RowResult> = rep.table(TableId::Models).collect();
+    // One data set per picture: the first (the paper-style set when both ran).
+    let (set, info) = match rep.data.first() {
+        Some((n, i)) => (n.as_str(), Some(i)),
+        None => ("", None),
+    };
+    let gng: Vec<&RowResult> = rep
+        .table(TableId::GngParams)
+        .filter(|r| r.data == set)
+        .collect();
+    let models: Vec<&RowResult> = rep
+        .table(TableId::Models)
+        .filter(|r| r.data == set)
+        .collect();
     let mut lines = Vec::new();
     if !models.is_empty() {
         lines.push(panels("SONN comparison", &models, |r| {
@@ -188,9 +199,9 @@ pub fn plot_study(rep: &StudyReport, path: &std::path::Path) -> Result<(), PlotE
     }
     head.draw(&Text::new(
         format!(
-            "{} trajectories, {} samples per run{}",
-            rep.data.trajectories,
-            rep.data.samples,
+            "data set '{set}': {} trajectories, {} samples per run{}",
+            info.map_or(0, |i| i.trajectories),
+            info.map_or(0, |i| i.samples),
             rep.runs_override
                 .map_or(String::new(), |r| format!("; #R = {r} for every row"))
         ),
