@@ -2,6 +2,7 @@
 //! package: same layouts and type names as Rust, and a real plan against a
 //! spawned `sonnplan serve`.
 
+mod python_common;
 mod service_common;
 
 use std::process::Command;
@@ -11,34 +12,8 @@ use service_common::*;
 const PY_DIR: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/ipc/python");
 const EXAMPLE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/ipc/examples/python/plan.py");
 
-/// Installs `iceoryx2==0.10.0` for `python3` if it is missing.
-fn ensure_iceoryx2() {
-    let have = Command::new("python3")
-        .args(["-c", "import iceoryx2"])
-        .status()
-        .expect("python3 on PATH");
-    if !have.success() {
-        let st = Command::new("python3")
-            .args(["-m", "pip", "install", "--quiet", "iceoryx2==0.10.0"])
-            .status()
-            .unwrap();
-        assert!(st.success(), "pip install iceoryx2==0.10.0 failed");
-    }
-}
-
 fn py(code: &str) -> String {
-    let out = Command::new("python3")
-        .arg("-c")
-        .arg(code)
-        .env("PYTHONPATH", PY_DIR)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout).unwrap()
+    python_common::run(code, Some(std::path::Path::new(PY_DIR)))
 }
 
 #[test]
@@ -94,7 +69,7 @@ print(s.FLAG_OBSTACLES, s.FLAG_SMOOTH, s.FLAG_TIMED, s.FLAG_LENGTH_METRIC, s.KNO
 
 #[test]
 fn python_client_plans_against_a_real_server() {
-    ensure_iceoryx2();
+    python_common::ensure_package("iceoryx2", "0.10.0");
     let dir = tempfile::tempdir().unwrap();
     let (gp, cp) = write_inputs(dir.path(), &status_graph(), STATUS_CONFIG);
     let prefix = unique_prefix("python");

@@ -316,51 +316,217 @@ fn mgng_neuron_count_formula_without_deletion() {
     assert_eq!(g.n_edges(), m.n_edges());
 }
 
-/// Self-comparison, not an oracle: MGNG and γ-GNG share `growing::ContextGng`, so this
-/// only checks the parameter plumbing (K = 1, win counters) of the two wrappers. The
-/// independent check of the growth step is `mgng_step_matches_independent_listing`.
+/// The MGNG listing (SPEC §5, lines 6–16), written out on plain vectors and an edge
+/// map, independently of `growing::ContextGng`: Euclidean weight term, squared merged
+/// distance, win counters, context reset to the first sample, refreshed edge kept at 0.
+struct ListingMgng {
+    p: MgngParams,
+    w: Vec<Vec<f64>>,
+    c: Vec<Vec<f64>>,
+    e: Vec<f64>,
+    edges: std::collections::BTreeMap<(usize, usize), u32>,
+    global: Vec<f64>,
+    t: u64,
+}
+
+fn key(a: usize, b: usize) -> (usize, usize) {
+    (a.min(b), a.max(b))
+}
+
+fn sq(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum()
+}
+
+impl ListingMgng {
+    fn neighbours(&self, i: usize) -> Vec<usize> {
+        self.edges
+            .keys()
+            .filter_map(|&(a, b)| (a == i).then_some(b).or((b == i).then_some(a)))
+            .collect()
+    }
+
+    fn step(&mut self, x: &[f64], start: bool) {
+        let (a, b) = (self.p.alpha, self.p.beta);
+        self.t += 1;
+        if start {
+            self.global = x.to_vec();
+        }
+        // (6) winner r and second winner s (lowest index on ties).
+        let d: Vec<f64> = (0..self.w.len())
+            .map(|n| (1.0 - a) * sq(x, &self.w[n]) + a * sq(&self.global, &self.c[n]))
+            .collect();
+        let r = (0..d.len()).fold(0, |m, n| if d[n] < d[m] { n } else { m });
+        let s = (0..d.len()).filter(|&n| n != r).fold(usize::MAX, |m, n| {
+            if m == usize::MAX || d[n] < d[m] {
+                n
+            } else {
+                m
+            }
+        });
+        // (7) next global context from r's values before the update.
+        let next: Vec<f64> = self.w[r]
+            .iter()
+            .zip(&self.c[r])
+            .map(|(w, c)| (1.0 - b) * w + b * c)
+            .collect();
+        // (8–9) edge (r, s) at age 0; (10) win counter.
+        self.edges.insert(key(r, s), 0);
+        self.e[r] += 1.0;
+        // (11) r and all its neighbours toward x and C_t.
+        let ct = self.global.clone();
+        let mv = |v: &mut Vec<f64>, target: &[f64], eps: f64| {
+            for (vi, ti) in v.iter_mut().zip(target) {
+                *vi += eps * (ti - *vi);
+            }
+        };
+        mv(&mut self.w[r], x, self.p.eta_bmu);
+        mv(&mut self.c[r], &ct, self.p.eta_bmu);
+        for n in self.neighbours(r) {
+            mv(&mut self.w[n], x, self.p.eta_n);
+            mv(&mut self.c[n], &ct, self.p.eta_n);
+        }
+        // (12) age r's edges except (r, s); (13) expire; (14) drop neurons left without edges.
+        for n in self.neighbours(r) {
+            if n != s {
+                *self.edges.get_mut(&key(r, n)).unwrap() += 1;
+            }
+        }
+        let old: Vec<(usize, usize)> = self
+            .edges
+            .iter()
+            .filter(|(_, &age)| age > self.p.max_edge_age)
+            .map(|(&k, _)| k)
+            .collect();
+        for k in &old {
+            self.edges.remove(k);
+        }
+        let mut gone: Vec<usize> = old
+            .iter()
+            .flat_map(|&(a, b)| [a, b])
+            .filter(|&i| self.neighbours(i).is_empty())
+            .collect();
+        gone.sort_unstable();
+        gone.dedup();
+        for &i in gone.iter().rev() {
+            self.w.remove(i);
+            self.c.remove(i);
+            self.e.remove(i);
+            self.edges = std::mem::take(&mut self.edges)
+                .into_iter()
+                .map(|((a, b), age)| ((a - usize::from(a > i), b - usize::from(b > i)), age))
+                .collect();
+        }
+        // (15) insertion between the max-counter neuron q and its max-counter neighbour f.
+        if self.t.is_multiple_of(self.p.lambda) {
+            let q = (0..self.e.len()).fold(0, |m, n| if self.e[n] > self.e[m] { n } else { m });
+            let f = self
+                .neighbours(q)
+                .into_iter()
+                .fold(None, |m: Option<usize>, n| match m {
+                    Some(m) if self.e[m] >= self.e[n] => Some(m),
+                    _ => Some(n),
+                });
+            if let Some(f) = f {
+                let half = |u: &[f64], v: &[f64]| -> Vec<f64> {
+                    u.iter().zip(v).map(|(x, y)| 0.5 * (x + y)).collect()
+                };
+                let l = self.w.len();
+                let (wl, cl) = (half(&self.w[q], &self.w[f]), half(&self.c[q], &self.c[f]));
+                self.w.push(wl);
+                self.c.push(cl);
+                let dl = self.p.delta;
+                self.e.push(dl * (self.e[q] + self.e[f]));
+                self.edges.remove(&key(q, f));
+                self.edges.insert(key(q, l), 0);
+                self.edges.insert(key(l, f), 0);
+                self.e[q] *= 1.0 - dl;
+                self.e[f] *= 1.0 - dl;
+            }
+        }
+        // (16) decay; the context for step t+1.
+        for e in &mut self.e {
+            *e *= self.p.counter_decay;
+        }
+        self.global = next;
+    }
+}
+
+/// MGNG, and γ-GNG with depth 1 and win counters, against the listing above, step by
+/// step. (The two share `growing::ContextGng`, so comparing them with each other
+/// would only check their parameter plumbing.)
 #[test]
-fn gamma_gng_depth_one_is_mgng_step_by_step() {
+fn mgng_step_matches_independent_listing() {
     let data = synthetic(12, 20, 6);
     // Small λ and max age so that insertions and deletions both happen.
     let mp = MgngParams {
         lambda: 7,
         max_edge_age: 6,
+        norm: Norm::Euclid,
         ..Default::default()
     };
     let gp = GammaGngParams {
         depth: 1,
         lambda: 7,
         max_edge_age: 6,
-        insertion: sonnplan::sonn::growing::Insertion::WinCounter,
+        norm: Norm::Euclid,
+        insertion: Insertion::WinCounter,
         ..Default::default()
     };
-    let init = Init {
-        data: &data,
-        total_steps: 480,
-        seed: 11,
+    let w0: Vec<Vec<f64>> = [0, 33, 101, 170]
+        .iter()
+        .map(|&k| data.sample(k).to_vec())
+        .collect();
+    let mut m = Mgng::with_neurons(&mp, 6, &w0, &w0).unwrap();
+    let mut g = GammaGng::with_neurons(&gp, 6, &w0, &w0).unwrap();
+    let mut l = ListingMgng {
+        p: mp.clone(),
+        w: w0.clone(),
+        c: w0.clone(),
+        e: vec![0.0; 4],
+        edges: Default::default(),
+        global: vec![0.0; 6],
+        t: 0,
     };
-    let mut m = Mgng::new(&mp, &init).unwrap();
-    let mut g = GammaGng::new(&gp, &init).unwrap();
     let mut deleted = false;
     for _ in 0..2 {
         for s in data.iter() {
-            let before = m.n_neurons();
+            let before = l.w.len();
+            l.step(s.q, s.is_trajectory_start());
+            deleted |= l.w.len() < before;
             m.present(s.q, s.is_trajectory_start());
             g.present(s.q, s.is_trajectory_start());
-            deleted |= m.n_neurons() < before;
-            let (a, b) = (m.core(), g.core());
-            assert_eq!(
-                a.neurons(),
-                b.neurons(),
-                "weights/contexts/counters at t = {}",
-                m.steps()
-            );
-            assert_eq!(a.edges().pairs_with_ages(), b.edges().pairs_with_ages());
-            assert_eq!(a.context().global, b.context().global);
+            let want_edges: Vec<(u32, u32, u32)> = l
+                .edges
+                .iter()
+                .map(|(&(a, b), &age)| (a as u32, b as u32, age))
+                .collect();
+            for (name, core) in [("MGNG", m.core()), ("γ-GNG K=1", g.core())] {
+                let t = l.t;
+                let nn = core.neurons();
+                assert_eq!(nn.len(), l.w.len(), "{name}: neurons at t = {t}");
+                for i in 0..nn.len() {
+                    for (got, want) in [(nn.weight(i), &l.w[i]), (nn.contexts(i), &l.c[i])] {
+                        for (a, b) in got.iter().zip(want.iter()) {
+                            assert!((a - b).abs() < 1e-12, "{name}: neuron {i} at t = {t}");
+                        }
+                    }
+                    assert!(
+                        (nn.e[i] - l.e[i]).abs() < 1e-12,
+                        "{name}: counter {i} at t = {t}"
+                    );
+                }
+                assert_eq!(
+                    core.edges().pairs_with_ages(),
+                    want_edges,
+                    "{name}: edges at t = {t}"
+                );
+                for (a, b) in core.context().global.iter().zip(&l.global) {
+                    assert!((a - b).abs() < 1e-12, "{name}: global context at t = {t}");
+                }
+            }
         }
     }
-    assert!(m.n_neurons() > 20, "insertions happened");
+    assert!(l.w.len() > 20, "insertions happened");
     assert!(deleted, "the test should exercise deletion too");
     assert_eq!(g.kind(), ModelKind::GammaGng);
 }

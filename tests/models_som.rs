@@ -463,6 +463,10 @@ fn gamma_som_matches_a_naive_reference_k3() {
     assert_eq!(g.n_edges(), 5 * 6 + 7 * 4);
 }
 
+/// Self-comparison, not an oracle: MSOM and γ-SOM run the same `ContextSom` code, so
+/// this checks only that depth 1 and the MSOM parameters reach it identically. The
+/// independent checks of the step are `msom_three_steps_by_hand` (hand-computed) and
+/// `gamma_som_matches_a_naive_reference_k3`.
 #[test]
 fn gamma_som_k1_equals_msom_step_by_step() {
     let data = random_data(33, 8, 12, 4);

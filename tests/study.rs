@@ -64,7 +64,8 @@ fn study_rows_agree_with_eval_on_their_checkpoints() {
     let names: Vec<&str> = rows.iter().map(|r| r["model"].as_str().unwrap()).collect();
     assert_eq!(names, ["gng", "mgng", "sgng"]);
     assert_eq!(rep["runs_override"], 1);
-    assert_eq!(rep["data"]["samples"], 391);
+    assert_eq!(rep["data"][0][0], "given");
+    assert_eq!(rep["data"][0][1]["samples"], 391);
     for r in rows {
         let ck = out.join(r["checkpoint"].as_str().unwrap());
         let (ok, o, e) = run(&[
@@ -185,7 +186,7 @@ fn bad_arguments_say_what_to_do() {
         ),
         (
             &["--table", "everything"],
-            "choose gng-params, models or all",
+            "choose gng-params, models, readings or all",
         ),
     ];
     for (args, want) in cases {

@@ -29,42 +29,58 @@ pub struct SequenceStats {
 /// Hop distance from which a consecutive pair counts as "far" in [`SequenceStats::far`].
 pub const FAR_HOPS: usize = 3;
 
-/// Hops from `a` to `b`, if at most `cap`; `seen` is a scratch stamp array (len n).
-fn hops_capped(
-    csr: &Csr,
-    a: usize,
-    b: usize,
-    cap: usize,
-    seen: &mut [u32],
+/// Reusable BFS state for [`HopScratch::hops_capped`]: a stamp per vertex and two frontiers.
+struct HopScratch {
+    seen: Vec<u32>,
     stamp: u32,
-    frontier: &mut Vec<u32>,
-    next: &mut Vec<u32>,
-) -> Option<usize> {
-    if a == b {
-        return Some(0);
+    frontier: Vec<u32>,
+    next: Vec<u32>,
+}
+
+impl HopScratch {
+    fn new(n: usize) -> Self {
+        HopScratch {
+            seen: vec![0; n],
+            stamp: 0,
+            frontier: Vec::new(),
+            next: Vec::new(),
+        }
     }
-    frontier.clear();
-    frontier.push(a as u32);
-    seen[a] = stamp;
-    for depth in 1..=cap {
-        next.clear();
-        for &u in frontier.iter() {
-            for &v in csr.neighbors(u as usize) {
-                if v as usize == b {
-                    return Some(depth);
-                }
-                if seen[v as usize] != stamp {
-                    seen[v as usize] = stamp;
-                    next.push(v);
+
+    /// Hops from `a` to `b` in `csr`, if at most `cap`.
+    fn hops_capped(&mut self, csr: &Csr, a: usize, b: usize, cap: usize) -> Option<usize> {
+        if a == b {
+            return Some(0);
+        }
+        self.stamp = self.stamp.wrapping_add(1);
+        if self.stamp == 0 {
+            self.seen.iter_mut().for_each(|s| *s = 0);
+            self.stamp = 1;
+        }
+        let stamp = self.stamp;
+        self.frontier.clear();
+        self.frontier.push(a as u32);
+        self.seen[a] = stamp;
+        for depth in 1..=cap {
+            self.next.clear();
+            for &u in self.frontier.iter() {
+                for &v in csr.neighbors(u as usize) {
+                    if v as usize == b {
+                        return Some(depth);
+                    }
+                    if self.seen[v as usize] != stamp {
+                        self.seen[v as usize] = stamp;
+                        self.next.push(v);
+                    }
                 }
             }
+            if self.next.is_empty() {
+                return None;
+            }
+            std::mem::swap(&mut self.frontier, &mut self.next);
         }
-        if next.is_empty() {
-            return None;
-        }
-        std::mem::swap(frontier, next);
+        None
     }
-    None
 }
 
 /// [`SequenceStats`] of `g` on `data` (nearest neuron by plain Euclidean distance).
@@ -75,8 +91,8 @@ pub fn sequence_preservation(g: &Graph, data: &Dataset) -> SequenceStats {
     let per_traj: Vec<(usize, usize, usize, usize)> = (0..data.n_trajectories())
         .into_par_iter()
         .map_init(
-            || (Vec::new(), vec![0u32; n], 0u32, Vec::new(), Vec::new()),
-            |(buf, seen, stamp, f, nx), t| {
+            || (Vec::new(), HopScratch::new(n)),
+            |(buf, scratch), t| {
                 let tr = data.trajectory(t);
                 let bmu: Vec<usize> = tr
                     .chunks_exact(data.dof())
@@ -84,12 +100,7 @@ pub fn sequence_preservation(g: &Graph, data: &Dataset) -> SequenceStats {
                     .collect();
                 let (mut pairs, mut same, mut adj, mut far) = (0, 0, 0, 0);
                 for w in bmu.windows(2) {
-                    *stamp = stamp.wrapping_add(1);
-                    if *stamp == 0 {
-                        seen.iter_mut().for_each(|s| *s = 0);
-                        *stamp = 1;
-                    }
-                    let h = hops_capped(&csr, w[0], w[1], FAR_HOPS, seen, *stamp, f, nx);
+                    let h = scratch.hops_capped(&csr, w[0], w[1], FAR_HOPS);
                     pairs += 1;
                     same += usize::from(h == Some(0));
                     adj += usize::from(matches!(h, Some(0 | 1)));

@@ -369,20 +369,50 @@ impl Neurons {
     }
 }
 
+/// What one sample's context distance needs, besides the neuron.
+#[derive(Debug, Clone, Copy)]
+pub struct DistanceQuery<'a> {
+    /// Weight-term norm.
+    pub norm: Norm,
+    /// The sample.
+    pub x: &'a [f64],
+    /// `1/‖x‖` ([`inv_norm`]).
+    pub xinv: f64,
+    /// Global contexts, flat `K × dof`.
+    pub g: &'a [f64],
+    /// `α_0..α_K`.
+    pub a: &'a [f64],
+    /// Non-squared (`plain`) merged distance instead of the squared one.
+    pub plain: bool,
+}
+
+impl<'a> DistanceQuery<'a> {
+    /// The query for sample `x`.
+    pub fn new(norm: Norm, x: &'a [f64], g: &'a [f64], a: &'a [f64], plain: bool) -> Self {
+        DistanceQuery {
+            norm,
+            x,
+            xinv: inv_norm(x),
+            g,
+            a,
+            plain,
+        }
+    }
+}
+
 impl Neurons {
     /// Exact distance of neuron `i`, with the same operations in the same order as
     /// [`Neurons::distances`] (so both give bit-identical values).
     #[inline]
-    pub fn distance_one(
-        &self,
-        i: usize,
-        norm: Norm,
-        x: &[f64],
-        xinv: f64,
-        g: &[f64],
-        a: &[f64],
-        plain: bool,
-    ) -> f64 {
+    pub fn distance_one(&self, i: usize, q: &DistanceQuery<'_>) -> f64 {
+        let DistanceQuery {
+            norm,
+            x,
+            xinv,
+            g,
+            a,
+            plain,
+        } = *q;
         let (mut s, mut p) = (0.0, 0.0);
         for (col, &xv) in self.w.iter().zip(x) {
             let wv = col[i];
@@ -442,21 +472,15 @@ impl Neurons {
     /// in index order, so ties and results equal the full scan's. `hints` only affect speed.
     pub fn best_two(
         &self,
-        norm: Norm,
-        x: &[f64],
-        g: &[f64],
-        a: &[f64],
+        q: &DistanceQuery<'_>,
         hints: &[usize],
         lb: &mut Vec<f64>,
-        plain: bool,
     ) -> (usize, usize, f64) {
         let n = self.len();
-        let xinv = inv_norm(x);
+        let (x, a, plain) = (q.x, q.a, q.plain);
         if a[0] <= 0.0 {
             // No weight term, no bound: full scan.
-            let d: Vec<f64> = (0..n)
-                .map(|i| self.distance_one(i, norm, x, xinv, g, a, plain))
-                .collect();
+            let d: Vec<f64> = (0..n).map(|i| self.distance_one(i, q)).collect();
             let (s1, s2) = two_best(&d, &[]);
             return (s1, s2, d[s1]);
         }
@@ -474,7 +498,7 @@ impl Neurons {
         probe.sort_unstable();
         probe.dedup();
         for &i in &probe {
-            let d = self.distance_one(i, norm, x, xinv, g, a, plain);
+            let d = self.distance_one(i, q);
             if d < u1 {
                 u2 = u1;
                 u1 = d;
@@ -495,7 +519,7 @@ impl Neurons {
             if l > thr {
                 continue;
             }
-            let v = self.distance_one(i, norm, x, xinv, g, a, plain);
+            let v = self.distance_one(i, q);
             if v < v2 {
                 if v < v1 {
                     b2 = b1;
@@ -510,9 +534,7 @@ impl Neurons {
         }
         if b1 == usize::MAX || b2 == usize::MAX || !thr.is_finite() {
             // NaN/inf data: fall back to the full scan.
-            let d: Vec<f64> = (0..n)
-                .map(|i| self.distance_one(i, norm, x, xinv, g, a, plain))
-                .collect();
+            let d: Vec<f64> = (0..n).map(|i| self.distance_one(i, q)).collect();
             let (s1, s2) = two_best(&d, &[]);
             return (s1, s2, d[s1]);
         }
@@ -1059,22 +1081,15 @@ impl ContextGng {
                 }
             }
             self.neurons.best_two(
-                self.cfg.norm,
-                x,
-                &self.ctx.global,
-                &a,
+                &DistanceQuery::new(self.cfg.norm, x, &self.ctx.global, &a, plain),
                 &hints,
                 &mut buf,
-                plain,
             )
         } else {
             if plain {
-                let xinv = inv_norm(x);
+                let q = DistanceQuery::new(self.cfg.norm, x, &self.ctx.global, &a, true);
                 buf.clear();
-                buf.extend((0..self.neurons.len()).map(|i| {
-                    self.neurons
-                        .distance_one(i, self.cfg.norm, x, xinv, &self.ctx.global, &a, true)
-                }));
+                buf.extend((0..self.neurons.len()).map(|i| self.neurons.distance_one(i, &q)));
             } else {
                 self.neurons
                     .distances(self.cfg.norm, x, &self.ctx.global, &a, &mut buf);
