@@ -211,6 +211,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         rows,
         skipped: plan.skipped,
         seconds: began.elapsed().as_secs_f64(),
+        cpu_seconds: study::process_cpu_seconds(),
     };
     study::write_outputs(&report, &a.out)?;
     if let Some(docs) = &a.docs {

@@ -491,19 +491,29 @@ pub struct DataSet {
     pub info: DataInfo,
 }
 
-/// CPU time of the calling thread (s); NaN where the OS does not say.
-fn thread_cpu_seconds() -> f64 {
+/// Reads a CPU-time clock (s); NaN where the OS does not say.
+fn cpu_clock(clock: libc::clockid_t) -> f64 {
     let mut ts = libc::timespec {
         tv_sec: 0,
         tv_nsec: 0,
     };
     // SAFETY: clock_gettime only writes the timespec we pass.
-    let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+    let rc = unsafe { libc::clock_gettime(clock, &mut ts) };
     if rc == 0 {
         ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
     } else {
         f64::NAN
     }
+}
+
+/// CPU time of the whole process so far, user + system, all threads (s).
+pub fn process_cpu_seconds() -> f64 {
+    cpu_clock(libc::CLOCK_PROCESS_CPUTIME_ID)
+}
+
+/// CPU time of the calling thread (s).
+fn thread_cpu_seconds() -> f64 {
+    cpu_clock(libc::CLOCK_THREAD_CPUTIME_ID)
 }
 
 /// Trains, checkpoints and evaluates one row.
@@ -709,6 +719,9 @@ pub struct StudyReport {
     pub qualitative: Vec<qualitative::Qualitative>,
     /// Wall time of the whole study (s).
     pub seconds: f64,
+    /// CPU time of the whole process, user + system, all threads (s): on a shared
+    /// machine, this over the CPU count bounds the wall time on an idle one.
+    pub cpu_seconds: f64,
 }
 
 impl StudyReport {

@@ -150,6 +150,18 @@ fn fmt_shape(v: &[f64; 4]) -> String {
     )
 }
 
+/// [`fmt_shape`] with QE / span after the QE.
+fn fmt_shape_span(v: &[f64; 4], span: f64) -> String {
+    format!(
+        "{} ({}) · {} · {} · {}",
+        num(Some(v[0]), 4),
+        num(Some(v[0] / span), 4),
+        num(Some(v[1]), 2),
+        pct(v[2]),
+        num(Some(v[3]), 1)
+    )
+}
+
 fn label(r: &RowResult) -> String {
     match r.table {
         TableId::GngParams => format!("GNG {}", r.id),
@@ -227,12 +239,16 @@ Rows of both data sets run `--jobs` at a time (default: the CPUs), the longest f
     let _ = writeln!(
         s,
         "Machine: {} CPUs, {}; load average {} at the start, {} at the end (the machine is shared; \
-CPU times are the fair figure). Study wall time **{:.0} s**.{}\n",
+CPU times are the fair figure). Study wall time **{:.0} s**; CPU time of the process {:.0} s \
+(user + system, all threads), i.e. at least {:.0} s of wall time on {} idle CPUs.{}\n",
         m.cpus,
         m.cpu_model.as_deref().unwrap_or("unknown CPU"),
         load(m.load_start),
         load(m.load_end),
         rep.seconds,
+        rep.cpu_seconds,
+        rep.cpu_seconds / m.cpus.max(1) as f64,
+        m.cpus,
         rep.runs_override.map_or(String::new(), |r| format!(
             " **#R overridden to {r} for every row** (not the paper's setting)."
         )),
@@ -287,11 +303,14 @@ joint paths at a constant speed, its own step bound); `given` = `--data`. The pa
 its QE / span cannot be formed; QE itself is compared below.\n"
     );
     if sets.len() > 1 {
-        let _ = writeln!(s, "### Which set is closer to the paper, row by row\n");
-        let _ = writeln!(s, "Each cell: QE · E/N · removed · CM. Distance = mean |ln(ours / paper)| over the four (0 = the paper's shape); the closer set has the smaller distance.\n");
-        let _ = write!(s, "| row | paper |");
+        let _ = writeln!(
+            s,
+            "### Per data set, and which set is closer to the paper, row by row\n"
+        );
+        let _ = writeln!(s, "Each cell: QE (QE / span) · E/N · removed · CM; the paper's cell has no span (unknown). Distance = mean |ln(ours / paper)| over QE, E/N, removed and CM (0 = the paper's numbers); the closer set has the smaller distance.\n");
+        let _ = write!(s, "| row | the paper |");
         for n in &sets {
-            let _ = write!(s, " {n} (distance) |");
+            let _ = write!(s, " data `{n}` (distance) |");
         }
         let _ = writeln!(s, " closer |");
         let _ = writeln!(s, "|---|---|{}---|", "---|".repeat(sets.len()));
@@ -313,7 +332,12 @@ its QE / span cannot be formed; QE itself is compared below.\n"
                         if d < best.0 {
                             best = (d, k);
                         }
-                        let _ = write!(s, " {} ({:.2}) |", fmt_shape(&v), d);
+                        let span = rep
+                            .data
+                            .iter()
+                            .find(|(m, _)| m == n)
+                            .map_or(f64::NAN, |(_, i)| i.span);
+                        let _ = write!(s, " {} ({:.2}) |", fmt_shape_span(&v, span), d);
                     }
                     None => {
                         let _ = write!(s, " – |");
@@ -478,6 +502,9 @@ set (GNG for the GNG family, the unblocked GNG test for the blocking rows, γ-SO
 can be put beside the paper's ratios of the same rows. \"toward paper\" = the reading's ratio is nearer \
 the paper's (in |ln|) than the baseline's: edges · CM · QE.\n"
     );
+    // Per reading and data set: ratios toward the paper (of 3), distance of the reading's
+    // and of the baseline's ratios to the paper's.
+    let mut found: Vec<(&str, &str, usize, f64, f64)> = Vec::new();
     for name in sets {
         let _ = writeln!(s, "### Readings — data `{name}`\n");
         let _ = writeln!(s, "| reading | question | #N | QE | #Con. / CM | removed | comp. | TE | ÷ ref: edges · CM · QE | baseline ÷ ref | paper ÷ ref | toward paper |");
@@ -515,6 +542,10 @@ the paper's (in |ln|) than the baseline's: edges · CM · QE.\n"
                     num(Some(v[2]), 2)
                 )
             };
+            let toward = (0..3)
+                .filter(|&k| closer(o[k], b[k], p[k]) == "yes")
+                .count();
+            found.push((r.id.as_str(), name, toward, dist3(&o, &p), dist3(&b, &p)));
             let e = &r.evaluation;
             let _ = writeln!(
                 s,
@@ -537,6 +568,7 @@ the paper's (in |ln|) than the baseline's: edges · CM · QE.\n"
         }
         s.push('\n');
     }
+    reading_verdicts(s, sets, &found);
     let _ = writeln!(
         s,
         "Readings run: {}.\n",
@@ -546,6 +578,114 @@ the paper's (in |ln|) than the baseline's: edges · CM · QE.\n"
             .collect::<Vec<_>>()
             .join(", ")
     );
+}
+
+/// Mean |ln(a / b)| over the finite, positive pairs (0 = equal ratios).
+fn dist3(a: &[f64; 3], b: &[f64; 3]) -> f64 {
+    let v: Vec<f64> = a
+        .iter()
+        .zip(b)
+        .filter(|(x, y)| x.is_finite() && y.is_finite() && **x > 0.0 && **y > 0.0)
+        .map(|(x, y)| (x / y).ln().abs())
+        .collect();
+    if v.is_empty() {
+        f64::NAN
+    } else {
+        v.iter().sum::<f64>() / v.len() as f64
+    }
+}
+
+/// One verdict per reading over all data sets, then which reading comes closest to the
+/// paper's MGNG, and the γ-GNG insertion decision with its evidence.
+fn reading_verdicts(s: &mut String, sets: &[&str], found: &[(&str, &str, usize, f64, f64)]) {
+    let _ = writeln!(s, "### Readings: verdicts\n");
+    let _ = writeln!(s, "Rule: a reading *moves toward the paper* if at least 2 of its 3 ratios (edges, CM, QE, each ÷ the reference row) are nearer the paper's than the baseline's on every data set; it *does not* if at most 1 is on every data set; otherwise the result *depends on the data set*. Distance = mean |ln(ratio / paper's ratio)|, reading vs baseline.\n");
+    let _ = write!(s, "| reading | question |");
+    for n in sets {
+        let _ = write!(s, " data `{n}`: toward · distance (baseline) |");
+    }
+    let _ = writeln!(s, " verdict |");
+    let _ = writeln!(s, "|---|---|{}---|", "---|".repeat(sets.len()));
+    for (id, question, _, _) in READINGS {
+        let mine: Vec<&(&str, &str, usize, f64, f64)> =
+            found.iter().filter(|f| f.0 == id).collect();
+        if mine.is_empty() {
+            continue;
+        }
+        let _ = write!(s, "| `{id}` | {question} |");
+        for n in sets {
+            match mine.iter().find(|f| f.1 == *n) {
+                Some(f) => {
+                    let _ = write!(s, " {}/3 · {:.2} ({:.2}) |", f.2, f.3, f.4);
+                }
+                None => {
+                    let _ = write!(s, " – |");
+                }
+            }
+        }
+        let word = if mine.len() < sets.len() {
+            "cannot be judged (not run on every data set)"
+        } else if mine.iter().all(|f| f.2 >= 2) {
+            "moves toward the paper"
+        } else if mine.iter().all(|f| f.2 <= 1) {
+            "does not move toward the paper"
+        } else {
+            "depends on the data set"
+        };
+        let _ = writeln!(s, " {word} |");
+    }
+    s.push('\n');
+    for n in sets {
+        let best = found
+            .iter()
+            .filter(|f| f.1 == *n && f.0.starts_with("mgng-"))
+            .min_by(|a, b| a.3.total_cmp(&b.3));
+        if let Some(b) = best {
+            let _ = writeln!(
+                s,
+                "Closest to the paper's MGNG ratios on data `{n}`: `{}` (distance {:.2}, the specified MGNG {:.2}).",
+                b.0, b.3, b.4
+            );
+        }
+    }
+    s.push('\n');
+    // The decision change: γ-GNG inserts by Fritzke errors.
+    let rows: Vec<&(&str, &str, usize, f64, f64)> = found
+        .iter()
+        .filter(|f| f.0 == "gamma-gng-win-counter")
+        .collect();
+    if rows.len() == sets.len() && !rows.is_empty() {
+        let _ = writeln!(
+            s,
+            "### Spec decision change: γ-GNG inserts by Fritzke errors\n"
+        );
+        let _ = writeln!(s, "SPEC §6/§13.17 made γ-GNG grow like MGNG (win counters), so that K = 1 is MGNG. The default is now `insertion = \"gng-error\"` (Fritzke's error `e_r += d_r`, §4's insertion); `configs/presets/gamma-gng-win-counter.toml` keeps the former rule. Evidence, from this run: distance of γ-GNG's ratios to GNG (edges, CM, QE) from the paper's γ-GNG ÷ GNG ratios.\n");
+        let _ = writeln!(s, "| data | `gng-error` (models/gamma-gng) | `win-counter` (readings/gamma-gng-win-counter) | closer |");
+        let _ = writeln!(s, "|---|---|---|---|");
+        let mut all = true;
+        for f in &rows {
+            // f.3 = the reading (win counter), f.4 = its baseline (the new default).
+            let better = f.4 < f.3;
+            all &= better;
+            let _ = writeln!(
+                s,
+                "| `{}` | {:.2} | {:.2} | {} |",
+                f.1,
+                f.4,
+                f.3,
+                if better { "gng-error" } else { "win-counter" }
+            );
+        }
+        let _ = writeln!(
+            s,
+            "\nDecision: {}\n",
+            if all {
+                "kept: `gng-error` is closer to the paper's γ-GNG on every data set (ratios in the readings tables above)."
+            } else {
+                "not supported by this run: `win-counter` is as close or closer on some data set; reconsider the default."
+            }
+        );
+    }
 }
 
 const GNG_FAMILY: [&str; 3] = ["models/gng", "models/mgng", "models/gamma-gng"];
@@ -586,7 +726,7 @@ fn hypotheses(s: &mut String, rep: &StudyReport, sets: &[&str]) {
     let _ = writeln!(s, "|---|---|---|---|---|---|");
     let _ = writeln!(
         s,
-        "| paper | 0.0436 · – · – | 0.0439 · – · – | splits (figure) | no splits (figure) | no |"
+        "| the paper (its numbers and claim) | 0.0436 · – · – | 0.0439 · – · – | splits (figure) | no splits (figure) | no |"
     );
     let mut per = Vec::new();
     for name in sets {
@@ -635,7 +775,7 @@ fn hypotheses(s: &mut String, rep: &StudyReport, sets: &[&str]) {
         per.push(v);
         let _ = writeln!(
             s,
-            "| {name} | {} | {} | {} | {} | {} |",
+            "| data `{name}` | {} | {} | {} | {} | {} |",
             cell(a),
             cell(b),
             qcell("sparse"),
@@ -665,7 +805,7 @@ fn hypotheses(s: &mut String, rep: &StudyReport, sets: &[&str]) {
     let _ = writeln!(s, "|---|---|---|---|");
     let _ = writeln!(
         s,
-        "| paper | GNG similar or better than MGNG, γ-GNG (figure) | – | no |"
+        "| the paper (its numbers and claim) | GNG similar or better than MGNG, γ-GNG (figure) | – | no |"
     );
     let mut per = Vec::new();
     for name in sets {
@@ -702,7 +842,7 @@ fn hypotheses(s: &mut String, rep: &StudyReport, sets: &[&str]) {
         per.push(v);
         let _ = writeln!(
             s,
-            "| {name} | {} | {} | {} |",
+            "| data `{name}` | {} | {} | {} |",
             cell(&g),
             cell(&o),
             v.map_or("–", |v| if v { "yes" } else { "no" })
@@ -721,6 +861,7 @@ fn hypotheses(s: &mut String, rep: &StudyReport, sets: &[&str]) {
     let _ = writeln!(s, "Measure: {} seeded start/goal queries per row, planned with the wavefront on the unreduced and on the reduced graph: median path length (rad), median detour = length / straight line between the path's end neurons, median detour over the best path = length / the shortest path between the same neurons in the same graph (Dijkstra, Euclidean edge lengths), steps above 10° per path. Rule: holds if (a) every GNG-family model's median path is shorter than every SOM-family model's on the unreduced graph, (b) the GNG family has more steps above 10° per path than the SOM family, and (c) without its long edges (reduced graph) the GNG family's paths are no longer shorter; on every data set.\n", rep.eval.queries);
     let _ = writeln!(s, "| data | model | unreduced: length · detour · detour/best · >10° per path · largest step | reduced: length · detour · detour/best · >10° per path |");
     let _ = writeln!(s, "|---|---|---|---|");
+    let _ = writeln!(s, "| the paper (its claim) | GNG family vs SOM family | GNG paths shorter than SOM paths, without many large joint jumps; SOM paths long because the maps fold (text, no numbers) | – |");
     let mut per = Vec::new();
     for name in sets {
         let g = rows_of(rep, name, &GNG_FAMILY);
@@ -730,7 +871,7 @@ fn hypotheses(s: &mut String, rep: &StudyReport, sets: &[&str]) {
             let d = &r.evaluation.paths;
             let _ = writeln!(
                 s,
-                "| {name} | {} | {} · {} · {} · {} · {}° | {} · {} · {} · {} |",
+                "| data `{name}` | {} | {} · {} · {} · {} · {}° | {} · {} · {} · {} |",
                 label(r),
                 num(Some(u.length_median), 2),
                 num(Some(u.detour_median), 2),
@@ -759,7 +900,7 @@ fn hypotheses(s: &mut String, rep: &StudyReport, sets: &[&str]) {
         let a = maxf(&g, &len_u) < minf(&o, &len_u);
         let b = minf(&g, &jumps) > maxf(&o, &jumps);
         let c = maxf(&g, &len_r) >= minf(&o, &len_r);
-        let _ = writeln!(s, "| {name} | rule | (a) GNG family shorter: {} · (b) more jumps: {} | (c) shortness gone without long edges: {} |", if a {"yes"} else {"no"}, if b {"yes"} else {"no"}, if c {"yes"} else {"no"});
+        let _ = writeln!(s, "| data `{name}` | rule | (a) GNG family shorter: {} · (b) more jumps: {} | (c) shortness gone without long edges: {} |", if a {"yes"} else {"no"}, if b {"yes"} else {"no"}, if c {"yes"} else {"no"});
         per.push(Some(a && b && c));
     }
     let h3 = all_sets(&per);
@@ -778,7 +919,7 @@ fn hypotheses(s: &mut String, rep: &StudyReport, sets: &[&str]) {
         "| data | GNG family: QE | SOM family: QE | GNG family better? |"
     );
     let _ = writeln!(s, "|---|---|---|---|");
-    let _ = writeln!(s, "| paper | GNG 0.0436, MGNG 0.0623, γ-GNG 0.0458 | MSOM 0.1149, γ-SOM 0.0575 | no (MGNG 0.0623 > γ-SOM 0.0575; the paper ranks by coverage plots) |");
+    let _ = writeln!(s, "| the paper (its numbers and claim) | GNG 0.0436, MGNG 0.0623, γ-GNG 0.0458 | MSOM 0.1149, γ-SOM 0.0575 | no (MGNG 0.0623 > γ-SOM 0.0575; the paper ranks by coverage plots) |");
     let mut per = Vec::new();
     for name in sets {
         let g = rows_of(rep, name, &GNG_FAMILY);
@@ -799,7 +940,7 @@ fn hypotheses(s: &mut String, rep: &StudyReport, sets: &[&str]) {
         per.push(v);
         let _ = writeln!(
             s,
-            "| {name} | {} | {} | {} |",
+            "| data `{name}` | {} | {} | {} |",
             names(&g, |r| r.evaluation.qe, 4),
             names(&o, |r| r.evaluation.qe, 4),
             v.map_or("–", |v| if v { "yes" } else { "no" })
