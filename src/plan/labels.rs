@@ -408,12 +408,7 @@ pub fn astar(
         }
         sc.set_mark(v as usize);
         if v == t {
-            let mut x = t;
-            out.push(x);
-            while x != s {
-                x = sc.parent[x as usize];
-                out.push(x);
-            }
+            sc.push_chain(t, s, out);
             out.reverse();
             return Some(sc.cost[t as usize]);
         }

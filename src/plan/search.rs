@@ -237,6 +237,17 @@ impl Scratch {
     pub fn marked(&self, v: usize) -> bool {
         self.mark[v] == self.cur
     }
+
+    /// Appends `from` and its parents up to and including `root` to `out`.
+    #[inline]
+    pub fn push_chain(&self, from: u32, root: u32, out: &mut Vec<u32>) {
+        let mut x = from;
+        out.push(x);
+        while x != root {
+            x = self.parent[x as usize];
+            out.push(x);
+        }
+    }
 }
 
 /// Breadth-first search from `root` over edges not in `ex`, in ascending
@@ -365,19 +376,9 @@ pub fn bidirectional(
     let hops = sc.dist[a_end as usize] + sc.dist[b_end as usize] + 1;
     if let Some(out) = out {
         out.clear();
-        let mut x = a_end;
-        out.push(x);
-        while x != start {
-            x = sc.parent[x as usize];
-            out.push(x);
-        }
+        sc.push_chain(a_end, start, out);
         out.reverse();
-        let mut x = b_end;
-        out.push(x);
-        while x != goal {
-            x = sc.parent[x as usize];
-            out.push(x);
-        }
+        sc.push_chain(b_end, goal, out);
     }
     Some(hops)
 }
