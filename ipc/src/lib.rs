@@ -77,6 +77,30 @@ pub struct Obstacle {
     pub rotation: [f32; 4],
 }
 
+impl Obstacle {
+    /// A box: `center` and `half_extents` (m, base frame) and orientation
+    /// `rotation` (x, y, z, w; normalised by the service; all zero = identity).
+    pub fn new_box(center: [f32; 3], half_extents: [f32; 3], rotation: [f32; 4]) -> Self {
+        Self {
+            kind: OBSTACLE_BOX,
+            center,
+            half_extents,
+            rotation,
+            ..Default::default()
+        }
+    }
+
+    /// A sphere: `center` (m, base frame) and `radius` (m).
+    pub fn new_sphere(center: [f32; 3], radius: f32) -> Self {
+        Self {
+            kind: OBSTACLE_SPHERE,
+            center,
+            half_extents: [radius, 0.0, 0.0],
+            ..Default::default()
+        }
+    }
+}
+
 /// A plan request: joint-space start and goal. 480 bytes.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, bytemuck::Pod, bytemuck::Zeroable)]
@@ -127,6 +151,20 @@ impl PlanRequest {
             *d = *s;
         }
         r
+    }
+
+    /// With request-time obstacles: sets `FLAG_OBSTACLES`, `n_obstacles` and the
+    /// slots (the rest zeroed). More than `MAX_OBSTACLES` are not stored, but
+    /// `n_obstacles` says how many were given, so the service refuses the request
+    /// (`TOO_MANY_OBSTACLES`) instead of planning around only some of them.
+    pub fn with_obstacles(mut self, obstacles: &[Obstacle]) -> Self {
+        self.flags |= FLAG_OBSTACLES;
+        self.n_obstacles = obstacles.len().min(u32::MAX as usize) as u32;
+        self.obstacles = [Obstacle::default(); MAX_OBSTACLES];
+        for (d, s) in self.obstacles.iter_mut().zip(obstacles) {
+            *d = *s;
+        }
+        self
     }
 }
 
@@ -521,6 +559,25 @@ mod tests {
         assert_eq!(std::mem::align_of::<PlanResponse>(), 8);
         assert_eq!(std::mem::size_of::<GraphNotice>(), 48 + PATH_BYTES);
         assert_eq!(std::mem::size_of::<SwapState>(), swap::SWAP_STATE_BYTES);
+    }
+
+    #[test]
+    fn obstacle_constructors_fill_the_documented_fields() {
+        let b = Obstacle::new_box([1.0, 2.0, 3.0], [0.1, 0.2, 0.3], [0.0, 0.0, 0.0, 1.0]);
+        assert_eq!(
+            (b.kind, b._pad, b.half_extents[2], b.rotation[3]),
+            (OBSTACLE_BOX, 0, 0.3, 1.0)
+        );
+        let s = Obstacle::new_sphere([1.0, 2.0, 3.0], 0.5);
+        assert_eq!(
+            (s.kind, s.half_extents, s.rotation),
+            (OBSTACLE_SPHERE, [0.5, 0.0, 0.0], [0.0; 4])
+        );
+        let r = PlanRequest::new(1, &[0.0], &[1.0], 10).with_obstacles(&[b, s]);
+        assert_eq!((r.flags, r.n_obstacles), (FLAG_OBSTACLES, 2));
+        assert_eq!((r.obstacles[1], r.obstacles[2]), (s, Obstacle::default()));
+        let r = r.with_obstacles(&[b; 9]);
+        assert_eq!(r.n_obstacles, 9);
     }
 
     #[test]

@@ -230,7 +230,13 @@ pub struct Robot {
     /// `reach[j]`: an upper bound on the distance from joint `j`'s origin to any point
     /// of any capsule moved by joint `j` (radius included).
     reach: Vec<f64>,
+    /// `capsule_reach[j * n_capsules + c]`: the same bound for capsule `c` alone
+    /// (0 when joint `j` does not move it).
+    capsule_reach: Vec<f64>,
 }
+
+/// A capsule's world segment and radius: `(a, b, radius)` (m).
+pub type CapsuleSegment = ([f64; 3], [f64; 3], f64);
 
 fn pose_from_urdf(p: &urdf_rs::Pose) -> Isometry3<f64> {
     let [x, y, z] = p.xyz.0;
@@ -429,6 +435,7 @@ impl Robot {
             side_frames,
             capsules: Vec::new(),
             reach: Vec::new(),
+            capsule_reach: Vec::new(),
         };
         robot.set_collision(collision)?;
         Ok(robot)
@@ -457,27 +464,35 @@ impl Robot {
             });
         }
         self.capsules = caps;
-        self.reach = self.compute_reach();
+        self.capsule_reach = self.compute_capsule_reach();
+        let nc = self.capsules.len();
+        self.reach = (0..self.dof())
+            .map(|j| {
+                self.capsule_reach[j * nc..(j + 1) * nc]
+                    .iter()
+                    .fold(0.0, |a: f64, b| a.max(*b))
+            })
+            .collect();
         Ok(())
     }
 
-    /// For each movable joint, a q-independent bound on the distance from its origin to any
-    /// capsule point it moves: along the chain, distances add up (triangle inequality).
-    fn compute_reach(&self) -> Vec<f64> {
+    /// For each movable joint and capsule, a q-independent bound on the distance from the
+    /// joint's origin to any point of that capsule, 0 if the joint does not move it: along
+    /// the chain, distances add up (triangle inequality).
+    fn compute_capsule_reach(&self) -> Vec<f64> {
         self.joint_step
             .iter()
-            .map(|&k| {
+            .flat_map(|&k| {
                 // Joint at step k moves links k+1.. ; its origin is the origin of link k+1.
-                self.capsules
-                    .iter()
-                    .filter(|c| c.link_index > k)
-                    .map(|c| {
-                        let chain: f64 = (k + 1..c.link_index)
-                            .map(|s| self.steps[s].origin.translation.vector.norm())
-                            .sum();
-                        chain + c.a.coords.norm().max(c.b.coords.norm()) + c.radius
-                    })
-                    .fold(0.0, f64::max)
+                self.capsules.iter().map(move |c| {
+                    if c.link_index <= k {
+                        return 0.0;
+                    }
+                    let chain: f64 = (k + 1..c.link_index)
+                        .map(|s| self.steps[s].origin.translation.vector.norm())
+                        .sum();
+                    chain + c.a.coords.norm().max(c.b.coords.norm()) + c.radius
+                })
             })
             .collect()
     }
@@ -601,14 +616,43 @@ impl Robot {
 
     /// The capsules' world segments and radii as `(a, b, radius)`, in the order of
     /// [`Robot::capsules`], written into `out` without allocating names (hot loops).
-    pub fn capsule_segments_into(&self, q: &[f64], out: &mut Vec<([f64; 3], [f64; 3], f64)>) {
-        let frames = self.link_frames(q);
+    pub fn capsule_segments_into(&self, q: &[f64], out: &mut Vec<CapsuleSegment>) {
         out.clear();
-        out.extend(self.capsules.iter().map(|c| {
-            let f = &frames[c.link_index];
-            let (a, b) = (f * c.a, f * c.b);
-            ([a.x, a.y, a.z], [b.x, b.y, b.z], c.radius)
-        }));
+        out.resize(self.capsules.len(), ([0.0; 3], [0.0; 3], 0.0));
+        self.capsule_segments_fill(q, out);
+    }
+
+    /// Like [`Robot::capsule_segments_into`] into a slice of at least
+    /// [`Robot::n_capsules`] entries; allocates nothing (the frames are walked
+    /// along the chain, not collected).
+    ///
+    /// # Panics
+    /// If `q.len() != dof()` or `out` is shorter than `n_capsules()`.
+    pub fn capsule_segments_fill(&self, q: &[f64], out: &mut [CapsuleSegment]) {
+        assert_eq!(
+            q.len(),
+            self.dof(),
+            "capsule_segments_fill: q has the wrong length"
+        );
+        let mut t = Isometry3::identity();
+        let mut place = |t: &Isometry3<f64>, link: usize| {
+            for (c, o) in self.capsules.iter().zip(out.iter_mut()) {
+                if c.link_index == link {
+                    let (a, b) = (t * c.a, t * c.b);
+                    *o = ([a.x, a.y, a.z], [b.x, b.y, b.z], c.radius);
+                }
+            }
+        };
+        place(&t, 0);
+        let mut j = 0;
+        for (k, s) in self.steps.iter().enumerate() {
+            t *= s.origin;
+            if let Some(axis) = s.axis {
+                t *= UnitQuaternion::from_axis_angle(&axis, q[j]);
+                j += 1;
+            }
+            place(&t, k + 1);
+        }
     }
 
     /// Link name of capsule `i` (order of [`Robot::capsules`]).
@@ -641,6 +685,27 @@ impl Robot {
     /// The per-joint reach `R_j` used by [`Robot::max_point_displacement`] (m).
     pub fn joint_reach(&self) -> &[f64] {
         &self.reach
+    }
+
+    /// Per-capsule form of [`Robot::max_point_displacement`]: `out[c]` bounds how far any
+    /// point of capsule `c` moves along `qa → qb`, `Σ_j |Δq_j| · R_jc` with `R_jc` the
+    /// reach of joint `j` to capsule `c` alone (0 for joints that do not move it), so
+    /// `out[c] <= max_point_displacement(qa, qb)`. Allocates nothing.
+    ///
+    /// # Panics
+    /// If `out` is shorter than [`Robot::n_capsules`].
+    pub fn capsule_displacements(&self, qa: &[f64], qb: &[f64], out: &mut [f64]) {
+        let nc = self.capsules.len();
+        out[..nc].fill(0.0);
+        for (j, (a, b)) in qa.iter().zip(qb).enumerate().take(self.dof()) {
+            let d = (b - a).abs();
+            for (o, r) in out[..nc]
+                .iter_mut()
+                .zip(&self.capsule_reach[j * nc..(j + 1) * nc])
+            {
+                *o += d * r;
+            }
+        }
     }
 
     /// Names of all joints along the chain, fixed ones included (for messages).
@@ -714,6 +779,17 @@ mod tests {
     }
 
     #[test]
+    fn capsule_segments_fill_matches_capsules() {
+        let r = Robot::ur3();
+        let q = [0.3, -1.2, 0.9, -0.4, 1.1, 0.2];
+        let mut segs = vec![([0.0; 3], [0.0; 3], 0.0); r.n_capsules()];
+        r.capsule_segments_fill(&q, &mut segs);
+        for (c, s) in r.capsules(&q).iter().zip(&segs) {
+            assert_eq!((c.a, c.b, c.radius), *s);
+        }
+    }
+
+    #[test]
     fn displacement_bound_holds_on_random_segments() {
         use rand::{Rng, SeedableRng};
         let r = Robot::ur3();
@@ -742,6 +818,15 @@ mod tests {
             }
             let worst = len.iter().cloned().fold(0.0, f64::max);
             assert!(worst <= bound + 1e-9, "moved {worst} > bound {bound}");
+            // The per-capsule bounds hold for each capsule and never exceed the global one.
+            let mut per = vec![0.0; r.n_capsules()];
+            r.capsule_displacements(&qa, &qb, &mut per);
+            for (c, d) in per.iter().enumerate() {
+                let moved = len[2 * c].max(len[2 * c + 1]);
+                assert!(moved <= d + 1e-9, "capsule {c} moved {moved} > {d}");
+                assert!(*d <= bound + 1e-12);
+            }
+            assert!(per[0] == 0.0, "the base capsule never moves");
         }
     }
 }

@@ -8,8 +8,19 @@
 //! Exemptions: the pairs listed under `[[exempt]]` in the scene file are not
 //! checked; the default exempts `base_link` vs `table` (the base stands on it).
 //! Self-collision between the arm's own links is not checked.
+//!
+//! Request-time obstacles (boxes and spheres a controller sends with a plan
+//! request) are validated in [`obstacles`]; [`ObstacleSet`] lets one state check
+//! ([`state_hit`]) and one whole-arm segment check ([`sweep`]) run against
+//! either set. [`recheck`] is the independent dense re-check the tests use, and
+//! [`obstacle_spec`] parses `--obstacle box:…` / `sphere:…` arguments.
 
-use crate::robot::{Robot, WorldCapsule};
+pub mod obstacle_spec;
+pub mod obstacles;
+pub mod recheck;
+pub mod sweep;
+
+use crate::robot::{CapsuleSegment, Robot, WorldCapsule};
 use parry3d::math::{Pose, Vector};
 use parry3d::query;
 use parry3d::shape::{Capsule, Cuboid};
@@ -154,6 +165,86 @@ impl std::fmt::Display for SegmentHit {
             "{} hits {} at {:.3} of the segment",
             self.link, self.obstacle, self.fraction
         )
+    }
+}
+
+/// A set of obstacles the whole-arm checks run against: the static [`Scene`] or a
+/// request's [`obstacles::RequestObstacles`].
+pub trait ObstacleSet {
+    /// Number of obstacles.
+    fn n_obstacles(&self) -> usize;
+    /// Axis-aligned bounds `(min, max)` of obstacle `i` (m, world); must contain the
+    /// obstacle's shape (a prefilter: disjoint bounds mean no contact).
+    fn obstacle_aabb(&self, i: usize) -> ([f64; 3], [f64; 3]);
+    /// Whether the world capsule touches obstacle `i` (exact parry test; true when
+    /// parry cannot decide, to stay conservative).
+    fn capsule_touches(&self, i: usize, capsule: &Capsule) -> bool;
+    /// Whether capsule `capsule` of `robot` is not checked against obstacle `i`.
+    fn exempt(&self, _robot: &Robot, _capsule: usize, _i: usize) -> bool {
+        false
+    }
+}
+
+/// Slack added to a capsule's bounding box before comparing it with an
+/// obstacle's: far above the f32 rounding of the parry query it stands in for.
+const AABB_SLACK_M: f64 = 1e-4;
+
+/// Whether the capsule `seg` inflated by `inflate` touches obstacle `oi` of `obs`: the
+/// bounding boxes first (most pairs stop there), then the parry query.
+pub fn segment_touches<O: ObstacleSet + ?Sized>(
+    obs: &O,
+    seg: &CapsuleSegment,
+    inflate: f64,
+    oi: usize,
+) -> bool {
+    let (a, b, r) = seg;
+    let rr = r + inflate;
+    let pad = rr + AABB_SLACK_M;
+    let (lo, hi) = obs.obstacle_aabb(oi);
+    if (0..3).any(|k| a[k].min(b[k]) - pad > hi[k] || a[k].max(b[k]) + pad < lo[k]) {
+        return false;
+    }
+    obs.capsule_touches(oi, &Capsule::new(to_parry(*a), to_parry(*b), rr as f32))
+}
+
+/// First (capsule, obstacle) contact of one arm state: capsule `c` (segment `segs[c]`)
+/// inflated by `inflate(c)` against every obstacle `o` with `checked(c, o)`
+/// ([`segment_touches`]). Allocates nothing.
+pub fn state_hit<O: ObstacleSet + ?Sized>(
+    obs: &O,
+    segs: &[CapsuleSegment],
+    inflate: impl Fn(usize) -> f64,
+    mut checked: impl FnMut(usize, usize) -> bool,
+) -> Option<(usize, usize)> {
+    for (ci, seg) in segs.iter().enumerate() {
+        let inf = inflate(ci);
+        for oi in 0..obs.n_obstacles() {
+            if checked(ci, oi) && segment_touches(obs, seg, inf, oi) {
+                return Some((ci, oi));
+            }
+        }
+    }
+    None
+}
+
+impl ObstacleSet for Scene {
+    fn n_obstacles(&self) -> usize {
+        self.obstacles.len()
+    }
+
+    fn obstacle_aabb(&self, i: usize) -> ([f64; 3], [f64; 3]) {
+        self.obstacles[i].aabb()
+    }
+
+    fn capsule_touches(&self, i: usize, capsule: &Capsule) -> bool {
+        let o = &self.obstacles[i];
+        query::intersection_test(&Pose::IDENTITY, capsule, &o.pose, &o.shape)
+            .map(|r| r.intersecting)
+            .unwrap_or(true) // unsupported pair: be conservative
+    }
+
+    fn exempt(&self, robot: &Robot, capsule: usize, i: usize) -> bool {
+        self.is_exempt(robot.capsule_link(capsule), &self.obstacles[i].name)
     }
 }
 
@@ -312,32 +403,6 @@ impl Scene {
             .collect()
     }
 
-    /// First (capsule, obstacle) overlap of the capsules inflated by `inflate`, if any.
-    fn state_hit(
-        &self,
-        segs: &[([f64; 3], [f64; 3], f64)],
-        mask: &[bool],
-        inflate: f64,
-    ) -> Option<(usize, usize)> {
-        let id = Pose::IDENTITY;
-        let no = self.obstacles.len();
-        for (ci, (a, b, r)) in segs.iter().enumerate() {
-            let shape = Capsule::new(to_parry(*a), to_parry(*b), (r + inflate) as f32);
-            for (oi, o) in self.obstacles.iter().enumerate() {
-                if !mask[ci * no + oi] {
-                    continue;
-                }
-                let hit = query::intersection_test(&id, &shape, &o.pose, &o.shape)
-                    .map(|r| r.intersecting)
-                    .unwrap_or(true); // unsupported pair: be conservative
-                if hit {
-                    return Some((ci, oi));
-                }
-            }
-        }
-        None
-    }
-
     /// Checks the straight joint-space segment `qa → qb` conservatively.
     ///
     /// With `D = robot.max_point_displacement(qa, qb)` (an upper bound on the path length
@@ -372,7 +437,8 @@ impl Scene {
                 *v = qa[k] + s * (qb[k] - qa[k]);
             }
             robot.capsule_segments_into(&q, &mut segs);
-            if let Some((ci, oi)) = self.state_hit(&segs, &mask, margin) {
+            let no = self.obstacles.len();
+            if let Some((ci, oi)) = state_hit(self, &segs, |_| margin, |c, o| mask[c * no + o]) {
                 return Err(SegmentHit {
                     fraction: s,
                     q: q.clone(),

@@ -1,0 +1,122 @@
+//! An independent dense re-check of a joint-space path for tests and tools:
+//! the arm's capsules ([`Robot::capsules`]) at finely spaced states along every
+//! segment, parry distances to the request's obstacles (shapes built here from
+//! the wire fields, not by [`super::obstacles`]) and to the static scene. A
+//! different code path from the planner's bound ([`super::sweep`]): sampling,
+//! no inflation, no bounding boxes.
+
+use parry3d::math::{Pose, Rotation, Vector};
+use parry3d::query;
+use parry3d::shape::{Ball, Capsule, Cuboid, Shape};
+use sonnplan_ipc::{Obstacle, OBSTACLE_SPHERE};
+
+use super::{to_parry, Scene};
+use crate::robot::Robot;
+
+/// The closest approach found along a path.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Clearance {
+    /// Smallest capsule–obstacle distance seen (m; 0 = touching).
+    pub distance: f64,
+    /// Segment index of that state (waypoint `k` → `k + 1`).
+    pub segment: usize,
+    /// Fraction along the segment.
+    pub fraction: f64,
+    /// Link of the capsule.
+    pub link: String,
+    /// `obstacle k` for request obstacle `k`, else the scene obstacle's name.
+    pub obstacle: String,
+}
+
+fn wire_shape(o: &Obstacle) -> (Pose, Box<dyn Shape>) {
+    let t = Vector::new(o.center[0], o.center[1], o.center[2]);
+    if o.kind == OBSTACLE_SPHERE {
+        return (
+            Pose::from_translation(t),
+            Box::new(Ball::new(o.half_extents[0])),
+        );
+    }
+    let r = o.rotation;
+    let rot = if r == [0.0; 4] {
+        Rotation::IDENTITY
+    } else {
+        Rotation::from_xyzw(r[0], r[1], r[2], r[3]).normalize()
+    };
+    let h = o.half_extents;
+    (
+        Pose::from_parts(t, rot),
+        Box::new(Cuboid::new(Vector::new(h[0], h[1], h[2]))),
+    )
+}
+
+/// Samples every segment of `path` so that no capsule point moves more than
+/// `step_m` between samples (by [`Robot::max_point_displacement`]), and returns
+/// the smallest distance from any capsule to any of `obstacles` and (when given)
+/// to the scene's obstacles (scene exemptions honoured). Allocates; not for the
+/// hot path.
+pub fn path_clearance(
+    robot: &Robot,
+    obstacles: &[Obstacle],
+    scene: Option<&Scene>,
+    path: &[Vec<f64>],
+    step_m: f64,
+) -> Clearance {
+    let shapes: Vec<(Pose, Box<dyn Shape>, String)> = obstacles
+        .iter()
+        .enumerate()
+        .map(|(k, o)| {
+            let (p, s) = wire_shape(o);
+            (p, s, format!("obstacle {k}"))
+        })
+        .chain(scene.into_iter().flat_map(|s| {
+            s.obstacles().iter().map(|o| {
+                let c = to_parry(o.center);
+                let b: Box<dyn Shape> = Box::new(Cuboid::new(to_parry(o.half_extents)));
+                (Pose::from_translation(c), b, o.name.clone())
+            })
+        }))
+        .collect();
+    let exempt = |link: &str, name: &str| {
+        scene.is_some_and(|s| s.exempt_pairs().iter().any(|(l, o)| l == link && o == name))
+    };
+    let mut best = Clearance {
+        distance: f64::INFINITY,
+        segment: 0,
+        fraction: 0.0,
+        link: String::new(),
+        obstacle: String::new(),
+    };
+    let step = if step_m > 0.0 { step_m } else { 1e-3 };
+    for (k, w) in path.windows(2).enumerate() {
+        let n = ((robot.max_point_displacement(&w[0], &w[1]) / step).ceil() as usize).max(1);
+        for i in 0..=n {
+            let s = i as f64 / n as f64;
+            let q: Vec<f64> = w[0]
+                .iter()
+                .zip(&w[1])
+                .map(|(a, b)| a + s * (b - a))
+                .collect();
+            for c in robot.capsules(&q) {
+                let cap = Capsule::new(to_parry(c.a), to_parry(c.b), c.radius as f32);
+                for (pose, shape, name) in &shapes {
+                    if exempt(&c.link, name) {
+                        continue;
+                    }
+                    let d = query::distance(&Pose::IDENTITY, &cap, pose, shape.as_ref())
+                        .map(|d| d.distance as f64)
+                        .unwrap_or(0.0);
+                    if d < best.distance {
+                        best = Clearance {
+                            distance: d,
+                            segment: k,
+                            fraction: s,
+                            link: c.link.clone(),
+                            obstacle: name.clone(),
+                        };
+                    }
+                }
+            }
+        }
+    }
+    best
+}
