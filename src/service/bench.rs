@@ -7,7 +7,7 @@ use std::time::{Duration, Instant};
 
 use rand::{Rng, SeedableRng};
 use serde::Serialize;
-use sonnplan_ipc::{Client, PlanRequest, PlanResponse, Status, MAX_DOF};
+use sonnplan_ipc::{Client, Obstacle, PlanRequest, PlanResponse, Status, MAX_DOF, MAX_OBSTACLES};
 use thiserror::Error;
 
 use crate::graph::Graph;
@@ -23,16 +23,46 @@ pub struct Pair {
     pub start: [f32; MAX_DOF],
     /// Goal (rad).
     pub goal: [f32; MAX_DOF],
+    /// Request obstacles sent with this pair (`obstacles[..n_obstacles]`).
+    pub obstacles: [Obstacle; MAX_OBSTACLES],
+    /// Obstacles in use (0 = a request without `FLAG_OBSTACLES`).
+    pub n_obstacles: usize,
 }
 
 impl Pair {
-    fn request(&self, id: u64, deadline_us: u32) -> PlanRequest {
-        PlanRequest::new(
+    /// A `dof`-joint pair at zero, without obstacles.
+    pub fn empty(dof: usize) -> Pair {
+        Pair {
+            dof,
+            start: [0.0; MAX_DOF],
+            goal: [0.0; MAX_DOF],
+            obstacles: [Obstacle::default(); MAX_OBSTACLES],
+            n_obstacles: 0,
+        }
+    }
+
+    /// The plan request of this pair.
+    pub fn request(&self, id: u64, deadline_us: u32) -> PlanRequest {
+        let r = PlanRequest::new(
             id,
             &self.start[..self.dof],
             &self.goal[..self.dof],
             deadline_us,
-        )
+        );
+        if self.n_obstacles == 0 {
+            r
+        } else {
+            r.with_obstacles(&self.obstacles[..self.n_obstacles])
+        }
+    }
+
+    /// With these obstacles (at most `MAX_OBSTACLES` kept).
+    pub fn with_obstacles(mut self, obstacles: &[Obstacle]) -> Pair {
+        let n = obstacles.len().min(MAX_OBSTACLES);
+        self.obstacles = [Obstacle::default(); MAX_OBSTACLES];
+        self.obstacles[..n].copy_from_slice(&obstacles[..n]);
+        self.n_obstacles = n;
+        self
     }
 }
 
@@ -100,11 +130,7 @@ pub fn pairs_from_file(path: &Path) -> Result<Vec<Pair>, PairsError> {
             });
         }
         let dof = nums.len() / 2;
-        let mut pair = Pair {
-            dof,
-            start: [0.0; MAX_DOF],
-            goal: [0.0; MAX_DOF],
-        };
+        let mut pair = Pair::empty(dof);
         pair.start[..dof].copy_from_slice(&nums[..dof]);
         pair.goal[..dof].copy_from_slice(&nums[dof..]);
         out.push(pair);
@@ -135,11 +161,7 @@ pub fn pairs_from_csv(path: &Path, dof: usize) -> Result<Vec<Pair>, PairsError> 
         let first = &data.trajectory(k)[..dof];
         let next = data.trajectory(k + 1);
         let last = &next[next.len() - dof..];
-        let mut pair = Pair {
-            dof,
-            start: [0.0; MAX_DOF],
-            goal: [0.0; MAX_DOF],
-        };
+        let mut pair = Pair::empty(dof);
         for j in 0..dof {
             pair.start[j] = first[j] as f32;
             pair.goal[j] = last[j] as f32;
@@ -173,11 +195,7 @@ pub fn pairs_from_weights(
     let weight = |i: usize| &w[i * dof..(i + 1) * dof];
     (0..count)
         .map(|_| {
-            let mut pair = Pair {
-                dof,
-                start: [0.0; MAX_DOF],
-                goal: [0.0; MAX_DOF],
-            };
+            let mut pair = Pair::empty(dof);
             let (a, b) = (rng.random_range(0..n), rng.random_range(0..n));
             for j in 0..dof {
                 pair.start[j] = weight(a)[j] + rng.random_range(-jitter..=jitter);
@@ -410,11 +428,7 @@ pub fn run_in_process(
 
 /// A random pair generator that the tests and tools share.
 pub fn random_pair(rng: &mut impl Rng, dof: usize, lo: f32, hi: f32) -> Pair {
-    let mut p = Pair {
-        dof,
-        start: [0.0; MAX_DOF],
-        goal: [0.0; MAX_DOF],
-    };
+    let mut p = Pair::empty(dof);
     for j in 0..dof {
         p.start[j] = rng.random_range(lo..hi);
         p.goal[j] = rng.random_range(lo..hi);
@@ -471,6 +485,77 @@ pub struct BenchArgs {
     /// Seed of the pairs drawn from the graph.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Send N random boxes (1–4 cm half extents, turned about z) within 15 cm of
+    /// the scene's barrier with every request, seeded per pair by `--seed`.
+    #[arg(long, default_value_t = 0)]
+    pub obstacles: usize,
+    /// Send one 2 cm box on each pair's unobstructed path instead: at the tool
+    /// of the path's middle waypoint, found by planning the pair without it first
+    /// (pairs without an OK path are sent without obstacles).
+    #[arg(long, conflicts_with = "obstacles")]
+    pub obstacle_on_path: bool,
+    /// Also send these obstacles with every request (`box:…` / `sphere:…`, see `sonnplan plan`).
+    #[arg(long = "obstacle")]
+    pub obstacle: Vec<String>,
+}
+
+/// The region `sonnplan bench --obstacles N` draws box centres from: the
+/// scene's obstacle named `barrier` grown by 15 cm, above the table top (z ≥ 0).
+pub fn barrier_region(scene: &crate::scene::Scene) -> ([f64; 3], [f64; 3]) {
+    let (lo, hi) = scene
+        .obstacles()
+        .iter()
+        .find(|o| o.name == "barrier")
+        .map(|o| o.aabb())
+        .unwrap_or(([0.22, -0.015, 0.0], [0.46, 0.015, 0.12]));
+    (
+        [lo[0] - 0.15, lo[1] - 0.15, lo[2].max(0.0)],
+        [hi[0] + 0.15, hi[1] + 0.15, hi[2] + 0.15],
+    )
+}
+
+/// Puts obstacles on the pairs as `a` asks: `--obstacle` specs, `--obstacles N`
+/// random boxes, or (`--obstacle-on-path`) one box on the path `plan_once` returns
+/// for the pair without obstacles (`None` = no OK path).
+pub fn add_obstacles(
+    a: &BenchArgs,
+    pairs: &mut [Pair],
+    mut plan_once: impl FnMut(&Pair) -> Option<Vec<Vec<f64>>>,
+) -> Result<(), BenchError> {
+    use crate::scene::obstacle_spec::{parse_obstacle, random_boxes};
+    let fixed: Vec<Obstacle> = a
+        .obstacle
+        .iter()
+        .map(|s| parse_obstacle(s))
+        .collect::<Result<_, _>>()
+        .map_err(|e| BenchError::Args(e.to_string()))?;
+    if fixed.len() + a.obstacles.max(a.obstacle_on_path as usize) > MAX_OBSTACLES {
+        return Err(BenchError::Args(format!(
+            "at most {MAX_OBSTACLES} obstacles per request (--obstacle and --obstacles together)"
+        )));
+    }
+    let region = barrier_region(&crate::scene::Scene::table_and_barrier());
+    let robot = crate::robot::Robot::ur3();
+    for (i, p) in pairs.iter_mut().enumerate() {
+        let mut list = fixed.clone();
+        if a.obstacles > 0 {
+            let seed = a.seed.wrapping_mul(1_000_003).wrapping_add(i as u64);
+            list.extend(random_boxes(a.obstacles, seed, region.0, region.1));
+        }
+        if a.obstacle_on_path && p.dof == robot.dof() {
+            if let Some(path) = plan_once(p) {
+                let mid = &path[path.len() / 2];
+                let c = robot.tool_pose(mid).translation.vector;
+                list.push(Obstacle::new_box(
+                    [c.x as f32, c.y as f32, c.z as f32],
+                    [0.02; 3],
+                    [0.0; 4],
+                ));
+            }
+        }
+        *p = p.with_obstacles(&list);
+    }
+    Ok(())
 }
 
 /// Why a benchmark could not run.
@@ -545,6 +630,30 @@ pub fn run_args(a: &BenchArgs) -> Result<BenchReport, BenchError> {
             "no pairs: the service serves no graph; give --pairs, --data or --graph".into(),
         ));
     };
+    let mut pairs = pairs;
+    let mut opened = opened;
+    if a.obstacles > 0 || a.obstacle_on_path || !a.obstacle.is_empty() {
+        let path_of = |r: &PlanResponse| {
+            (r.status() == Status::Ok).then(|| {
+                (0..r.n_waypoints as usize)
+                    .map(|i| r.waypoint(i).iter().map(|&x| x as f64).collect())
+                    .collect::<Vec<Vec<f64>>>()
+            })
+        };
+        match (&mut opened, &mut client) {
+            (Some(o), _) if a.in_process => add_obstacles(a, &mut pairs, |p| {
+                let mut out = Box::<PlanResponse>::default();
+                o.planner
+                    .plan(&p.request(0, a.deadline_us), Instant::now(), &mut out);
+                path_of(&out)
+            })?,
+            (_, Some(c)) => add_obstacles(a, &mut pairs, |p| {
+                let req = p.request(c.next_id(), a.deadline_us);
+                c.request_with(&req, timeout, path_of).ok().flatten()
+            })?,
+            _ => add_obstacles(a, &mut pairs, |_| None)?,
+        }
+    }
     let bopts = BenchOptions {
         requests: a.requests,
         rate_hz: a.rate,

@@ -2,12 +2,51 @@
 //! path, receive it, validate it (finite, right dof, starts at start, ends at
 //! goal, no joint jump above a bound), print it.
 //!
-//! usage: example-controller [PREFIX] [START,CSV] [GOAL,CSV] [MAX_STEP_RAD]
+//! With `box` as the fifth argument (a 6-joint UR3 graph), it puts a 3 cm box
+//! where its tool would be halfway along the straight joint-space line from
+//! start to goal, sends it as a request obstacle and plans around it.
+//!
+//! usage: example-controller [PREFIX] [START,CSV] [GOAL,CSV] [MAX_STEP_RAD] [box]
 
 use std::time::Duration;
 
 use anyhow::{bail, Context};
-use sonnplan_ipc::{Client, ClientOptions, ClientWait, Status};
+use sonnplan_ipc::{
+    client::outcome_of, Client, ClientOptions, ClientWait, Obstacle, PlanOutcome, PlanRequest,
+    Status,
+};
+
+/// The UR3's tool0 position in its base_link frame (m): the standard UR3
+/// Denavit–Hartenberg chain, which a controller has from its robot driver
+/// (base_link is the DH base turned by π about z).
+fn ur3_tool_position(q: &[f32]) -> [f32; 3] {
+    const D: [f64; 6] = [0.1519, 0.0, 0.0, 0.11235, 0.08535, 0.0819];
+    const A: [f64; 6] = [0.0, -0.24365, -0.21325, 0.0, 0.0, 0.0];
+    const H: f64 = std::f64::consts::FRAC_PI_2;
+    const ALPHA: [f64; 6] = [H, 0.0, 0.0, H, -H, 0.0];
+    let mut t = [[0.0f64; 4]; 4];
+    for (i, row) in t.iter_mut().enumerate() {
+        row[i] = 1.0;
+    }
+    for i in 0..6 {
+        let (st, ct) = (q[i] as f64).sin_cos();
+        let (sa, ca) = ALPHA[i].sin_cos();
+        let m = [
+            [ct, -st * ca, st * sa, A[i] * ct],
+            [st, ct * ca, -ct * sa, A[i] * st],
+            [0.0, sa, ca, D[i]],
+            [0.0, 0.0, 0.0, 1.0],
+        ];
+        let mut n = [[0.0f64; 4]; 4];
+        for r in 0..4 {
+            for c in 0..4 {
+                n[r][c] = (0..4).map(|k| t[r][k] * m[k][c]).sum();
+            }
+        }
+        t = n;
+    }
+    [-t[0][3] as f32, -t[1][3] as f32, t[2][3] as f32]
+}
 
 fn parse(s: &str) -> anyhow::Result<Vec<f32>> {
     s.split(',')
@@ -29,6 +68,10 @@ fn main() -> anyhow::Result<()> {
             .unwrap_or("0.1,0.1,0.1,0.1,0.1,0.1"),
     )?;
     let max_step: f32 = a.get(3).map(|s| s.parse()).transpose()?.unwrap_or(0.5);
+    let with_box = a.get(4).map(String::as_str) == Some("box");
+    if with_box && start.len() != 6 {
+        bail!("`box` needs a 6-joint UR3 start and goal");
+    }
 
     let opts = ClientOptions {
         prefix,
@@ -37,13 +80,32 @@ fn main() -> anyhow::Result<()> {
     };
     let mut client = Client::connect_wait(opts, Duration::from_secs(5))
         .context("connecting to the planning service")?;
-    let r = client.plan(&start, &goal, 50_000, Duration::from_secs(2))?;
+    let mut req = PlanRequest::new(client.next_id(), &start, &goal, 50_000);
+    if with_box {
+        let mid: Vec<f32> = start
+            .iter()
+            .zip(&goal)
+            .map(|(a, b)| 0.5 * (a + b))
+            .collect();
+        let c = ur3_tool_position(&mid);
+        println!(
+            "box at ({:.3}, {:.3}, {:.3}), half extents 0.03 m",
+            c[0], c[1], c[2]
+        );
+        req = req.with_obstacles(&[Obstacle::new_box(c, [0.03; 3], [0.0; 4])]);
+    }
+    let (r, searches, excluded): (PlanOutcome, u32, u32) =
+        client.request_with(&req, Duration::from_secs(2), |r| {
+            (outcome_of(r), r.searches, r.excluded_edges)
+        })?;
     println!(
-        "status {} ({} waypoints, graph {:#x}, {} ns)",
+        "status {} ({} waypoints, graph {:#x}, {} ns, {} searches, {} edges excluded)",
         r.status,
         r.waypoints.len(),
         r.graph_version,
-        r.compute_ns
+        r.compute_ns,
+        searches,
+        excluded
     );
     if r.status != Status::Ok {
         bail!("no path: {} (detail {})", r.status, r.detail);
@@ -81,4 +143,24 @@ fn main() -> anyhow::Result<()> {
     }
     println!("path valid");
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn dh_tool_position_matches_the_planners_urdf_kinematics() {
+        let robot = sonnplan::robot::Robot::ur3();
+        for q in [
+            [0.0f32; 6],
+            [0.3, -1.2, 0.9, -0.4, 1.1, 0.2],
+            [-2.0, -0.5, 2.1, 1.0, -1.3, 3.0],
+        ] {
+            let p = super::ur3_tool_position(&q);
+            let qd: Vec<f64> = q.iter().map(|&v| v as f64).collect();
+            let t = robot.tool_pose(&qd).translation.vector;
+            for (a, b) in p.iter().zip([t.x, t.y, t.z]) {
+                assert!((*a as f64 - b).abs() < 1e-5, "{p:?} vs {t:?}");
+            }
+        }
+    }
 }
