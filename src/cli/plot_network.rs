@@ -47,9 +47,63 @@ pub struct PathArgs {
     /// Plan on the unreduced graph.
     #[arg(long)]
     pub unreduced: bool,
+    /// Request obstacles to draw (`box:cx,cy,cz,hx,hy,hz[,qx,qy,qz,qw]` or
+    /// `sphere:cx,cy,cz,r`, metres); the caption gives the path's clearance to them.
+    #[arg(long = "obstacle")]
+    pub obstacles: Vec<String>,
     /// Output PNG.
     #[arg(long)]
     pub out: PathBuf,
+}
+
+/// Corners of a request obstacle's outline: a box's 12 edges or a sphere's three
+/// great circles, as polylines in the world frame.
+fn obstacle_outline(o: &sonnplan_ipc::Obstacle) -> Vec<Vec<[f64; 3]>> {
+    let c = o.center.map(|v| v as f64);
+    if o.kind == sonnplan_ipc::OBSTACLE_SPHERE {
+        let r = o.half_extents[0] as f64;
+        return (0..3)
+            .map(|axis| {
+                (0..=48)
+                    .map(|i| {
+                        let t = i as f64 / 48.0 * std::f64::consts::TAU;
+                        let (u, v) = (r * t.cos(), r * t.sin());
+                        let mut p = c;
+                        p[(axis + 1) % 3] += u;
+                        p[(axis + 2) % 3] += v;
+                        p
+                    })
+                    .collect()
+            })
+            .collect();
+    }
+    let q = o.rotation.map(|v| v as f64);
+    let n = q.iter().map(|v| v * v).sum::<f64>().sqrt();
+    let [x, y, z, w] = if n > 0.0 {
+        q.map(|v| v / n)
+    } else {
+        [0.0, 0.0, 0.0, 1.0]
+    };
+    let rot = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(w, x, y, z));
+    let h = o.half_extents.map(|v| v as f64);
+    let corner = |sx: f64, sy: f64, sz: f64| {
+        let p = rot * nalgebra::Vector3::new(sx * h[0], sy * h[1], sz * h[2]);
+        [c[0] + p.x, c[1] + p.y, c[2] + p.z]
+    };
+    let mut lines = Vec::new();
+    for s in [-1.0, 1.0] {
+        lines.push(vec![
+            corner(-1.0, -1.0, s),
+            corner(1.0, -1.0, s),
+            corner(1.0, 1.0, s),
+            corner(-1.0, 1.0, s),
+            corner(-1.0, -1.0, s),
+        ]);
+    }
+    for (sx, sy) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
+        lines.push(vec![corner(sx, sy, -1.0), corner(sx, sy, 1.0)]);
+    }
+    lines
 }
 
 fn bounds(points: impl Iterator<Item = [f64; 3]>) -> [(f64, f64); 3] {
@@ -158,6 +212,17 @@ pub fn path(a: PathArgs) -> anyhow::Result<()> {
     let info = wf.plan(&ig, &q.start, &q.goal, &[], &mut out)?;
     let robot = sonnplan::robot::Robot::ur3();
     let scene = sonnplan::scene::Scene::table_and_barrier();
+    let obstacles: Vec<sonnplan_ipc::Obstacle> = a
+        .obstacles
+        .iter()
+        .map(|s| sonnplan::scene::obstacle_spec::parse_obstacle(s))
+        .collect::<Result<_, _>>()?;
+    let clearance = (!obstacles.is_empty()).then(|| {
+        let mut joints = vec![q.start.clone()];
+        joints.extend(out.iter().map(|&i| ig.graph.weight(i as usize).to_vec()));
+        joints.push(q.goal.clone());
+        sonnplan::scene::recheck::path_clearance(&robot, &obstacles, None, &joints, 0.002)
+    });
     let tool = |w: &[f64]| {
         let t = robot.tool_pose(w).translation.vector;
         [t.x, t.y, t.z]
@@ -173,6 +238,8 @@ pub fn path(a: PathArgs) -> anyhow::Result<()> {
         pts.push(lo);
         pts.push(hi);
     }
+    let outlines: Vec<Vec<[f64; 3]>> = obstacles.iter().flat_map(obstacle_outline).collect();
+    pts.extend(outlines.iter().flatten().copied());
     let mut b = bounds(pts.into_iter());
     // The table is large: clip the view to the arm's reach.
     for r in b.iter_mut().take(2) {
@@ -186,7 +253,7 @@ pub fn path(a: PathArgs) -> anyhow::Result<()> {
     let mut chart = ChartBuilder::on(&root)
         .caption(
             format!(
-                "tool path, query {}: {} neurons, {} hops{}",
+                "tool path, query {}: {} neurons, {} hops{}{}",
                 a.query,
                 out.len(),
                 info.hops,
@@ -194,6 +261,16 @@ pub fn path(a: PathArgs) -> anyhow::Result<()> {
                     " (unreduced graph)"
                 } else {
                     " (reduced graph)"
+                },
+                match &clearance {
+                    Some(c) if c.distance > 0.0 => {
+                        format!(
+                            "; arm clears the request obstacles by {:.0} mm",
+                            c.distance * 1e3
+                        )
+                    }
+                    Some(c) => format!("; {} touches {}", c.link, c.obstacle),
+                    None => String::new(),
                 }
             ),
             ("sans-serif", 28),
@@ -250,6 +327,18 @@ pub fn path(a: PathArgs) -> anyhow::Result<()> {
                 color.stroke_width(2),
             )))?;
         }
+    }
+    // Request obstacles in orange.
+    for l in &outlines {
+        let line: Vec<(f64, f64, f64)> = l
+            .iter()
+            .map(|&p| clamp(p))
+            .map(|p| (p[0], p[2], p[1]))
+            .collect();
+        chart.draw_series(std::iter::once(PathElement::new(
+            line,
+            RGBColor(230, 120, 20).stroke_width(2),
+        )))?;
     }
     let xyz: Vec<(f64, f64, f64)> = path.iter().map(|p| (p[0], p[2], p[1])).collect();
     chart.draw_series(std::iter::once(PathElement::new(
