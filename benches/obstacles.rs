@@ -35,7 +35,11 @@ fn edges() -> Vec<(Vec<f64>, Vec<f64>)> {
             let h = std::f64::consts::FRAC_PI_2;
             let up = [0.0, -h, 0.0, -h, 0.0, 0.0];
             let q = |i: u32| -> Vec<f64> {
-                g.weight(i as usize).iter().zip(up).map(|(x, u)| x + u).collect()
+                g.weight(i as usize)
+                    .iter()
+                    .zip(up)
+                    .map(|(x, u)| x + u)
+                    .collect()
             };
             g.edges().iter().map(|&[a, b]| (q(a), q(b))).collect()
         }

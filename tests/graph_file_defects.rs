@@ -116,7 +116,10 @@ fn trailing_bytes() {
 fn flipped_byte_in_each_section() {
     let img = good_image();
     let t = table(&img);
-    assert_eq!(t.len(), SectionKind::ALL.len());
+    // Every required kind is there (optional ones depend on the writer's inputs).
+    for k in SectionKind::ALL.iter().filter(|k| k.required()) {
+        assert!(t.iter().any(|e| e.kind == k.code()), "{k} missing");
+    }
     for e in &t {
         if e.len == 0 {
             continue;
@@ -149,7 +152,8 @@ fn wrong_magic() {
 
 #[test]
 fn future_and_past_versions_say_which_versions_are_read() {
-    for v in [0u32, 2, 99] {
+    use sonnplan::graph::file::{MAX_READ_VERSION, MIN_READ_VERSION};
+    for v in [0u32, MAX_READ_VERSION + 1, 99] {
         let mut img = good_image();
         let mut h = header(&img);
         h.version = v;
@@ -160,7 +164,8 @@ fn future_and_past_versions_say_which_versions_are_read() {
             matches!(e, OpenError::UnsupportedVersion { found, .. } if found == v),
             "{e}"
         );
-        assert!(e.to_string().contains("reads versions 1..=1"), "{e}");
+        let reads = format!("reads versions {MIN_READ_VERSION}..={MAX_READ_VERSION}");
+        assert!(e.to_string().contains(&reads), "{e}");
     }
 }
 

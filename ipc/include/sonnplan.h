@@ -88,8 +88,8 @@ typedef enum SonnplanDetail {
     SONNPLAN_DETAIL_NON_FINITE_START = 4,
     SONNPLAN_DETAIL_NON_FINITE_GOAL = 5,
     SONNPLAN_DETAIL_UNUSED_JOINTS_NOT_ZERO = 6,
-    SONNPLAN_DETAIL_OBSTACLES_UNSUPPORTED = 7,
-    SONNPLAN_DETAIL_OBSTACLES_NOT_ZERO = 8,
+    SONNPLAN_DETAIL_OBSTACLES_UNSUPPORTED = 7,    /* obstacles sent, but the service checks no robot model */
+    SONNPLAN_DETAIL_OBSTACLES_NOT_ZERO = 8,       /* obstacle fields set without SONNPLAN_FLAG_OBSTACLES */
     SONNPLAN_DETAIL_START_OUT_OF_LIMITS = 9,
     SONNPLAN_DETAIL_GOAL_OUT_OF_LIMITS = 10,
     SONNPLAN_DETAIL_START_IN_COLLISION = 11,      /* detail_index 0 = static scene, k+1 = obstacle k */
@@ -120,10 +120,12 @@ typedef struct SonnplanPlanRequest {
     uint32_t dof;
     uint32_t flags;
     uint32_t deadline_us;
-    uint32_t n_obstacles;
+    uint32_t n_obstacles;    /* obstacles[0..n_obstacles] used (<= SONNPLAN_MAX_OBSTACLES); needs SONNPLAN_FLAG_OBSTACLES */
     float start[SONNPLAN_MAX_DOF];
     float goal[SONNPLAN_MAX_DOF];
-    SonnplanObstacle obstacles[SONNPLAN_MAX_OBSTACLES];
+    SonnplanObstacle obstacles[SONNPLAN_MAX_OBSTACLES]; /* the whole arm (every link capsule and the
+                                                          * tool) is kept clear of them along the
+                                                          * returned path; slots from n_obstacles on = 0 */
 } SonnplanPlanRequest;
 
 typedef struct SonnplanPlanResponse {

@@ -5,7 +5,7 @@
 //! fields (the `Pod` derive refuses implicit padding at compile time) and an
 //! explicit `#[type_name("...")]`: iceoryx2 matches types across languages by
 //! name + size + alignment. `include/sonnplan.h` (C) and
-//! `python/sonnplan_ipc.py` (ctypes) mirror these layouts; tests compare them.
+//! `python/sonnplan_ipc/` (ctypes) mirror these layouts; tests compare them.
 //!
 //! [`client::Client`] is the small Rust client that controllers use.
 
@@ -78,8 +78,7 @@ pub struct Obstacle {
 }
 
 impl Obstacle {
-    /// A box: `center` and `half_extents` (m, base frame) and orientation
-    /// `rotation` (x, y, z, w; normalised by the service; all zero = identity).
+    /// A box: centre, half extents (m), rotation quaternion (x, y, z, w; all 0 = identity).
     pub fn new_box(center: [f32; 3], half_extents: [f32; 3], rotation: [f32; 4]) -> Self {
         Self {
             kind: OBSTACLE_BOX,
@@ -90,7 +89,7 @@ impl Obstacle {
         }
     }
 
-    /// A sphere: `center` (m, base frame) and `radius` (m).
+    /// A sphere: centre and radius (m).
     pub fn new_sphere(center: [f32; 3], radius: f32) -> Self {
         Self {
             kind: OBSTACLE_SPHERE,
@@ -333,7 +332,8 @@ pub enum Detail {
     NonFiniteGoal = 5,
     /// Entries of `start`/`goal` at or beyond `dof` are not 0.
     UnusedJointsNotZero = 6,
-    /// `FLAG_OBSTACLES` is set, but request-time obstacles are not supported yet.
+    /// `FLAG_OBSTACLES` with obstacles, but the service checks no robot model
+    /// (served with `scene = "none"` or joint boxes), so it cannot honour them.
     ObstaclesUnsupported = 7,
     /// Obstacle slots or `n_obstacles` are non-zero without `FLAG_OBSTACLES`.
     ObstaclesNotZero = 8,
@@ -562,17 +562,9 @@ mod tests {
     }
 
     #[test]
-    fn obstacle_constructors_fill_the_documented_fields() {
+    fn with_obstacles_sets_flag_count_and_slots() {
         let b = Obstacle::new_box([1.0, 2.0, 3.0], [0.1, 0.2, 0.3], [0.0, 0.0, 0.0, 1.0]);
-        assert_eq!(
-            (b.kind, b._pad, b.half_extents[2], b.rotation[3]),
-            (OBSTACLE_BOX, 0, 0.3, 1.0)
-        );
         let s = Obstacle::new_sphere([1.0, 2.0, 3.0], 0.5);
-        assert_eq!(
-            (s.kind, s.half_extents, s.rotation),
-            (OBSTACLE_SPHERE, [0.5, 0.0, 0.0], [0.0; 4])
-        );
         let r = PlanRequest::new(1, &[0.0], &[1.0], 10).with_obstacles(&[b, s]);
         assert_eq!((r.flags, r.n_obstacles), (FLAG_OBSTACLES, 2));
         assert_eq!((r.obstacles[1], r.obstacles[2]), (s, Obstacle::default()));

@@ -555,8 +555,16 @@ impl Robot {
     /// If `q.len() != dof()` (a programming error; validate user input with
     /// [`Robot::check_limits`]).
     pub fn link_frames(&self, q: &[f64]) -> Vec<Isometry3<f64>> {
-        assert_eq!(q.len(), self.dof(), "link_frames: q has the wrong length");
         let mut frames = Vec::with_capacity(self.links.len());
+        self.link_frames_into(q, &mut frames);
+        frames
+    }
+
+    /// [`Robot::link_frames`] into `frames` (cleared; no allocation once it has
+    /// capacity for every link): the hot path's FK.
+    pub fn link_frames_into(&self, q: &[f64], frames: &mut Vec<Isometry3<f64>>) {
+        assert_eq!(q.len(), self.dof(), "link_frames: q has the wrong length");
+        frames.clear();
         let mut t = Isometry3::identity();
         frames.push(t);
         let mut j = 0;
@@ -568,7 +576,6 @@ impl Robot {
             }
             frames.push(t);
         }
-        frames
     }
 
     /// Pose of a named frame (a chain link or a fixed frame off the chain, e.g. `ee_link`).
@@ -663,6 +670,11 @@ impl Robot {
     /// Number of capsules (tool included).
     pub fn n_capsules(&self) -> usize {
         self.capsules.len()
+    }
+
+    /// Number of chain links (root and tip included): the length of [`Robot::link_frames`].
+    pub fn n_links(&self) -> usize {
+        self.links.len()
     }
 
     /// Upper bound (m) on how far any point of any capsule moves along the straight

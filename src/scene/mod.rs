@@ -393,7 +393,7 @@ impl Scene {
     }
 
     /// `checked[c * n_obstacles + o]`: whether capsule `c` is tested against obstacle `o`.
-    fn pair_mask(&self, robot: &Robot) -> Vec<bool> {
+    pub fn pair_mask(&self, robot: &Robot) -> Vec<bool> {
         (0..robot.n_capsules())
             .flat_map(|c| {
                 self.obstacles
@@ -467,6 +467,27 @@ impl Scene {
                 .map(|r| r.intersecting)
                 .unwrap_or(true)
         })
+    }
+
+    /// A fingerprint of the obstacles and exemptions: files store it beside
+    /// results computed against this scene, so a service with another scene
+    /// does not trust them.
+    pub fn digest(&self) -> [u8; 32] {
+        let mut b = Vec::new();
+        for o in &self.obstacles {
+            b.extend(o.name.as_bytes());
+            b.push(0);
+            for v in o.center.iter().chain(&o.half_extents) {
+                b.extend(v.to_le_bytes());
+            }
+        }
+        for (l, o) in &self.exempt {
+            b.extend(l.as_bytes());
+            b.push(0);
+            b.extend(o.as_bytes());
+            b.push(0);
+        }
+        crate::graph::file::fingerprint(&b)
     }
 
     /// True if the axis-aligned box `[min, max]` touches any obstacle (no exemptions).
