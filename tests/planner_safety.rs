@@ -7,84 +7,29 @@
 use std::time::Instant;
 
 use rand::{Rng, SeedableRng};
-use sonnplan::data::generate::{generate, GenerateConfig};
-use sonnplan::graph::file::{build_image, GraphMeta, WriteOptions};
-use sonnplan::graph::{Graph, GraphFile};
-use sonnplan::plan::check::SceneCheck;
-use sonnplan::plan::Planner;
+use sonnplan::graph::GraphFile;
 use sonnplan::robot::Robot;
+use sonnplan::scene::recheck::path_clearance;
 use sonnplan::scene::Scene;
 use sonnplan_ipc::{Detail, PlanRequest, PlanResponse, Status};
 
-/// Dense re-check: any configuration at ≤ 1 mm steps in collision?
-fn dense_collides(robot: &Robot, scene: &Scene, a: &[f64], b: &[f64]) -> bool {
-    let d = robot.max_point_displacement(a, b);
-    let n = ((d / 0.001).ceil() as usize).max(1);
-    (0..=n).any(|i| {
-        let s = i as f64 / n as f64;
-        let q: Vec<f64> = a.iter().zip(b).map(|(x, y)| x + s * (y - x)).collect();
-        scene.check(robot, &q).is_colliding()
-    })
-}
+mod common;
+use common::{scene_planner, tally, trajectory_graph};
 
-/// Neurons = the samples of some training trajectories, edges = consecutive
-/// samples; with each trajectory's neuron range (trajectories are not joined).
-fn trajectory_graph(robot: &Robot, scene: &Scene) -> (Graph, Vec<std::ops::Range<usize>>) {
-    let cfg = GenerateConfig {
-        trajectories: Some(30),
-        ..GenerateConfig::default()
-    };
-    let (data, _) = generate(&cfg, robot, scene).expect("training data");
-    let mut w = Vec::new();
-    let mut e = Vec::new();
-    let mut ranges = Vec::new();
-    for t in 0..data.n_trajectories() {
-        let base = (w.len() / 6) as u32;
-        let len = data.trajectory_len(t) as u32;
-        w.extend_from_slice(data.trajectory(t));
-        e.extend((1..len).map(|k| [base + k - 1, base + k]));
-        ranges.push(base as usize..(base + len) as usize);
-    }
-    // Trajectories share start and end poses: join samples closer than 0.05
-    // rad so that the graph is connected as a learned one would be.
-    let n = w.len() / 6;
-    let d2 = |i: usize, j: usize| {
-        (0..6)
-            .map(|k| (w[i * 6 + k] - w[j * 6 + k]).powi(2))
-            .sum::<f64>()
-    };
-    for i in 0..n {
-        for j in i + 1..n {
-            if d2(i, j) < 0.05f64.powi(2) && !e.contains(&[i as u32, j as u32]) {
-                e.push([i as u32, j as u32]);
-            }
-        }
-    }
-    (Graph::new(6, w, e).unwrap(), ranges)
+/// The library's dense re-check (sampling, parry distances; not the planner's bound).
+fn dense_collides(robot: &Robot, scene: &Scene, a: &[f64], b: &[f64]) -> bool {
+    let path = [a.to_vec(), b.to_vec()];
+    path_clearance(robot, &[], Some(scene), &path, 0.001).distance <= 0.0
 }
 
 #[test]
 fn connecting_segments_through_the_barrier_never_come_back_ok() {
     let robot = Robot::ur3();
     let scene = Scene::table_and_barrier();
-    let (g, trajectories) = trajectory_graph(&robot, &scene);
-    let (img, _) =
-        build_image(&g, &GraphMeta::default(), &robot, &WriteOptions::default()).unwrap();
-    let file = GraphFile::from_bytes(&img, Default::default()).unwrap();
-    let limits: Vec<[f32; 2]> = robot
-        .limits()
-        .iter()
-        .map(|l| [l.lower as f32, l.upper as f32])
-        .collect();
+    let (g, trajectories) = trajectory_graph(&robot, &scene, 30);
     let snap = 0.6f32;
-    let mut p = Planner::new(
-        GraphFile::from_bytes(&img, Default::default()).unwrap(),
-        SceneCheck::new(robot.clone(), scene.clone()),
-        &limits,
-        snap,
-        64,
-    )
-    .unwrap();
+    let (img, mut p) = scene_planner(&robot, &scene, &g, snap);
+    let file = GraphFile::from_bytes(&img, Default::default()).unwrap();
     let mut rng = rand::rngs::StdRng::seed_from_u64(7);
     let (mut oks, mut seg_refusals, mut crossing_nearest) = (0, 0, 0);
     let mut out = Box::<PlanResponse>::default();
@@ -132,11 +77,7 @@ fn connecting_segments_through_the_barrier_never_come_back_ok() {
         {
             seg_refusals += 1;
         }
-        *statuses
-            .entry(format!("{:?}/{}", out.status(), out.detail))
-            .or_insert(0) += 1;
-        if out.status() != Status::Ok {
-            assert_eq!(out.n_waypoints, 0);
+        if !tally(&mut statuses, &out) {
             continue;
         }
         oks += 1;

@@ -68,9 +68,17 @@ fn every_status_code_from_a_real_request() {
     q = r(6, [0.0, 0.0], [0.5, 0.0], 1000);
     q.flags = 1 << 30;
     assert_eq!(inv(&mut c, q), Detail::UnknownFlags as u32);
+    // Obstacles on a service without a robot model: validated (each fault its
+    // detail), then refused as unsupported; the flag with none plans as usual.
     q = r(7, [0.0, 0.0], [0.5, 0.0], 1000);
     q.flags = FLAG_OBSTACLES;
-    assert_eq!(ask(&mut c, q).1, Detail::ObstaclesUnsupported as u32);
+    assert_eq!(ask(&mut c, q).0, Status::Ok);
+    let sphere = sonnplan_ipc::Obstacle::new_sphere([0.2, 0.0, 0.3], 0.1);
+    q = r(7, [0.0, 0.0], [0.5, 0.0], 1000).with_obstacles(&[sphere]);
+    assert_eq!(inv(&mut c, q), Detail::ObstaclesUnsupported as u32);
+    q = r(7, [0.0, 0.0], [0.5, 0.0], 1000)
+        .with_obstacles(&[sphere, sonnplan_ipc::Obstacle::new_sphere([0.0; 3], -0.1)]);
+    assert_eq!(ask(&mut c, q).1, Detail::ObstacleBadSize as u32);
     q = r(8, [0.0, 0.0], [0.5, 0.0], 1000);
     q.obstacles[3].kind = sonnplan_ipc::OBSTACLE_SPHERE;
     assert_eq!(ask(&mut c, q).1, Detail::ObstaclesNotZero as u32);
@@ -103,9 +111,9 @@ fn every_status_code_from_a_real_request() {
     assert_eq!(s.ready, 1);
     assert_eq!(s.n_neurons, 10_301);
     assert!(s.graph_path().ends_with("graph.json"), "{}", s.graph_path());
-    assert_eq!(s.requests, 16);
-    assert_eq!(s.statuses[Status::InvalidRequest as usize], 7);
-    assert_eq!(s.statuses[Status::Ok as usize], 2);
+    assert_eq!(s.requests, 18);
+    assert_eq!(s.statuses[Status::InvalidRequest as usize], 8);
+    assert_eq!(s.statuses[Status::Ok as usize], 3);
 }
 
 #[test]

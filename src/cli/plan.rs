@@ -32,6 +32,10 @@ pub struct Args {
     /// Shortest in joint-space length instead of hops.
     #[arg(long)]
     pub length: bool,
+    /// A request obstacle (repeatable, at most 8), robot base frame, metres:
+    /// `box:cx,cy,cz,hx,hy,hz[,qx,qy,qz,qw]` or `sphere:cx,cy,cz,r`.
+    #[arg(long = "obstacle", value_name = "SPEC", allow_hyphen_values = true)]
+    pub obstacles: Vec<String>,
     /// Deadline (µs).
     #[arg(long, default_value_t = 100_000)]
     pub deadline_us: u32,
@@ -66,6 +70,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut req = PlanRequest::new(1, &start, &goal, args.deadline_us);
     if args.length {
         req.flags |= FLAG_LENGTH_METRIC;
+    }
+    if !args.obstacles.is_empty() {
+        let list = args
+            .obstacles
+            .iter()
+            .map(|s| sonnplan::scene::obstacle_spec::parse_obstacle(s))
+            .collect::<Result<Vec<_>, _>>()?;
+        req = req.with_obstacles(&list);
     }
     let mut out = Box::<PlanResponse>::default();
     if args.service {
@@ -120,11 +132,13 @@ fn print_response(r: &PlanResponse, json: bool, csv: bool) {
         }
     } else {
         println!(
-            "{} (detail {detail}, {} waypoints, {:.3} rad, {} searches, {:.1} µs)",
+            "{} (detail {detail} {}, {} waypoints, {:.3} rad, {} searches, {} edges excluded, {:.1} µs)",
             status.name(),
+            r.detail_index,
             rows.len(),
             r.path_length,
             r.searches,
+            r.excluded_edges,
             r.compute_ns as f64 / 1e3
         );
         for w in &rows {

@@ -91,10 +91,15 @@ pub trait MotionCheck: Send {
     /// ([`Exclusion::exclude_always`]).
     fn attach(&mut self, file: &GraphFile, always: &mut Exclusion) -> Result<(), CheckError>;
     /// Called once per validated request, before any other check. The
-    /// default refuses request obstacles (`OBSTACLES_UNSUPPORTED`): a checker
-    /// without a robot model cannot check the arm against them.
+    /// default validates request obstacles (each fault its detail) and then
+    /// refuses valid ones (`OBSTACLES_UNSUPPORTED`): a checker without a robot
+    /// model cannot check the arm against them.
     fn begin(&mut self, req: &PlanRequest) -> Result<(), Refusal> {
-        if req.flags & FLAG_OBSTACLES != 0 && req.n_obstacles != 0 {
+        if req.flags & FLAG_OBSTACLES == 0 {
+            return Ok(());
+        }
+        let obs = request_obstacles(req)?;
+        if !obs.is_empty() {
             return Err((Status::InvalidRequest, Detail::ObstaclesUnsupported, 0));
         }
         Ok(())
@@ -105,6 +110,15 @@ pub trait MotionCheck: Send {
     fn segment_free(&mut self, qa: &[f64], qb: &[f64]) -> Result<(), u32>;
     /// Whether graph edge `e` of `file` (the one given to `attach`) is free.
     fn edge_free(&mut self, file: &GraphFile, e: u32) -> bool;
+}
+
+/// The request's obstacles validated into shapes (with `FLAG_OBSTACLES`), or
+/// the `INVALID_REQUEST` refusal with the fault's detail and obstacle index.
+pub fn request_obstacles(req: &PlanRequest) -> Result<RequestObstacles, Refusal> {
+    RequestObstacles::from_wire(&req.obstacles, req.n_obstacles).map_err(|e| {
+        let (d, i) = e.detail();
+        (Status::InvalidRequest, d, i)
+    })
 }
 
 /// Nothing collides (no scene configured).
@@ -647,12 +661,8 @@ impl MotionCheck for SceneCheck {
             self.req = RequestObstacles::EMPTY;
             return Ok(());
         }
-        self.req
-            .set_from_wire(&req.obstacles, req.n_obstacles)
-            .map_err(|e| {
-                let (d, i) = e.detail();
-                (Status::InvalidRequest, d, i)
-            })
+        self.req = request_obstacles(req)?;
+        Ok(())
     }
 
     fn config_free(&mut self, q: &[f64]) -> Result<(), u32> {

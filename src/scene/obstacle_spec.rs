@@ -127,9 +127,8 @@ mod tests {
             b,
             Obstacle::new_box([0.3, 0.1, 0.2], [0.05, 0.05, 0.1], [0.0; 4])
         );
-        let r =
-            parse_obstacle("box: 0.3, 0.1, 0.2, 0.05, 0.05, 0.1, 0, 0, 0.7071, 0.7071").unwrap();
-        assert_eq!(r.rotation, [0.0, 0.0, 0.7071, 0.7071]);
+        let r = parse_obstacle("box: 0.3, 0.1, 0.2, 0.05, 0.05, 0.1, 0, 0, 0.6, 0.8").unwrap();
+        assert_eq!(r.rotation, [0.0, 0.0, 0.6, 0.8]);
         let s = parse_obstacle("sphere:0,0.3,0.4,0.05").unwrap();
         assert_eq!(s, Obstacle::new_sphere([0.0, 0.3, 0.4], 0.05));
         for o in [b, r, s] {
