@@ -198,7 +198,7 @@ fn a_box_across_the_path_forces_a_detour_free_for_the_whole_arm() {
                 let q = rows(&out);
                 assert_ne!(q, p, "the path through the box came back");
                 assert!(out.excluded_edges >= 1 && out.searches >= 2);
-                assert_eq!(out.searches, out.excluded_edges + 1);
+                assert!(out.excluded_edges + 1 >= out.searches);
                 let c = path_clearance(&robot, &[boxed], Some(&scene), &q, 0.001);
                 assert!(c.distance > 0.0, "detour touches {c:?}");
                 detours += 1;

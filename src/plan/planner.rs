@@ -258,16 +258,19 @@ impl<C: MotionCheck> Planner<C> {
         }
     }
 
-    /// The first path edge that fails its check, if any.
-    fn first_bad_edge(&mut self) -> Option<u32> {
+    /// Excludes every path edge that fails its check (one search then learns
+    /// all of the path's blocked edges, not one); true if any failed.
+    fn exclude_bad_edges(&mut self) -> bool {
+        let mut any = false;
         for k in 0..self.path.len().saturating_sub(1) {
             let (u, v) = (self.path[k], self.path[k + 1]);
             let e = self.file.edge_id(u, v).expect("a path step is an edge");
             if !self.checker.edge_free(&self.file, e) {
-                return Some(e);
+                self.ex.insert(e);
+                any = true;
             }
         }
-        None
+        any
     }
 
     /// Plans one request into `out` (the server writes `id`, `graph_version`
@@ -352,11 +355,8 @@ impl<C: MotionCheck> Planner<C> {
             if self.path.len() + 2 > MAX_WAYPOINTS {
                 return refuse(out, (Status::PathTooLong, Detail::None, 0));
             }
-            match self.first_bad_edge() {
-                None => break,
-                Some(e) => {
-                    self.ex.insert(e);
-                }
+            if !self.exclude_bad_edges() {
+                break;
             }
         }
         if expired(started) {
