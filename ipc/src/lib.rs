@@ -153,6 +153,20 @@ impl PlanRequest {
         }
         r
     }
+
+    /// With request-time obstacles: sets `FLAG_OBSTACLES`, `n_obstacles` and the
+    /// slots (the rest zeroed). More than `MAX_OBSTACLES` are not stored, but
+    /// `n_obstacles` says how many were given, so the service refuses the request
+    /// (`TOO_MANY_OBSTACLES`) instead of planning around only some of them.
+    pub fn with_obstacles(mut self, obstacles: &[Obstacle]) -> Self {
+        self.flags |= FLAG_OBSTACLES;
+        self.n_obstacles = obstacles.len().min(u32::MAX as usize) as u32;
+        self.obstacles = [Obstacle::default(); MAX_OBSTACLES];
+        for (d, s) in self.obstacles.iter_mut().zip(obstacles) {
+            *d = *s;
+        }
+        self
+    }
 }
 
 /// A plan response. `waypoints[..n_waypoints]` hold start, the path's neuron
@@ -320,7 +334,8 @@ pub enum Detail {
     NonFiniteGoal = 5,
     /// Entries of `start`/`goal` at or beyond `dof` are not 0.
     UnusedJointsNotZero = 6,
-    /// `FLAG_OBSTACLES` is set, but request-time obstacles are not supported yet.
+    /// `FLAG_OBSTACLES` with obstacles, but the service checks no robot model
+    /// (served with `scene = "none"` or joint boxes), so it cannot honour them.
     ObstaclesUnsupported = 7,
     /// Obstacle slots or `n_obstacles` are non-zero without `FLAG_OBSTACLES`.
     ObstaclesNotZero = 8,
@@ -546,6 +561,17 @@ mod tests {
         assert_eq!(std::mem::align_of::<PlanResponse>(), 8);
         assert_eq!(std::mem::size_of::<GraphNotice>(), 48 + PATH_BYTES);
         assert_eq!(std::mem::size_of::<SwapState>(), swap::SWAP_STATE_BYTES);
+    }
+
+    #[test]
+    fn with_obstacles_sets_flag_count_and_slots() {
+        let b = Obstacle::new_box([1.0, 2.0, 3.0], [0.1, 0.2, 0.3], [0.0, 0.0, 0.0, 1.0]);
+        let s = Obstacle::new_sphere([1.0, 2.0, 3.0], 0.5);
+        let r = PlanRequest::new(1, &[0.0], &[1.0], 10).with_obstacles(&[b, s]);
+        assert_eq!((r.flags, r.n_obstacles), (FLAG_OBSTACLES, 2));
+        assert_eq!((r.obstacles[1], r.obstacles[2]), (s, Obstacle::default()));
+        let r = r.with_obstacles(&[b; 9]);
+        assert_eq!(r.n_obstacles, 9);
     }
 
     #[test]

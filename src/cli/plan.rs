@@ -43,6 +43,10 @@ pub struct Args {
     /// velocity and `[dynamics]` acceleration limits.
     #[arg(long)]
     pub timed: bool,
+    /// A request obstacle (repeatable, at most 8), robot base frame, metres:
+    /// `box:cx,cy,cz,hx,hy,hz[,qx,qy,qz,qw]` or `sphere:cx,cy,cz,r`.
+    #[arg(long = "obstacle", value_name = "SPEC", allow_hyphen_values = true)]
+    pub obstacles: Vec<String>,
     /// Deadline (µs).
     #[arg(long, default_value_t = 100_000)]
     pub deadline_us: u32,
@@ -83,6 +87,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         if on {
             req.flags |= flag;
         }
+    }
+    if !args.obstacles.is_empty() {
+        let list = args
+            .obstacles
+            .iter()
+            .map(|s| sonnplan::scene::obstacle_spec::parse_obstacle(s))
+            .collect::<Result<Vec<_>, _>>()?;
+        req = req.with_obstacles(&list);
     }
     let mut out = Box::<PlanResponse>::default();
     if args.service {
@@ -155,11 +167,13 @@ fn print_response(r: &PlanResponse, json: bool, csv: bool) {
             extra += &format!(", {:.3} s", r.duration_s);
         }
         println!(
-            "{} (detail {detail}, {} waypoints, {:.3} rad, {} searches, {:.1} µs{extra})",
+            "{} (detail {detail} {}, {} waypoints, {:.3} rad, {} searches, {} edges excluded, {:.1} µs{extra})",
             status.name(),
+            r.detail_index,
             rows.len(),
             r.path_length,
             r.searches,
+            r.excluded_edges,
             r.compute_ns as f64 / 1e3
         );
         for (k, w) in rows.iter().enumerate() {

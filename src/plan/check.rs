@@ -4,8 +4,8 @@
 //! JSON graphs) and [`NoChecks`].
 //!
 //! # The checks a plan goes through
-//! 1. [`MotionCheck::begin`] once per validated request (a place for
-//!    request-time obstacles: validate them, build their shapes).
+//! 1. [`MotionCheck::begin`] once per validated request: [`SceneCheck`]
+//!    validates the request's obstacles and builds their shapes.
 //! 2. [`MotionCheck::config_free`] on the start and the goal.
 //! 3. [`MotionCheck::segment_free`] on the connecting segments start → first
 //!    neuron and last neuron → goal (no stored bound exists for them).
@@ -23,11 +23,10 @@
 //!
 //! # Adding a check
 //! Wrap a checker: implement [`MotionCheck`] for a struct holding the inner
-//! checker, call the inner one first, then add yours (e.g. request obstacles:
-//! whole arm against boxes/spheres, with the per-edge swept boxes
-//! [`crate::graph::GraphFile::edge_arm_boxes`] as the broad phase). Report
-//! the failing obstacle as `detail_index` = k + 1 (0 is the static scene).
-//! Everything must stay allocation-free after construction.
+//! checker, call the inner one first, then add yours. Report a failing
+//! request obstacle as `detail_index` = k + 1 (0 is the static scene), as
+//! [`SceneCheck`] does for the request's boxes and spheres. Everything must
+//! stay allocation-free after construction.
 //!
 //! # Bounds (why the checks are conservative)
 //! A straight joint segment `qa → qb` moves every capsule point at most
@@ -42,15 +41,16 @@
 //! the result of [`Scene::segment_free`] (exact-conservative, margin
 //! [`ARM_MARGIN_M`]) for the scene whose digest it records.
 
-use nalgebra::Isometry3;
+use parry3d::shape::Capsule;
 use rayon::prelude::*;
-use sonnplan_ipc::{PlanRequest, MAX_DOF};
+use sonnplan_ipc::{Detail, PlanRequest, Status, FLAG_OBSTACLES, MAX_DOF};
 
 use super::search::Exclusion;
 use crate::graph::file::Aabb;
 use crate::graph::GraphFile;
 use crate::robot::Robot;
-use crate::scene::Scene;
+use crate::scene::obstacles::RequestObstacles;
+use crate::scene::{sweep, ObstacleSet, Scene};
 use crate::service::config::JointBox;
 use crate::service::planner::Refusal;
 
@@ -62,8 +62,6 @@ pub const ARM_STEP_M: f64 = 0.005;
 pub const ARM_MAX_SAMPLES: usize = 64;
 /// Smallest inflation [`SceneCheck::segment_free`] subdivides to (metres).
 pub const MIN_INFLATE_M: f64 = 0.0005;
-/// Most midpoint tests of one [`SceneCheck::segment_free`] call (then: colliding).
-pub const MAX_SEGMENT_TESTS: usize = 512;
 
 /// Why a checker cannot plan on a file.
 #[derive(Debug, thiserror::Error, PartialEq)]
@@ -79,6 +77,9 @@ pub enum CheckError {
     /// The file has no whole-arm bounds (written before they existed, or without a robot).
     #[error("the graph has no whole-arm sweep bounds (sections arm-info, edge-arm-box); re-export it with this build (`sonnplan export`)")]
     NoArmBounds,
+    /// The robot's collision model is too large for the allocation-free checks.
+    #[error("{0}")]
+    Robot(crate::scene::sweep::SweepRobotError),
     /// The file's bounds were computed for another robot model.
     #[error("the graph's whole-arm bounds are for {file} capsules, the robot has {robot}; re-export it for this robot")]
     Capsules {
@@ -96,8 +97,18 @@ pub trait MotionCheck: Send {
     /// exclude for every request the edges that can never be used
     /// ([`Exclusion::exclude_always`]).
     fn attach(&mut self, file: &GraphFile, always: &mut Exclusion) -> Result<(), CheckError>;
-    /// Called once per validated request, before any other check.
-    fn begin(&mut self, _req: &PlanRequest) -> Result<(), Refusal> {
+    /// Called once per validated request, before any other check. The
+    /// default validates request obstacles (each fault its detail) and then
+    /// refuses valid ones (`OBSTACLES_UNSUPPORTED`): a checker without a robot
+    /// model cannot check the arm against them.
+    fn begin(&mut self, req: &PlanRequest) -> Result<(), Refusal> {
+        if req.flags & FLAG_OBSTACLES == 0 {
+            return Ok(());
+        }
+        let obs = request_obstacles(req)?;
+        if !obs.is_empty() {
+            return Err((Status::InvalidRequest, Detail::ObstaclesUnsupported, 0));
+        }
         Ok(())
     }
     /// Whether configuration `q` is free; `Err(detail_index)` (0 = static scene).
@@ -114,6 +125,15 @@ pub trait MotionCheck: Send {
     }
     /// Whether graph edge `e` of `file` (the one given to `attach`) is free.
     fn edge_free(&mut self, file: &GraphFile, e: u32) -> bool;
+}
+
+/// The request's obstacles validated into shapes (with `FLAG_OBSTACLES`), or
+/// the `INVALID_REQUEST` refusal with the fault's detail and obstacle index.
+pub fn request_obstacles(req: &PlanRequest) -> Result<RequestObstacles, Refusal> {
+    RequestObstacles::from_wire(&req.obstacles, req.n_obstacles).map_err(|e| {
+        let (d, i) = e.detail();
+        (Status::InvalidRequest, d, i)
+    })
 }
 
 /// Nothing collides (no scene configured).
@@ -352,7 +372,76 @@ pub fn arm_sections(
     (boxes, flags)
 }
 
-/// The robot's capsules against the static scene: production checks.
+/// The static scene and a request's obstacles as one [`ObstacleSet`]: the
+/// scene's obstacles first (`0..ns`, exemptions from the pair mask), then
+/// request obstacle `k` at `ns + k`. One check runs over both.
+struct WithRequest<'a> {
+    scene: &'a Scene,
+    mask: &'a [bool],
+    req: &'a RequestObstacles,
+}
+
+impl WithRequest<'_> {
+    /// The wire `detail_index` of set obstacle `i`: 0 = static scene, `k + 1` = request obstacle `k`.
+    fn detail_index(&self, i: usize) -> u32 {
+        let ns = self.scene.n_obstacles();
+        if i < ns {
+            0
+        } else {
+            (i - ns + 1) as u32
+        }
+    }
+}
+
+impl ObstacleSet for WithRequest<'_> {
+    fn n_obstacles(&self) -> usize {
+        self.scene.n_obstacles() + self.req.len()
+    }
+    fn obstacle_aabb(&self, i: usize) -> ([f64; 3], [f64; 3]) {
+        let ns = self.scene.n_obstacles();
+        if i < ns {
+            self.scene.obstacle_aabb(i)
+        } else {
+            self.req.obstacle_aabb(i - ns)
+        }
+    }
+    fn capsule_touches(&self, i: usize, capsule: &Capsule) -> bool {
+        let ns = self.scene.n_obstacles();
+        if i < ns {
+            self.scene.capsule_touches(i, capsule)
+        } else {
+            self.req.capsule_touches(i - ns, capsule)
+        }
+    }
+    fn exempt(&self, _robot: &Robot, capsule: usize, i: usize) -> bool {
+        let ns = self.scene.n_obstacles();
+        i < ns && !self.mask[capsule * ns + i]
+    }
+}
+
+/// The robot's capsules against the static scene and the request's
+/// obstacles: production checks.
+///
+/// # Request obstacles
+/// [`MotionCheck::begin`] validates the request's boxes and spheres into
+/// parry shapes held in fixed arrays ([`RequestObstacles`]; a fault is
+/// `INVALID_REQUEST` with its detail and the obstacle's index). Then
+/// `config_free` and `segment_free` run one check over the scene and the
+/// obstacles together ([`sweep::state_collides`], [`sweep::segment_free`]:
+/// every capsule and the tool, adaptive inflated-capsule bisection down to
+/// [`MIN_INFLATE_M`]), reporting obstacle `k` as `detail_index` `k + 1`.
+/// `edge_free` first decides the static scene from the file (as without
+/// obstacles), then compares the edge's stored per-capsule swept boxes with
+/// each obstacle's bounding box and runs the exact segment check only for the
+/// (capsule, obstacle) pairs whose boxes meet.
+///
+/// The bound: a swept box holds its capsule at every configuration of the
+/// edge and an obstacle's bounding box holds its shape, so disjoint boxes
+/// mean no contact; the bisection reports free only when every sub-segment's
+/// inflated midpoint capsules contain the capsules of the whole sub-segment
+/// and miss the obstacle. So no configuration between checked states can
+/// touch an obstacle; the price is that motions passing closer than
+/// [`MIN_INFLATE_M`] (plus f32 rounding) to a request obstacle are refused.
 #[derive(Debug, Clone)]
 pub struct SceneCheck {
     robot: Robot,
@@ -365,9 +454,8 @@ pub struct SceneCheck {
     /// static scene ([`SceneCheck::static_edge_free`], once at attach).
     edge_ok: Vec<u8>,
     n_caps: usize,
-    frames: Vec<Isometry3<f64>>,
-    segs: Vec<([f64; 3], [f64; 3], f64)>,
-    stack: Vec<(f64, f64)>,
+    /// The current request's obstacles (validated by `begin`).
+    req: RequestObstacles,
 }
 
 impl SceneCheck {
@@ -377,14 +465,12 @@ impl SceneCheck {
         let digest = arm_digest(&robot, &scene);
         let n_caps = robot.n_capsules();
         SceneCheck {
-            frames: Vec::with_capacity(robot.n_links()),
-            segs: Vec::with_capacity(n_caps),
-            stack: Vec::with_capacity(64),
             mask,
             digest,
             trust_flags: false,
             edge_ok: Vec::new(),
             n_caps,
+            req: RequestObstacles::EMPTY,
             robot,
             scene,
         }
@@ -405,52 +491,12 @@ impl SceneCheck {
         self.trust_flags
     }
 
-    fn fk(&mut self, q: &[f64]) {
-        self.robot
-            .capsule_segments_with(q, &mut self.frames, &mut self.segs);
-    }
-
-    /// The segment check with `margin` (m) of clearance: the capsules at the
-    /// midpoint inflated by half the segment's displacement plus `margin`,
-    /// halving where that meets the scene.
-    fn sweep_free(&mut self, qa: &[f64], qb: &[f64], margin: f64) -> Result<(), u32> {
-        let dof = qa.len().min(MAX_DOF);
-        let mut q = [0f64; MAX_DOF];
-        let mut x = [0f64; MAX_DOF];
-        let mut y = [0f64; MAX_DOF];
-        self.stack.clear();
-        self.stack.push((0.0, 1.0));
-        let mut tests = 0;
-        while let Some((s0, s1)) = self.stack.pop() {
-            tests += 1;
-            if tests > MAX_SEGMENT_TESTS {
-                return Err(0);
-            }
-            for j in 0..dof {
-                x[j] = qa[j] + s0 * (qb[j] - qa[j]);
-                y[j] = qa[j] + s1 * (qb[j] - qa[j]);
-                q[j] = 0.5 * (x[j] + y[j]);
-            }
-            let half = 0.5 * self.robot.max_point_displacement(&x[..dof], &y[..dof]);
-            self.fk(&q[..dof]);
-            if self
-                .scene
-                .state_hit(&self.segs, &self.mask, half + margin)
-                .is_none()
-            {
-                continue;
-            }
-            if half <= MIN_INFLATE_M {
-                return Err(0);
-            }
-            let m = 0.5 * (s0 + s1);
-            if self.stack.len() + 2 > self.stack.capacity() {
-                return Err(0); // deeper than the reserved stack: call it colliding
-            }
-            self.stack.push((m, s1));
-            self.stack.push((s0, m));
+    fn set(&self) -> WithRequest<'_> {
+        WithRequest {
+            scene: &self.scene,
+            mask: &self.mask,
+            req: &self.req,
         }
-        Ok(())
     }
 
     fn tool_sweep_free(&self, file: &GraphFile, e: u32) -> bool {
@@ -491,6 +537,59 @@ impl SceneCheck {
             || (self.trust_flags
                 && file.edge_arm_free().expect("checked at attach")[e as usize] == 1)
     }
+
+    /// Edge `e` against the request's obstacles: the stored swept boxes as the
+    /// broad phase, the exact segment check for the pairs whose boxes meet.
+    fn edge_request_free(&self, file: &GraphFile, e: u32) -> bool {
+        if self.req.is_empty() {
+            return true;
+        }
+        let nc = self.n_caps;
+        let boxes = file.edge_arm_boxes().expect("checked at attach");
+        let boxes = &boxes[e as usize * nc..(e as usize + 1) * nc];
+        let ns = self.scene.n_obstacles();
+        // A scene too large for one pair mask: no broad phase, every pair is
+        // checked exactly (conservative).
+        let fits = ns + self.req.len() <= 32;
+        let mut pairs: sweep::PairMask = [0; sweep::MAX_CAPSULES];
+        let mut any = !fits;
+        for k in 0..if fits { self.req.len() } else { 0 } {
+            let (lo, hi) = self.req.obstacle_aabb(k);
+            for (c, x) in boxes.iter().enumerate().take(sweep::MAX_CAPSULES) {
+                if (0..3).all(|j| x[j] as f64 <= hi[j] && x[j + 3] as f64 >= lo[j]) {
+                    pairs[c] |= 1 << (ns + k);
+                    any = true;
+                }
+            }
+        }
+        if !any {
+            return true;
+        }
+        let pairs = fits.then_some(&pairs);
+        let [a, b] = file.edges()[e as usize];
+        let dof = file.dof().min(MAX_DOF);
+        let mut qa = [0f64; MAX_DOF];
+        let mut qb = [0f64; MAX_DOF];
+        for (j, (x, y)) in file
+            .weight_f32(a as usize)
+            .iter()
+            .zip(file.weight_f32(b as usize))
+            .enumerate()
+            .take(dof)
+        {
+            qa[j] = *x as f64;
+            qb[j] = *y as f64;
+        }
+        sweep::segment_free_pairs(
+            &self.robot,
+            &self.set(),
+            &qa[..dof],
+            &qb[..dof],
+            MIN_INFLATE_M,
+            pairs,
+        )
+        .is_ok()
+    }
 }
 
 impl MotionCheck for SceneCheck {
@@ -500,6 +599,9 @@ impl MotionCheck for SceneCheck {
                 graph: file.dof(),
                 robot: self.robot.dof(),
             });
+        }
+        if let Err(e) = sweep::check_robot(&self.robot) {
+            return Err(CheckError::Robot(e));
         }
         let (Some(info), Some(_)) = (file.arm_info(), file.edge_arm_free()) else {
             return Err(CheckError::NoArmBounds);
@@ -524,23 +626,37 @@ impl MotionCheck for SceneCheck {
         Ok(())
     }
 
+    fn begin(&mut self, req: &PlanRequest) -> Result<(), Refusal> {
+        if req.flags & FLAG_OBSTACLES == 0 {
+            // `validate` has checked that the obstacle fields are zero.
+            self.req = RequestObstacles::EMPTY;
+            return Ok(());
+        }
+        self.req = request_obstacles(req)?;
+        Ok(())
+    }
+
     fn config_free(&mut self, q: &[f64]) -> Result<(), u32> {
-        self.fk(q);
-        match self.scene.state_hit(&self.segs, &self.mask, 0.0) {
-            Some(_) => Err(0),
+        let set = self.set();
+        match sweep::state_collides(&self.robot, &set, q) {
+            Some((_, o)) => Err(set.detail_index(o)),
             None => Ok(()),
         }
     }
 
     fn segment_free(&mut self, qa: &[f64], qb: &[f64]) -> Result<(), u32> {
-        self.sweep_free(qa, qb, 0.0)
+        let set = self.set();
+        sweep::segment_free(&self.robot, &set, qa, qb, MIN_INFLATE_M)
+            .map_err(|h| set.detail_index(h.obstacle))
     }
 
     fn shortcut_free(&mut self, qa: &[f64], qb: &[f64]) -> Result<(), u32> {
-        self.sweep_free(qa, qb, ARM_MARGIN_M)
+        let set = self.set();
+        sweep::segment_clear(&self.robot, &set, qa, qb, MIN_INFLATE_M, ARM_MARGIN_M)
+            .map_err(|h| set.detail_index(h.obstacle))
     }
 
-    fn edge_free(&mut self, _file: &GraphFile, e: u32) -> bool {
-        self.edge_ok[e as usize] == 1
+    fn edge_free(&mut self, file: &GraphFile, e: u32) -> bool {
+        self.edge_ok[e as usize] == 1 && self.edge_request_free(file, e)
     }
 }

@@ -65,14 +65,13 @@ pub fn validate(req: &PlanRequest, dof: usize, limits: &[[f32; 2]]) -> Result<()
             return inv(Detail::UnusedJointsNotZero, j);
         }
     }
-    if req.flags & sonnplan_ipc::FLAG_OBSTACLES != 0 {
-        return inv(Detail::ObstaclesUnsupported, 0);
-    }
-    if req.n_obstacles != 0
-        || req
-            .obstacles
-            .iter()
-            .any(|o| *o != sonnplan_ipc::Obstacle::default())
+    // With FLAG_OBSTACLES the checker validates them (`MotionCheck::begin`).
+    if req.flags & sonnplan_ipc::FLAG_OBSTACLES == 0
+        && (req.n_obstacles != 0
+            || req
+                .obstacles
+                .iter()
+                .any(|o| *o != sonnplan_ipc::Obstacle::default()))
     {
         return inv(Detail::ObstaclesNotZero, 0);
     }

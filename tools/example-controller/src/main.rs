@@ -4,7 +4,12 @@
 //! smoothed and timed, and execute it: sample it at 500 Hz with
 //! `sonnplan_ipc::trajectory` and check every sample against the joint limits.
 //!
-//! usage: example-controller [PREFIX] [START,CSV] [GOAL,CSV] [MAX_STEP_RAD] [MAX_VEL,CSV] [MAX_ACC,CSV]
+//! With `box` among the arguments (a 6-joint UR3 graph), it puts a 3 cm box
+//! where its tool would be halfway along the straight joint-space line from
+//! start to goal, sends it as a request obstacle with both requests and plans
+//! around it.
+//!
+//! usage: example-controller [PREFIX] [START,CSV] [GOAL,CSV] [MAX_STEP_RAD] [MAX_VEL,CSV] [MAX_ACC,CSV] [box]
 //!
 //! The limits default to the UR3's (URDF velocities, `configs/robot.toml`
 //! accelerations) for 6 joints; one value stands for every joint.
@@ -14,16 +19,47 @@ use std::time::Duration;
 use anyhow::{bail, Context};
 use sonnplan_ipc::trajectory::Trajectory;
 use sonnplan_ipc::{
-    Client, ClientOptions, ClientWait, Detail, PlanRequest, PlanResponse, Status, FLAG_SMOOTH,
-    FLAG_TIMED,
+    client::outcome_of, Client, ClientOptions, ClientWait, Detail, Obstacle, PlanOutcome,
+    PlanRequest, PlanResponse, Status, FLAG_SMOOTH, FLAG_TIMED,
 };
-
 /// UR3 joint velocity limits (rad/s), from its URDF.
 const UR3_VELOCITY: [f32; 6] = [2.16, 2.16, 3.15, 3.2, 3.2, 3.2];
 /// UR3 joint acceleration limits (rad/s²), from `configs/robot.toml` `[dynamics]`.
 const UR3_ACCELERATION: [f32; 6] = [5.0; 6];
 /// Control rate of the execution loop.
 const RATE_HZ: f64 = 500.0;
+
+/// The UR3's tool0 position in its base_link frame (m): the standard UR3
+/// Denavit–Hartenberg chain, which a controller has from its robot driver
+/// (base_link is the DH base turned by π about z).
+fn ur3_tool_position(q: &[f32]) -> [f32; 3] {
+    const D: [f64; 6] = [0.1519, 0.0, 0.0, 0.11235, 0.08535, 0.0819];
+    const A: [f64; 6] = [0.0, -0.24365, -0.21325, 0.0, 0.0, 0.0];
+    const H: f64 = std::f64::consts::FRAC_PI_2;
+    const ALPHA: [f64; 6] = [H, 0.0, 0.0, H, -H, 0.0];
+    let mut t = [[0.0f64; 4]; 4];
+    for (i, row) in t.iter_mut().enumerate() {
+        row[i] = 1.0;
+    }
+    for i in 0..6 {
+        let (st, ct) = (q[i] as f64).sin_cos();
+        let (sa, ca) = ALPHA[i].sin_cos();
+        let m = [
+            [ct, -st * ca, st * sa, A[i] * ct],
+            [st, ct * ca, -ct * sa, A[i] * st],
+            [0.0, sa, ca, D[i]],
+            [0.0, 0.0, 0.0, 1.0],
+        ];
+        let mut n = [[0.0f64; 4]; 4];
+        for r in 0..4 {
+            for c in 0..4 {
+                n[r][c] = (0..4).map(|k| t[r][k] * m[k][c]).sum();
+            }
+        }
+        t = n;
+    }
+    [-t[0][3] as f32, -t[1][3] as f32, t[2][3] as f32]
+}
 
 fn parse(s: &str) -> anyhow::Result<Vec<f32>> {
     s.split(',')
@@ -36,7 +72,9 @@ fn parse(s: &str) -> anyhow::Result<Vec<f32>> {
 }
 
 fn main() -> anyhow::Result<()> {
-    let a: Vec<String> = std::env::args().skip(1).collect();
+    let all: Vec<String> = std::env::args().skip(1).collect();
+    let with_box = all.iter().any(|s| s == "box");
+    let a: Vec<String> = all.into_iter().filter(|s| s != "box").collect();
     let prefix = a.first().cloned().unwrap_or_else(|| "sonnplan/".into());
     let start = parse(a.get(1).map(String::as_str).unwrap_or("0,0,0,0,0,0"))?;
     let goal = parse(
@@ -45,6 +83,9 @@ fn main() -> anyhow::Result<()> {
             .unwrap_or("0.1,0.1,0.1,0.1,0.1,0.1"),
     )?;
     let max_step: f32 = a.get(3).map(|s| s.parse()).transpose()?.unwrap_or(0.5);
+    if with_box && start.len() != 6 {
+        bail!("`box` needs a 6-joint UR3 start and goal");
+    }
 
     let opts = ClientOptions {
         prefix,
@@ -53,13 +94,33 @@ fn main() -> anyhow::Result<()> {
     };
     let mut client = Client::connect_wait(opts, Duration::from_secs(5))
         .context("connecting to the planning service")?;
-    let r = client.plan(&start, &goal, 50_000, Duration::from_secs(2))?;
+    let mut obstacles = Vec::new();
+    if with_box {
+        let mid: Vec<f32> = start
+            .iter()
+            .zip(&goal)
+            .map(|(a, b)| 0.5 * (a + b))
+            .collect();
+        let c = ur3_tool_position(&mid);
+        println!(
+            "box at ({:.3}, {:.3}, {:.3}), half extents 0.03 m",
+            c[0], c[1], c[2]
+        );
+        obstacles.push(Obstacle::new_box(c, [0.03; 3], [0.0; 4]));
+    }
+    let req = PlanRequest::new(client.next_id(), &start, &goal, 50_000).with_obstacles(&obstacles);
+    let (r, searches, excluded): (PlanOutcome, u32, u32) =
+        client.request_with(&req, Duration::from_secs(2), |r| {
+            (outcome_of(r), r.searches, r.excluded_edges)
+        })?;
     println!(
-        "status {} ({} waypoints, graph {:#x}, {} ns)",
+        "status {} ({} waypoints, graph {:#x}, {} ns, {} searches, {} edges excluded)",
         r.status,
         r.waypoints.len(),
         r.graph_version,
-        r.compute_ns
+        r.compute_ns,
+        searches,
+        excluded
     );
     if r.status != Status::Ok {
         bail!("no path: {} (detail {})", r.status, r.detail);
@@ -112,7 +173,7 @@ fn main() -> anyhow::Result<()> {
             bail!("give one velocity and one acceleration limit per joint ({dof}), or one for all")
         }
     };
-    execute_timed(&mut client, &start, &goal, limits.as_ref())
+    execute_timed(&mut client, &start, &goal, &obstacles, limits.as_ref())
 }
 
 /// Asks for the motion smoothed and timed, then runs it at [`RATE_HZ`] as a
@@ -121,9 +182,10 @@ fn execute_timed(
     client: &mut Client,
     start: &[f32],
     goal: &[f32],
+    obstacles: &[Obstacle],
     limits: Option<&(Vec<f32>, Vec<f32>)>,
 ) -> anyhow::Result<()> {
-    let mut req = PlanRequest::new(client.next_id(), start, goal, 50_000);
+    let mut req = PlanRequest::new(client.next_id(), start, goal, 50_000).with_obstacles(obstacles);
     req.flags = FLAG_SMOOTH | FLAG_TIMED;
     let r: Box<PlanResponse> =
         client.request_with(&req, Duration::from_secs(2), |r| Box::new(*r))?;
@@ -191,4 +253,24 @@ fn execute_timed(
         ),
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn dh_tool_position_matches_the_planners_urdf_kinematics() {
+        let robot = sonnplan::robot::Robot::ur3();
+        for q in [
+            [0.0f32; 6],
+            [0.3, -1.2, 0.9, -0.4, 1.1, 0.2],
+            [-2.0, -0.5, 2.1, 1.0, -1.3, 3.0],
+        ] {
+            let p = super::ur3_tool_position(&q);
+            let qd: Vec<f64> = q.iter().map(|&v| v as f64).collect();
+            let t = robot.tool_pose(&qd).translation.vector;
+            for (a, b) in p.iter().zip([t.x, t.y, t.z]) {
+                assert!((*a as f64 - b).abs() < 1e-5, "{p:?} vs {t:?}");
+            }
+        }
+    }
 }
