@@ -15,7 +15,7 @@ use std::time::{Duration, Instant};
 
 use service_common::*;
 use sonnplan::service::{build_planner, Server, ServiceConfig};
-use sonnplan_ipc::{ClientWait, PlanRequest, Status, FLAG_SMOOTH, FLAG_TIMED};
+use sonnplan_ipc::{ClientWait, Obstacle, PlanRequest, Status, FLAG_SMOOTH, FLAG_TIMED};
 
 struct Counting;
 
@@ -123,6 +123,30 @@ fn file_planner_does_not_allocate() {
         for r in &rs {
             opened.planner.plan(r, Instant::now(), &mut out);
         }
+        // With a request obstacle on each unobstructed path: the lazy
+        // re-searches, the broad phase over the edges and the exact checks.
+        let robot = sonnplan::robot::Robot::ur3();
+        let obs: Vec<PlanRequest> = rs[..20]
+            .iter()
+            .filter_map(|r| {
+                opened.planner.plan(r, Instant::now(), &mut out);
+                (out.status() == Status::Ok).then(|| {
+                    let mid = out.waypoint(out.n_waypoints as usize / 2);
+                    let q: Vec<f64> = mid.iter().map(|&x| x as f64).collect();
+                    let c = robot.tool_pose(&q).translation.vector;
+                    let b = Obstacle::new_box(
+                        [c.x as f32, c.y as f32, c.z as f32],
+                        [0.05; 3],
+                        [0.0; 4],
+                    );
+                    r.with_obstacles(&[b])
+                })
+            })
+            .collect();
+        assert!(obs.len() >= 10, "{} OK paths to put a box on", obs.len());
+        for r in &obs {
+            opened.planner.plan(r, Instant::now(), &mut out);
+        }
         COUNT_HERE.with(|c| c.set(true));
         let before = allocs();
         let mut smoothed = 0u64;
@@ -134,6 +158,12 @@ fn file_planner_does_not_allocate() {
             let both = FLAG_SMOOTH | FLAG_TIMED;
             smoothed += (out.status() == Status::Ok && out.done_flags & both == both) as u64;
         }
+        let mut researched = 0;
+        for r in obs.iter().cycle().take(200) {
+            *out = Default::default();
+            opened.planner.plan(r, Instant::now(), &mut out);
+            researched += (out.searches > 1) as u32;
+        }
         let n = allocs() - before;
         COUNT_HERE.with(|c| c.set(false));
         assert_eq!(
@@ -141,9 +171,10 @@ fn file_planner_does_not_allocate() {
             2_000 / rs.len() as u64 * 10,
             "smoothed, timed OK answers"
         );
+        assert!(researched > 0, "no obstacle request searched twice");
         assert_eq!(
             n, 0,
-            "file planner ({search:?}) heap allocations over 2000 requests"
+            "file planner ({search:?}) heap allocations over 2200 requests"
         );
     }
 }

@@ -41,6 +41,8 @@
 //! the result of [`Scene::segment_free`] (exact-conservative, margin
 //! [`ARM_MARGIN_M`]) for the scene whose digest it records.
 
+use parry3d::math::Vector;
+use parry3d::partitioning::{Bvh, BvhBuildStrategy};
 use parry3d::shape::Capsule;
 use rayon::prelude::*;
 use sonnplan_ipc::{Detail, PlanRequest, Status, FLAG_OBSTACLES, MAX_DOF};
@@ -125,6 +127,15 @@ pub trait MotionCheck: Send {
     }
     /// Whether graph edge `e` of `file` (the one given to `attach`) is free.
     fn edge_free(&mut self, file: &GraphFile, e: u32) -> bool;
+    /// Excludes for this request every edge the request's obstacles may block,
+    /// by a broad phase alone (a superset of the blocked edges, no exact
+    /// check); returns how many it newly excluded. The planner calls it once a
+    /// path failed [`MotionCheck::edge_free`]: one more search then avoids
+    /// every suspect edge instead of learning the blocked ones a path at a
+    /// time. Checkers without request obstacles exclude nothing.
+    fn exclude_suspects(&mut self, _file: &GraphFile, _ex: &mut Exclusion) -> usize {
+        0
+    }
 }
 
 /// The request's obstacles validated into shapes (with `FLAG_OBSTACLES`), or
@@ -456,6 +467,9 @@ pub struct SceneCheck {
     n_caps: usize,
     /// The current request's obstacles (validated by `begin`).
     req: RequestObstacles,
+    /// The attached file's per-edge, per-capsule swept boxes (leaf
+    /// `e · n_caps + c`): finds the edges near a request obstacle.
+    near: Bvh,
 }
 
 impl SceneCheck {
@@ -471,6 +485,7 @@ impl SceneCheck {
             edge_ok: Vec::new(),
             n_caps,
             req: RequestObstacles::EMPTY,
+            near: Bvh::default(),
             robot,
             scene,
         }
@@ -623,6 +638,17 @@ impl MotionCheck for SceneCheck {
                 always.exclude_always(e as u32);
             }
         }
+        let boxes = file.edge_arm_boxes().expect("checked above");
+        let leaf = |b: &Aabb| {
+            parry3d::bounding_volume::Aabb::new(
+                Vector::new(b[0], b[1], b[2]),
+                Vector::new(b[3], b[4], b[5]),
+            )
+        };
+        self.near = Bvh::from_iter(
+            BvhBuildStrategy::Binned,
+            boxes.iter().enumerate().map(|(k, b)| (k, leaf(b))),
+        );
         Ok(())
     }
 
@@ -658,5 +684,22 @@ impl MotionCheck for SceneCheck {
 
     fn edge_free(&mut self, file: &GraphFile, e: u32) -> bool {
         self.edge_ok[e as usize] == 1 && self.edge_request_free(file, e)
+    }
+
+    fn exclude_suspects(&mut self, _file: &GraphFile, ex: &mut Exclusion) -> usize {
+        let nc = self.n_caps.max(1);
+        let mut n = 0;
+        for k in 0..self.req.len() {
+            let (lo, hi) = self.req.obstacle_aabb(k);
+            // Rounded outward to the boxes' f32 (and then some).
+            let f = |x: [f64; 3], d: f64| {
+                Vector::new(x[0] as f32, x[1] as f32, x[2] as f32) + Vector::splat(d as f32)
+            };
+            let q = parry3d::bounding_volume::Aabb::new(f(lo, -1e-5), f(hi, 1e-5));
+            for leaf in self.near.intersect_aabb(&q) {
+                n += ex.insert(leaf / nc as u32) as usize;
+            }
+        }
+        n
     }
 }

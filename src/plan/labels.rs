@@ -401,7 +401,7 @@ pub fn astar(
     let hs = h(s)?;
     sc.visit(s as usize, 0, s);
     sc.cost[s as usize] = 0.0;
-    push(&mut sc.heap, (hs, s));
+    push(&mut sc.heap, (key(metric, 0.0, hs), s));
     while let Some((_, v)) = pop(&mut sc.heap) {
         if sc.marked(v as usize) {
             continue;
@@ -422,11 +422,23 @@ pub fn astar(
                 let Some(hu) = h(u) else { continue };
                 sc.visit(u as usize, 0, v);
                 sc.cost[u as usize] = nd;
-                push(&mut sc.heap, (nd + hu, u));
+                push(&mut sc.heap, (key(metric, nd, hu), u));
             }
         }
     }
     None
+}
+
+/// The heap key `g + h`; for hops (integer costs) ties go to the node nearer
+/// the goal (`h / 1024` < 1 keeps the order of `g + h`, so the search stays
+/// exact): with excluded edges whole plateaus of equal `g + h` exist, and
+/// this walks one of them instead of expanding it breadth first.
+#[inline]
+fn key(metric: Metric, g: f32, h: f32) -> f32 {
+    match metric {
+        Metric::Hops => g + h + h.min(1023.0) / 1024.0,
+        Metric::Length => g + h,
+    }
 }
 
 /// Binary min-heap push on a preallocated vector (no allocation within capacity).

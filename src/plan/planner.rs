@@ -6,7 +6,10 @@
 //! the snap distance); search with the request's [`Exclusion`] (edges always
 //! excluded by the checker stay excluded); check every path edge; exclude a
 //! failing edge and search again until a free path, no path, the search
-//! budget or the deadline. Everything is sized at construction: `plan` does not
+//! budget or the deadline. After the first failing path, every edge a request
+//! obstacle may block (the checker's broad phase) is excluded tentatively; if
+//! that leaves no path, the tentative exclusions are dropped and the search
+//! goes on learning blocked edges path by path. Everything is sized at construction: `plan` does not
 //! allocate (`tests/service_no_alloc.rs`).
 
 use std::time::{Duration, Instant};
@@ -26,6 +29,10 @@ use crate::graph::GraphFile;
 use crate::service::config::Search;
 use crate::service::planner::{validate, PlannerInfo, Refusal};
 
+/// When excluding every suspect edge leaves no path, up to this many suspects
+/// are decided by the exact check at once (then one more search is final);
+/// more are learned path by path.
+pub const EXACT_SUSPECTS: usize = 512;
 /// Neurons tried per end when the nearest one's connecting segment collides.
 pub const SNAP_CANDIDATES: usize = 8;
 
@@ -62,6 +69,8 @@ pub struct Planner<C: MotionCheck> {
     sc: Scratch,
     ex: Exclusion,
     path: Vec<u32>,
+    /// The tentatively excluded edges while they are decided exactly.
+    suspects: Vec<u32>,
     /// How the file's hub labels may be used, per metric.
     label_use: [LabelUse; 2],
     /// Joint limits for `FLAG_TIMED` (none: the flag is refused).
@@ -109,7 +118,8 @@ impl<C: MotionCheck> Planner<C> {
             });
         }
         let n = file.n_neurons();
-        let mut ex = Exclusion::new(file.n_edges(), max_searches as usize + 1);
+        // Room for every edge in the request layer: the broad phase may exclude many.
+        let mut ex = Exclusion::new(file.n_edges(), file.n_edges());
         checker.attach(&file, &mut ex)?;
         let label_use = [Metric::Hops, Metric::Length].map(|m| label_use(&file, &ex, m));
         Ok(Planner {
@@ -122,6 +132,7 @@ impl<C: MotionCheck> Planner<C> {
             sc: Scratch::new(n),
             ex,
             path: Vec::with_capacity(n),
+            suspects: Vec::with_capacity(EXACT_SUSPECTS),
             file,
             timing: None,
         })
@@ -237,10 +248,10 @@ impl<C: MotionCheck> Planner<C> {
                 if use_ == LabelUse::Exact && ex.is_empty() {
                     return l.path(&v, bs, bg, path).then_some(()).ok_or(no_path);
                 }
-                let h = |x: u32| l.query(x, bg).map(|d| d.0 as f32);
-                return labels::astar(&v, h, metric, sc, ex, bs, bg, path)
-                    .map(|_| ())
-                    .ok_or(no_path);
+                // With edges excluded the labels bound an A* search, but it
+                // queries a label per node it reaches; the bidirectional BFS
+                // below is exact as well and cheaper after a detour (demo
+                // graph, a box on the path: request p50 0.9 against 1.2 ms).
             }
             Metric::Length if usable => {
                 let l = self.file.landmarks().expect("label_use checked it");
@@ -340,6 +351,10 @@ impl<C: MotionCheck> Planner<C> {
         };
         self.ex.clear();
         let mut searches = 0u32;
+        // After the first blocked path, every edge near a request obstacle is
+        // excluded tentatively (from this request-layer position on): one more
+        // search usually finds a path clear of them all.
+        let (mut tentative, mut suspects_tried) = (None, false);
         loop {
             if expired(started) {
                 return refuse(out, (Status::DeadlineExceeded, Detail::None, 0));
@@ -353,6 +368,31 @@ impl<C: MotionCheck> Planner<C> {
             match self.run_search(bs, bg, metric) {
                 Ok(()) => {}
                 Err(PlanError::NoPath { .. }) => {
+                    if let Some(k) = tentative.take() {
+                        // The broad phase cut too much: decide the suspects
+                        // exactly if they are few, else learn them path by path.
+                        let ids = &self.ex.request_ids()[k..];
+                        let exact = ids.len() <= EXACT_SUSPECTS;
+                        if exact {
+                            self.suspects.clear();
+                            self.suspects.extend_from_slice(ids);
+                        }
+                        self.ex.truncate(k);
+                        if exact {
+                            for (n, &e) in self.suspects.iter().enumerate() {
+                                if n % 16 == 0 && expired(started) {
+                                    return refuse(
+                                        out,
+                                        (Status::DeadlineExceeded, Detail::None, 0),
+                                    );
+                                }
+                                if !self.checker.edge_free(&self.file, e) {
+                                    self.ex.insert(e);
+                                }
+                            }
+                        }
+                        continue;
+                    }
                     let st = if self.ex.is_empty() {
                         Status::NoPath
                     } else {
@@ -373,6 +413,13 @@ impl<C: MotionCheck> Planner<C> {
             }
             if !self.exclude_bad_edges() {
                 break;
+            }
+            if !suspects_tried {
+                suspects_tried = true;
+                let k = self.ex.len();
+                if self.checker.exclude_suspects(&self.file, &mut self.ex) > 0 {
+                    tentative = Some(k);
+                }
             }
         }
         if expired(started) {

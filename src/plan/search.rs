@@ -80,6 +80,17 @@ impl Exclusion {
         }
     }
 
+    /// Allows again the request-layer ids inserted after the first `len`
+    /// (undoes a tentative batch of exclusions).
+    pub fn truncate(&mut self, len: usize) {
+        for &e in &self.list[len.min(self.list.len())..] {
+            if self.mark[e as usize] == self.cur {
+                self.mark[e as usize] = 0;
+            }
+        }
+        self.list.truncate(len);
+    }
+
     /// Excludes `e` for every request (until [`Exclusion::reset_always`]).
     pub fn exclude_always(&mut self, e: u32) {
         if self.mark[e as usize] != ALWAYS {

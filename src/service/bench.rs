@@ -269,6 +269,56 @@ pub struct BenchReport {
     /// Largest round trip (µs) of a response that was the first with a new
     /// version: that request waited for the swap itself.
     pub max_round_trip_at_swap_us: f64,
+    /// Searches per answered request (lazy invalidation: more than 1 when a
+    /// path's edges failed their checks).
+    pub searches: Counts,
+    /// Edges excluded per answered request (by checks and the obstacle broad phase).
+    pub excluded_edges: Counts,
+    /// With `--exhaustive`: the answers against an unbounded search.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub exhaustive: Option<Exhaustive>,
+}
+
+/// The planner's answers against an offline exhaustive check of the same
+/// pairs: the same checks, no search budget and no deadline, so it finds a
+/// free path whenever the graph holds one (each round excludes at least one
+/// failing edge).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]
+pub struct Exhaustive {
+    /// Pairs checked.
+    pub pairs: u64,
+    /// Pairs with a free path in the graph.
+    pub free_path: u64,
+    /// Of those, answered `OK` by the benchmarked planner.
+    pub answered_ok: u64,
+    /// Answered `OK` although the exhaustive check found no free path (must be 0).
+    pub ok_without_free_path: u64,
+}
+
+/// Quantiles of a per-request count.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]
+pub struct Counts {
+    /// Median.
+    pub p50: u64,
+    /// 99th.
+    pub p99: u64,
+    /// Maximum.
+    pub max: u64,
+}
+
+impl Counts {
+    fn of(v: &mut [u64]) -> Counts {
+        if v.is_empty() {
+            return Counts::default();
+        }
+        v.sort_unstable();
+        let q = |f: f64| v[((v.len() as f64 * f).ceil() as usize).clamp(1, v.len()) - 1];
+        Counts {
+            p50: q(0.5),
+            p99: q(0.99),
+            max: v[v.len() - 1],
+        }
+    }
 }
 
 impl BenchReport {
@@ -304,16 +354,31 @@ impl BenchReport {
             .collect();
         let f = Percentiles::summary;
         format!(
-            "{} requests, {} errors; statuses: {}\nround trip:     {}\nserver compute: {}\ngraph versions seen: {:?} ({} regressions; max round trip at a swap {:.1} µs)",
+            "{} requests, {} errors; statuses: {}\nround trip:     {}\nserver compute: {}\nsearches: p50 {} p99 {} max {}; excluded edges: p50 {} p99 {} max {}\ngraph versions seen: {:?} ({} regressions; max round trip at a swap {:.1} µs)",
             self.requests,
             self.errors,
             st.join(", "),
             f(&self.round_trip_us),
             f(&self.server_compute_us),
+            self.searches.p50,
+            self.searches.p99,
+            self.searches.max,
+            self.excluded_edges.p50,
+            self.excluded_edges.p99,
+            self.excluded_edges.max,
             self.graph_versions_seen,
             self.graph_version_regressions,
             self.max_round_trip_at_swap_us
-        )
+        ) + &self.exhaustive.map_or(String::new(), |x| {
+            format!(
+                "\nexhaustive check: {} of {} pairs have a free path in the graph; {} of them answered OK ({:.1} %); {} OK without one",
+                x.free_path,
+                x.pairs,
+                x.answered_ok,
+                100.0 * x.answered_ok as f64 / x.free_path.max(1) as f64,
+                x.ok_without_free_path
+            )
+        })
     }
 }
 
@@ -338,6 +403,8 @@ pub struct BenchOptions {
 struct Acc {
     rt: Vec<u64>,
     compute: Vec<u64>,
+    searches: Vec<u64>,
+    excluded: Vec<u64>,
     statuses: BTreeMap<String, u64>,
     errors: u64,
     versions: Vec<u64>,
@@ -351,6 +418,8 @@ impl Acc {
         Self {
             rt: Vec::with_capacity(n as usize),
             compute: Vec::with_capacity(n as usize),
+            searches: Vec::with_capacity(n as usize),
+            excluded: Vec::with_capacity(n as usize),
             statuses: BTreeMap::new(),
             errors: 0,
             versions: Vec::new(),
@@ -360,7 +429,16 @@ impl Acc {
         }
     }
 
-    fn add(&mut self, rt_ns: u64, status: Status, compute_ns: u32, version: u64) {
+    fn add(&mut self, rt_ns: u64, a: Answer) {
+        let Answer {
+            status,
+            compute_ns,
+            version,
+            searches,
+            excluded,
+        } = a;
+        self.searches.push(searches as u64);
+        self.excluded.push(excluded as u64);
         if self.last_version != Some(version) {
             if let Some(last) = self.last_version {
                 if version < last {
@@ -388,6 +466,31 @@ impl Acc {
             graph_versions_seen: self.versions,
             graph_version_regressions: self.regressions,
             max_round_trip_at_swap_us: self.swap_rt_max as f64 / 1e3,
+            searches: Counts::of(&mut self.searches),
+            excluded_edges: Counts::of(&mut self.excluded),
+            exhaustive: None,
+        }
+    }
+}
+
+/// What the benchmark keeps of one response.
+#[derive(Clone, Copy)]
+struct Answer {
+    status: Status,
+    compute_ns: u32,
+    version: u64,
+    searches: u32,
+    excluded: u32,
+}
+
+impl Answer {
+    fn of(r: &PlanResponse) -> Answer {
+        Answer {
+            status: r.status(),
+            compute_ns: r.compute_ns,
+            version: r.graph_version,
+            searches: r.searches,
+            excluded: r.excluded_edges,
         }
     }
 }
@@ -416,13 +519,13 @@ pub fn run_ipc(client: &mut Client, pairs: &[Pair], opts: &BenchOptions) -> Benc
         let id = client.next_id();
         let req = pair.request(id, opts.deadline_us, opts.flags);
         let ts = Instant::now();
-        let f = |r: &PlanResponse| (r.status(), r.compute_ns, r.graph_version);
+        let f = Answer::of;
         let res = match opts.retry_total {
             Some(total) => client.request_retry(&req, opts.timeout, total, f),
             None => client.request_with(&req, opts.timeout, f),
         };
         match res {
-            Ok((st, c, v)) => acc.add(ts.elapsed().as_nanos() as u64, st, c, v),
+            Ok(a) => acc.add(ts.elapsed().as_nanos() as u64, a),
             Err(e) => {
                 acc.errors += 1;
                 tracing::debug!(error = %e, "request failed");
@@ -449,10 +552,46 @@ pub fn run_in_process(
         *out = PlanResponse::default();
         planner.plan(&req, ts, &mut out);
         let ns = ts.elapsed().as_nanos() as u64;
-        let v = planner.info().version;
-        acc.add(ns, out.status(), ns.min(u32::MAX as u64) as u32, v);
+        let a = Answer {
+            compute_ns: ns.min(u32::MAX as u64) as u32,
+            version: planner.info().version,
+            ..Answer::of(&out)
+        };
+        acc.add(ns, a);
     }
     acc.report(opts.requests)
+}
+
+/// Plans each pair with `planner` (deadline `deadline_us`) and with
+/// `unbounded` (no deadline, a search budget of every edge) and counts how
+/// often the first answers `OK` where the second finds a free path.
+pub fn exhaustive_check(
+    planner: &mut dyn Planner,
+    unbounded: &mut dyn Planner,
+    pairs: &[Pair],
+    deadline_us: u32,
+    flags: u32,
+) -> Exhaustive {
+    let mut x = Exhaustive::default();
+    let mut out = Box::<PlanResponse>::default();
+    for (i, pair) in pairs.iter().enumerate() {
+        *out = PlanResponse::default();
+        let req = pair.request(i as u64 + 1, deadline_us, flags);
+        planner.plan(&req, Instant::now(), &mut out);
+        let ok = out.status() == Status::Ok;
+        *out = PlanResponse::default();
+        unbounded.plan(
+            &pair.request(i as u64 + 1, u32::MAX, flags),
+            Instant::now(),
+            &mut out,
+        );
+        let free = out.status() == Status::Ok;
+        x.pairs += 1;
+        x.free_path += free as u64;
+        x.answered_ok += (ok && free) as u64;
+        x.ok_without_free_path += (ok && !free) as u64;
+    }
+    x
 }
 
 /// A random pair generator that the tests and tools share.
@@ -532,6 +671,11 @@ pub struct BenchArgs {
     /// Also send these obstacles with every request (`box:…` / `sphere:…`, see `sonnplan plan`).
     #[arg(long = "obstacle")]
     pub obstacle: Vec<String>,
+    /// With `--in-process`: also plan every pair without a deadline or search
+    /// budget and report how often a pair with a free path in the graph was
+    /// answered `OK` (slow: an offline check).
+    #[arg(long, requires = "in_process")]
+    pub exhaustive: bool,
 }
 
 /// The region `sonnplan bench --obstacles N` draws box centres from: the
@@ -704,7 +848,24 @@ pub fn run_args(a: &BenchArgs) -> Result<BenchReport, BenchError> {
     if a.in_process {
         let mut o = opened
             .ok_or_else(|| BenchError::Args("--in-process needs a graph: give --graph".into()))?;
-        Ok(run_in_process(o.planner.as_mut(), &pairs, &bopts))
+        let mut report = run_in_process(o.planner.as_mut(), &pairs, &bopts);
+        if a.exhaustive {
+            let path = graph_path.as_ref().expect("opened from it");
+            let full = super::ServiceConfig {
+                max_searches: u32::MAX,
+                ..cfg.clone()
+            };
+            let mut u = super::open_planner(path, &full)?;
+            let n = pairs.len().min(a.requests as usize);
+            report.exhaustive = Some(exhaustive_check(
+                o.planner.as_mut(),
+                u.planner.as_mut(),
+                &pairs[..n],
+                a.deadline_us,
+                bopts.flags,
+            ));
+        }
+        Ok(report)
     } else {
         let c = client.as_mut().expect("connected above");
         Ok(run_ipc(c, &pairs, &bopts))
