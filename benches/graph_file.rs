@@ -1,6 +1,6 @@
 //! `.sonn` figures: open + validate a 10k-neuron GNG-sized file, nearest
 //! neighbour through the flat kd-tree vs brute force, and planning on the
-//! mapped file vs the in-memory graph.
+//! mapped file (through its `FileView`) vs the in-memory graph.
 //!
 //! Run: `cargo bench --bench graph_file`. Results go in `docs/graph-format.md`.
 
@@ -79,7 +79,7 @@ fn fixture() -> Fixture {
     let mut pairs = Vec::new();
     while pairs.len() < 200 {
         let (a, b) = (rng.below(N) as u32, rng.below(N) as u32);
-        if wf.plan_neurons(&file, a, b, &[], &mut out).is_ok() {
+        if wf.plan_neurons(&file.view(), a, b, &[], &mut out).is_ok() {
             pairs.push((a, b));
         }
     }
@@ -141,13 +141,14 @@ fn benches(c: &mut Criterion) {
     });
     g.finish();
 
+    let view = fx.file.view();
     let mut g = c.benchmark_group("nearest 10k");
     for (name, qs) in [("near", &fx.near), ("uniform", &fx.uniform)] {
         let mut k = 0;
         g.bench_function(format!("kd-tree/{name}"), |b| {
             b.iter(|| {
                 k = (k + 1) % qs.len();
-                black_box(fx.file.nearest_neuron(black_box(&qs[k])))
+                black_box(view.nearest_neuron(black_box(&qs[k])))
             })
         });
         let mut k = 0;
@@ -155,14 +156,14 @@ fn benches(c: &mut Criterion) {
         g.bench_function(format!("kd-tree within 20°/{name}"), |b| {
             b.iter(|| {
                 k = (k + 1) % qs.len();
-                black_box(fx.file.nearest_within(black_box(&qs[k]), limit))
+                black_box(view.nearest_within(black_box(&qs[k]), limit))
             })
         });
         let mut k = 0;
         g.bench_function(format!("brute/{name}"), |b| {
             b.iter(|| {
                 k = (k + 1) % qs.len();
-                black_box(fx.file.nearest_brute(black_box(&qs[k])))
+                black_box(view.nearest_brute(black_box(&qs[k])))
             })
         });
     }
@@ -173,15 +174,6 @@ fn benches(c: &mut Criterion) {
     let mut out = Vec::with_capacity(N);
     let mut k = 0;
     g.bench_function("bfs/file", |b| {
-        b.iter(|| {
-            k = (k + 1) % fx.pairs.len();
-            let (s, t) = fx.pairs[k];
-            black_box(wf.plan_neurons(&fx.file, s, t, &[], &mut out).unwrap())
-        })
-    });
-    let view = fx.file.view();
-    let mut k = 0;
-    g.bench_function("bfs/file-view", |b| {
         b.iter(|| {
             k = (k + 1) % fx.pairs.len();
             let (s, t) = fx.pairs[k];
@@ -203,22 +195,12 @@ fn benches(c: &mut Criterion) {
         .pairs
         .iter()
         .map(|&(s, t)| {
-            let at = |i: u32| std::array::from_fn(|d| fx.file.weight(i as usize, d) + 0.01);
+            let at = |i: u32| std::array::from_fn(|d| view.weight(i as usize, d) + 0.01);
             (at(s), at(t))
         })
         .collect();
     let mut k = 0;
     g.bench_function("plan/file", |b| {
-        b.iter(|| {
-            k = (k + 1) % ends.len();
-            black_box(
-                wf.plan(&fx.file, &ends[k].0, &ends[k].1, &[], &mut out)
-                    .ok(),
-            )
-        })
-    });
-    let mut k = 0;
-    g.bench_function("plan/file-view", |b| {
         b.iter(|| {
             k = (k + 1) % ends.len();
             black_box(wf.plan(&view, &ends[k].0, &ends[k].1, &[], &mut out).ok())

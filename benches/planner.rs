@@ -102,14 +102,15 @@ fn benches(c: &mut Criterion) {
     check.attach(&file, &mut ex).unwrap();
     let q = |v: &[f32]| -> [f64; 6] { std::array::from_fn(|j| v[j] as f64) };
     let (s0, g0) = (q(&pairs[0].start), q(&pairs[0].goal));
+    let view = file.view();
     let mut g = c.benchmark_group("stages");
     g.bench_function("config_free (start)", |b| {
         b.iter(|| black_box(check.config_free(black_box(&s0))))
     });
     g.bench_function("nearest neuron (kd-tree)", |b| {
-        b.iter(|| black_box(file.nearest_neuron(black_box(&g0))))
+        b.iter(|| black_box(view.nearest_neuron(black_box(&g0))))
     });
-    let (nb, _) = file.nearest_neuron(&s0);
+    let (nb, _) = view.nearest_neuron(&s0);
     let w: [f64; 6] = q(file.weight_f32(nb));
     g.bench_function("segment_free (start → neuron)", |b| {
         b.iter(|| black_box(check.segment_free(black_box(&s0), &w)))

@@ -27,10 +27,11 @@ fn image() -> &'static [u8] {
 fn exercise(bytes: &[u8]) {
     if let Ok(f) = GraphFile::from_bytes(bytes, ReadOptions::default()) {
         let _ = f.stats();
+        let v = f.view();
         for i in 0..f.n_neurons() {
             let _ = (
-                f.neighbors_of(i),
-                f.edge_ids_of(i),
+                v.neighbors_of(i),
+                v.edge_ids_of(i),
                 f.tool_ball(i),
                 f.weight_f32(i),
             );
@@ -39,7 +40,7 @@ fn exercise(bytes: &[u8]) {
             let _ = (f.edge_sweep(e), f.edge_lengths()[e]);
         }
         let q = vec![0.1; f.dof()];
-        assert_eq!(f.nearest_neuron(&q), f.nearest_brute(&q));
+        assert_eq!(v.nearest_neuron(&q), v.nearest_brute(&q));
     }
 }
 

@@ -96,11 +96,8 @@ fn wavefront_plans_are_identical_on_file_and_memory() {
     let mut found = 0;
     for pair in qs.chunks_exact(2) {
         let ra = wf.plan(&mem, &pair[0], &pair[1], &[], &mut a);
-        let rb = wf.plan(&f, &pair[0], &pair[1], &[], &mut b);
+        let rb = wf.plan(&f.view(), &pair[0], &pair[1], &[], &mut b);
         assert_eq!(ra, rb);
-        assert_eq!(a, b);
-        let rc = wf.plan(&f.view(), &pair[0], &pair[1], &[], &mut b);
-        assert_eq!(ra, rc);
         assert_eq!(a, b);
         found += ra.is_ok() as usize;
     }

@@ -49,20 +49,21 @@ fn round_trip_preserves_graph() {
     assert_eq!(f.edges(), g.edges());
     let csr = g.csr();
     assert_eq!(f.offsets(), &csr.offsets[..]);
+    let v = f.view();
     for i in 0..g.n_neurons() {
-        assert_eq!(GraphView::neighbors(&f, i), csr.neighbors(i));
-        for (&j, &e) in f.neighbors_of(i).iter().zip(f.edge_ids_of(i)) {
+        assert_eq!(GraphView::neighbors(&v, i), csr.neighbors(i));
+        for (&j, &e) in v.neighbors_of(i).iter().zip(v.edge_ids_of(i)) {
             assert_eq!(
                 f.edges()[e as usize],
                 [(i as u32).min(j), (i as u32).max(j)]
             );
         }
         for k in 0..6 {
-            assert_eq!(GraphView::weight(&f, i, k), g.weight(i)[k] as f32 as f64);
+            assert_eq!(GraphView::weight(&v, i, k), g.weight(i)[k] as f32 as f64);
         }
     }
-    assert_eq!(f.edge_id(0, 0), None);
-    assert_eq!(f.edge_id(u32::MAX, 0), None);
+    assert_eq!(v.edge_id(0, 0), None);
+    assert_eq!(v.edge_id(u32::MAX, 0), None);
     for (e, &[a, b]) in g.edges().iter().enumerate() {
         let want = sonnplan::sonn::distance::chebyshev(g.weight(a as usize), g.weight(b as usize));
         assert_eq!(f.edge_lengths()[e], want as f32);
@@ -92,17 +93,17 @@ fn nearest_matches_brute_force() {
     }
     let v = f.view();
     for q in &qs {
-        let brute = f.nearest_brute(q);
-        assert_eq!(f.nearest_neuron(q), brute, "query {q:?}");
+        let brute = v.nearest_brute(q);
+        assert_eq!(v.nearest_neuron(q), brute, "query {q:?}");
         assert_eq!(GraphView::nearest(&v, q), brute);
-        assert_eq!(f.nearest_within(q, brute.1 * (1.0 + 1e-12)), Some(brute));
+        assert_eq!(v.nearest_within(q, brute.1 * (1.0 + 1e-12)), Some(brute));
         if brute.1 > 0.0 {
-            assert_eq!(f.nearest_within(q, brute.1 * 0.999), None);
+            assert_eq!(v.nearest_within(q, brute.1 * 0.999), None);
         }
     }
     for i in [0usize, 17, 399] {
         let q: Vec<f64> = f.weight_f32(i).iter().map(|&v| v as f64).collect();
-        assert_eq!(GraphView::nearest(&f, &q), (i, 0.0));
+        assert_eq!(GraphView::nearest(&v, &q), (i, 0.0));
     }
 }
 

@@ -113,7 +113,7 @@ fn connecting_segments_through_the_barrier_never_come_back_ok() {
         // while `s` itself is free (the case under test)?
         let crosses = |s: &[f32]| {
             let s64: Vec<f64> = s.iter().map(|&x| x as f64).collect();
-            let (near, dist) = file.nearest_neuron(&s64);
+            let (near, dist) = file.view().nearest_neuron(&s64);
             dist <= snap as f64
                 && !scene.check(&robot, &s64).is_colliding()
                 && dense_collides(&robot, &scene, &s64, g.weight(near))

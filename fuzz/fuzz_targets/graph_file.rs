@@ -9,14 +9,15 @@ use sonnplan::graph::file::{GraphFile, ReadOptions};
 fn exercise(bytes: &[u8]) {
     if let Ok(f) = GraphFile::from_bytes(bytes, ReadOptions::default()) {
         let _ = f.stats();
+        let v = f.view();
         for i in 0..f.n_neurons() {
-            let _ = (f.neighbors_of(i), f.edge_ids_of(i), f.tool_ball(i));
+            let _ = (v.neighbors_of(i), v.edge_ids_of(i), f.tool_ball(i));
         }
         for e in 0..f.n_edges() {
             let _ = f.edge_sweep(e);
         }
         let q = vec![0.0; f.dof()];
-        assert_eq!(f.nearest_neuron(&q), f.nearest_brute(&q));
+        assert_eq!(v.nearest_neuron(&q), v.nearest_brute(&q));
     }
 }
 

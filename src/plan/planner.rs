@@ -273,9 +273,10 @@ impl<C: MotionCheck> Planner<C> {
 
     /// The first path edge that fails its check, if any.
     fn first_bad_edge(&mut self) -> Option<u32> {
+        let view = self.file.view();
         for k in 0..self.path.len().saturating_sub(1) {
             let (u, v) = (self.path[k], self.path[k + 1]);
-            let e = self.file.edge_id(u, v).expect("a path step is an edge");
+            let e = view.edge_id(u, v).expect("a path step is an edge");
             if !self.checker.edge_free(&self.file, e) {
                 return Some(e);
             }

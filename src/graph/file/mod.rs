@@ -3,19 +3,26 @@
 //!
 //! - [`format`]: header, section table, record types (the layout; prose in `docs/graph-format.md`)
 //! - [`write_graph`]: build the image and publish it (temp file, fsync, rename, fsync dir)
-//! - [`GraphFile`]: map, validate (one [`OpenError`] variant per defect class), read
+//! - [`GraphFile`]: open and read (`open.rs`), validated once (`validate.rs`),
+//!   refused with one [`OpenError`] variant per defect class (`error.rs`)
+//! - [`FileView`]: typed slices for planning and nearest-neighbour lookups (`view.rs`)
 //! - [`kdtree`]: the flat nearest-neighbour index stored in the file
 
+mod error;
 pub mod format;
 pub mod kdtree;
 mod open;
+mod validate;
+mod view;
 mod write;
 
+pub use error::OpenError;
 pub use format::{
     fingerprint, Aabb, ArmInfo, EdgeSweep, Header, LabelInfo, SectionKind, ToolBall,
     FORMAT_VERSION, MAX_READ_VERSION, MIN_READ_VERSION,
 };
-pub use open::{FileStats, FileView, GraphFile, OpenError, OpenPolicy, ReadOptions};
+pub use open::{FileStats, GraphFile, OpenPolicy, ReadOptions};
+pub use view::FileView;
 pub use write::{
     build_image, edge_sweep, point_segment_distance, publish_bytes, publish_with, write_graph,
     GraphMeta, SweepStats, WriteError, WriteOptions, WriteReport, F32_MARGIN_M,
