@@ -55,6 +55,16 @@ enum Command {
 }
 
 fn main() -> std::process::ExitCode {
+    // Rust ignores SIGPIPE, so a closed stdout (`sonnplan inspect | head`)
+    // makes `println!` panic. The default action ends the process quietly, like
+    // any Unix filter, for every command and every write (catching
+    // `BrokenPipe` in the error handler below would miss `println!`).
+    // iceoryx2 sends on its sockets with MSG_NOSIGNAL, so only a closed
+    // stdout or stderr can raise it.
+    // SAFETY: called before any thread starts; SIG_DFL is a valid disposition.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Demo(a) => cli::demo::run(a),

@@ -2,20 +2,7 @@
 
 mod common;
 
-use std::process::Command;
-
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_sonnplan"))
-}
-
-fn run(args: &[&str]) -> (bool, String, String) {
-    let o = bin().args(args).output().unwrap();
-    (
-        o.status.success(),
-        String::from_utf8_lossy(&o.stdout).into_owned(),
-        String::from_utf8_lossy(&o.stderr).into_owned(),
-    )
-}
+use common::run;
 
 #[test]
 fn train_resume_eval() {

@@ -1,9 +1,27 @@
-//! Synthetic trajectories for tests (until the foundation's generator is merged).
+//! Synthetic trajectories for tests (until the foundation's generator is merged),
+//! and the built binary.
 #![allow(dead_code)]
+
+use std::process::Command;
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use sonnplan::data::Dataset;
+
+/// The `sonnplan` binary built for this test run.
+pub fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_sonnplan"))
+}
+
+/// Runs the binary with `args`: (success, stdout, stderr).
+pub fn run(args: &[&str]) -> (bool, String, String) {
+    let o = bin().args(args).output().unwrap();
+    (
+        o.status.success(),
+        String::from_utf8_lossy(&o.stdout).into_owned(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    )
+}
 
 /// `m` smooth 6-D trajectories of `len` samples each: straight-ish joint moves
 /// between random configurations with a sinusoidal bend.
