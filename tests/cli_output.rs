@@ -1,11 +1,30 @@
-//! What the binary writes: nothing but its output on a closed pipe.
+//! What the binary writes: nothing but its output on a closed pipe, and no
+//! path of the exporting machine in a graph's meta JSON.
 
 mod common;
 
 use std::os::unix::process::ExitStatusExt as _;
 use std::process::Stdio;
 
-use common::bin;
+use common::{bin, run};
+
+use sonnplan::graph::file::{fingerprint, GraphFile};
+
+/// Trains `model` with `preset` on a small synthetic data set into `dir/NAME.ckpt`.
+fn train(dir: &std::path::Path, model: &str, preset: &str) -> (String, String) {
+    let csv = dir.join("d.csv");
+    sonnplan::data::write_csv(&csv, &common::synthetic(30, 20, 4)).unwrap();
+    let ck = dir.join(format!("{model}.ckpt"));
+    let (csv, ck) = (
+        csv.to_str().unwrap().to_string(),
+        ck.to_str().unwrap().to_string(),
+    );
+    let (ok, out, err) = run(&[
+        "train", "--model", model, "--preset", preset, "--data", &csv, "--out", &ck, "--quiet",
+    ]);
+    assert!(ok, "{out}{err}");
+    (csv, ck)
+}
 
 #[test]
 fn a_closed_pipe_ends_every_command_quietly() {
@@ -33,4 +52,31 @@ fn a_closed_pipe_ends_every_command_quietly() {
             o.status
         );
     }
+}
+
+#[test]
+fn exported_meta_names_the_checkpoint_not_its_path() {
+    let dir = tempfile::tempdir().unwrap();
+    let (_, ck) = train(dir.path(), "gng", "configs/presets/gng-1.4.toml");
+    let out = dir.path().join("g.sonn");
+    let (ok, o, err) = run(&[
+        "export",
+        "--model-file",
+        &ck,
+        "--out",
+        out.to_str().unwrap(),
+        "--reduce",
+    ]);
+    assert!(ok, "{o}{err}");
+    let f = GraphFile::open(&out).unwrap();
+    let meta = f.meta_json().unwrap();
+    let dir_s = dir.path().to_str().unwrap();
+    assert!(!meta.contains(dir_s), "the meta holds a local path: {meta}");
+    let v: serde_json::Value = serde_json::from_str(meta).unwrap();
+    assert_eq!(v["checkpoint"], "gng.ckpt", "{meta}");
+    let want: String = fingerprint(&std::fs::read(&ck).unwrap())
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect();
+    assert_eq!(v["checkpoint_digest"], want.as_str(), "{meta}");
 }

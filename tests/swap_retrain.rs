@@ -113,6 +113,15 @@ fn retrain_publishes_and_the_service_takes_it_then_continues_from_checkpoint() {
     assert_eq!(j2["version"], 2, "{j2}");
     assert_eq!(j2["result"]["outcome"], "active", "{j2}");
     assert!(j2["resumed_from"].is_string(), "{j2}");
+    // The published meta names its sources by file name: no path of this machine.
+    let f = sonnplan::graph::file::GraphFile::open(j2["path"].as_str().unwrap()).unwrap();
+    let meta: serde_json::Value = serde_json::from_str(f.meta_json().unwrap()).unwrap();
+    assert_eq!(meta["data"], "new2.csv", "{meta}");
+    assert_eq!(meta["resumed_from"], "model.ckpt", "{meta}");
+    assert!(
+        !meta.to_string().contains(dir.path().to_str().unwrap()),
+        "{meta}"
+    );
     assert!(
         j2["steps"].as_u64() > j["steps"].as_u64(),
         "steps continue: {j2}"

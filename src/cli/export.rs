@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use anyhow::Context;
-use sonnplan::graph::file::{write_graph, WriteOptions};
+use sonnplan::graph::file::{fingerprint, provenance_name, write_graph, WriteOptions};
 use sonnplan::robot::Robot;
 use sonnplan::sonn::checkpoint::Checkpoint;
 
@@ -47,6 +47,14 @@ fn parse_mode(s: &str) -> Result<u32, String> {
 pub fn run(args: Args) -> anyhow::Result<()> {
     let ck = Checkpoint::load(&args.model_file, None)
         .with_context(|| format!("loading checkpoint {}", args.model_file.display()))?;
+    // Names the checkpoint by content, so it can be found again on any machine.
+    let ck_digest: String = fingerprint(
+        &std::fs::read(&args.model_file)
+            .with_context(|| format!("reading checkpoint {}", args.model_file.display()))?,
+    )
+    .iter()
+    .map(|b| format!("{b:02x}"))
+    .collect();
     let robot = match &args.urdf {
         Some(p) => Robot::from_urdf_file(p, &args.tip)
             .with_context(|| format!("loading robot {}", p.display()))?,
@@ -74,7 +82,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             "train": { "runs": ck.train.runs, "interpolate": ck.train.interpolate, "seed": ck.train.seed },
             "data_digest_u64": format!("{:016x}", ck.data_digest),
             "reduction_threshold_deg": if args.reduce { Some(args.threshold_deg) } else { None },
-            "checkpoint": args.model_file.display().to_string(),
+            "checkpoint": provenance_name(&args.model_file),
+            "checkpoint_digest": ck_digest,
         }),
     );
     let opts = WriteOptions {

@@ -12,7 +12,7 @@ use thiserror::Error;
 use super::publish::{describe, next_version, versioned_path, Announcer, Outcome, PublishError};
 use super::ServiceConfig;
 use crate::data::{read_csv, CsvError};
-use crate::graph::file::{write_graph, WriteError, WriteOptions};
+use crate::graph::file::{provenance_name, write_graph, WriteError, WriteOptions};
 use crate::plan::reduction::reduce;
 use crate::robot::Robot;
 use crate::sonn::checkpoint::{AnyModel, BuildError, Checkpoint, CheckpointError};
@@ -278,8 +278,8 @@ pub fn run(a: &RetrainArgs) -> Result<RetrainReport, RetrainError> {
         version,
         !a.no_reduce,
         serde_json::json!({
-            "data": a.data.display().to_string(),
-            "resumed_from": resumed_from,
+            "data": provenance_name(&a.data),
+            "resumed_from": a.resume.as_deref().map(provenance_name),
         }),
     );
     let path = versioned_path(&dir, version);

@@ -24,8 +24,8 @@ pub use format::{
 pub use open::{FileStats, GraphFile, OpenPolicy, ReadOptions};
 pub use view::FileView;
 pub use write::{
-    build_image, edge_sweep, point_segment_distance, publish_bytes, publish_with, write_graph,
-    GraphMeta, SweepStats, WriteError, WriteOptions, WriteReport, F32_MARGIN_M,
+    build_image, edge_sweep, point_segment_distance, provenance_name, publish_bytes, publish_with,
+    write_graph, GraphMeta, SweepStats, WriteError, WriteOptions, WriteReport, F32_MARGIN_M,
 };
 
 /// The forward kinematics the writer needs to bound the tool's sweep along each

@@ -43,6 +43,14 @@ pub struct GraphMeta {
     pub meta_json: Option<String>,
 }
 
+/// How the meta JSON names a file the graph was made from: its file name,
+/// never its path. The meta travels with the graph to other machines, where
+/// the exporting machine's directories mean nothing and should not be disclosed.
+pub fn provenance_name(path: &Path) -> String {
+    path.file_name()
+        .map_or_else(String::new, |n| n.to_string_lossy().into_owned())
+}
+
 /// How to write.
 #[derive(Debug, Clone)]
 pub struct WriteOptions {
