@@ -1,5 +1,6 @@
-//! What the binary writes: nothing but its output on a closed pipe, and no
-//! path of the exporting machine in a graph's meta JSON.
+//! What the binary writes: nothing but its output on a closed pipe, no path of
+//! the exporting machine in a graph's meta JSON, and no reduced edge count for
+//! the SOM family in `eval`.
 
 mod common;
 
@@ -79,4 +80,34 @@ fn exported_meta_names_the_checkpoint_not_its_path() {
         .map(|b| format!("{b:02x}"))
         .collect();
     assert_eq!(v["checkpoint_digest"], want.as_str(), "{meta}");
+}
+
+#[test]
+fn eval_reports_no_reduced_edges_for_a_som() {
+    let dir = tempfile::tempdir().unwrap();
+    // A 4×4 lattice: the paper preset's 100×100 would take minutes.
+    let preset = dir.path().join("som.toml");
+    let text = std::fs::read_to_string("configs/presets/som-paper.toml")
+        .unwrap()
+        .replace("rows = 100", "rows = 4")
+        .replace("cols = 100", "cols = 4")
+        .replace("runs = 4", "runs = 1");
+    std::fs::write(&preset, text).unwrap();
+    let (csv, ck) = train(dir.path(), "som", preset.to_str().unwrap());
+    let (ok, out, err) = run(&[
+        "eval",
+        "--model-file",
+        &ck,
+        "--data",
+        &csv,
+        "--queries",
+        "5",
+        "--no-cm",
+        "--json",
+    ]);
+    assert!(ok, "{err}");
+    let v: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+    assert_eq!(v["model"], "som");
+    assert_eq!(v["edges"], 24, "a 4×4 lattice has 24 edges: {out}");
+    assert!(v["edges_reduced"].is_null(), "{out}");
 }

@@ -7,7 +7,7 @@ use anyhow::Context;
 use serde_json::json;
 
 use sonnplan::data::read_csv;
-use sonnplan::metrics::{evaluate, EvalOptions};
+use sonnplan::metrics::{evaluate_model, EvalOptions};
 use sonnplan::sonn::checkpoint::Checkpoint;
 
 /// Arguments of `sonnplan eval`.
@@ -49,7 +49,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         max_snap: a.max_snap,
         cm: !a.no_cm,
     };
-    let e = evaluate(&m.graph(), &data, &opts);
+    let e = evaluate_model(m, &data, &opts);
     // Keys as before the evaluation moved into the library (tests and scripts read them).
     let out = json!({
         "model": m.kind().name(),

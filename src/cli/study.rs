@@ -172,7 +172,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
                 e.qe,
                 e.edges,
                 e.cm.map_or("-".into(), |c| format!("{c:.2}")),
-                e.edges_reduced,
+                e.edges_reduced.map_or("-".into(), |r| r.to_string()),
                 e.cm_reduced.map_or("-".into(), |c| format!("{c:.2}")),
                 r.train_seconds,
                 r.train_cpu_seconds,

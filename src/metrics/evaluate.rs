@@ -12,6 +12,7 @@ use crate::data::Dataset;
 use crate::graph::Graph;
 use crate::plan::reduction::{reduce, DEFAULT_THRESHOLD};
 use crate::plan::{BiWavefront, IndexedGraph, Wavefront};
+use crate::sonn::{Model, ModelKind};
 
 /// How to evaluate (the defaults are `eval`'s).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -72,8 +73,9 @@ pub struct Evaluation {
     pub neurons: usize,
     /// Edges before the reduction.
     pub edges: usize,
-    /// Edges after the reduction.
-    pub edges_reduced: usize,
+    /// Edges after the reduction; `None` for the SOM family, whose lattice
+    /// SPEC §11 does not reduce (see [`evaluate_model`]).
+    pub edges_reduced: Option<usize>,
     /// What the reduction did.
     pub reduction: ReductionSummary,
     /// Quantization error on the data as given (not interpolated).
@@ -106,6 +108,20 @@ fn median_sorted(v: &[f64]) -> f64 {
     } else {
         v[v.len() / 2]
     }
+}
+
+/// Evaluates `model`'s planning graph on `data`, reporting no reduced edge
+/// count for the SOM family (SOM, MSOM, γ-SOM): SPEC §11 reduces the grown and
+/// ranked networks only, and the paper leaves those cells empty for SOMs.
+pub fn evaluate_model(model: &dyn Model, data: &Dataset, opts: &EvalOptions) -> Evaluation {
+    let mut e = evaluate(&model.graph(), data, opts);
+    if matches!(
+        model.kind(),
+        ModelKind::Som | ModelKind::Msom | ModelKind::GammaSom
+    ) {
+        e.edges_reduced = None;
+    }
+    e
 }
 
 /// Evaluates graph `g` on `data`.
@@ -150,7 +166,7 @@ pub fn evaluate(g: &Graph, data: &Dataset, opts: &EvalOptions) -> Evaluation {
     Evaluation {
         neurons: g.n_neurons(),
         edges: g.n_edges(),
-        edges_reduced: red.n_edges(),
+        edges_reduced: Some(red.n_edges()),
         reduction: ReductionSummary {
             threshold_deg: DEFAULT_THRESHOLD.to_degrees(),
             candidates: rep.candidates,

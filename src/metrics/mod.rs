@@ -11,7 +11,9 @@ mod paths;
 mod quality;
 mod sequence;
 
-pub use evaluate::{evaluate, BidirSummary, EvalOptions, Evaluation, ReductionSummary};
+pub use evaluate::{
+    evaluate, evaluate_model, BidirSummary, EvalOptions, Evaluation, ReductionSummary,
+};
 pub use paths::{path_metrics, PathMetrics, PathStats, Query};
 pub use quality::{
     c_measure, components, quantization_error, topographic_error, CmReport, Nearest,

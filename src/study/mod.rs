@@ -27,7 +27,7 @@ pub use plot::plot_study;
 pub use report::markdown;
 
 use crate::data::Dataset;
-use crate::metrics::{evaluate, EvalOptions, Evaluation};
+use crate::metrics::{evaluate_model, EvalOptions, Evaluation};
 use crate::plot::PlotError;
 use crate::sonn::checkpoint::{AnyModel, BuildError, Checkpoint, CheckpointError};
 use crate::sonn::preset::{Preset, PresetError};
@@ -571,7 +571,7 @@ pub fn run_row(
         source,
     })?;
     let m = model.model();
-    let evaluation = evaluate(&m.graph(), data, &opts.eval);
+    let evaluation = evaluate_model(m, data, &opts.eval);
     let result = RowResult {
         data: set.name.clone(),
         table: spec.table,

@@ -54,7 +54,7 @@ fn ours(r: &RowResult) -> [String; 4] {
         e.neurons.to_string(),
         num(Some(e.qe), 4),
         con_cm(Some(e.edges as u32), e.cm),
-        con_cm(Some(e.edges_reduced as u32), e.cm_reduced),
+        con_cm(e.edges_reduced.map(|r| r as u32), e.cm_reduced),
     ]
 }
 
@@ -89,10 +89,9 @@ fn pct(v: f64) -> String {
 /// Share of the edges the 10° reduction removed.
 fn removed(r: &RowResult) -> f64 {
     let e = &r.evaluation;
-    if e.edges == 0 {
-        f64::NAN
-    } else {
-        (e.edges - e.edges_reduced) as f64 / e.edges as f64
+    match e.edges_reduced {
+        Some(red) if e.edges > 0 => (e.edges - red) as f64 / e.edges as f64,
+        _ => f64::NAN,
     }
 }
 
