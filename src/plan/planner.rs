@@ -285,10 +285,11 @@ impl<C: MotionCheck> Planner<C> {
     /// Excludes every path edge that fails its check (one search then learns
     /// all of the path's blocked edges, not one); true if any failed.
     fn exclude_bad_edges(&mut self) -> bool {
+        let view = self.file.view();
         let mut any = false;
         for k in 0..self.path.len().saturating_sub(1) {
             let (u, v) = (self.path[k], self.path[k + 1]);
-            let e = self.file.edge_id(u, v).expect("a path step is an edge");
+            let e = view.edge_id(u, v).expect("a path step is an edge");
             if !self.checker.edge_free(&self.file, e) {
                 self.ex.insert(e);
                 any = true;

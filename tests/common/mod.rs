@@ -1,6 +1,8 @@
-//! Training data and graphs for tests: synthetic trajectories, and a graph of
-//! generated (collision-free) UR3 trajectories.
+//! Training data and graphs for tests: synthetic trajectories, a graph of
+//! generated (collision-free) UR3 trajectories, and the built binary.
 #![allow(dead_code)]
+
+use std::process::Command;
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -12,6 +14,21 @@ use sonnplan::plan::check::SceneCheck;
 use sonnplan::plan::Planner;
 use sonnplan::robot::Robot;
 use sonnplan::scene::Scene;
+
+/// The `sonnplan` binary built for this test run.
+pub fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_sonnplan"))
+}
+
+/// Runs the binary with `args`: (success, stdout, stderr).
+pub fn run(args: &[&str]) -> (bool, String, String) {
+    let o = bin().args(args).output().unwrap();
+    (
+        o.status.success(),
+        String::from_utf8_lossy(&o.stdout).into_owned(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    )
+}
 
 /// `m` smooth 6-D trajectories of `len` samples each: straight-ish joint moves
 /// between random configurations with a sinusoidal bend.
