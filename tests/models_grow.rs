@@ -642,11 +642,10 @@ fn params_out_of_range_name_the_key() {
 
 #[test]
 fn entropy_alpha_option_starts_at_zero_and_adapts() {
-    use sonnplan::sonn::growing::EntropyAlpha;
-    // Hand case: the four hand neurons, window W = 2. With α = 0 only weights count:
-    // two different winners in the window → p = (½, ½), H = ln 2, Δα = κ·(H − 0) = 0.1·ln 2.
+    use sonnplan::sonn::EntropyAlphaParams;
+    // Hand case: the four hand neurons, window W = 2. With α = 0 only weights count.
     let p = MgngParams {
-        entropy_alpha: Some(EntropyAlpha {
+        entropy_alpha: Some(EntropyAlphaParams {
             window: 2,
             ..Default::default()
         }),
@@ -654,10 +653,15 @@ fn entropy_alpha_option_starts_at_zero_and_adapts() {
     };
     let mut m = hand_net(&p);
     assert_eq!(m.core().alpha(), 0.0, "the controller starts from α = 0");
-    // With α = 0: t=1, x=0.9 → nearest weight 1 (d = 0.01); t=2, x=1.9 → neuron 3 (w=1.5,
-    // d = 0.16) beats 2 (w=2.5, 0.36) and 1 (w=0.95, 0.9025).
+    // Window 1: x = 0.9 twice → neuron 1 (w = 1, then 0.95) wins both: H = 0. The first
+    // window has no previous entropy, so α stays 0.
     m.present(&[0.9], true);
-    m.present(&[1.9], false);
+    m.present(&[0.9], false);
+    assert_eq!(m.core().alpha(), 0.0, "the first window only records H");
+    // Window 2: x = 0.9 → neuron 1; x = 2.5 → neuron 2 (w = 2.5, never moved):
+    // p = (½, ½), H = ln 2, Δα = 0.9·0 + 0.1·(ln 2 − 0).
+    m.present(&[0.9], false);
+    m.present(&[2.5], false);
     assert_close!(m.core().alpha(), 0.1 * 2f64.ln());
     // Without the option α stays the preset's constant.
     let mut c = hand_net(&hand_params());

@@ -515,8 +515,10 @@ fn entropy_alpha_starts_at_zero_and_moves() {
     let p = MsomParams {
         rows: 4,
         cols: 4,
-        entropy_alpha: true,
-        entropy_window: 20,
+        entropy_alpha: Some(sonnplan::sonn::EntropyAlphaParams {
+            window: 20,
+            ..Default::default()
+        }),
         ..MsomParams::default()
     };
     let init = Init {

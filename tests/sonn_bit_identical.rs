@@ -160,7 +160,7 @@ const CASES: &[(&str, ModelKind, &str, u32, u64)] = &[
     (
         "msom-entropy",
         ModelKind::Msom,
-        "rows = 6\ncols = 7\nentropy_alpha = true\nentropy_window = 60",
+        "rows = 6\ncols = 7\nentropy_alpha = { window = 60 }",
         3,
         0x83a2742828ee6c48,
     ),
@@ -211,7 +211,10 @@ const CASES: &[(&str, ModelKind, &str, u32, u64)] = &[
         ModelKind::Mgng,
         "max_edge_age = 30\nentropy_alpha = { window = 60 }",
         3,
-        0x532190b10f6b4a63,
+        // Changed on purpose: MGNG's entropy-α controller now leaves α at 0 in its first
+        // window, like MNG's and MSOM's (docs/models-som.md, "Entropy α"). Recorded
+        // before the restructuring: 0x532190b10f6b4a63.
+        0x7d2526b95aa26283,
     ),
     (
         "gamma-gng",

@@ -34,7 +34,7 @@ use super::trainer::TrainConfig;
 use super::{Init, Model, ModelKind, ParamError};
 
 /// Current checkpoint format version; bump when [`Checkpoint`] or a model's state changes.
-pub const FORMAT_VERSION: u32 = 2;
+pub const FORMAT_VERSION: u32 = 3;
 const MAGIC: &[u8; 8] = b"SONNCKPT";
 
 /// One trained (or partly trained) network of any of the nine kinds.
@@ -210,6 +210,7 @@ impl AnyModel {
 }
 
 fn parse<P: serde::de::DeserializeOwned>(t: &toml::Table) -> Result<P, BuildError> {
+    super::params::refuse_renamed(t, super::entropy::RENAMED_KEYS)?;
     P::deserialize(toml::Value::Table(t.clone()))
         .map_err(|e| BuildError::Params(e.to_string().trim().to_string()))
 }
@@ -260,8 +261,10 @@ pub enum CheckpointError {
         /// The file.
         path: String,
     },
-    /// The file has another format version.
-    #[error("{path} has checkpoint format version {found}, this build reads version {expected}: retrain with this build")]
+    /// The file has another format version. Version 2 predates the shared neuron and
+    /// edge stores of GNG and the one entropy-α setting
+    /// (`entropy_alpha = { window, momentum, gain, alpha_max }`).
+    #[error("{path} has checkpoint format version {found}, this build reads version {expected}: retrain with this build (version 2 stored GNG's own neuron and edge layout and the entropy-α settings under keys this build no longer reads; the presets now write `entropy_alpha = {{ window, momentum, gain, alpha_max }}`)")]
     Version {
         /// The file.
         path: String,

@@ -7,9 +7,10 @@
 
 use super::context::{ContextReset, GammaContext};
 use super::distance::{dist2, Norm};
-use super::lattice::{self, out_of_range, Lattice, LatticeCore, SomSchedule};
-use super::mng::{EntropyAlpha, EntropyAlphaParams};
-use super::{Init, Model, ModelKind, ParamError};
+use super::entropy::{self, EntropyAlpha, EntropyAlphaParams};
+use super::lattice::{self, Lattice, LatticeCore, SomSchedule};
+use super::params::{self, ParamError};
+use super::{impl_model, Init, ModelCore, ModelKind};
 use crate::graph::Graph;
 use rand_chacha::ChaCha8Rng;
 
@@ -38,20 +39,12 @@ pub struct GammaSomParams {
     /// Skip neurons whose neighbourhood `h` is below this (0 = exact, default).
     pub neighbourhood_cutoff: f64,
     /// Entropy-controlled α (§3; off by default). When on, α starts at 0.
-    pub entropy_alpha: bool,
-    /// Entropy window in steps (0 = one run, N samples).
-    pub entropy_window: u64,
-    /// Momentum μ of the α controller.
-    pub entropy_momentum: f64,
-    /// Gain κ of the α controller.
-    pub entropy_gain: f64,
-    /// Upper clamp of α under entropy control.
-    pub alpha_max: f64,
+    #[serde(with = "entropy::setting")]
+    pub entropy_alpha: Option<EntropyAlphaParams>,
 }
 
 impl Default for GammaSomParams {
     fn default() -> Self {
-        let e = EntropyAlphaParams::default();
         GammaSomParams {
             rows: 100,
             cols: 100,
@@ -63,11 +56,7 @@ impl Default for GammaSomParams {
             reset: ContextReset::First,
             norm: Norm::Euclid,
             neighbourhood_cutoff: 0.0,
-            entropy_alpha: false,
-            entropy_window: e.window,
-            entropy_momentum: e.momentum,
-            entropy_gain: e.gain,
-            alpha_max: e.alpha_max,
+            entropy_alpha: None,
         }
     }
 }
@@ -77,30 +66,11 @@ impl GammaSomParams {
     pub fn validate(&self) -> Result<Lattice, ParamError> {
         let l = lattice::check_shape(self.rows, self.cols)?;
         lattice::check_schedule(self.sigma0, self.eta0, self.neighbourhood_cutoff)?;
-        check_unit("alpha", self.alpha)?;
-        check_unit("beta", self.beta)?;
-        if !(1..=16).contains(&self.depth) {
-            return Err(out_of_range("depth", self.depth, "1 <= depth <= 16"));
-        }
-        self.entropy_params().validate()?;
+        params::unit("alpha", self.alpha)?;
+        params::unit("beta", self.beta)?;
+        params::depth(self.depth)?;
+        EntropyAlphaParams::validate_option(&self.entropy_alpha)?;
         Ok(l)
-    }
-
-    fn entropy_params(&self) -> EntropyAlphaParams {
-        EntropyAlphaParams {
-            window: self.entropy_window,
-            momentum: self.entropy_momentum,
-            gain: self.entropy_gain,
-            alpha_max: self.alpha_max,
-        }
-    }
-}
-
-pub(crate) fn check_unit(key: &'static str, v: f64) -> Result<(), ParamError> {
-    if (0.0..=1.0).contains(&v) {
-        Ok(())
-    } else {
-        Err(out_of_range(key, v, "0 <= value <= 1"))
     }
 }
 
@@ -193,14 +163,8 @@ impl ContextSom {
                 total_steps: total,
             },
         );
-        let entropy = params
-            .entropy_alpha
-            .then(|| EntropyAlpha::new(params.entropy_params(), lat.n(), run_len));
-        let alpha = if params.entropy_alpha {
-            0.0
-        } else {
-            params.alpha
-        };
+        let entropy = EntropyAlpha::from_setting(&params.entropy_alpha, lat.n(), run_len);
+        let alpha = entropy::initial_alpha(&params.entropy_alpha, params.alpha);
         let ctx = GammaContext::new(params.depth, alpha, params.beta, params.reset, dof);
         ContextSom {
             params: params.clone(),
@@ -264,12 +228,7 @@ impl ContextSom {
 
     /// The planning graph: row-major weights and the 4-neighbour lattice.
     pub fn planning_graph(&self) -> Graph {
-        Graph::new(
-            self.core.dof,
-            self.core.weights_row_major(),
-            self.core.lattice.edges(),
-        )
-        .expect("lattice edges are valid by construction")
+        self.core.planning_graph()
     }
 
     /// The random generator (kept for checkpoint resumption; drawn from only at init).
@@ -290,29 +249,27 @@ impl GammaSom {
     }
 }
 
-impl Model for GammaSom {
-    fn kind(&self) -> ModelKind {
-        ModelKind::GammaSom
-    }
-    fn present(&mut self, x: &[f64], trajectory_start: bool) {
-        self.0.step(x, trajectory_start);
-    }
+impl_model!(GammaSom, ModelKind::GammaSom, 0, |m, x, start| m
+    .0
+    .step(x, start));
+
+impl ModelCore for ContextSom {
     fn n_neurons(&self) -> usize {
-        self.0.core.n()
+        self.core.n()
     }
     fn n_edges(&self) -> usize {
-        self.0.core.lattice.n_edges()
+        self.core.lattice.n_edges()
     }
     fn graph(&self) -> Graph {
-        self.0.planning_graph()
+        self.core.planning_graph()
     }
     fn steps(&self) -> u64 {
-        self.0.core.t
+        self.core.t
     }
     fn dof(&self) -> usize {
-        self.0.core.dof
+        self.core.dof
     }
     fn last_bmu_distance(&self) -> Option<f64> {
-        self.0.last_distance()
+        self.last_distance
     }
 }

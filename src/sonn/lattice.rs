@@ -7,7 +7,7 @@
 //! SOM is the core with no context planes; MSOM and γ-SOM add `K·dof` planes.
 
 use super::distance::Norm;
-use super::ParamError;
+use super::params::{self, ParamError};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
@@ -79,64 +79,38 @@ pub fn gaussian_axis(center: usize, sigma: f64, out: &mut [f64]) {
     }
 }
 
-/// Checks the lattice shape keys shared by the SOM-family presets.
+/// Checks the map shape (the `rows`, `cols` keys).
 pub(crate) fn check_shape(rows: usize, cols: usize) -> Result<Lattice, ParamError> {
-    if rows == 0 {
-        return Err(out_of_range("rows", rows, "an integer >= 1"));
-    }
-    if cols == 0 {
-        return Err(out_of_range("cols", cols, "an integer >= 1"));
-    }
-    if rows * cols < 2 {
-        return Err(out_of_range(
-            "cols",
-            cols,
-            "rows·cols >= 2 (a map needs two neurons)",
-        ));
-    }
+    params::check("rows", rows, rows >= 1, "an integer >= 1")?;
+    params::check("cols", cols, cols >= 1, "an integer >= 1")?;
+    params::check(
+        "cols",
+        cols,
+        rows * cols >= 2,
+        "an integer with rows·cols >= 2 (a map needs two neurons)",
+    )?;
     Ok(Lattice { rows, cols })
 }
 
 /// Checks the schedule keys shared by the SOM-family presets.
 pub(crate) fn check_schedule(sigma0: f64, eta0: f64, cutoff: f64) -> Result<(), ParamError> {
-    if !(sigma0 > 0.0 && sigma0.is_finite()) {
-        return Err(out_of_range("sigma0", sigma0, "a finite number > 0"));
-    }
-    if !(eta0 > 0.0 && eta0 <= 1.0) {
-        return Err(out_of_range("eta0", eta0, "0 < eta0 <= 1"));
-    }
-    if !(0.0..1.0).contains(&cutoff) {
-        return Err(out_of_range(
-            "neighbourhood_cutoff",
-            cutoff,
-            "0 <= cutoff < 1 (0 = exact, no truncation; e.g. 1e-9)",
-        ));
-    }
-    Ok(())
-}
-
-pub(crate) fn out_of_range(
-    key: &'static str,
-    value: impl std::fmt::Display,
-    expected: &'static str,
-) -> ParamError {
-    ParamError::OutOfRange {
-        key,
-        value: value.to_string(),
-        expected,
-    }
+    params::positive("sigma0", sigma0)?;
+    params::rate("eta0", eta0)?;
+    params::below_one(
+        "neighbourhood_cutoff",
+        cutoff,
+        "in [0, 1) (0 = exact, no truncation; e.g. 1e-9)",
+    )
 }
 
 /// The SOM/NG schedules decay over all T steps, so T must be known and positive.
 pub(crate) fn check_total_steps(total_steps: u64) -> Result<(), ParamError> {
-    if total_steps == 0 {
-        return Err(out_of_range(
-            "runs",
-            "T = 0 steps",
-            "T = runs·N >= 1: SOM/NG schedules decay over all T steps, give Init::total_steps",
-        ));
-    }
-    Ok(())
+    params::check(
+        "runs",
+        "T = 0 steps",
+        total_steps >= 1,
+        "at least one step (T = runs·N >= 1): SOM/NG schedules decay over all T steps, give Init::total_steps",
+    )
 }
 
 /// `m` random distinct training samples (distinct sample indices), row-major `m × dof` (§0.5).
@@ -360,6 +334,12 @@ impl LatticeCore {
             }
         }
         w
+    }
+
+    /// The planning graph: row-major weights and the 4-neighbour lattice.
+    pub fn planning_graph(&self) -> crate::graph::Graph {
+        crate::graph::Graph::new(self.dof, self.weights_row_major(), self.lattice.edges())
+            .expect("lattice edges are valid by construction")
     }
 
     /// `η(τ)` and `σ(τ)` for the 0-based step `tau`.

@@ -8,11 +8,11 @@ use serde::{Deserialize, Serialize};
 
 use super::context::ContextReset;
 use super::distance::Norm;
+use super::entropy::{self, EntropyAlphaParams};
 use super::growing::{
-    ContextGng, ContextInit, EntropyAlpha, GrowthConfig, Insertion, MergedDistance, SecondWinner,
+    ContextGng, ContextInit, GrowthConfig, Insertion, MergedDistance, SecondWinner,
 };
-use super::{Init, Model, ModelKind, ParamError};
-use crate::graph::Graph;
+use super::{impl_model, Init, ModelKind, ParamError};
 
 /// MGNG parameters. `Default` is the paper run (SPEC §5 "Paper run").
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -51,7 +51,8 @@ pub struct MgngParams {
     /// Start neurons' contexts: `weight` (c = w) or `random` (in the data's bounding box).
     pub context_init: ContextInit,
     /// Entropy-controlled α (off by default: MGNG's "entropy" is its insertion rule).
-    pub entropy_alpha: Option<EntropyAlpha>,
+    #[serde(with = "entropy::setting")]
+    pub entropy_alpha: Option<EntropyAlphaParams>,
 }
 
 impl Default for MgngParams {
@@ -118,7 +119,7 @@ impl MgngParams {
             alpha: self.alpha,
             beta: self.beta,
             reset: self.context_reset,
-            entropy_alpha: self.entropy_alpha.clone(),
+            entropy_alpha: self.entropy_alpha,
             second: self.second,
             merged: self.merged_distance,
             context_init: self.context_init,
@@ -167,32 +168,6 @@ impl Mgng {
     }
 }
 
-impl Model for Mgng {
-    fn kind(&self) -> ModelKind {
-        ModelKind::Mgng
-    }
-    fn present(&mut self, x: &[f64], trajectory_start: bool) {
-        self.core.present(x, trajectory_start)
-    }
-    fn n_neurons(&self) -> usize {
-        self.core.neurons().len()
-    }
-    fn n_edges(&self) -> usize {
-        self.core.edges().count()
-    }
-    fn graph(&self) -> Graph {
-        self.core.graph()
-    }
-    fn steps(&self) -> u64 {
-        self.core.steps()
-    }
-    fn dof(&self) -> usize {
-        self.core.dof()
-    }
-    fn last_bmu_distance(&self) -> Option<f64> {
-        self.core.last_bmu_distance()
-    }
-    fn deleted_neurons(&self) -> u64 {
-        self.core.deleted()
-    }
-}
+impl_model!(Mgng, ModelKind::Mgng, core.net, |m, x, start| m
+    .core
+    .present(x, start));

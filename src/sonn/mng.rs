@@ -1,119 +1,15 @@
 //! Merge Neural Gas, MNG (SPEC §3): NG ranking and schedules (shared with
-//! `ng.rs`) on the merge distance of the shared [`GammaContext`] (K = 1), and
-//! the entropy-controlled α option that MNG and MSOM/γ-SOM share.
+//! `ng.rs`) on the merge distance of the shared [`GammaContext`] (K = 1), with the
+//! shared entropy-controlled α option (`entropy.rs`).
 
 use super::context::{ContextReset, GammaContext};
 use super::distance::{dist2, Norm};
-use super::gamma_som::check_unit;
-use super::lattice::{self, out_of_range};
-use super::ng::{GasCore, NgParams, NO_CHL_REASON};
-use super::{Init, Model, ModelKind, ParamError};
-use crate::graph::Graph;
+use super::entropy::{self, EntropyAlpha, EntropyAlphaParams};
+use super::lattice;
+use super::ng::{GasCore, NgParams};
+use super::params::{self, ParamError};
+use super::{impl_model, Init, ModelKind};
 use rand_chacha::ChaCha8Rng;
-
-/// Settings of the entropy α controller (§3; reconstructed, §13.7).
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct EntropyAlphaParams {
-    /// Window W in steps (0 = one run, N).
-    pub window: u64,
-    /// Momentum μ.
-    pub momentum: f64,
-    /// Gain κ.
-    pub gain: f64,
-    /// Upper clamp α_max.
-    pub alpha_max: f64,
-}
-
-impl Default for EntropyAlphaParams {
-    fn default() -> Self {
-        EntropyAlphaParams {
-            window: 0,
-            momentum: 0.9,
-            gain: 0.1,
-            alpha_max: 0.5,
-        }
-    }
-}
-
-impl EntropyAlphaParams {
-    /// Range checks (keys as in the presets).
-    pub fn validate(&self) -> Result<(), ParamError> {
-        if !(0.0..1.0).contains(&self.momentum) {
-            return Err(out_of_range(
-                "entropy_momentum",
-                self.momentum,
-                "0 <= momentum < 1",
-            ));
-        }
-        if !(self.gain >= 0.0 && self.gain.is_finite()) {
-            return Err(out_of_range(
-                "entropy_gain",
-                self.gain,
-                "a finite number >= 0",
-            ));
-        }
-        check_unit("alpha_max", self.alpha_max)
-    }
-}
-
-/// The entropy α controller: every W steps, `H = −Σ p_i ln p_i` of the winner
-/// frequencies in the window; `Δα ← μΔα + κ(H − H_prev)`, `α ← clamp(α + Δα, 0, α_max)`.
-/// The first window only records `H_prev` (there is no previous entropy to compare) [D].
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct EntropyAlpha {
-    /// Controller settings (window resolved to a step count).
-    pub params: EntropyAlphaParams,
-    counts: Vec<u32>,
-    seen: u64,
-    h_prev: Option<f64>,
-    delta: f64,
-}
-
-impl EntropyAlpha {
-    /// A controller over `n` neurons; `run_len` = N resolves `window = 0`.
-    pub fn new(mut params: EntropyAlphaParams, n: usize, run_len: u64) -> Self {
-        if params.window == 0 {
-            params.window = run_len.max(1);
-        }
-        EntropyAlpha {
-            params,
-            counts: vec![0; n],
-            seen: 0,
-            h_prev: None,
-            delta: 0.0,
-        }
-    }
-
-    /// Entropy of the window's winner frequencies.
-    pub fn entropy(&self) -> f64 {
-        let total = self.seen as f64;
-        self.counts
-            .iter()
-            .filter(|&&c| c > 0)
-            .map(|&c| {
-                let p = c as f64 / total;
-                -p * p.ln()
-            })
-            .sum()
-    }
-
-    /// Counts a winner; at the end of a window updates `alpha`.
-    pub fn record(&mut self, winner: usize, alpha: &mut f64) {
-        self.counts[winner] += 1;
-        self.seen += 1;
-        if self.seen < self.params.window {
-            return;
-        }
-        let h = self.entropy();
-        if let Some(hp) = self.h_prev {
-            self.delta = self.params.momentum * self.delta + self.params.gain * (h - hp);
-            *alpha = (*alpha + self.delta).clamp(0.0, self.params.alpha_max);
-        }
-        self.h_prev = Some(h);
-        self.counts.iter_mut().for_each(|c| *c = 0);
-        self.seen = 0;
-    }
-}
 
 /// MNG parameters (preset `[model]` keys): NG's, plus the merge context.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -146,21 +42,13 @@ pub struct MngParams {
     /// Global-context reset at trajectory starts: `first` (default), `zero`, `carry-over`.
     pub reset: ContextReset,
     /// Entropy-controlled α (off by default). When on, α starts at 0.
-    pub entropy_alpha: bool,
-    /// Entropy window in steps (0 = one run, N samples).
-    pub entropy_window: u64,
-    /// Momentum μ of the α controller.
-    pub entropy_momentum: f64,
-    /// Gain κ of the α controller.
-    pub entropy_gain: f64,
-    /// Upper clamp of α under entropy control.
-    pub alpha_max: f64,
+    #[serde(with = "entropy::setting")]
+    pub entropy_alpha: Option<EntropyAlphaParams>,
 }
 
 impl Default for MngParams {
     fn default() -> Self {
         let n = NgParams::default();
-        let e = EntropyAlphaParams::default();
         MngParams {
             n_neurons: n.n_neurons,
             eps_i: n.eps_i,
@@ -175,11 +63,7 @@ impl Default for MngParams {
             alpha: 0.3,
             beta: 0.7,
             reset: ContextReset::First,
-            entropy_alpha: false,
-            entropy_window: e.window,
-            entropy_momentum: e.momentum,
-            entropy_gain: e.gain,
-            alpha_max: e.alpha_max,
+            entropy_alpha: None,
         }
     }
 }
@@ -201,21 +85,12 @@ impl MngParams {
         }
     }
 
-    fn entropy_params(&self) -> EntropyAlphaParams {
-        EntropyAlphaParams {
-            window: self.entropy_window,
-            momentum: self.entropy_momentum,
-            gain: self.entropy_gain,
-            alpha_max: self.alpha_max,
-        }
-    }
-
     /// Range checks; the error names the offending key.
     pub fn validate(&self) -> Result<(), ParamError> {
         self.ng().validate()?;
-        check_unit("alpha", self.alpha)?;
-        check_unit("beta", self.beta)?;
-        self.entropy_params().validate()
+        params::unit("alpha", self.alpha)?;
+        params::unit("beta", self.beta)?;
+        EntropyAlphaParams::validate_option(&self.entropy_alpha)
     }
 }
 
@@ -282,14 +157,12 @@ impl Mng {
         rng: ChaCha8Rng,
     ) -> Mng {
         let n = w.len() / dof;
-        let alpha = if p.entropy_alpha { 0.0 } else { p.alpha };
+        let alpha = entropy::initial_alpha(&p.entropy_alpha, p.alpha);
         Mng {
             params: p.clone(),
             core: GasCore::new(&p.ng(), 2, dof, w, total),
             ctx: GammaContext::new(1, alpha, p.beta, p.reset, dof),
-            entropy: p
-                .entropy_alpha
-                .then(|| EntropyAlpha::new(p.entropy_params(), n, run_len)),
+            entropy: EntropyAlpha::from_setting(&p.entropy_alpha, n, run_len),
             rng,
         }
     }
@@ -328,11 +201,9 @@ fn merge_distances(
     }
 }
 
-impl Model for Mng {
-    fn kind(&self) -> ModelKind {
-        ModelKind::Mng
-    }
-    fn present(&mut self, x: &[f64], trajectory_start: bool) {
+impl Mng {
+    /// One MNG step: merge distances, NG ranking and update, next global context.
+    fn merge_step(&mut self, x: &[f64], trajectory_start: bool) {
         if trajectory_start {
             self.ctx.reset_at_trajectory_start(x);
         }
@@ -352,28 +223,10 @@ impl Model for Mng {
             e.record(b as usize, &mut self.ctx.alpha);
         }
     }
-    fn n_neurons(&self) -> usize {
-        self.core.n()
-    }
-    fn n_edges(&self) -> usize {
-        self.core.n_edges()
-    }
-    fn graph(&self) -> Graph {
-        self.core.graph()
-    }
-    fn steps(&self) -> u64 {
-        self.core.t
-    }
-    fn no_edges_reason(&self) -> Option<&'static str> {
-        self.core.chl.is_none().then_some(NO_CHL_REASON)
-    }
-    fn dof(&self) -> usize {
-        self.core.dof
-    }
-    fn last_bmu_distance(&self) -> Option<f64> {
-        self.core.last_distance
-    }
 }
+
+impl_model!(Mng, ModelKind::Mng, core, |m, x, start| m
+    .merge_step(x, start));
 
 #[cfg(test)]
 mod tests {

@@ -1,9 +1,11 @@
 //! The self-organizing networks, one file per model (SPEC §1–9), and the
-//! shared parts: distances and BMU blocking (§0.2), the [`Model`] interface.
+//! shared parts: distances (§0.2), temporal context (§0.3), entropy-controlled α
+//! (§3), parameter checks, the growing models' machinery, the [`Model`] interface.
 
 pub mod checkpoint;
 pub mod context;
 pub mod distance;
+pub mod entropy;
 pub mod gamma_gng;
 pub mod gamma_som;
 pub mod gng;
@@ -13,12 +15,16 @@ pub mod mgng;
 pub mod mng;
 pub mod msom;
 pub mod ng;
+pub mod params;
 pub mod preset;
 pub mod sgng;
 pub mod som;
 pub mod trainer;
 
 use crate::graph::Graph;
+
+pub use entropy::{EntropyAlpha, EntropyAlphaParams};
+pub use params::ParamError;
 
 /// The nine model types.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
@@ -147,20 +153,71 @@ pub struct Init<'a> {
     pub seed: u64,
 }
 
-/// A parameter that is out of range or inconsistent.
-#[derive(Debug, thiserror::Error, PartialEq)]
-pub enum ParamError {
-    /// A value outside its allowed range.
-    #[error("parameter `{key}` = {value} is out of range: {expected}")]
-    OutOfRange {
-        /// The preset key.
-        key: &'static str,
-        /// The value given, formatted.
-        value: String,
-        /// What is allowed.
-        expected: &'static str,
-    },
-    /// The data set cannot initialise the model (too few samples, wrong dof).
-    #[error("the data set cannot initialise this model: {0}")]
-    Data(String),
+/// The part of [`Model`] that a shared implementation answers for the kinds built on
+/// it (`ContextGng` for MGNG and γ-GNG, `ContextSom` for MSOM and γ-SOM, `GasCore` for
+/// NG and MNG); [`impl_model!`] forwards to it, so the kinds need no copies.
+pub trait ModelCore {
+    /// Current number of neurons.
+    fn n_neurons(&self) -> usize;
+    /// Current number of undirected edges of the planning graph.
+    fn n_edges(&self) -> usize;
+    /// The planning graph.
+    fn graph(&self) -> Graph;
+    /// Global 1-based step counter `t`.
+    fn steps(&self) -> u64;
+    /// Joints per neuron.
+    fn dof(&self) -> usize;
+    /// See [`Model::last_bmu_distance`].
+    fn last_bmu_distance(&self) -> Option<f64> {
+        None
+    }
+    /// See [`Model::deleted_neurons`].
+    fn deleted_neurons(&self) -> u64 {
+        0
+    }
+    /// See [`Model::no_edges_reason`].
+    fn no_edges_reason(&self) -> Option<&'static str> {
+        None
+    }
 }
+
+/// `impl Model for $ty` with kind `$kind`: `present` runs the closure-like body, every
+/// other method forwards to the [`ModelCore`] at field path `$core` (e.g. `core.net`).
+macro_rules! impl_model {
+    ($ty:ty, $kind:expr, $($core:tt).+, |$m:ident, $x:ident, $start:ident| $present:expr) => {
+        impl $crate::sonn::Model for $ty {
+            fn kind(&self) -> $crate::sonn::ModelKind {
+                $kind
+            }
+            fn present(&mut self, $x: &[f64], $start: bool) {
+                let $m = self;
+                $present
+            }
+            fn n_neurons(&self) -> usize {
+                $crate::sonn::ModelCore::n_neurons(&self.$($core).+)
+            }
+            fn n_edges(&self) -> usize {
+                $crate::sonn::ModelCore::n_edges(&self.$($core).+)
+            }
+            fn graph(&self) -> $crate::graph::Graph {
+                $crate::sonn::ModelCore::graph(&self.$($core).+)
+            }
+            fn steps(&self) -> u64 {
+                $crate::sonn::ModelCore::steps(&self.$($core).+)
+            }
+            fn dof(&self) -> usize {
+                $crate::sonn::ModelCore::dof(&self.$($core).+)
+            }
+            fn last_bmu_distance(&self) -> Option<f64> {
+                $crate::sonn::ModelCore::last_bmu_distance(&self.$($core).+)
+            }
+            fn deleted_neurons(&self) -> u64 {
+                $crate::sonn::ModelCore::deleted_neurons(&self.$($core).+)
+            }
+            fn no_edges_reason(&self) -> Option<&'static str> {
+                $crate::sonn::ModelCore::no_edges_reason(&self.$($core).+)
+            }
+        }
+    };
+}
+pub(crate) use impl_model;

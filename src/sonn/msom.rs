@@ -5,9 +5,9 @@
 
 use super::context::ContextReset;
 use super::distance::Norm;
+use super::entropy::{self, EntropyAlphaParams};
 use super::gamma_som::{ContextSom, GammaSomParams};
-use super::{Init, Model, ModelKind, ParamError};
-use crate::graph::Graph;
+use super::{impl_model, Init, ModelKind, ParamError};
 
 /// MSOM parameters (preset `[model]` keys). `Default` = the paper's values.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -32,15 +32,8 @@ pub struct MsomParams {
     /// Skip neurons whose neighbourhood `h` is below this (0 = exact, default).
     pub neighbourhood_cutoff: f64,
     /// Entropy-controlled α (§3; off by default). When on, α starts at 0.
-    pub entropy_alpha: bool,
-    /// Entropy window in steps (0 = one run, N samples).
-    pub entropy_window: u64,
-    /// Momentum μ of the α controller.
-    pub entropy_momentum: f64,
-    /// Gain κ of the α controller.
-    pub entropy_gain: f64,
-    /// Upper clamp of α under entropy control.
-    pub alpha_max: f64,
+    #[serde(with = "entropy::setting")]
+    pub entropy_alpha: Option<EntropyAlphaParams>,
 }
 
 impl Default for MsomParams {
@@ -64,10 +57,6 @@ impl MsomParams {
             norm: self.norm,
             neighbourhood_cutoff: self.neighbourhood_cutoff,
             entropy_alpha: self.entropy_alpha,
-            entropy_window: self.entropy_window,
-            entropy_momentum: self.entropy_momentum,
-            entropy_gain: self.entropy_gain,
-            alpha_max: self.alpha_max,
         }
     }
 
@@ -83,10 +72,6 @@ impl MsomParams {
             norm: g.norm,
             neighbourhood_cutoff: g.neighbourhood_cutoff,
             entropy_alpha: g.entropy_alpha,
-            entropy_window: g.entropy_window,
-            entropy_momentum: g.entropy_momentum,
-            entropy_gain: g.entropy_gain,
-            alpha_max: g.alpha_max,
         }
     }
 }
@@ -103,29 +88,4 @@ impl Msom {
     }
 }
 
-impl Model for Msom {
-    fn kind(&self) -> ModelKind {
-        ModelKind::Msom
-    }
-    fn present(&mut self, x: &[f64], trajectory_start: bool) {
-        self.0.step(x, trajectory_start);
-    }
-    fn n_neurons(&self) -> usize {
-        self.0.core.n()
-    }
-    fn n_edges(&self) -> usize {
-        self.0.core.lattice.n_edges()
-    }
-    fn graph(&self) -> Graph {
-        self.0.planning_graph()
-    }
-    fn steps(&self) -> u64 {
-        self.0.core.t
-    }
-    fn dof(&self) -> usize {
-        self.0.core.dof
-    }
-    fn last_bmu_distance(&self) -> Option<f64> {
-        self.0.last_distance()
-    }
-}
+impl_model!(Msom, ModelKind::Msom, 0, |m, x, start| m.0.step(x, start));

@@ -9,8 +9,9 @@
 //! (at `exp(−k/λ) < rank_cutoff`), which is an approximation.
 
 use super::distance::{dist2, Norm};
-use super::lattice::{self, out_of_range};
-use super::{Init, Model, ModelKind, ParamError};
+use super::lattice;
+use super::params::{self, ParamError};
+use super::{impl_model, Init, ModelCore, ModelKind};
 use crate::graph::Graph;
 use rand_chacha::ChaCha8Rng;
 
@@ -66,39 +67,19 @@ impl Default for NgParams {
 impl NgParams {
     /// Range checks; the error names the offending key.
     pub fn validate(&self) -> Result<(), ParamError> {
-        if self.n_neurons < 2 {
-            return Err(out_of_range("n_neurons", self.n_neurons, "an integer >= 2"));
-        }
-        pos_le1("eps_i", self.eps_i)?;
-        pos_le1("eps_f", self.eps_f)?;
-        pos("lambda_i", self.lambda_i)?;
-        pos("lambda_f", self.lambda_f)?;
-        if !(0.0..1.0).contains(&self.rank_cutoff) {
-            return Err(out_of_range(
-                "rank_cutoff",
-                self.rank_cutoff,
-                "0 <= cutoff < 1 (0 = exact)",
-            ));
-        }
-        pos("age_i", self.age_i)?;
-        pos("age_f", self.age_f)?;
-        Ok(())
-    }
-}
-
-fn pos(key: &'static str, v: f64) -> Result<(), ParamError> {
-    if v > 0.0 && v.is_finite() {
-        Ok(())
-    } else {
-        Err(out_of_range(key, v, "a finite number > 0"))
-    }
-}
-
-fn pos_le1(key: &'static str, v: f64) -> Result<(), ParamError> {
-    if v > 0.0 && v <= 1.0 {
-        Ok(())
-    } else {
-        Err(out_of_range(key, v, "0 < value <= 1"))
+        params::check(
+            "n_neurons",
+            self.n_neurons,
+            self.n_neurons >= 2,
+            "an integer >= 2",
+        )?;
+        params::rate("eps_i", self.eps_i)?;
+        params::rate("eps_f", self.eps_f)?;
+        params::positive("lambda_i", self.lambda_i)?;
+        params::positive("lambda_f", self.lambda_f)?;
+        params::below_one("rank_cutoff", self.rank_cutoff, "in [0, 1) (0 = exact)")?;
+        params::positive("age_i", self.age_i)?;
+        params::positive("age_f", self.age_f)
     }
 }
 
@@ -429,11 +410,9 @@ impl Ng {
     }
 }
 
-impl Model for Ng {
-    fn kind(&self) -> ModelKind {
-        ModelKind::Ng
-    }
-    fn present(&mut self, x: &[f64], _trajectory_start: bool) {
+impl Ng {
+    /// One NG step: rank by `Dw²`, update the leading ranks.
+    fn rank_step(&mut self, x: &[f64]) {
         let norm = self.params.norm;
         let n = self.core.n();
         let dof = self.core.dof;
@@ -451,25 +430,30 @@ impl Model for Ng {
         *self.core.dist_mut() = dist;
         self.core.adapt(x, &mut Vec::new());
     }
+}
+
+impl_model!(Ng, ModelKind::Ng, core, |m, x, _start| m.rank_step(x));
+
+impl ModelCore for GasCore {
     fn n_neurons(&self) -> usize {
-        self.core.n()
+        self.n()
     }
     fn n_edges(&self) -> usize {
-        self.core.n_edges()
+        GasCore::n_edges(self)
     }
     fn graph(&self) -> Graph {
-        self.core.graph()
+        GasCore::graph(self)
     }
     fn steps(&self) -> u64 {
-        self.core.t
-    }
-    fn no_edges_reason(&self) -> Option<&'static str> {
-        self.core.chl.is_none().then_some(NO_CHL_REASON)
+        self.t
     }
     fn dof(&self) -> usize {
-        self.core.dof
+        self.dof
     }
     fn last_bmu_distance(&self) -> Option<f64> {
-        self.core.last_distance
+        self.last_distance
+    }
+    fn no_edges_reason(&self) -> Option<&'static str> {
+        self.chl.is_none().then_some(NO_CHL_REASON)
     }
 }

@@ -18,8 +18,11 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use super::distance::{dist2, norm};
-use super::growing::{argmax, check_range, two_best, Edges};
-use super::{Init, Model, ModelKind, ParamError};
+use super::growing::insertion::{self, Split};
+use super::growing::search::{self, Blocked};
+use super::growing::{Arcs, Edges};
+use super::params::{self, ParamError};
+use super::{Init, Model, ModelKind};
 use crate::graph::Graph;
 
 /// When the temporal edges at the BMLS age.
@@ -92,173 +95,43 @@ impl Default for SgngParams {
 impl SgngParams {
     /// Checks every value's range; the error names the preset key.
     pub fn validate(&self) -> Result<(), ParamError> {
-        let unit = |v: f64| (0.0..=1.0).contains(&v);
-        check_range(
+        params::check(
             "start_size",
-            self.start_size as f64,
+            self.start_size,
             self.start_size >= 4,
             ">= 4 (two segments: a BMLS and a second BMLS)",
         )?;
-        check_range("eta_bmu", self.eta_bmu, unit(self.eta_bmu), "in [0, 1]")?;
-        check_range("eta_n", self.eta_n, unit(self.eta_n), "in [0, 1]")?;
-        check_range("lambda", self.lambda as f64, self.lambda >= 1, ">= 1")?;
-        check_range(
-            "error_decay",
-            self.error_decay,
-            unit(self.error_decay),
-            "in [0, 1]",
+        params::growth(
+            self.eta_bmu,
+            self.eta_n,
+            self.lambda,
+            ("error_decay", self.error_decay),
+            self.delta,
         )?;
-        check_range("delta", self.delta, unit(self.delta), "in [0, 1]")?;
-        check_range(
+        params::check(
             "rho",
             self.rho,
             self.rho > 0.0 && self.rho <= 1.0,
             "in (0, 1]",
         )?;
-        check_range(
+        params::check(
             "tau_max",
-            self.tau_max as f64,
+            self.tau_max,
             (1..=1000).contains(&self.tau_max),
             "an integer in 1..=1000",
         )?;
         if let Some(s) = self.parallel_scale {
-            check_range("parallel_scale", s, s >= 0.0, ">= 0, or absent for ½‖u‖")?;
+            params::check(
+                "parallel_scale",
+                s,
+                s >= 0.0 && s.is_finite(),
+                ">= 0, or absent for ½‖u‖",
+            )?;
         }
         if let Some(m) = self.max_nodes {
-            check_range("max_nodes", m as f64, m >= self.start_size, ">= start_size")?;
+            params::check("max_nodes", m, m >= self.start_size, ">= start_size")?;
         }
         Ok(())
-    }
-}
-
-/// Directed temporal edges with ages, stored at both ends: `(other, age, outgoing)`.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-pub struct Arcs {
-    adj: Vec<Vec<(u32, u32, bool)>>,
-    count: usize,
-}
-
-impl Arcs {
-    fn new(n: usize) -> Self {
-        Arcs {
-            adj: vec![Vec::new(); n],
-            count: 0,
-        }
-    }
-
-    fn push_node(&mut self) {
-        self.adj.push(Vec::new());
-    }
-
-    /// Number of directed edges.
-    pub fn count(&self) -> usize {
-        self.count
-    }
-
-    /// Number of arcs (in or out) at `i`.
-    pub fn degree(&self, i: usize) -> usize {
-        self.adj[i].len()
-    }
-
-    fn find(&mut self, i: usize, j: usize, out: bool) -> Option<&mut (u32, u32, bool)> {
-        self.adj[i]
-            .iter_mut()
-            .find(|(n, _, o)| *n as usize == j && *o == out)
-    }
-
-    /// Creates `i → j` at age 0 or resets its age.
-    pub fn connect(&mut self, i: usize, j: usize) {
-        if let Some(e) = self.find(i, j, true) {
-            e.1 = 0;
-            self.find(j, i, false).expect("stored at both ends").1 = 0;
-        } else {
-            self.adj[i].push((j as u32, 0, true));
-            self.adj[j].push((i as u32, 0, false));
-            self.count += 1;
-        }
-    }
-
-    fn remove(&mut self, i: usize, j: usize) {
-        // Removes i → j.
-        self.adj[i].retain(|&(n, _, o)| !(n as usize == j && o));
-        self.adj[j].retain(|&(n, _, o)| n as usize != i || o);
-        self.count -= 1;
-    }
-
-    /// Adds 1 to the age of every arc at `i` except `except = (from, to)`.
-    fn age_incident(&mut self, i: usize, except: Option<(usize, usize)>) {
-        for k in 0..self.adj[i].len() {
-            let (j, _, out) = self.adj[i][k];
-            let (from, to) = if out {
-                (i, j as usize)
-            } else {
-                (j as usize, i)
-            };
-            if Some((from, to)) == except {
-                continue;
-            }
-            self.adj[i][k].1 += 1;
-            let a = self.adj[i][k].1;
-            self.find(j as usize, i, !out)
-                .expect("stored at both ends")
-                .1 = a;
-        }
-    }
-
-    /// Removes arcs at `i` with age > `max_age`; returns the other ends.
-    fn expire_incident(&mut self, i: usize, max_age: u32) -> Vec<usize> {
-        let old: Vec<(usize, bool)> = self.adj[i]
-            .iter()
-            .filter(|(_, a, _)| *a > max_age)
-            .map(|&(j, _, o)| (j as usize, o))
-            .collect();
-        for &(j, out) in &old {
-            if out {
-                self.remove(i, j);
-            } else {
-                self.remove(j, i);
-            }
-        }
-        old.into_iter().map(|(j, _)| j).collect()
-    }
-
-    fn remove_node(&mut self, i: usize) {
-        let all: Vec<(usize, bool)> = self.adj[i]
-            .iter()
-            .map(|&(j, _, o)| (j as usize, o))
-            .collect();
-        for (j, out) in all {
-            if out {
-                self.remove(i, j);
-            } else {
-                self.remove(j, i);
-            }
-        }
-        self.adj.remove(i);
-        let iu = i as u32;
-        for list in &mut self.adj {
-            for e in list.iter_mut() {
-                if e.0 > iu {
-                    e.0 -= 1;
-                }
-            }
-        }
-    }
-
-    /// Every arc as `(from, to, age)`, sorted.
-    pub fn arcs(&self) -> Vec<(u32, u32, u32)> {
-        let mut v: Vec<(u32, u32, u32)> = self
-            .adj
-            .iter()
-            .enumerate()
-            .flat_map(|(i, l)| {
-                l.iter()
-                    .filter(|e| e.2)
-                    .map(move |&(j, a, _)| (i as u32, j, a))
-            })
-            .collect();
-        v.sort_unstable();
-        v
     }
 }
 
@@ -581,10 +454,9 @@ impl Sgng {
         c.sqrt() + scale * par
     }
 
-    /// Exact BMLS and second BMLS with pruning: `d ≥ d_close`, so one pass computes
-    /// `d_close²` for all segments, a few likely segments (two closest midpoints, last
-    /// step's s1, s2 and s1's neighbours) bound the second-best value U, and only segments
-    /// with `d_close ≤ U` get the full distance, in index order (same result as the full scan).
+    /// Exact BMLS and second BMLS with the shared pruned search: `d ≥ d_close`, so one
+    /// pass computes `d_close²` for all segments as lower bounds, and only segments with
+    /// `d_close ≤ U` get the full distance (same result as the full scan).
     fn select(&mut self, p_minus: &[f64], p_plus: &[f64]) -> (usize, usize, f64) {
         let n = self.n_segments();
         let u: Vec<f64> = p_plus.iter().zip(p_minus).map(|(p, m)| p - m).collect();
@@ -595,75 +467,37 @@ impl Sgng {
             .collect();
         let nu = norm(&u);
         let scale = self.params.parallel_scale.unwrap_or(0.5 * nu);
-        if self.exhaustive {
-            let d: Vec<f64> = (0..n)
-                .map(|i| self.seg_one(i, &mp, &u, nu, scale))
-                .collect();
-            let (s1, s2) = two_best(&d, &[]);
-            return (s1, s2, d[s1]);
-        }
         let mut lb = std::mem::take(&mut self.scratch);
-        lb.clear();
-        lb.resize(n, 0.0);
-        for ((ca, cb), &m) in self.a.iter().zip(&self.b).zip(&mp) {
-            for ((l, &av), &bv) in lb.iter_mut().zip(&ca[..n]).zip(&cb[..n]) {
-                let diff = 0.5 * (av + bv) - m;
-                *l += diff * diff;
-            }
-        }
-        let (i1, i2) = two_best(&lb, &[]);
-        let mut probe = vec![i1, i2];
-        if let Some((r, q)) = self.hint {
-            probe.push(r);
-            probe.push(q);
-            if r < n {
-                probe.extend(self.topo.neighbors(r).iter().map(|&(j, _)| j as usize));
-            }
-        }
-        probe.retain(|&i| i < n);
-        probe.sort_unstable();
-        probe.dedup();
-        let (mut u1, mut u2) = (f64::INFINITY, f64::INFINITY);
-        for &i in &probe {
-            let d = self.seg_one(i, &mp, &u, nu, scale);
-            if d < u1 {
-                u2 = u1;
-                u1 = d;
-            } else if d < u2 {
-                u2 = d;
-            }
-        }
-        // Slack: the parallel term may round a hair below 0.
-        let lim = u2 * (1.0 + 1e-9) + scale * 1e-12 + 1e-300;
-        let thr = lim * lim;
-        let (mut b1, mut b2) = (usize::MAX, usize::MAX);
-        let (mut v1, mut v2) = (f64::INFINITY, f64::INFINITY);
-        for (i, &l) in lb.iter().enumerate() {
-            if l > thr {
-                continue;
-            }
-            let v = self.seg_one(i, &mp, &u, nu, scale);
-            if v < v2 {
-                if v < v1 {
-                    b2 = b1;
-                    v2 = v1;
-                    b1 = i;
-                    v1 = v;
-                } else {
-                    b2 = i;
-                    v2 = v;
+        let exact = |i| self.seg_one(i, &mp, &u, nu, scale);
+        let none = Blocked::none();
+        let found = if self.exhaustive {
+            None
+        } else {
+            lb.clear();
+            lb.resize(n, 0.0);
+            for ((ca, cb), &m) in self.a.iter().zip(&self.b).zip(&mp) {
+                for ((l, &av), &bv) in lb.iter_mut().zip(&ca[..n]).zip(&cb[..n]) {
+                    let diff = 0.5 * (av + bv) - m;
+                    *l += diff * diff;
                 }
             }
-        }
+            let hints = search::hints(self.hint, &self.topo);
+            // Slack: the parallel term may round a hair below 0.
+            let threshold = |u2: f64| {
+                let lim = u2 * (1.0 + 1e-9) + scale * 1e-12 + 1e-300;
+                lim * lim
+            };
+            search::pruned(&lb, &hints, &none, exact, threshold)
+        };
+        let picked = match found {
+            Some(((s1, d1), (s2, _))) => (s1, s2, d1),
+            None => {
+                let (s1, s2) = search::full_scan(n, &none, exact);
+                (s1, s2, exact(s1))
+            }
+        };
         self.scratch = lb;
-        if b1 == usize::MAX || b2 == usize::MAX || !thr.is_finite() {
-            let d: Vec<f64> = (0..n)
-                .map(|i| self.seg_one(i, &mp, &u, nu, scale))
-                .collect();
-            let (s1, s2) = two_best(&d, &[]);
-            return (s1, s2, d[s1]);
-        }
-        (b1, b2, v1)
+        picked
     }
 
     /// Use the full scan instead of the pruned search (same results; test reference).
@@ -726,18 +560,7 @@ impl Sgng {
     }
 
     fn insert(&mut self) {
-        let Some(q) = argmax(&self.err) else {
-            return;
-        };
-        let mut f: Option<usize> = None;
-        for &(n, _) in self.topo.neighbors(q) {
-            let n = n as usize;
-            let e = self.err[n];
-            if f.is_none_or(|b| e > self.err[b] || (e == self.err[b] && n < b)) {
-                f = Some(n);
-            }
-        }
-        let Some(f) = f else {
+        let Some((q, f)) = insertion::insertion_pair(&self.err, &self.topo) else {
             return;
         };
         let mid = |x: Vec<f64>, y: Vec<f64>| -> Vec<f64> {
@@ -745,14 +568,10 @@ impl Sgng {
         };
         let al = mid(self.a(q), self.a(f));
         let bl = mid(self.b(q), self.b(f));
-        self.err[q] *= self.params.delta;
-        self.err[f] *= self.params.delta;
-        let el = self.err[q];
+        let el = insertion::split(&mut self.err, q, f, self.params.delta, Split::Fritzke);
         self.push_segment(&al, &bl, el);
         let l = self.n_segments() - 1;
-        self.topo.disconnect(q, f);
-        self.topo.connect(q, l);
-        self.topo.connect(l, f);
+        insertion::rewire(&mut self.topo, q, f, l);
     }
 
     fn planning_graph_edges(&self) -> Vec<[u32; 2]> {

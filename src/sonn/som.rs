@@ -166,12 +166,7 @@ impl Model for Som {
         self.core.lattice.n_edges()
     }
     fn graph(&self) -> Graph {
-        Graph::new(
-            self.core.dof,
-            self.core.weights_row_major(),
-            self.core.lattice.edges(),
-        )
-        .expect("lattice edges are valid by construction")
+        self.core.planning_graph()
     }
     fn steps(&self) -> u64 {
         self.core.t
