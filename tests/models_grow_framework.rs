@@ -61,6 +61,42 @@ fn unknown_and_out_of_range_keys_are_named() {
 }
 
 #[test]
+fn old_entropy_keys_are_refused_with_the_new_key() {
+    for (kind, line, new) in [
+        ("msom", "entropy_window = 5", "entropy_alpha.window"),
+        ("mng", "entropy_gain = 0.2", "entropy_alpha.gain"),
+        ("gamma-som", "alpha_max = 0.4", "entropy_alpha.alpha_max"),
+        (
+            "mgng",
+            "entropy_alpha = { mu = 0.5 }",
+            "entropy_alpha.momentum",
+        ),
+        (
+            "gamma-gng",
+            "entropy_alpha = { kappa = 0.2 }",
+            "entropy_alpha.gain",
+        ),
+    ] {
+        let text = format!("[model]\nkind = \"{kind}\"\n[params]\n{line}\n");
+        let e = Preset::parse(&text, "old.toml").unwrap_err().to_string();
+        assert!(
+            e.contains(new) && e.contains("no longer read"),
+            "{kind}: {e}"
+        );
+    }
+    // The one form works for every context model, and `true` means the defaults.
+    for kind in ["msom", "mng", "gamma-som", "mgng", "gamma-gng"] {
+        for line in [
+            "entropy_alpha = true",
+            "entropy_alpha = { window = 9, momentum = 0.5 }",
+        ] {
+            let text = format!("[model]\nkind = \"{kind}\"\n[params]\n{line}\n");
+            assert!(Preset::parse(&text, "new.toml").is_ok(), "{kind}: {line}");
+        }
+    }
+}
+
+#[test]
 fn resume_is_bit_identical() {
     let data = common::synthetic(30, 20, 3); // N = 600
     for kind in KINDS {
