@@ -220,9 +220,17 @@ pub fn pruned(
 ) -> Option<((usize, f64), (usize, f64))> {
     let n = lb.len();
     let mut near = TwoBest::default();
-    for (i, &l) in lb.iter().enumerate() {
-        if !blocked.first(i) {
+    // This loop runs over every neuron each step: without blocking it is the bare
+    // two-best loop; with it, the blocked test runs only for a would-be improvement.
+    if blocked.is_empty() {
+        for (i, &l) in lb.iter().enumerate() {
             near.offer(i, l);
+        }
+    } else {
+        for (i, &l) in lb.iter().enumerate() {
+            if l < near.second_value() && !blocked.first(i) {
+                near.offer(i, l);
+            }
         }
     }
     // The bound must come from distinct neurons that may win: a neuron counted twice
