@@ -24,3 +24,5 @@ pub mod scene;
 pub mod service;
 pub mod sonn;
 pub mod study;
+#[doc(hidden)]
+pub mod testing;

@@ -1030,30 +1030,15 @@ pub fn state_json(s: &SwapState) -> serde_json::Map<String, serde_json::Value> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use std::alloc::{GlobalAlloc, Layout, System};
-    use std::cell::Cell;
+    use crate::testing::{allocs, frees, CountingAlloc};
 
     /// Counts allocations and frees of the current thread (other tests run
     /// on other threads and are not counted).
-    struct Counting;
-    thread_local! {
-        static EVENTS: Cell<u64> = const { Cell::new(0) };
-    }
-    unsafe impl GlobalAlloc for Counting {
-        unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-            let _ = EVENTS.try_with(|c| c.set(c.get() + 1));
-            unsafe { System.alloc(l) }
-        }
-        unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
-            let _ = EVENTS.try_with(|c| c.set(c.get() + 1));
-            unsafe { System.dealloc(p, l) }
-        }
-    }
     #[global_allocator]
-    static A: Counting = Counting;
+    static A: CountingAlloc = CountingAlloc;
 
     fn events() -> u64 {
-        EVENTS.with(|c| c.get())
+        allocs() + frees()
     }
 
     /// A planner that owns heap memory (so a free in the request loop would show).
