@@ -4,7 +4,7 @@
 //!
 //! Run: `cargo bench --bench graph_file`. Results go in `docs/graph-format.md`.
 
-#[path = "../tests/graph_file_common/mod.rs"]
+#[path = "../tests/it/support/graph_file.rs"]
 mod graph_file_common;
 
 use std::hint::black_box;

@@ -1,0 +1,456 @@
+//! Every defect class is refused with its own error. Each test writes the
+//! mutated image to a real file and opens it as the service would.
+//!
+//! Mutations that should reach a structural check are "resealed" (checksums
+//! recomputed), otherwise the payload checksum would catch them first.
+
+use crate::support;
+use sonnplan::graph::file::format::{reseal, Header, SectionEntry, HEADER_LEN, SECTION_ENTRY_LEN};
+use sonnplan::graph::file::{GraphFile, OpenError, ReadOptions, SectionKind};
+
+fn good_image() -> Vec<u8> {
+    support::synth_image(120, 11)
+}
+
+fn header(img: &[u8]) -> Header {
+    bytemuck::pod_read_unaligned(&img[..HEADER_LEN])
+}
+
+fn set_header(img: &mut [u8], h: &Header) {
+    img[..HEADER_LEN].copy_from_slice(bytemuck::bytes_of(h));
+}
+
+fn table(img: &[u8]) -> Vec<SectionEntry> {
+    let h = header(img);
+    (0..h.section_count as usize)
+        .map(|i| {
+            let o = HEADER_LEN + i * SECTION_ENTRY_LEN;
+            bytemuck::pod_read_unaligned(&img[o..o + SECTION_ENTRY_LEN])
+        })
+        .collect()
+}
+
+fn entry_pos(img: &[u8], kind: SectionKind) -> (usize, SectionEntry) {
+    let (i, e) = table(img)
+        .into_iter()
+        .enumerate()
+        .find(|(_, e)| e.kind == kind.code())
+        .expect("section present");
+    (HEADER_LEN + i * SECTION_ENTRY_LEN, e)
+}
+
+fn set_entry(img: &mut [u8], pos: usize, e: &SectionEntry) {
+    img[pos..pos + SECTION_ENTRY_LEN].copy_from_slice(bytemuck::bytes_of(e));
+}
+
+fn put_u32(img: &mut [u8], at: usize, v: u32) {
+    img[at..at + 4].copy_from_slice(&v.to_le_bytes());
+}
+
+fn get_u32(img: &[u8], at: usize) -> u32 {
+    u32::from_le_bytes(img[at..at + 4].try_into().unwrap())
+}
+
+/// Writes `img` to a file and opens it.
+fn open_img(img: &[u8], opts: ReadOptions) -> Result<GraphFile, OpenError> {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("bad.sonn");
+    std::fs::write(&p, img).unwrap();
+    GraphFile::open_with(&p, opts)
+}
+
+fn open_err(img: &[u8]) -> OpenError {
+    open_img(img, ReadOptions::default()).expect_err("mutated file must be refused")
+}
+
+#[test]
+fn the_unmutated_image_opens() {
+    open_img(
+        &good_image(),
+        ReadOptions {
+            expect_dof: Some(6),
+        },
+    )
+    .unwrap();
+}
+
+#[test]
+fn truncated() {
+    let img = good_image();
+    for cut in [
+        0,
+        10,
+        HEADER_LEN - 1,
+        HEADER_LEN + 5,
+        img.len() / 2,
+        img.len() - 1,
+    ] {
+        let e = open_err(&img[..cut]);
+        assert!(
+            matches!(e, OpenError::Truncated { .. }),
+            "cut at {cut}: {e}"
+        );
+    }
+}
+
+#[test]
+fn trailing_bytes() {
+    let mut img = good_image();
+    img.extend_from_slice(&[0; 64]);
+    assert!(matches!(open_err(&img), OpenError::TrailingBytes { .. }));
+}
+
+#[test]
+fn flipped_byte_in_each_section() {
+    let img = good_image();
+    let t = table(&img);
+    // Every required kind is there (optional ones depend on the writer's inputs).
+    for k in SectionKind::ALL.iter().filter(|k| k.required()) {
+        assert!(t.iter().any(|e| e.kind == k.code()), "{k} missing");
+    }
+    for e in &t {
+        if e.len == 0 {
+            continue;
+        }
+        let mut m = img.clone();
+        m[(e.offset + e.len / 2) as usize] ^= 0x10;
+        let err = open_err(&m);
+        assert!(
+            matches!(err, OpenError::PayloadChecksum { .. }),
+            "section {}: {err}",
+            e.kind
+        );
+    }
+    // The section table is covered by the payload checksum too.
+    let mut m = img.clone();
+    m[HEADER_LEN + 9] ^= 1;
+    assert!(matches!(open_err(&m), OpenError::PayloadChecksum { .. }));
+    // A header field (graph version) by the header checksum.
+    let mut m = img.clone();
+    m[152] ^= 1;
+    assert!(matches!(open_err(&m), OpenError::HeaderChecksum { .. }));
+}
+
+#[test]
+fn wrong_magic() {
+    let mut img = good_image();
+    img[0] = b'X';
+    assert!(matches!(open_err(&img), OpenError::BadMagic));
+}
+
+#[test]
+fn future_and_past_versions_say_which_versions_are_read() {
+    use sonnplan::graph::file::{MAX_READ_VERSION, MIN_READ_VERSION};
+    for v in [0u32, MAX_READ_VERSION + 1, 99] {
+        let mut img = good_image();
+        let mut h = header(&img);
+        h.version = v;
+        set_header(&mut img, &h);
+        reseal(&mut img);
+        let e = open_err(&img);
+        assert!(
+            matches!(e, OpenError::UnsupportedVersion { found, .. } if found == v),
+            "{e}"
+        );
+        let reads = format!("reads versions {MIN_READ_VERSION}..={MAX_READ_VERSION}");
+        assert!(e.to_string().contains(&reads), "{e}");
+    }
+}
+
+#[test]
+fn unknown_required_flag() {
+    let mut img = good_image();
+    let mut h = header(&img);
+    h.flags |= 1 << 40;
+    set_header(&mut img, &h);
+    reseal(&mut img);
+    assert!(matches!(
+        open_err(&img),
+        OpenError::UnknownRequiredFlags { .. }
+    ));
+    // An unknown informative flag is fine.
+    let mut img = good_image();
+    let mut h = header(&img);
+    h.flags |= 1 << 7;
+    set_header(&mut img, &h);
+    reseal(&mut img);
+    open_img(&img, ReadOptions::default()).unwrap();
+}
+
+#[test]
+fn bad_header_fields() {
+    let mut img = good_image();
+    let mut h = header(&img);
+    h.dof = 0;
+    set_header(&mut img, &h);
+    reseal(&mut img);
+    assert!(matches!(
+        open_err(&img),
+        OpenError::BadHeader { field: "dof", .. }
+    ));
+}
+
+#[test]
+fn neighbour_index_out_of_range() {
+    let mut img = good_image();
+    let n = header(&img).n_neurons as u32;
+    let (_, e) = entry_pos(&img, SectionKind::CsrNeighbors);
+    put_u32(&mut img, e.offset as usize + 8, n);
+    reseal(&mut img);
+    let err = open_err(&img);
+    assert!(
+        matches!(
+            err,
+            OpenError::IndexOutOfRange {
+                what: "neighbour",
+                ..
+            }
+        ),
+        "{err}"
+    );
+}
+
+#[test]
+fn neighbour_list_not_ascending() {
+    let mut img = good_image();
+    let (_, off) = entry_pos(&img, SectionKind::CsrOffsets);
+    let (_, nb) = entry_pos(&img, SectionKind::CsrNeighbors);
+    // Find a neuron with at least two neighbours and swap the first two.
+    let n = header(&img).n_neurons as usize;
+    let i = (0..n)
+        .find(|&i| {
+            get_u32(&img, off.offset as usize + 4 * (i + 1))
+                - get_u32(&img, off.offset as usize + 4 * i)
+                >= 2
+        })
+        .unwrap();
+    let s = nb.offset as usize + 4 * get_u32(&img, off.offset as usize + 4 * i) as usize;
+    let (a, b) = (get_u32(&img, s), get_u32(&img, s + 4));
+    put_u32(&mut img, s, b);
+    put_u32(&mut img, s + 4, a);
+    reseal(&mut img);
+    assert!(matches!(open_err(&img), OpenError::NotAscending { neuron } if neuron == i));
+}
+
+#[test]
+fn offsets_inconsistent() {
+    let mut img = good_image();
+    let (_, off) = entry_pos(&img, SectionKind::CsrOffsets);
+    put_u32(&mut img, off.offset as usize + 4 * 5, 100_000);
+    reseal(&mut img);
+    assert!(matches!(open_err(&img), OpenError::BadOffsets { .. }));
+}
+
+#[test]
+fn csr_edge_index_wrong() {
+    let mut img = good_image();
+    let (_, ce) = entry_pos(&img, SectionKind::CsrEdge);
+    let v = get_u32(&img, ce.offset as usize);
+    put_u32(&mut img, ce.offset as usize, v + 1);
+    reseal(&mut img);
+    assert!(matches!(open_err(&img), OpenError::EdgeMismatch { .. }));
+}
+
+#[test]
+fn misaligned_section() {
+    let mut img = good_image();
+    let (pos, mut e) = entry_pos(&img, SectionKind::Weights);
+    e.offset += 4;
+    set_entry(&mut img, pos, &e);
+    reseal(&mut img);
+    assert!(matches!(
+        open_err(&img),
+        OpenError::SectionMisaligned { .. }
+    ));
+}
+
+#[test]
+fn section_out_of_bounds() {
+    let mut img = good_image();
+    let (pos, mut e) = entry_pos(&img, SectionKind::KdPoints);
+    e.offset = img.len() as u64;
+    set_entry(&mut img, pos, &e);
+    reseal(&mut img);
+    assert!(matches!(
+        open_err(&img),
+        OpenError::SectionOutOfBounds { .. }
+    ));
+}
+
+#[test]
+fn section_overlap() {
+    let mut img = good_image();
+    let (_, w) = entry_pos(&img, SectionKind::Weights);
+    let (pos, mut e) = entry_pos(&img, SectionKind::KdPoints);
+    e.offset = w.offset;
+    set_entry(&mut img, pos, &e);
+    reseal(&mut img);
+    assert!(matches!(open_err(&img), OpenError::SectionOverlap { .. }));
+}
+
+#[test]
+fn section_wrong_size() {
+    let mut img = good_image();
+    let (pos, mut e) = entry_pos(&img, SectionKind::EdgeSweep);
+    e.count -= 1;
+    e.len -= 32;
+    set_entry(&mut img, pos, &e);
+    reseal(&mut img);
+    let err = open_err(&img);
+    assert!(
+        matches!(
+            err,
+            OpenError::SectionSize {
+                kind: SectionKind::EdgeSweep,
+                ..
+            }
+        ),
+        "{err}"
+    );
+}
+
+#[test]
+fn missing_section_and_unknown_sections() {
+    // A required kind renamed to an unknown code: the reader skips the unknown
+    // section, then misses the required one.
+    let mut img = good_image();
+    let (pos, mut e) = entry_pos(&img, SectionKind::ToolBall);
+    e.kind = 999;
+    set_entry(&mut img, pos, &e);
+    reseal(&mut img);
+    assert!(matches!(
+        open_err(&img),
+        OpenError::SectionMissing(SectionKind::ToolBall)
+    ));
+    // The optional meta section renamed: skipped, file opens, one unknown section.
+    let mut img = good_image();
+    let (pos, mut e) = entry_pos(&img, SectionKind::MetaJson);
+    e.kind = 999;
+    set_entry(&mut img, pos, &e);
+    reseal(&mut img);
+    let f = open_img(&img, ReadOptions::default()).unwrap();
+    assert_eq!(f.unknown_sections(), 1);
+    assert_eq!(f.meta_json(), None);
+}
+
+#[test]
+fn duplicate_section() {
+    let mut img = good_image();
+    let (_, w) = entry_pos(&img, SectionKind::Weights);
+    let (pos, mut e) = entry_pos(&img, SectionKind::KdPoints);
+    e.kind = SectionKind::Weights.code();
+    let _ = w;
+    set_entry(&mut img, pos, &e);
+    reseal(&mut img);
+    assert!(matches!(
+        open_err(&img),
+        OpenError::SectionDuplicate(SectionKind::Weights)
+    ));
+}
+
+fn poke_f32(kind: SectionKind, index: usize, v: f32) -> OpenError {
+    let mut img = good_image();
+    let (_, e) = entry_pos(&img, kind);
+    let at = e.offset as usize + 4 * index;
+    img[at..at + 4].copy_from_slice(&v.to_le_bytes());
+    reseal(&mut img);
+    open_err(&img)
+}
+
+#[test]
+fn nan_and_inf_values() {
+    for v in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
+        let e = poke_f32(SectionKind::Weights, 13, v);
+        assert!(
+            matches!(
+                e,
+                OpenError::NonFinite {
+                    section: SectionKind::Weights,
+                    index: 2
+                }
+            ),
+            "{e}"
+        );
+    }
+    let e = poke_f32(SectionKind::EdgeSweep, 3, f32::NAN);
+    assert!(
+        matches!(
+            e,
+            OpenError::NonFinite {
+                section: SectionKind::EdgeSweep,
+                ..
+            }
+        ),
+        "{e}"
+    );
+    let e = poke_f32(SectionKind::EdgeLength, 0, f32::INFINITY);
+    assert!(
+        matches!(
+            e,
+            OpenError::NonFinite {
+                section: SectionKind::EdgeLength,
+                ..
+            }
+        ),
+        "{e}"
+    );
+    let e = poke_f32(SectionKind::ToolBall, 3, -1.0);
+    assert!(
+        matches!(
+            e,
+            OpenError::Negative {
+                section: SectionKind::ToolBall,
+                ..
+            }
+        ),
+        "{e}"
+    );
+}
+
+#[test]
+fn kd_tree_defects() {
+    // Repeated permutation entry.
+    let mut img = good_image();
+    let (_, p) = entry_pos(&img, SectionKind::KdPerm);
+    let v = get_u32(&img, p.offset as usize);
+    put_u32(&mut img, p.offset as usize + 4, v);
+    reseal(&mut img);
+    assert!(matches!(open_err(&img), OpenError::KdTree(_)));
+    // Split dimension out of range.
+    let mut img = good_image();
+    let (_, s) = entry_pos(&img, SectionKind::KdSplit);
+    img[s.offset as usize + 60] = 200;
+    reseal(&mut img);
+    assert!(matches!(open_err(&img), OpenError::KdTree(_)));
+    // A kd point that differs from its neuron's weights.
+    let e = poke_f32(SectionKind::KdPoints, 7, 123.0);
+    assert!(matches!(e, OpenError::KdTree(_)), "{e}");
+}
+
+#[test]
+fn dof_mismatch() {
+    let img = good_image();
+    let e = open_img(
+        &img,
+        ReadOptions {
+            expect_dof: Some(7),
+        },
+    )
+    .unwrap_err();
+    assert!(
+        matches!(
+            e,
+            OpenError::DofMismatch {
+                file: 6,
+                expected: 7
+            }
+        ),
+        "{e}"
+    );
+}
+
+#[test]
+fn missing_file_is_an_io_error() {
+    let e = GraphFile::open("/nonexistent/dir/x.sonn").unwrap_err();
+    assert!(matches!(e, OpenError::Io { op: "open", .. }));
+}

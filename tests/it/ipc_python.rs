@@ -1,0 +1,357 @@
+//! The Python package (`ipc/python`, installed with pip into a venv) on the
+//! official iceoryx2 package: same layouts, type names and request bytes as
+//! Rust, the timing model, and real plans against a spawned `sonnplan serve`.
+
+use std::process::Command;
+
+use crate::support::python::venv_python;
+use crate::support::*;
+use std::time::Duration;
+
+const EXAMPLE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/ipc/examples/python/plan.py");
+
+/// Runs `python ARGS` from a directory outside the source tree (so the
+/// installed package is imported); returns (exit code, stdout).
+fn py_run(args: &[&str]) -> (i32, String) {
+    let out = Command::new(venv_python())
+        .args(args)
+        .current_dir(env!("CARGO_TARGET_TMPDIR"))
+        .output()
+        .unwrap();
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        out.status.code().is_some_and(|c| c <= 1),
+        "{text}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    (out.status.code().unwrap(), text)
+}
+
+fn py(code: &str) -> String {
+    let (rc, text) = py_run(&["-c", code]);
+    assert_eq!(rc, 0, "{text}");
+    text
+}
+
+#[test]
+fn python_layouts_match_rust() {
+    use sonnplan_ipc::*;
+    let got = py(r#"import ctypes, sonnplan_ipc as s
+for t in [s.Obstacle, s.PlanRequest, s.PlanResponse, s.StatusRequest, s.StatusResponse, s.GraphNotice]:
+    print(t.type_name(), ctypes.sizeof(t), ctypes.alignment(t), ' '.join(f'{n}:{getattr(t, n).offset}' for n, _ in t._fields_))
+print(' '.join(f'{x.name}={x.value}' for x in s.Status))
+print(' '.join(f'{x.name}={x.value}' for x in s.Detail))
+print(s.FLAG_OBSTACLES, s.FLAG_SMOOTH, s.FLAG_TIMED, s.FLAG_LENGTH_METRIC, s.KNOWN_FLAGS)
+"#);
+    let l: Vec<&str> = got.lines().collect();
+    let expect = [
+        ("sonnplan::Obstacle", size_of::<Obstacle>(), align_of::<Obstacle>(), "kind:0 _pad:4 center:8 half_extents:20 rotation:32".to_string()),
+        ("sonnplan::PlanRequest", size_of::<PlanRequest>(), align_of::<PlanRequest>(), format!(
+            "id:0 reply_token:8 dof:16 flags:20 deadline_us:24 n_obstacles:28 start:32 goal:64 obstacles:{}",
+            std::mem::offset_of!(PlanRequest, obstacles))),
+        ("sonnplan::PlanResponse", size_of::<PlanResponse>(), align_of::<PlanResponse>(), format!(
+            "id:0 graph_version:8 status:16 dof:20 n_waypoints:24 compute_ns:28 detail:32 detail_index:36 searches:40 excluded_edges:44 done_flags:48 raw_waypoints:52 path_length:56 duration_s:60 waypoints:{} times:{}",
+            std::mem::offset_of!(PlanResponse, waypoints), std::mem::offset_of!(PlanResponse, times))),
+    ];
+    for (line, (name, size, align, fields)) in l.iter().zip(expect) {
+        assert_eq!(*line, format!("{name} {size} {align} {fields}"));
+    }
+    for (line, size) in l[3..6].iter().zip([
+        size_of::<StatusRequest>(),
+        size_of::<StatusResponse>(),
+        size_of::<GraphNotice>(),
+    ]) {
+        assert_eq!(line.split(' ').nth(1).unwrap(), size.to_string(), "{line}");
+    }
+    let names: Vec<String> = Status::ALL
+        .iter()
+        .map(|s| format!("{}={}", s.name(), *s as u32))
+        .collect();
+    assert_eq!(l[6], names.join(" "));
+    let details: Vec<String> = Detail::ALL
+        .iter()
+        .map(|(d, n)| format!("{n}={}", *d as u32))
+        .collect();
+    assert_eq!(
+        l[7],
+        details.join(" "),
+        "Python Detail values differ from Rust"
+    );
+    assert_eq!(
+        l[8],
+        format!("{FLAG_OBSTACLES} {FLAG_SMOOTH} {FLAG_TIMED} {FLAG_LENGTH_METRIC} {KNOWN_FLAGS}"),
+        "Python flags differ from Rust"
+    );
+}
+
+#[test]
+fn python_packs_requests_like_rust() {
+    use sonnplan_ipc::*;
+    let got = py(r#"import sonnplan_ipc as s
+r = s.build_request(7, [0.5, -1.25, 2.0], [0.0, 0.125, -3.5], deadline_us=1234, flags=s.FLAG_TIMED,
+    obstacles=[s.Box(center=(0.3, -0.2, 0.1), half_extents=(0.05, 0.1, 0.2), rotation=(0.0, 0.0, 0.38268343, 0.9238795)),
+               s.Box(center=(0.1, 0.2, 0.3), half_extents=(0.4, 0.5, 0.6)),
+               s.Sphere(center=(-0.3, 0.25, 0.5), radius=0.07)])
+print(bytes(r).hex())
+for bad in [lambda: s.build_request(1, [0.0] * 2, [0.0] * 2, obstacles=[s.Sphere((0, 0, 0), 1.0)] * 9),
+            lambda: s.build_request(1, [0.0] * 2, [0.0] * 3)]:
+    try:
+        bad(); print("accepted")
+    except ValueError as e:
+        print("ValueError", str(e).split(";")[0])
+"#);
+    let mut want = PlanRequest::new(7, &[0.5, -1.25, 2.0], &[0.0, 0.125, -3.5], 1234);
+    want.flags = FLAG_TIMED | FLAG_OBSTACLES;
+    want.n_obstacles = 3;
+    want.obstacles[0] = Obstacle::new_box(
+        [0.3, -0.2, 0.1],
+        [0.05, 0.1, 0.2],
+        [0.0, 0.0, 0.382_683_43, 0.923_879_5],
+    );
+    want.obstacles[1] = Obstacle::new_box([0.1, 0.2, 0.3], [0.4, 0.5, 0.6], [0.0; 4]);
+    want.obstacles[2] = Obstacle::new_sphere([-0.3, 0.25, 0.5], 0.07);
+    let hex: String = bytemuck::bytes_of(&want)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect();
+    let l: Vec<&str> = got.lines().collect();
+    assert_eq!(l[0], hex, "Python and Rust pack the request differently");
+    assert_eq!(l[1], "ValueError 9 obstacles");
+    assert_eq!(l[2], "ValueError start has 2 joints, goal 3");
+}
+
+#[test]
+fn python_sample_follows_the_timing_model() {
+    // Two segments: (0,0) -> (1,-2) in 2 s, -> (1,0) in 1 s. Expected values
+    // from the quintic's closed form: s(1/2) = 1/2, s'(1/2) = 15/8, peak s'' =
+    // 10/sqrt(3) at tau = 1/2 -/+ sqrt(3)/6.
+    let got = py(r#"from sonnplan_ipc.trajectory import sample
+w, t = [[0.0, 0.0], [1.0, -2.0], [1.0, 0.0]], [0.0, 2.0, 3.0]
+for x in [-1.0, 0.0, 1.0, 2.0, 2.5, 3.0, 9.0]:
+    q, qd, qdd = sample(w, t, x)
+    print(' '.join(f'{v:.6f}' for v in q + qd + qdd))
+print(f"{max(abs(sample(w, t, k / 100000)[2][1]) for k in range(300001)):.5f}")
+"#);
+    let rows: Vec<Vec<f64>> = got
+        .lines()
+        .take(7)
+        .map(|l| l.split(' ').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    let close = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-5);
+    let rest = |q: [f64; 2]| [q[0], q[1], 0.0, 0.0, 0.0, 0.0];
+    assert!(
+        close(&rows[0], &rest([0.0, 0.0])),
+        "before the start: at rest"
+    );
+    assert!(close(&rows[1], &rest([0.0, 0.0])));
+    // Mid first segment: half way, velocity 1.875·Δ/T, acceleration 0.
+    assert!(
+        close(&rows[2], &[0.5, -1.0, 1.875 / 2.0, -1.875, 0.0, 0.0]),
+        "{:?}",
+        rows[2]
+    );
+    assert!(close(&rows[3], &rest([1.0, -2.0])), "at rest at a waypoint");
+    assert!(
+        close(&rows[4], &[1.0, -1.0, 0.0, 2.0 * 1.875, 0.0, 0.0]),
+        "{:?}",
+        rows[4]
+    );
+    assert!(close(&rows[5], &rest([1.0, 0.0])));
+    assert!(
+        close(&rows[6], &rest([1.0, 0.0])),
+        "after the end: at the goal"
+    );
+    // Peak |q̈| = 5.7735·Δ/T²: joint 1 has Δ = 2 over T = 1 s (second segment).
+    let peak: f64 = got.lines().nth(7).unwrap().parse().unwrap();
+    assert!((peak - 2.0 * 10.0 / 3f64.sqrt()).abs() < 1e-3, "{peak}");
+}
+
+#[test]
+fn python_client_gets_a_smoothed_timed_trajectory() {
+    let mut sv = serve_sonn("pytimed", 400);
+    let (g, rust) = (&sv.graph, &mut sv.client);
+    let q = |i: usize| g.weight(i).iter().map(|&x| x as f32).collect::<Vec<f32>>();
+    let (s, t) = (q(2), q(397));
+    let mut req = sonnplan_ipc::PlanRequest::new(1, &s, &t, 1_000_000);
+    req.flags = sonnplan_ipc::FLAG_SMOOTH | sonnplan_ipc::FLAG_TIMED;
+    let mut want = Box::<sonnplan_ipc::PlanResponse>::default();
+    rust.request_with(&req, Duration::from_secs(10), |r| *want = *r)
+        .unwrap();
+    assert_eq!(want.status(), sonnplan_ipc::Status::Ok);
+    let n = want.n_waypoints as usize;
+    let list = |v: &[f32]| {
+        let s: Vec<String> = v.iter().map(|x| format!("{x:?}")).collect();
+        format!("[{}]", s.join(", "))
+    };
+    let got = py(&format!(
+        r#"from sonnplan_ipc import Client, FLAG_SMOOTH, FLAG_TIMED
+c = Client(prefix={prefix:?})
+r = c.plan({s}, {t}, deadline_us=1_000_000, flags=FLAG_SMOOTH | FLAG_TIMED)
+print(r.status.name, r.done_flags & (FLAG_SMOOTH | FLAG_TIMED), r.n_waypoints, r.raw_waypoints)
+print(' '.join(repr(x) for x in r.times))
+q, qd, qdd = r.sample(r.duration_s)
+print(' '.join(repr(x) for x in q), max(abs(x) for x in qd + qdd))
+"#,
+        prefix = sv.prefix,
+        s = list(&s),
+        t = list(&t),
+    ));
+    let l: Vec<&str> = got.lines().collect();
+    assert_eq!(
+        l[0],
+        format!(
+            "OK {} {n} {}",
+            want.done_flags & req.flags,
+            want.raw_waypoints
+        ),
+        "{got}"
+    );
+    assert!(want.done_flags & sonnplan_ipc::FLAG_TIMED != 0);
+    let times: Vec<f32> = l[1].split(' ').map(|x| x.parse().unwrap()).collect();
+    if want.done_flags & sonnplan_ipc::FLAG_SMOOTH != 0 {
+        // Both smoothings finished: the same deterministic answer.
+        assert_eq!(
+            times,
+            want.times[..n],
+            "Python and Rust got different times"
+        );
+    }
+    assert_eq!(times[0], 0.0);
+    assert!(times.windows(2).all(|w| w[1] > w[0]), "{times:?}");
+    // At the end: at the goal, at rest.
+    let end: Vec<f64> = l[2].split(' ').map(|x| x.parse().unwrap()).collect();
+    for j in 0..6 {
+        assert!((end[j] - t[j] as f64).abs() < 1e-5, "joint {j}: {}", end[j]);
+    }
+    assert!(end[6] < 1e-9, "moving at the end: {}", end[6]);
+}
+
+#[test]
+fn python_client_plans_against_a_real_server() {
+    let (_dir, _srv, prefix) = serve_status("python", "event");
+    let mut rust = connect(&prefix, sonnplan_ipc::ClientWait::Event);
+    let want = rust
+        .plan(&[0.001, 0.0], &[0.5, 0.0], 10_000, Duration::from_secs(5))
+        .unwrap();
+    let (rc, text) = py_run(&[EXAMPLE, &prefix, "0.001,0", "0.5,0"]);
+    assert_eq!(rc, 0, "{text}");
+    let first = text.lines().next().unwrap();
+    assert!(first.starts_with("OK 53 0x"), "{first}");
+    assert_eq!(text.lines().nth(1).unwrap(), "0.0010 0.0000");
+
+    // The result's fields, the numpy view (no copy), statuses as IntEnums,
+    // obstacles and flags reaching the service.
+    let got = py(&format!(
+        r#"import numpy as np
+from sonnplan_ipc import Client, Status, Box, Sphere, FLAG_TIMED
+c = Client(prefix={prefix:?})
+r = c.plan([0.001, 0.0], [0.5, 0.0])
+a = r.array
+print(r.status.name, r.detail.name, r.n_waypoints, r.dof, r.searches, r.done_flags, r.times, a.shape, a.dtype)
+print(np.shares_memory(a, np.ctypeslib.as_array(r.response.waypoints)), bool((a == np.array(r.waypoints, dtype=np.float32)).all()))
+print(' '.join(' '.join(repr(x) for x in q) for q in r.waypoints))
+print(c.plan([0.0, 0.0], [0.0, 2.0]).status.name, c.plan([float('nan'), 0.0], [0.0, 0.0]).status.name, c.plan([0.0]*6, [0.0]*6).detail.name)
+o = c.plan([0.001, 0.0], [0.5, 0.0], obstacles=[Box(center=(0, 0, 0.3), half_extents=(0.1, 0.1, 0.1)), Sphere(center=(0.2, 0, 0.3), radius=-0.1)])
+print(o.status.name, o.detail.name, o.detail_index, o.n_waypoints)
+t = c.plan([0.001, 0.0], [0.5, 0.0], flags=FLAG_TIMED)
+print(t.status.name, t.detail.name, bool(t.done_flags & FLAG_TIMED), t.times is not None and t.times[0] == 0.0 and all(b > a for a, b in zip(t.times, t.times[1:])))
+s = c.status()
+print(s.ready, s.dof, s.requests >= 6)
+"#
+    ));
+    let l: Vec<&str> = got.lines().collect();
+    assert_eq!(l[0], "OK NONE 53 2 1 0 None (53, 2) float32", "{got}");
+    assert_eq!(
+        l[1], "True True",
+        "the array is a view of the response, equal to the rows"
+    );
+    let rows: Vec<f32> = l[2].split(' ').map(|x| x.parse().unwrap()).collect();
+    let want_rows: Vec<f32> = want.waypoints.concat();
+    assert_eq!(rows, want_rows, "Python and Rust got different paths");
+    assert_eq!(l[3], "NO_PATH INVALID_REQUEST DOF_MISMATCH");
+    // Obstacles: the second one has a negative radius; a service that plans
+    // around obstacles names it, one that does not yet refuses them all.
+    assert!(
+        l[4] == "INVALID_REQUEST OBSTACLES_UNSUPPORTED 0 0"
+            || l[4] == "INVALID_REQUEST OBSTACLE_BAD_SIZE 1 0",
+        "{}",
+        l[4]
+    );
+    // FLAG_TIMED: refused as a flag combination, or done with times from 0 rising.
+    assert!(
+        l[5] == "INVALID_REQUEST FLAG_COMBINATION False False" || l[5] == "OK NONE True True",
+        "{}",
+        l[5]
+    );
+    assert_eq!(l[6], "1 2 True");
+
+    // The command line: plan and bench.
+    let (rc, text) = py_run(&[
+        "-m",
+        "sonnplan_ipc",
+        "plan",
+        "--prefix",
+        &prefix,
+        "0.001,-0.001", // a negative joint is not an option
+        "0.5,0",
+    ]);
+    assert_eq!(rc, 0, "{text}");
+    assert!(text.starts_with("OK NONE 0 53 0x"), "{text}");
+    let (rc, text) = py_run(&[
+        "-m",
+        "sonnplan_ipc",
+        "plan",
+        "--prefix",
+        &prefix,
+        "0.001,0",
+        "0.5,0",
+        "--flags",
+        "0x80",
+    ]);
+    assert_eq!(rc, 1);
+    assert!(
+        text.starts_with("INVALID_REQUEST UNKNOWN_FLAGS 0 0 "),
+        "{text}"
+    );
+    let (rc, text) = py_run(&[
+        "-m",
+        "sonnplan_ipc",
+        "bench",
+        "--prefix",
+        &prefix,
+        "--requests",
+        "50",
+        "0.001,0",
+        "0.5,0",
+    ]);
+    assert_eq!(rc, 0, "{text}");
+    assert!(
+        text.starts_with("50 requests; statuses: OK 50\nround trip:     p50 "),
+        "{text}"
+    );
+    let (rc, text) = py_run(&[
+        "-m",
+        "sonnplan_ipc",
+        "bench",
+        "--prefix",
+        &prefix,
+        "--requests",
+        "20",
+    ]);
+    assert_eq!(rc, 0, "{text}");
+    assert!(
+        text.starts_with("20 requests; statuses: "),
+        "zeros of the served dof: {text}"
+    );
+
+    // The example with --timed: it samples and checks limits, or reports the refusal.
+    let (rc, text) = py_run(&[EXAMPLE, &prefix, "0.001,0", "0.5,0", "--timed"]);
+    if rc == 1 {
+        assert!(
+            text.contains("refused: INVALID_REQUEST, detail FLAG_COMBINATION"),
+            "{text}"
+        );
+    } else {
+        assert!(text.contains("trajectory: "), "{text}");
+    }
+}

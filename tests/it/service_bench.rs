@@ -1,0 +1,109 @@
+//! `sonnplan serve` + `sonnplan bench` / `sonnplan status` as real processes.
+
+use crate::support::*;
+
+fn run_json(args: &[&str]) -> serde_json::Value {
+    let out = sonnplan().args(args).output().expect("run sonnplan");
+    assert!(
+        out.status.success(),
+        "sonnplan {args:?} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let s = String::from_utf8(out.stdout).unwrap();
+    let lines: Vec<&str> = s.lines().collect();
+    assert_eq!(lines.len(), 1, "exactly one JSON object: {s}");
+    serde_json::from_str(lines[0]).unwrap()
+}
+
+fn check_report(j: &serde_json::Value, n: u64) {
+    assert_eq!(j["requests"], n);
+    assert_eq!(j["errors"], 0);
+    let sum: u64 = j["statuses"]
+        .as_object()
+        .unwrap()
+        .values()
+        .map(|v| v.as_u64().unwrap())
+        .sum();
+    assert_eq!(sum, n);
+    for k in ["round_trip_us", "server_compute_us"] {
+        for q in ["p50", "p90", "p99", "p999", "max"] {
+            assert!(j[k][q].as_f64().unwrap() >= 0.0, "{k}.{q}");
+        }
+        assert!(j[k]["p50"].as_f64() <= j[k]["max"].as_f64());
+    }
+}
+
+#[test]
+fn bench_against_a_running_service() {
+    let dir = tempfile::tempdir().unwrap();
+    let (gp, cp) = write_inputs(dir.path(), &status_graph(), STATUS_CONFIG);
+    let prefix = unique_prefix("bench");
+    let _srv = serve(&prefix, Some(&gp), Some(&cp), "spin");
+    drop(connect(&prefix, sonnplan_ipc::ClientWait::Spin));
+
+    // No pairs given: drawn from the graph the service reports it serves.
+    let j = run_json(&["bench", "--json", "--requests", "500", "--prefix", &prefix]);
+    check_report(&j, 500);
+    assert!(j["statuses"]["OK"].as_u64().unwrap() > 0, "{j}");
+
+    // Fixed rate, event-waiting client, pairs file.
+    let pairs = dir.path().join("pairs.txt");
+    std::fs::write(&pairs, "# start goal\n0.001 0 0.5 0\n3.0,3.0,3.5,3.5\n").unwrap();
+    let j = run_json(&[
+        "bench",
+        "--json",
+        "--requests",
+        "200",
+        "--rate",
+        "2000",
+        "--wait",
+        "event",
+        "--prefix",
+        &prefix,
+        "--pairs",
+        pairs.to_str().unwrap(),
+    ]);
+    check_report(&j, 200);
+    assert_eq!(j["statuses"]["OK"], 200);
+
+    // Trajectory CSV: first sample of one to the last of the next.
+    let csv = dir.path().join("traj.csv");
+    std::fs::write(
+        &csv,
+        // The same two pairs as the pairs file above, as trajectories.
+        "trajectory,step,q0,q1\n0,0,0.001,0\n0,1,0.2,0\n1,0,3.0,3.0\n1,1,0.5,0\n2,0,3.3,3.3\n2,1,3.5,3.5\n",
+    )
+    .unwrap();
+    let j = run_json(&[
+        "bench",
+        "--json",
+        "--requests",
+        "20",
+        "--prefix",
+        &prefix,
+        "--data",
+        csv.to_str().unwrap(),
+    ]);
+    check_report(&j, 20);
+    assert_eq!(j["statuses"]["OK"], 20, "{j}");
+
+    // In process, same planner, no IPC.
+    let j = run_json(&[
+        "bench",
+        "--json",
+        "--in-process",
+        "--requests",
+        "300",
+        "--graph",
+        gp.to_str().unwrap(),
+        "--config",
+        cp.to_str().unwrap(),
+    ]);
+    check_report(&j, 300);
+
+    let s = run_json(&["status", "--json", "--prefix", &prefix]);
+    assert_eq!(s["ready"], true);
+    assert_eq!(s["wait_mode"], "spin");
+    assert_eq!(s["requests"], 720);
+    assert!(s["graph_path"].as_str().unwrap().ends_with("graph.json"));
+}

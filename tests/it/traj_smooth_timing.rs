@@ -1,0 +1,205 @@
+//! Timing against the joint limits, sampled at 1 kHz: on random paths, and
+//! on smoothed, timed answers of a real `sonnplan serve` over iceoryx2
+//! (never longer than the raw path, deterministic, at rest at both ends, the
+//! deadline honoured with `done_flags` telling an unfinished smoothing).
+//! That smoothed paths never collide is in `planner_safety.rs` (dense re-check).
+
+use std::time::Duration;
+
+use crate::support::*;
+use rand::{Rng, SeedableRng};
+use sonnplan::plan::timing::{time_path, Limits};
+use sonnplan::robot::Robot;
+use sonnplan_ipc::trajectory::Trajectory;
+use sonnplan_ipc::{
+    ClientWait, Detail, PlanRequest, PlanResponse, Status, FLAG_SMOOTH, FLAG_TIMED, MAX_DOF,
+};
+
+fn check_limits(rows: &[[f32; MAX_DOF]], lim: &Limits, times: &[f32]) -> (f64, f64, f64) {
+    let dof = lim.dof();
+    let tr = Trajectory::new(rows, times, dof).unwrap();
+    let (mut pv, mut pa) = (0.0f64, 0.0f64);
+    let steps = (tr.duration() * 1000.0).ceil() as usize;
+    let mut prev = tr.sample(0.0);
+    for k in 0..=steps {
+        let t = (k as f64 * 1e-3).min(tr.duration());
+        let st = tr.sample(t);
+        for j in 0..dof {
+            let (v, a) = (st.qd[j].abs(), st.qdd[j].abs());
+            assert!(v <= lim.velocity()[j], "t {t} joint {j}: |v| {v}");
+            assert!(a <= lim.acceleration()[j], "t {t} joint {j}: |a| {a}");
+            pv = pv.max(v / lim.velocity()[j]);
+            pa = pa.max(a / lim.acceleration()[j]);
+            if let Some(jk) = lim.jerk() {
+                // Jerk from consecutive samples (1 ms apart) stays within the limit.
+                let jerk = (st.qdd[j] - prev.qdd[j]).abs() / 1e-3;
+                assert!(jerk <= jk[j] * (1.0 + 1e-6), "t {t} joint {j}: jerk {jerk}");
+            }
+        }
+        prev = st;
+    }
+    (pv, pa, tr.duration())
+}
+
+#[test]
+fn timing_respects_the_limits_on_random_paths_at_1_khz() {
+    let robot = Robot::ur3();
+    let lim = Limits::from_robot(&robot).unwrap();
+    let jerky = Limits::new(lim.velocity(), lim.acceleration(), Some(&[40.0; 6])).unwrap();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+    let mut best = (0.0f64, 0.0f64);
+    for case in 0..40 {
+        let n = rng.random_range(2..12);
+        let mut rows = vec![[0f32; MAX_DOF]; n];
+        let scale = [0.01, 0.3, 2.0][case % 3];
+        for i in 1..n {
+            let prev = rows[i - 1];
+            for (d, p) in rows[i].iter_mut().zip(&prev).take(6) {
+                *d = p + rng.random_range(-scale..scale);
+            }
+        }
+        if case % 7 == 0 {
+            rows[n - 1] = rows[n - 2]; // a zero-length segment
+        }
+        for l in [&lim, &jerky] {
+            let mut times = vec![0f32; n];
+            let d = time_path(&rows, l, &mut times);
+            assert_eq!(times[0], 0.0);
+            assert_eq!(d, times[n - 1] as f64);
+            assert!(times.windows(2).all(|w| w[1] >= w[0]));
+            let (pv, pa, _) = check_limits(&rows, l, &times);
+            best = (best.0.max(pv), best.1.max(pa));
+        }
+    }
+    // Not trivially slow: the binding limit is (nearly) reached.
+    assert!(best.0 > 0.99 && best.1 > 0.99, "{best:?}");
+}
+
+fn ask(c: &mut sonnplan_ipc::Client, req: &PlanRequest) -> Box<PlanResponse> {
+    let mut out = Box::<PlanResponse>::default();
+    c.request_with(req, Duration::from_secs(10), |r| *out = *r)
+        .expect("the service answers");
+    out
+}
+
+#[test]
+fn served_smoothed_timed_trajectories_respect_the_limits() {
+    let mut sv = serve_sonn("traj", 400);
+    let (g, c) = (&sv.graph, &mut sv.client);
+    let lim = Limits::from_robot(&Robot::ur3()).unwrap();
+    let q = |i: usize| g.weight(i).iter().map(|&x| x as f32).collect::<Vec<f32>>();
+    let (mut oks, mut shorter, mut durations) = (0, 0, vec![]);
+    for k in 0..20 {
+        let (s, t) = (q(k), q(399 - k));
+        let raw = ask(c, &PlanRequest::new(k as u64, &s, &t, 1_000_000));
+        if raw.status() != Status::Ok {
+            continue;
+        }
+        let mut req = PlanRequest::new(1000 + k as u64, &s, &t, 1_000_000);
+        req.flags = FLAG_SMOOTH | FLAG_TIMED;
+        let r = ask(c, &req);
+        assert_eq!(r.status(), Status::Ok, "pair {k}");
+        assert!(r.done_flags & FLAG_TIMED != 0);
+        assert_eq!(r.raw_waypoints, raw.n_waypoints);
+        assert!(r.path_length <= raw.path_length * (1.0 + 1e-6));
+        shorter += usize::from(r.path_length < raw.path_length * 0.99);
+        let n = r.n_waypoints as usize;
+        assert_eq!((r.waypoint(0), r.waypoint(n - 1)), (&s[..], &t[..]));
+        assert_eq!(r.times[0], 0.0);
+        assert_eq!(r.duration_s, r.times[n - 1]);
+        let tr = Trajectory::from_response(&r).unwrap();
+        let (pv, pa, d) = check_limits(&r.waypoints[..n], &lim, &r.times[..n]);
+        assert!(pv <= 1.0 && pa <= 1.0);
+        // At rest, at the start and the goal, at both ends.
+        for (at, q) in [(0.0, &s), (d, &t)] {
+            let st = tr.sample(at);
+            for (j, &qj) in q.iter().enumerate() {
+                assert!((st.q[j] - qj as f64).abs() < 1e-6, "t {at} joint {j}");
+                assert_eq!((st.qd[j], st.qdd[j]), (0.0, 0.0), "t {at} joint {j}");
+            }
+        }
+        durations.push(d);
+        // Deterministic: the same request, the same answer (when both finished).
+        let again = ask(c, &req);
+        if r.done_flags & FLAG_SMOOTH != 0 && again.done_flags & FLAG_SMOOTH != 0 {
+            assert_eq!(again.n_waypoints, r.n_waypoints);
+            assert_eq!(again.waypoints[..n], r.waypoints[..n]);
+            assert_eq!(again.times[..n], r.times[..n]);
+        }
+        oks += 1;
+    }
+    assert!(oks >= 10, "only {oks} OK answers");
+    assert!(shorter > 0, "smoothing never shortened a path");
+    durations.sort_by(f64::total_cmp);
+    eprintln!(
+        "{oks} smoothed, timed answers; median duration {:.3} s",
+        durations[durations.len() / 2]
+    );
+}
+
+#[test]
+fn served_smoothing_honours_the_deadline() {
+    let mut sv = serve_sonn("trajdl", 400);
+    let (g, c) = (&sv.graph, &mut sv.client);
+    let q = |i: usize| g.weight(i).iter().map(|&x| x as f32).collect::<Vec<f32>>();
+    let (s, t) = (q(3), q(396));
+    let raw = ask(c, &PlanRequest::new(1, &s, &t, 1_000_000));
+    assert_eq!(raw.status(), Status::Ok);
+    // Ever larger deadlines: too short to plan, time to plan but not to
+    // finish smoothing, time for both. Each answer is a refusal or a whole,
+    // never longer path; done_flags tells which smoothings finished.
+    let (mut exceeded, mut unfinished, mut finished) = (0, 0, 0);
+    for us in 1..=600u32 {
+        let mut req = PlanRequest::new(10 + us as u64, &s, &t, us);
+        req.flags = FLAG_SMOOTH;
+        let r = ask(c, &req);
+        match r.status() {
+            Status::DeadlineExceeded => {
+                exceeded += 1;
+                continue;
+            }
+            Status::Ok => {}
+            other => panic!("deadline {us} µs: {other:?}"),
+        }
+        let n = r.n_waypoints as usize;
+        assert!(n >= 2 && r.raw_waypoints == raw.n_waypoints);
+        assert_eq!((r.waypoint(0), r.waypoint(n - 1)), (&s[..], &t[..]));
+        assert!(r.path_length <= raw.path_length * (1.0 + 1e-6));
+        if r.done_flags & FLAG_SMOOTH != 0 {
+            finished += 1;
+        } else {
+            unfinished += 1;
+        }
+    }
+    eprintln!("deadline sweep: {exceeded} exceeded, {unfinished} unfinished, {finished} finished");
+    // The window between a found path and a finished smoothing is a few µs
+    // here, so an unfinished answer is not certain; the deterministic case is
+    // the unit test `an_expired_deadline_returns_the_whole_path`.
+    assert!(exceeded > 0 && finished > 0, "{exceeded} {finished}");
+}
+
+#[test]
+fn timing_without_limits_is_a_clear_refusal() {
+    // A JSON graph has no robot, so no velocity or acceleration limits.
+    let (_dir, _srv, prefix) = serve_status("trajjson", "event");
+    let c = &mut connect(&prefix, ClientWait::Event);
+    let mut req = PlanRequest::new(1, &[0.001, 0.0], &[0.5, 0.0], 100_000);
+    req.flags = FLAG_TIMED | FLAG_SMOOTH;
+    let r = ask(c, &req);
+    assert_eq!(
+        (r.status(), r.detail, r.n_waypoints),
+        (Status::InvalidRequest, Detail::FlagCombination as u32, 0)
+    );
+    // Smoothing alone needs no limits: the joint boxes are its checks.
+    req.flags = FLAG_SMOOTH;
+    let r = ask(c, &req);
+    let raw = ask(c, &PlanRequest::new(2, &[0.001, 0.0], &[0.5, 0.0], 100_000));
+    assert_eq!(r.status(), Status::Ok);
+    assert!(r.done_flags & FLAG_SMOOTH != 0 && r.done_flags & FLAG_TIMED == 0);
+    assert!(
+        r.n_waypoints < raw.n_waypoints,
+        "{} vs {}",
+        r.n_waypoints,
+        raw.n_waypoints
+    );
+}
