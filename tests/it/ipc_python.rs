@@ -286,58 +286,33 @@ print(s.ready, s.dof, s.requests >= 6)
     assert_eq!(l[6], "1 2 True");
 
     // The command line: plan and bench.
-    let (rc, text) = py_run(&[
-        "-m",
-        "sonnplan_ipc",
+    let cli = |args: &[&str]| {
+        let mut all = vec!["-m", "sonnplan_ipc"];
+        all.extend_from_slice(&args[..1]);
+        all.extend(["--prefix", prefix.as_str()]);
+        all.extend_from_slice(&args[1..]);
+        py_run(&all)
+    };
+    let (rc, text) = cli(&[
         "plan",
-        "--prefix",
-        &prefix,
         "0.001,-0.001", // a negative joint is not an option
         "0.5,0",
     ]);
     assert_eq!(rc, 0, "{text}");
     assert!(text.starts_with("OK NONE 0 53 0x"), "{text}");
-    let (rc, text) = py_run(&[
-        "-m",
-        "sonnplan_ipc",
-        "plan",
-        "--prefix",
-        &prefix,
-        "0.001,0",
-        "0.5,0",
-        "--flags",
-        "0x80",
-    ]);
+    let (rc, text) = cli(&["plan", "0.001,0", "0.5,0", "--flags", "0x80"]);
     assert_eq!(rc, 1);
     assert!(
         text.starts_with("INVALID_REQUEST UNKNOWN_FLAGS 0 0 "),
         "{text}"
     );
-    let (rc, text) = py_run(&[
-        "-m",
-        "sonnplan_ipc",
-        "bench",
-        "--prefix",
-        &prefix,
-        "--requests",
-        "50",
-        "0.001,0",
-        "0.5,0",
-    ]);
+    let (rc, text) = cli(&["bench", "--requests", "50", "0.001,0", "0.5,0"]);
     assert_eq!(rc, 0, "{text}");
     assert!(
         text.starts_with("50 requests; statuses: OK 50\nround trip:     p50 "),
         "{text}"
     );
-    let (rc, text) = py_run(&[
-        "-m",
-        "sonnplan_ipc",
-        "bench",
-        "--prefix",
-        &prefix,
-        "--requests",
-        "20",
-    ]);
+    let (rc, text) = cli(&["bench", "--requests", "20"]);
     assert_eq!(rc, 0, "{text}");
     assert!(
         text.starts_with("20 requests; statuses: "),

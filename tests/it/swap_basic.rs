@@ -71,11 +71,7 @@ fn starts_on_newest_valid_file_and_takes_published_versions() {
 
 #[test]
 fn refuses_corrupt_older_and_wrong_dof_files_and_keeps_serving() {
-    let s = setup();
-    write_version(&s.graphs, &chain_graph(100, 0), 5);
-    let prefix = unique_prefix("refuse");
-    let _srv = serve_dir(&prefix, &s, "event");
-    let mut c = connect(&prefix, ClientWait::Event);
+    let (s, prefix, _srv, mut c) = serve_chain("refuse", 5, "event");
     let gd = s.graphs.to_str().unwrap().to_string();
 
     // Corrupted payload byte (CRC no longer matches), published unchecked.
@@ -156,11 +152,7 @@ fn refuses_corrupt_older_and_wrong_dof_files_and_keeps_serving() {
 #[test]
 fn the_swap_state_is_published_on_the_status_name() {
     use iceoryx2::prelude::*;
-    let s = setup();
-    write_version(&s.graphs, &chain_graph(100, 0), 1);
-    let prefix = unique_prefix("statepub");
-    let _srv = serve_dir(&prefix, &s, "event");
-    let mut c = connect(&prefix, ClientWait::Event);
+    let (s, prefix, _srv, mut c) = serve_chain("statepub", 1, "event");
     // An observer subscribes to <prefix>status (publish-subscribe SwapState).
     let node = NodeBuilder::new().create::<ipc::Service>().unwrap();
     let name = ServiceName::new(&sonnplan_ipc::ServiceNames::new(&prefix).status()).unwrap();

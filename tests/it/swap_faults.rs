@@ -91,11 +91,7 @@ fn publisher_killed_mid_write_leaves_no_half_file_and_the_service_serving() {
 
 #[test]
 fn service_killed_and_restarted_mid_load_comes_back_on_newest_valid_graph() {
-    let s = setup();
-    write_version(&s.graphs, &chain_graph(100, 0), 1);
-    let prefix = unique_prefix("killsrv");
-    let first = serve_dir(&prefix, &s, "spin");
-    let mut c = connect(&prefix, ClientWait::Spin);
+    let (s, prefix, first, mut c) = serve_chain("killsrv", 1, "spin");
     let pairs = pairs_file(s.dir.path());
     // Client-side timeout + resend: a request in flight when the server dies
     // is sent again to the restarted one.

@@ -6,17 +6,13 @@
 use std::time::{Duration, Instant};
 
 use crate::support::*;
-use sonnplan_ipc::{ClientWait, RefusalCode, Status};
+use sonnplan_ipc::{RefusalCode, Status};
 
 const T: Duration = Duration::from_secs(30);
 
 #[test]
 fn ten_plus_swaps_under_load_lose_no_request() {
-    let s = setup();
-    write_version(&s.graphs, &chain_graph(100, 0), 1);
-    let prefix = unique_prefix("load");
-    let _srv = serve_dir(&prefix, &s, "spin");
-    let mut c = connect(&prefix, ClientWait::Spin);
+    let (s, prefix, _srv, mut c) = serve_chain("load", 1, "spin");
     let pairs = pairs_file(s.dir.path());
     let requests = 24_000u64;
     let client = load_client(&prefix, &pairs, requests, 3000, &["--timeout-ms", "5000"]);
@@ -132,11 +128,7 @@ fn ten_plus_swaps_under_load_lose_no_request() {
 fn hostile_files_and_processes_under_load_lose_no_request() {
     use sonnplan_ipc::swap::MAX_GRAPH_VERSION;
     use std::os::unix::fs::PermissionsExt as _;
-    let s = setup();
-    write_version(&s.graphs, &chain_graph(100, 0), 1);
-    let prefix = unique_prefix("hostile");
-    let srv = serve_dir(&prefix, &s, "spin");
-    let mut c = connect(&prefix, ClientWait::Spin);
+    let (s, prefix, srv, mut c) = serve_chain("hostile", 1, "spin");
     let pairs = pairs_file(s.dir.path());
     // 20 s at 3 kHz: longer than the sequence (checked at its end).
     let requests = 60_000u64;

@@ -6,7 +6,10 @@ use std::path::{Path, PathBuf};
 use sonnplan::graph::Graph;
 use sonnplan_ipc::{Client, ClientWait};
 
-use super::{connect, serve, status_graph, unique_prefix, write_sonn, Proc};
+use super::{
+    chain_graph, connect, serve, serve_dir, status_graph, unique_prefix, write_sonn, write_version,
+    Proc,
+};
 
 /// Config for [`status_graph`]: small snap distance, limits ±5, a joint box
 /// across the chain at x ∈ [1.0, 1.05].
@@ -110,4 +113,20 @@ pub fn serve_status(name: &str, mode: &str) -> (tempfile::TempDir, Proc, String)
     let prefix = unique_prefix(name);
     let server = serve(&prefix, Some(&gp), Some(&cp), mode);
     (dir, server, prefix)
+}
+
+/// A [`setup`] with [`chain_graph`]`(100, 0)` as version `v`, served in
+/// `mode` (`spin` or `event`, the client waiting alike) under a prefix made
+/// from `name`: (setup, prefix, server, connected client).
+pub fn serve_chain(name: &str, v: u64, mode: &str) -> (Setup, String, Proc, Client) {
+    let s = setup();
+    write_version(&s.graphs, &chain_graph(100, 0), v);
+    let prefix = unique_prefix(name);
+    let server = serve_dir(&prefix, &s, mode);
+    let wait = match mode {
+        "spin" => ClientWait::Spin,
+        _ => ClientWait::Event,
+    };
+    let client = connect(&prefix, wait);
+    (s, prefix, server, client)
 }
