@@ -207,6 +207,11 @@ pub fn pairs_from_weights(
         .collect()
 }
 
+/// The `f` quantile of sorted, non-empty `v` (nearest rank).
+fn quantile(v: &[u64], f: f64) -> u64 {
+    v[((v.len() as f64 * f).ceil() as usize).clamp(1, v.len()) - 1]
+}
+
 /// Percentiles in µs.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]
 pub struct Percentiles {
@@ -229,8 +234,7 @@ impl Percentiles {
             return Percentiles::default();
         }
         v.sort_unstable();
-        let q =
-            |f: f64| v[((v.len() as f64 * f).ceil() as usize).clamp(1, v.len()) - 1] as f64 / 1e3;
+        let q = |f: f64| quantile(v, f) as f64 / 1e3;
         Percentiles {
             p50: q(0.5),
             p90: q(0.9),
@@ -312,7 +316,7 @@ impl Counts {
             return Counts::default();
         }
         v.sort_unstable();
-        let q = |f: f64| v[((v.len() as f64 * f).ceil() as usize).clamp(1, v.len()) - 1];
+        let q = |f: f64| quantile(v, f);
         Counts {
             p50: q(0.5),
             p99: q(0.99),
