@@ -69,8 +69,8 @@ fn file_planner_does_not_allocate() {
     let g = write_sonn(&path, 400);
     let q = |i: usize| g.weight(i).iter().map(|&x| x as f32).collect::<Vec<f32>>();
     for search in [
-        sonnplan::service::config::Search::Bidirectional,
-        sonnplan::service::config::Search::Wavefront,
+        sonnplan::plan::Search::Bidirectional,
+        sonnplan::plan::Search::Wavefront,
     ] {
         let cfg = ServiceConfig {
             search,

@@ -47,14 +47,13 @@ use parry3d::shape::Capsule;
 use rayon::prelude::*;
 use sonnplan_ipc::{Detail, PlanRequest, Status, FLAG_OBSTACLES, MAX_DOF};
 
+use super::request::Refusal;
 use super::search::Exclusion;
 use crate::graph::file::Aabb;
 use crate::graph::GraphFile;
 use crate::robot::Robot;
 use crate::scene::obstacles::RequestObstacles;
 use crate::scene::{sweep, ObstacleSet, Scene};
-use crate::service::config::JointBox;
-use crate::service::planner::Refusal;
 
 /// Margin of the exact whole-arm check stored per edge at export (metres).
 pub const ARM_MARGIN_M: f64 = 0.002;
@@ -164,6 +163,15 @@ impl MotionCheck for NoChecks {
     fn edge_free(&mut self, _: &GraphFile, _e: u32) -> bool {
         true
     }
+}
+
+/// An axis-aligned box in joint space (stand-in collision model).
+#[derive(Debug, Clone, PartialEq, serde::Deserialize)]
+pub struct JointBox {
+    /// Lower corner (rad).
+    pub lo: Vec<f32>,
+    /// Upper corner (rad).
+    pub hi: Vec<f32>,
 }
 
 /// Boxes in joint space; a segment collides if it passes through one (exact slab test).

@@ -1,7 +1,9 @@
 //! Planning on a learned graph: connection reduction (SPEC §11), the
 //! wavefront search (§12), the one search module every search uses
-//! ([`search`]), motion checks ([`check`]) and the request planner
-//! ([`planner::Planner`]).
+//! ([`search`]), the choice among the searches ([`Search`]), motion checks
+//! ([`check`]), request validation ([`request`]) and the request planner
+//! ([`planner::Planner`]). Nothing here knows the service: `crate::service`
+//! builds on this module, never the reverse.
 //!
 //! The searches are written against [`GraphView`], so the same code runs on the
 //! in-memory graph during evaluation and on the memory-mapped `.sonn` file in
@@ -13,6 +15,7 @@ pub mod finish;
 pub mod labels;
 pub mod planner;
 pub mod reduction;
+pub mod request;
 pub mod search;
 pub mod smooth;
 pub mod timing;
@@ -26,6 +29,20 @@ pub use search::{Exclusion, Scratch};
 pub use wavefront::{PlanError, PlanInfo, Wavefront};
 
 use crate::graph::{Csr, Graph};
+
+/// Graph search of the `.sonn` planner.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum Search {
+    /// The file's hub labels (exact, goal-directed; A* with the label bound once
+    /// an edge is excluded); files without labels use `Bidirectional`.
+    #[default]
+    Labels,
+    /// Breadth-first from both ends: same hop count, far fewer neurons labelled.
+    Bidirectional,
+    /// The spec's wavefront from the goal (`sonnplan::plan::Wavefront`).
+    Wavefront,
+}
 
 /// Read access to a planning graph: what the wavefront and NN lookup need.
 pub trait GraphView {

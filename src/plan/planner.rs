@@ -22,12 +22,12 @@ use sonnplan_ipc::{
 use super::check::{CheckError, MotionCheck};
 use super::finish::finish;
 use super::labels::{self, Metric};
+use super::request::{validate, Refusal};
 use super::search::{self, Exclusion, Scratch};
 use super::timing::Limits;
 use super::wavefront::{wavefront, PlanError};
+use super::Search;
 use crate::graph::GraphFile;
-use crate::service::config::Search;
-use crate::service::planner::{validate, PlannerInfo, Refusal};
 
 /// When excluding every suspect edge leaves no path, up to this many suspects
 /// are decided by the exact check at once (then one more search is final);
@@ -487,29 +487,11 @@ enum ConnectError {
     Collides,
 }
 
-impl<C: MotionCheck> crate::service::Planner for Planner<C> {
-    fn info(&self) -> PlannerInfo {
-        PlannerInfo {
-            ready: true,
-            dof: self.file.dof() as u32,
-            n_neurons: self.file.n_neurons() as u32,
-            n_edges: self.file.n_edges() as u32,
-            version: self.file.graph_version(),
-        }
-    }
-
-    fn plan(&mut self, req: &PlanRequest, started: Instant, out: &mut PlanResponse) {
-        Planner::plan(self, req, started, out)
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::graph::Graph;
-    use crate::plan::check::{JointBoxes, NoChecks};
-    use crate::service::config::JointBox;
-    use crate::service::graph_image;
+    use crate::graph::{graph_image, Graph};
+    use crate::plan::check::{JointBox, JointBoxes, NoChecks};
 
     fn line(n: usize) -> Graph {
         let w: Vec<f64> = (0..n).map(|i| i as f64 * 0.1).collect();

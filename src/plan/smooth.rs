@@ -245,9 +245,8 @@ pub fn smooth<C: MotionCheck + ?Sized>(
 mod tests {
     use super::*;
     use crate::graph::GraphFile;
-    use crate::plan::check::{CheckError, JointBoxes, NoChecks};
+    use crate::plan::check::{CheckError, JointBox, JointBoxes, NoChecks};
     use crate::plan::search::Exclusion;
-    use crate::service::config::JointBox;
     use sonnplan_ipc::trajectory::path_length;
     use std::time::Duration;
 

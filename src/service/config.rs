@@ -1,9 +1,15 @@
-//! Service settings (`configs/service.toml`).
+//! Service settings (`configs/service.toml`): plain data at the bottom of
+//! the service module. Nothing here knows the server, the planner trait or
+//! hot swap; the types it names from `crate::plan` ([`JointBox`], [`Search`])
+//! are the planner's own settings.
 
 use std::path::{Path, PathBuf};
 
 use serde::Deserialize;
 use thiserror::Error;
+
+use crate::plan::check::JointBox;
+use crate::plan::Search;
 
 /// How the server waits for requests.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
@@ -39,29 +45,6 @@ impl WaitMode {
     }
 }
 
-/// Graph search of the `.sonn` planner.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Default)]
-#[serde(rename_all = "lowercase")]
-pub enum Search {
-    /// The file's hub labels (exact, goal-directed; A* with the label bound once
-    /// an edge is excluded); files without labels use `Bidirectional`.
-    #[default]
-    Labels,
-    /// Breadth-first from both ends: same hop count, far fewer neurons labelled.
-    Bidirectional,
-    /// The spec's wavefront from the goal (`sonnplan::plan::Wavefront`).
-    Wavefront,
-}
-
-/// An axis-aligned box in joint space (stand-in collision model).
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-pub struct JointBox {
-    /// Lower corner (rad).
-    pub lo: Vec<f32>,
-    /// Upper corner (rad).
-    pub hi: Vec<f32>,
-}
-
 /// Settings of `sonnplan serve`.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -90,7 +73,7 @@ pub struct ServiceConfig {
     /// Graph search for `.sonn` graphs.
     pub search: Search,
     /// Hot-swap settings (`[swap]`: graph directory, robot name).
-    pub swap: super::swap::SwapSettings,
+    pub swap: SwapSettings,
 }
 
 impl Default for ServiceConfig {
@@ -113,6 +96,40 @@ impl Default for ServiceConfig {
             scene: String::new(),
             search: Search::Labels,
             swap: Default::default(),
+        }
+    }
+}
+
+/// Hot-swap settings (`[swap]` in the service config).
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SwapSettings {
+    /// Directory of published `graph-v<version>.sonn` files. At start-up the
+    /// service serves the newest valid one (unless `--graph` is given);
+    /// publishers write new versions there. Empty = none.
+    pub graph_dir: String,
+    /// Robot name the service plans for; a file whose meta JSON names another
+    /// robot is refused. Empty = not checked.
+    pub robot: String,
+    /// Loader thread wake-up period (ms) when no notice arrives: bounds how
+    /// late an old graph is released and the state is republished.
+    pub loader_poll_ms: u64,
+    /// Largest graph file accepted (bytes; checked with `fstat` before reading).
+    pub max_graph_bytes: u64,
+    /// Time bound on opening, validating and building one graph (ms): a file
+    /// on a stalled file system is refused after it and never delays the next
+    /// notice or shutdown.
+    pub load_timeout_ms: u64,
+}
+
+impl Default for SwapSettings {
+    fn default() -> Self {
+        Self {
+            graph_dir: String::new(),
+            robot: String::new(),
+            loader_poll_ms: 10,
+            max_graph_bytes: 1 << 30,
+            load_timeout_ms: 10_000,
         }
     }
 }

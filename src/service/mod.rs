@@ -32,6 +32,7 @@ pub use planner::{NotReady, Planner, PlannerInfo};
 pub use server::{Server, Stats};
 
 use crate::graph::Graph;
+use crate::plan::planner::PlannerError;
 
 /// Why the service could not start or stopped.
 #[derive(Debug, Error)]
@@ -65,7 +66,7 @@ pub enum ServeError {
         /// The file.
         path: String,
         /// Why.
-        source: planner::PlannerError,
+        source: PlannerError,
     },
     /// The `.sonn` file failed validation (or could not be mapped).
     #[error("graph {path} refused: {source}")]
@@ -235,33 +236,15 @@ pub fn load_graph(path: &Path) -> Result<(Graph, u64), ServeError> {
     Ok((g, crc32fast::hash(&bytes) as u64 | 1 << 32))
 }
 
-/// An in-memory `.sonn` image of `graph` (no kinematics: joint-space checks only).
-pub fn graph_image(graph: &Graph, version: u64) -> Result<crate::graph::GraphFile, String> {
-    use crate::graph::file::{build_image, GraphMeta, NoArm, WriteOptions};
-    let meta = GraphMeta {
-        model_kind: "json".into(),
-        graph_version: version,
-        ..Default::default()
-    };
-    let opts = WriteOptions {
-        scene: None,
-        durable: false,
-        labels: false,
-        ..WriteOptions::default()
-    };
-    let (img, _) =
-        build_image(graph, &meta, &NoArm(graph.dof()), &opts).map_err(|e| e.to_string())?;
-    crate::graph::GraphFile::from_bytes(&img, Default::default()).map_err(|e| e.to_string())
-}
-
 /// The planner `sonnplan serve` uses for a JSON `graph` under `cfg`: its
 /// in-memory `.sonn` image with `cfg.joint_boxes` as the scene.
 pub fn build_planner(
     graph: &Graph,
     version: u64,
     cfg: &ServiceConfig,
-) -> Result<crate::plan::Planner<JointBoxes>, planner::PlannerError> {
-    let file = graph_image(graph, version).map_err(planner::PlannerError::Image)?;
+) -> Result<crate::plan::Planner<JointBoxes>, PlannerError> {
+    let file = crate::graph::graph_image(graph, version)
+        .map_err(|e| PlannerError::Image(e.to_string()))?;
     Ok(crate::plan::Planner::new(
         file,
         JointBoxes::new(&cfg.joint_boxes),

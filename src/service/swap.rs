@@ -39,40 +39,6 @@ use crate::graph::file::{GraphFile, OpenError, OpenPolicy, ReadOptions};
 #[cfg(test)]
 use sonnplan_ipc::{PlanRequest, PlanResponse};
 
-/// Hot-swap settings (`[swap]` in the service config).
-#[derive(Debug, Clone, PartialEq, serde::Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct SwapSettings {
-    /// Directory of published `graph-v<version>.sonn` files. At start-up the
-    /// service serves the newest valid one (unless `--graph` is given);
-    /// publishers write new versions there. Empty = none.
-    pub graph_dir: String,
-    /// Robot name the service plans for; a file whose meta JSON names another
-    /// robot is refused. Empty = not checked.
-    pub robot: String,
-    /// Loader thread wake-up period (ms) when no notice arrives: bounds how
-    /// late an old graph is released and the state is republished.
-    pub loader_poll_ms: u64,
-    /// Largest graph file accepted (bytes; checked with `fstat` before reading).
-    pub max_graph_bytes: u64,
-    /// Time bound on opening, validating and building one graph (ms): a file
-    /// on a stalled file system is refused after it and never delays the next
-    /// notice or shutdown.
-    pub load_timeout_ms: u64,
-}
-
-impl Default for SwapSettings {
-    fn default() -> Self {
-        Self {
-            graph_dir: String::new(),
-            robot: String::new(),
-            loader_poll_ms: 10,
-            max_graph_bytes: 1 << 30,
-            load_timeout_ms: 10_000,
-        }
-    }
-}
-
 /// A refused graph: the code and a sentence saying what was wrong and what to do.
 #[derive(Debug, Clone, PartialEq, Eq, Error)]
 #[error("{reason}")]
