@@ -9,13 +9,13 @@
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion};
+use sonnplan::client::bench::barrier_region;
 use sonnplan::graph::GraphFile;
 use sonnplan::robot::Robot;
 use sonnplan::scene::obstacle_spec::random_boxes;
 use sonnplan::scene::obstacles::RequestObstacles;
 use sonnplan::scene::sweep::segment_free;
 use sonnplan::scene::Scene;
-use sonnplan::service::bench::barrier_region;
 use sonnplan_ipc::{Obstacle, MAX_OBSTACLES};
 
 fn edges() -> Vec<(Vec<f64>, Vec<f64>)> {
@@ -31,7 +31,7 @@ fn edges() -> Vec<(Vec<f64>, Vec<f64>)> {
             .map(|&[a, b]| (w(&f, a), w(&f, b)))
             .collect(),
         Err(_) => {
-            let g = sonnplan::service::bench::synthetic_graph(2000, 6, 4, -0.4, 0.4, 1);
+            let g = sonnplan::client::bench::synthetic_graph(2000, 6, 4, -0.4, 0.4, 1);
             let h = std::f64::consts::FRAC_PI_2;
             let up = [0.0, -h, 0.0, -h, 0.0, 0.0];
             let q = |i: u32| -> Vec<f64> {

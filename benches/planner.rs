@@ -12,13 +12,13 @@ use std::path::Path;
 use std::time::Instant;
 
 use criterion::{criterion_group, criterion_main, Criterion};
+use sonnplan::client::bench::{pairs_from_csv, Pair, Percentiles};
 use sonnplan::graph::GraphFile;
 use sonnplan::plan::check::{MotionCheck, SceneCheck};
 use sonnplan::plan::Planner;
 use sonnplan::plan::Search;
 use sonnplan::robot::Robot;
 use sonnplan::scene::Scene;
-use sonnplan::service::bench::{pairs_from_csv, Pair, Percentiles};
 use sonnplan::service::ServiceConfig;
 use sonnplan_ipc::{PlanRequest, PlanResponse, Status, FLAG_LENGTH_METRIC};
 

@@ -9,10 +9,12 @@
 //! - [`metrics`]: QE, C-measure, topographic error, path metrics
 //! - [`graph`]: the memory-mapped `.sonn` graph file
 //! - [`plan`]: connection reduction and wavefront planning
-//! - [`service`]: the real-time planning service over iceoryx2
+//! - [`service`]: the real-time planning service over iceoryx2 (it only serves)
+//! - [`client`]: what talks to a running service: publishing, retraining, the latency client
 //! - [`plot`]: pictures of data, networks and paths
 //! - [`study`]: the paper's result tables as one reproducible run
 
+pub mod client;
 pub mod data;
 pub mod graph;
 pub mod metrics;

@@ -80,10 +80,16 @@ fn main() -> std::process::ExitCode {
         Command::Verify(a) => cli::verify::run(a),
         Command::Plan(a) => cli::plan::run(a),
         Command::Serve(a) => cli::serve::run(a),
-        Command::Bench(a) => cli::bench::run(a),
+        Command::Bench(a) => {
+            cli::status::init_tracing();
+            cli::bench::run(a)
+        }
         Command::Status(a) => cli::status::run(a),
         Command::Publish(a) => cli::publish::run(a),
-        Command::Retrain(a) => cli::retrain::run(a),
+        Command::Retrain(a) => {
+            cli::status::init_tracing();
+            cli::retrain::run(a)
+        }
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

@@ -11,6 +11,7 @@ use iceoryx2::port::notifier::Notifier;
 use iceoryx2::prelude::*;
 use thiserror::Error;
 
+use crate::error::{ipc_err, IpcError};
 use crate::{PlanRequest, PlanResponse, ServiceNames, Status, StatusRequest, StatusResponse};
 
 /// How the client waits for a response.
@@ -68,12 +69,11 @@ pub enum ClientError {
         reason: String,
     },
     /// An iceoryx2 call failed.
-    #[error("iceoryx2 {what} failed: {reason}")]
+    #[error(transparent)]
     Ipc {
-        /// Which call.
-        what: &'static str,
-        /// iceoryx2's reason.
-        reason: String,
+        /// The call and iceoryx2's error.
+        #[from]
+        source: IpcError,
     },
     /// The runtime directory or shared memory cannot be trusted or used
     /// (another user's, open to others, squatted).
@@ -92,13 +92,6 @@ pub enum ClientError {
         /// `MAX_DOF`.
         max: usize,
     },
-}
-
-fn ipc_err<E: std::fmt::Debug>(what: &'static str) -> impl FnOnce(E) -> ClientError {
-    move |e| ClientError::Ipc {
-        what,
-        reason: format!("{e:?}"),
-    }
 }
 
 /// Loads the iceoryx2 config explicitly: a given file, else the built-in
@@ -470,8 +463,5 @@ pub fn outcome_of(r: &PlanResponse) -> PlanOutcome {
 }
 
 fn svc_name(s: &str) -> Result<ServiceName, ClientError> {
-    ServiceName::new(s).map_err(|e| ClientError::Ipc {
-        what: "service name",
-        reason: format!("{s:?}: {e:?}"),
-    })
+    Ok(crate::error::service_name(s)?)
 }

@@ -10,12 +10,14 @@
 //! [`client::Client`] is the small Rust client that controllers use.
 
 pub mod client;
+pub mod error;
 pub mod names;
 pub mod runtime;
 pub mod swap;
 pub mod trajectory;
 
 pub use client::{Client, ClientError, ClientOptions, ClientWait, PlanOutcome};
+pub use error::{ipc_err, IpcError};
 pub use names::ServiceNames;
 pub use swap::{RefusalCode, SwapState};
 

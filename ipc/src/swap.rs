@@ -19,6 +19,7 @@
 
 use iceoryx2::prelude::*;
 
+use crate::error::{ipc_err, IpcError};
 use crate::{GraphNotice, PATH_BYTES};
 
 /// Largest graph version the service, `publish` and every file accept:
@@ -195,7 +196,7 @@ pub fn notice_service(
     name: &ServiceName,
 ) -> Result<
     iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, GraphNotice, ()>,
-    String,
+    IpcError,
 > {
     node.service_builder(name)
         .publish_subscribe::<GraphNotice>()
@@ -204,7 +205,7 @@ pub fn notice_service(
         .max_publishers(NOTICE_MAX_PUBLISHERS)
         .max_subscribers(SWAP_MAX_SUBSCRIBERS)
         .open_or_create()
-        .map_err(|e| format!("{e:?}"))
+        .map_err(ipc_err("notice service"))
 }
 
 /// The state service `<prefix>status` (publish-subscribe, history 1).
@@ -213,7 +214,7 @@ pub fn state_service(
     name: &ServiceName,
 ) -> Result<
     iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, SwapState, ()>,
-    String,
+    IpcError,
 > {
     node.service_builder(name)
         .publish_subscribe::<SwapState>()
@@ -222,20 +223,20 @@ pub fn state_service(
         .max_publishers(2)
         .max_subscribers(SWAP_MAX_SUBSCRIBERS)
         .open_or_create()
-        .map_err(|e| format!("{e:?}"))
+        .map_err(ipc_err("state service"))
 }
 
 /// The wake-up event `<prefix>graph` (event pattern) notified after a notice.
 pub fn notice_event(
     node: &Node<ipc::Service>,
     name: &ServiceName,
-) -> Result<iceoryx2::service::port_factory::event::PortFactory<ipc::Service>, String> {
+) -> Result<iceoryx2::service::port_factory::event::PortFactory<ipc::Service>, IpcError> {
     node.service_builder(name)
         .event()
         .max_notifiers(NOTICE_MAX_PUBLISHERS + 4)
         .max_listeners(SWAP_MAX_SUBSCRIBERS)
         .open_or_create()
-        .map_err(|e| format!("{e:?}"))
+        .map_err(ipc_err("notice event"))
 }
 
 #[cfg(test)]

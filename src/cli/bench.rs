@@ -1,25 +1,134 @@
-//! `sonnplan bench`.
+//! `sonnplan bench`: the latency client over `sonnplan::client::bench`.
+//! `tools/latency-client` is this file too (it includes it by path), so it
+//! names only `sonnplan`, `clap`, `anyhow` and `serde_json`.
 
-use sonnplan::service::bench::{run_args, BenchArgs};
+use std::time::Duration;
 
-/// Arguments of `sonnplan bench`.
-#[derive(clap::Args)]
+use sonnplan::client::bench::{self, BenchSetup};
+use sonnplan_ipc::ClientWait;
+
+/// Arguments of `sonnplan bench` and `latency-client`.
+#[derive(Debug, Clone, clap::Args)]
 pub struct Args {
-    #[command(flatten)]
-    bench: BenchArgs,
+    /// Requests to send.
+    #[arg(long, default_value_t = 10_000)]
+    pub requests: u64,
+    /// Fixed request rate (Hz); default closed loop.
+    #[arg(long)]
+    pub rate: Option<f64>,
+    /// Pairs file: one `start… goal…` per line.
+    #[arg(long)]
+    pub pairs: Option<std::path::PathBuf>,
+    /// Trajectory CSV: first sample of one trajectory to the last of the next.
+    #[arg(long)]
+    pub data: Option<std::path::PathBuf>,
+    /// Print exactly one JSON object.
+    #[arg(long)]
+    pub json: bool,
+    /// Run the planner in this process, without IPC.
+    #[arg(long)]
+    pub in_process: bool,
+    /// Graph for pairs / in-process planning (default: the running service's).
+    #[arg(long)]
+    pub graph: Option<std::path::PathBuf>,
+    /// Service settings (prefix, iceoryx2 config, planner settings).
+    #[arg(long)]
+    pub config: Option<std::path::PathBuf>,
+    /// Override the service-name prefix.
+    #[arg(long)]
+    pub prefix: Option<String>,
+    /// Client wait: `spin` (busy-poll) or `event` (block on response event).
+    #[arg(long, default_value = "spin", value_parser = parse_wait)]
+    pub wait: ClientWait,
+    /// Do not notify the request event (for a busy-polling server).
+    #[arg(long)]
+    pub no_notify: bool,
+    /// Per-request deadline (µs).
+    #[arg(long, default_value_t = 10_000)]
+    pub deadline_us: u32,
+    /// Per-request timeout (ms).
+    #[arg(long, default_value_t = 1000)]
+    pub timeout_ms: u64,
+    /// Resend a timed-out request until this many ms passed (survives a
+    /// restarted server); default: a timeout counts as an error.
+    #[arg(long)]
+    pub retry_ms: Option<u64>,
+    /// Seed of the pairs drawn from the graph.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Ask for smoothed paths (`FLAG_SMOOTH`).
+    #[arg(long)]
+    pub smooth: bool,
+    /// Ask for timed paths (`FLAG_TIMED`).
+    #[arg(long)]
+    pub timed: bool,
+    /// Send N random boxes (1–4 cm half extents, turned about z) within 15 cm of
+    /// the scene's barrier with every request, seeded per pair by `--seed`.
+    #[arg(long, default_value_t = 0)]
+    pub obstacles: usize,
+    /// Send one 2 cm box on each pair's unobstructed path instead: at the tool
+    /// of the path's middle waypoint, found by planning the pair without it first
+    /// (pairs without an OK path are sent without obstacles).
+    #[arg(long, conflicts_with = "obstacles")]
+    pub obstacle_on_path: bool,
+    /// Also send these obstacles with every request (`box:…` / `sphere:…`, see `sonnplan plan`).
+    #[arg(long = "obstacle")]
+    pub obstacle: Vec<String>,
+    /// With `--in-process`: also plan every pair without a deadline or search
+    /// budget and report how often a pair with a free path in the graph was
+    /// answered `OK` (slow: an offline check).
+    #[arg(long, requires = "in_process")]
+    pub exhaustive: bool,
 }
 
-/// Runs `sonnplan bench`.
+fn parse_wait(s: &str) -> Result<ClientWait, String> {
+    match s {
+        "spin" => Ok(ClientWait::Spin),
+        "event" => Ok(ClientWait::Event),
+        _ => Err("use spin or event".into()),
+    }
+}
+
+impl Args {
+    /// The library's settings of these arguments.
+    pub fn setup(&self) -> BenchSetup {
+        let flag = |on: bool, f: u32| if on { f } else { 0 };
+        BenchSetup {
+            requests: self.requests,
+            rate_hz: self.rate,
+            pairs: self.pairs.clone(),
+            data: self.data.clone(),
+            in_process: self.in_process,
+            graph: self.graph.clone(),
+            config: self.config.clone(),
+            prefix: self.prefix.clone(),
+            wait: self.wait,
+            notify_server: !self.no_notify,
+            deadline_us: self.deadline_us,
+            timeout: Duration::from_millis(self.timeout_ms),
+            retry_total: self.retry_ms.map(Duration::from_millis),
+            seed: self.seed,
+            flags: flag(self.smooth, sonnplan_ipc::FLAG_SMOOTH)
+                | flag(self.timed, sonnplan_ipc::FLAG_TIMED),
+            obstacles: self.obstacles,
+            obstacle_on_path: self.obstacle_on_path,
+            obstacle: self.obstacle.clone(),
+            exhaustive: self.exhaustive,
+        }
+    }
+}
+
+/// Runs the benchmark, prints its report (`--json`: one JSON object), and
+/// fails when requests failed.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    super::status::init_tracing();
-    let r = run_args(&args.bench)?;
-    if args.bench.json {
+    let r = bench::run(&args.setup())?;
+    if args.json {
         println!("{}", serde_json::to_string(&r)?);
     } else {
         println!("{}", r.summary());
     }
-    if let Some(why) = r.failure() {
-        anyhow::bail!(why);
+    match r.failure() {
+        Some(why) => anyhow::bail!(why),
+        None => Ok(()),
     }
-    Ok(())
 }

@@ -6,18 +6,16 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 use anyhow::Context;
+use sonnplan::client::publish::{self, place_file, Announcer, Outcome};
 use sonnplan::graph::file::WriteOptions;
-use sonnplan::service::publish::{place_file, Announcer, Outcome};
-use sonnplan::service::ServiceConfig;
 
 /// Arguments of `sonnplan publish`.
 #[derive(clap::Args)]
 pub struct Args {
     /// The `.sonn` file to publish.
     pub file: PathBuf,
-    /// Graph directory (default: `[swap] graph_dir` of --config, else the file's directory).
-    #[arg(long)]
-    pub graph_dir: Option<PathBuf>,
+    #[command(flatten)]
+    pub target: super::retrain::Target,
     /// Version to publish as (default: above every version in the directory).
     #[arg(long)]
     pub version: Option<u64>,
@@ -25,12 +23,6 @@ pub struct Args {
     /// the service's refusal of bad files).
     #[arg(long)]
     pub unchecked: bool,
-    /// Service settings (prefix, iceoryx2 config, graph directory).
-    #[arg(long)]
-    pub config: Option<PathBuf>,
-    /// Override the service-name prefix.
-    #[arg(long)]
-    pub prefix: Option<String>,
     /// How long to wait for the service to take or refuse the graph (ms).
     #[arg(long, default_value_t = 10_000)]
     pub wait_ms: u64,
@@ -42,20 +34,15 @@ pub struct Args {
 /// Runs `sonnplan publish`.
 pub fn run(a: Args) -> anyhow::Result<()> {
     super::status::init_tracing();
-    let cfg = match &a.config {
-        Some(p) => ServiceConfig::from_file(p)?,
-        None => ServiceConfig::default(),
-    };
-    let dir = match (&a.graph_dir, cfg.swap.graph_dir.is_empty()) {
-        (Some(d), _) => d.clone(),
-        (None, false) => PathBuf::from(&cfg.swap.graph_dir),
-        (None, true) => a
-            .file
+    let target = publish::Target::from(a.target);
+    let cfg = target.config()?;
+    let dir = target.graph_dir(&cfg).unwrap_or_else(|| {
+        a.file
             .parent()
             .filter(|p| !p.as_os_str().is_empty())
             .map(PathBuf::from)
-            .unwrap_or_else(|| PathBuf::from(".")),
-    };
+            .unwrap_or_else(|| PathBuf::from("."))
+    });
     let placed = place_file(
         &a.file,
         &dir,
@@ -64,8 +51,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         &WriteOptions::default(),
     )
     .with_context(|| format!("placing {} in {}", a.file.display(), dir.display()))?;
-    let prefix = a.prefix.clone().unwrap_or(cfg.prefix.clone());
-    let mut ann = Announcer::new(&prefix, cfg.iceoryx2_config_path())?;
+    let mut ann = Announcer::new(target.prefix(&cfg), cfg.iceoryx2_config_path())?;
     let sent = ann.announce(&placed)?;
     let outcome = ann.wait_outcome(placed.version, sent, Duration::from_millis(a.wait_ms));
     if a.json {
@@ -92,12 +78,5 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             Outcome::Timeout { active_version } => println!("the service still serves version {active_version}"),
         }
     }
-    match outcome {
-        Outcome::Refused { code, reason } => anyhow::bail!("refused ({code}): {reason}"),
-        Outcome::Timeout { .. } => anyhow::bail!(
-            "the service did not take version {} in time",
-            placed.version
-        ),
-        _ => Ok(()),
-    }
+    Ok(outcome.verdict(placed.version)?)
 }

@@ -33,10 +33,7 @@ pub struct Args {
 /// Runs `sonnplan serve`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     super::status::init_tracing();
-    let mut cfg = match &args.config {
-        Some(p) => ServiceConfig::from_file(p)?,
-        None => ServiceConfig::default(),
-    };
+    let mut cfg = ServiceConfig::load(args.config.as_deref())?;
     if let Some(p) = args.prefix {
         cfg.prefix = p;
     }

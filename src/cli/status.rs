@@ -3,6 +3,7 @@
 use std::path::PathBuf;
 use std::time::Duration;
 
+use sonnplan::service::swap::SwapStatus;
 use sonnplan::service::ServiceConfig;
 use sonnplan_ipc::{hist_bucket_low, Client, ClientOptions, ClientWait, Status, StatusResponse};
 
@@ -39,10 +40,7 @@ pub fn client_options(
     prefix: Option<String>,
     wait: ClientWait,
 ) -> anyhow::Result<ClientOptions> {
-    let cfg = match config {
-        Some(p) => ServiceConfig::from_file(p)?,
-        None => ServiceConfig::default(),
-    };
+    let cfg = ServiceConfig::load(config.map(PathBuf::as_path))?;
     Ok(ClientOptions {
         prefix: prefix.unwrap_or(cfg.prefix.clone()),
         wait,
@@ -101,9 +99,10 @@ pub fn status_json(s: &StatusResponse) -> serde_json::Value {
             "p999": hist_percentile(h, 0.999),
         },
     });
-    // Hot-swap fields (issue 7): active_version, active_path, last_refusal, ...
-    if let Some(m) = j.as_object_mut() {
-        m.extend(sonnplan::service::swap::state_json(&s.swap));
+    // Hot-swap fields: active_version, active_path, last_refusal, ...
+    let swap = serde_json::to_value(SwapStatus::from(&s.swap)).expect("plain fields serialise");
+    if let (Some(m), serde_json::Value::Object(sw)) = (j.as_object_mut(), swap) {
+        m.extend(sw);
     }
     j
 }

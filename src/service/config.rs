@@ -159,6 +159,11 @@ pub enum ConfigError {
 }
 
 impl ServiceConfig {
+    /// The settings of `path` ([`ServiceConfig::from_file`]), or the defaults.
+    pub fn load(path: Option<&Path>) -> Result<Self, ConfigError> {
+        path.map_or_else(|| Ok(Self::default()), Self::from_file)
+    }
+
     /// Reads and checks a TOML file.
     pub fn from_file(path: &Path) -> Result<Self, ConfigError> {
         let s = std::fs::read_to_string(path).map_err(|source| ConfigError::Read {

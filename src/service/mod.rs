@@ -1,29 +1,29 @@
-//! The real-time planning service over iceoryx2 request-response.
+//! The real-time planning service over iceoryx2 request-response. This
+//! module only serves: what talks to a service from outside (publishing a
+//! graph, retraining, the latency client) is `crate::client`.
 //!
-//! - [`config`]: `configs/service.toml` settings (prefix, wait mode, limits).
+//! - [`config`]: `configs/service.toml` settings (prefix, wait mode, limits,
+//!   `[swap]`), plain data at the bottom of the module.
 //! - [`planner`]: the object-safe [`planner::Planner`] trait the server holds,
-//!   request validation, [`NotReady`]; the planner itself is
-//!   [`crate::plan::Planner`], built here by [`sonn_planner`] / [`build_planner`].
+//!   its implementation for [`crate::plan::Planner`] (built here by
+//!   [`sonn_planner`] / [`build_planner`]), and [`NotReady`].
 //! - [`server`]: the iceoryx2 [`server::Server`] and its wait modes.
-//! - [`bench`]: the latency client (`sonnplan bench`, `tools/latency-client`).
-//! - [`swap`]: hot swap, service side: the loader thread (notices, validation,
-//!   refusals, start-up scan) and the lock-free graph slot swapped between requests.
-//! - [`publish`]: hot swap, trainer side: versioned files, notices, the verdict.
-//! - [`retrain`]: the retraining tool (`sonnplan retrain`, `tools/retrain`).
+//! - [`swap`]: hot swap, service side: the lock-free graph slot swapped
+//!   between requests, the loader thread, the graph directory and start-up.
 //!   See `docs/hot-swap.md`.
 //!
+//! Dependencies run one way: `server` and `swap` use `planner` and `config`;
+//! `config` uses neither; nothing in `crate::plan` uses this module.
 //! The wire contract and the Rust client live in the `sonnplan-ipc` crate.
 
-pub mod bench;
 pub mod config;
 pub mod planner;
-pub mod publish;
-pub mod retrain;
 pub mod server;
 pub mod swap;
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
+use sonnplan_ipc::IpcError;
 use thiserror::Error;
 
 pub use crate::plan::check::{JointBoxes, NoChecks, SceneCheck};
@@ -41,24 +41,49 @@ pub enum ServeError {
     #[error(transparent)]
     Config(#[from] config::ConfigError),
     /// An iceoryx2 call failed.
-    #[error("iceoryx2 {what} failed: {reason}; is /dev/shm full, or did an incompatible sonnplan build leave services under this prefix?")]
+    #[error("{source}; is /dev/shm full, or did an incompatible sonnplan build leave services under this prefix?")]
     Ipc {
-        /// Which call.
-        what: &'static str,
-        /// iceoryx2's reason.
-        reason: String,
+        /// The call and iceoryx2's error.
+        #[from]
+        source: IpcError,
+    },
+    /// The iceoryx2 config could not be loaded.
+    #[error("{source}")]
+    Iceoryx2Config {
+        /// Why.
+        #[source]
+        source: sonnplan_ipc::ClientError,
     },
     /// The runtime directory, its shared memory or the prefix cannot be used
     /// (another user's, squatted, or another server serves the prefix).
     #[error(transparent)]
     Runtime(#[from] sonnplan_ipc::runtime::RuntimeError),
     /// The graph file could not be read.
-    #[error("cannot read graph {path}: {reason}")]
+    #[error("cannot read graph {path}: {source}")]
     GraphRead {
         /// The file.
-        path: String,
-        /// Why.
-        reason: String,
+        path: PathBuf,
+        /// The OS error.
+        source: std::io::Error,
+    },
+    /// The graph path names no regular file.
+    #[error("cannot read graph {0}: not a regular file (a FIFO, device or directory?); pass a graph file")]
+    NotAFile(PathBuf),
+    /// The graph file is neither `.sonn` nor `.json`.
+    #[error("cannot read graph {path}: `.{ext}` is not a JSON graph; give a `.sonn` file or a JSON graph (`.json`)")]
+    NotJson {
+        /// The file.
+        path: PathBuf,
+        /// Its extension.
+        ext: String,
+    },
+    /// The `.json` file is not a serialised graph.
+    #[error("cannot read graph {path}: not a JSON graph: {source}")]
+    GraphJson {
+        /// The file.
+        path: PathBuf,
+        /// The parser's reason.
+        source: serde_json::Error,
     },
     /// The graph is not servable.
     #[error("graph {path} cannot be served: {source}")]
@@ -77,12 +102,12 @@ pub enum ServeError {
         source: crate::graph::OpenError,
     },
     /// The scene file could not be loaded.
-    #[error("scene {path}: {reason}")]
+    #[error("scene {path}: {source}")]
     Scene {
         /// The file.
         path: String,
         /// Why.
-        reason: String,
+        source: crate::scene::SceneError,
     },
 }
 
@@ -91,10 +116,7 @@ pub fn iceoryx2_config(cfg: &ServiceConfig) -> Result<iceoryx2::prelude::Config,
     sonnplan_ipc::client::load_iceoryx2_config(cfg.iceoryx2_config_path().as_deref()).map_err(|e| {
         match e {
             sonnplan_ipc::ClientError::Runtime(r) => ServeError::Runtime(r),
-            e => ServeError::Ipc {
-                what: "iceoryx2 config",
-                reason: e.to_string(),
-            },
+            source => ServeError::Iceoryx2Config { source },
         }
     })
 }
@@ -157,9 +179,9 @@ pub fn scene_of(cfg: &ServiceConfig) -> Result<Option<crate::scene::Scene>, Serv
         "none" => Ok(None),
         f => crate::scene::Scene::from_toml_file(Path::new(f))
             .map(Some)
-            .map_err(|e| ServeError::Scene {
+            .map_err(|source| ServeError::Scene {
                 path: f.into(),
-                reason: e.to_string(),
+                source,
             }),
     }
 }
@@ -204,34 +226,25 @@ pub fn sonn_planner(
 /// Loads a JSON-serialised [`Graph`] (`.json`). Returns the graph and its
 /// version (CRC-32 of the file, so a changed file gets a new version).
 pub fn load_graph(path: &Path) -> Result<(Graph, u64), ServeError> {
-    let p = path.display().to_string();
     // A FIFO or device would block `read` (or never end): regular files only.
     match std::fs::metadata(path) {
-        Ok(m) if !m.is_file() => {
-            return Err(ServeError::GraphRead {
-                path: p,
-                reason: "not a regular file (a FIFO, device or directory?); pass a graph file"
-                    .into(),
-            })
-        }
+        Ok(m) if !m.is_file() => return Err(ServeError::NotAFile(path.into())),
         _ => {}
     }
-    let bytes = std::fs::read(path).map_err(|e| ServeError::GraphRead {
-        path: p.clone(),
-        reason: e.to_string(),
+    let bytes = std::fs::read(path).map_err(|source| ServeError::GraphRead {
+        path: path.into(),
+        source,
     })?;
     let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("");
     if ext != "json" {
-        return Err(ServeError::GraphRead {
-            path: p,
-            reason: format!(
-                "`.{ext}` is not a JSON graph; give a `.sonn` file or a JSON graph (`.json`)"
-            ),
+        return Err(ServeError::NotJson {
+            path: path.into(),
+            ext: ext.into(),
         });
     }
-    let g: Graph = serde_json::from_slice(&bytes).map_err(|e| ServeError::GraphRead {
-        path: p,
-        reason: format!("not a JSON graph: {e}"),
+    let g: Graph = serde_json::from_slice(&bytes).map_err(|source| ServeError::GraphJson {
+        path: path.into(),
+        source,
     })?;
     Ok((g, crc32fast::hash(&bytes) as u64 | 1 << 32))
 }

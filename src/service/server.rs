@@ -8,6 +8,7 @@ use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::server::Server as RrServer;
 use iceoryx2::prelude::*;
 use iceoryx2::waitset::WaitSetRunResult;
+use sonnplan_ipc::error::{ipc_err, service_name};
 use sonnplan_ipc::{
     hist_bucket, PlanRequest, PlanResponse, ServiceNames, StatusRequest, StatusResponse,
     HIST_BUCKETS, PATH_BYTES, STATUS_SLOTS,
@@ -74,22 +75,8 @@ pub struct Server {
     stats: Stats,
     started: Instant,
     graph_path: String,
-    /// Hot swap (issue 7): `None` = the graph never changes.
+    /// Hot swap: `None` = the graph never changes.
     swap: Option<super::swap::SwapHandle>,
-}
-
-fn ipc_err<E: std::fmt::Debug>(what: &'static str) -> impl FnOnce(E) -> ServeError {
-    move |e| ServeError::Ipc {
-        what,
-        reason: format!("{e:?}"),
-    }
-}
-
-fn svc_name(s: &str) -> Result<ServiceName, ServeError> {
-    ServiceName::new(s).map_err(|e| ServeError::Ipc {
-        what: "service name",
-        reason: format!("{s:?}: {e:?}"),
-    })
 }
 
 impl Server {
@@ -114,7 +101,7 @@ impl Server {
         );
         let names = ServiceNames::new(&cfg.prefix);
         let plan_svc = node
-            .service_builder(&svc_name(&names.plan())?)
+            .service_builder(&service_name(&names.plan())?)
             .request_response::<PlanRequest, PlanResponse>()
             .max_clients(cfg.max_clients)
             .open_or_create()
@@ -124,7 +111,7 @@ impl Server {
             .create()
             .map_err(ipc_err("plan server creation"))?;
         let status_svc = node
-            .service_builder(&svc_name(&names.status())?)
+            .service_builder(&service_name(&names.status())?)
             .request_response::<StatusRequest, StatusResponse>()
             .max_clients(cfg.max_clients)
             .open_or_create()
@@ -134,7 +121,7 @@ impl Server {
             .create()
             .map_err(ipc_err("status server creation"))?;
         let ev = node
-            .service_builder(&svc_name(&names.request_event())?)
+            .service_builder(&service_name(&names.request_event())?)
             .event()
             .max_notifiers(cfg.max_clients * 2 + 4)
             .open_or_create()

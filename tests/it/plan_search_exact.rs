@@ -192,7 +192,7 @@ fn labels_and_astar_are_exact_on_random_graphs() {
 #[test]
 fn labels_and_astar_are_exact_on_a_knn_graph() {
     let mut rng = rand::rngs::StdRng::seed_from_u64(12);
-    let g = sonnplan::service::bench::synthetic_graph(1500, 6, 4, -1.0, 1.0, 5);
+    let g = sonnplan::client::bench::synthetic_graph(1500, 6, 4, -1.0, 1.0, 5);
     check_graph(g, &mut rng, 150);
 }
 

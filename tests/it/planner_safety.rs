@@ -8,6 +8,7 @@
 use std::time::{Duration, Instant};
 
 use rand::{Rng, SeedableRng};
+use sonnplan::client::bench::pairs_from_csv;
 use sonnplan::graph::GraphFile;
 use sonnplan::plan::check::SceneCheck;
 use sonnplan::plan::smooth::smooth;
@@ -15,7 +16,6 @@ use sonnplan::plan::timing::Limits;
 use sonnplan::robot::{ik::tool_down_pose, Robot};
 use sonnplan::scene::recheck::path_clearance;
 use sonnplan::scene::Scene;
-use sonnplan::service::bench::pairs_from_csv;
 use sonnplan::service::{open_planner, ServiceConfig};
 use sonnplan_ipc::trajectory::path_length;
 use sonnplan_ipc::{

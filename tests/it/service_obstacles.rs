@@ -9,13 +9,13 @@ use std::time::{Duration, Instant};
 
 use crate::support::{connect, serve, unique_prefix};
 use crate::support::{scene_planner, tally, trajectory_graph};
+use sonnplan::client::bench::barrier_region;
 use sonnplan::graph::file::{write_graph, GraphMeta, WriteOptions};
 use sonnplan::graph::Graph;
 use sonnplan::robot::Robot;
 use sonnplan::scene::obstacle_spec::random_boxes;
 use sonnplan::scene::recheck::path_clearance;
 use sonnplan::scene::Scene;
-use sonnplan::service::bench::barrier_region;
 use sonnplan_ipc::{
     Client, ClientWait, Detail, Obstacle, PlanRequest, PlanResponse, Status, FLAG_OBSTACLES,
     MAX_OBSTACLES,

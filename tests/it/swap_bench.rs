@@ -14,10 +14,10 @@ use std::process::Stdio;
 use std::time::{Duration, Instant};
 
 use crate::support::*;
+use sonnplan::client::bench::synthetic_graph;
+use sonnplan::client::publish::{place_file, Announcer, Outcome};
 use sonnplan::graph::file::{write_graph, GraphMeta, WriteOptions};
 use sonnplan::robot::Robot;
-use sonnplan::service::bench::synthetic_graph;
-use sonnplan::service::publish::{place_file, Announcer, Outcome};
 use sonnplan_ipc::ClientWait;
 
 fn pct(v: &mut [f64], q: f64) -> f64 {

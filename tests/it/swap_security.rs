@@ -484,7 +484,7 @@ fn bench_exits_non_zero_when_requests_fail() {
 
 #[test]
 fn versions_above_the_maximum_never_reach_the_service_and_unchecked_takes_no_header_version() {
-    use sonnplan::service::publish::{Announcer, Outcome, Placed};
+    use sonnplan::client::publish::{Announcer, Outcome, Placed};
     use sonnplan_ipc::swap::MAX_GRAPH_VERSION;
     let s = setup();
     let v1 = write_version(&s.graphs, &chain_graph(100, 0), 1);

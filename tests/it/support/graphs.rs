@@ -165,7 +165,7 @@ pub const UPRIGHT: [f64; 6] = [
 /// A small `.sonn` graph near the UR3's upright pose (clear of the table),
 /// written with the UR3's tool-sweep bounds.
 pub fn write_sonn(path: &Path, n: usize) -> Graph {
-    let g = sonnplan::service::bench::synthetic_graph(n, 6, 8, -0.4, 0.4, 3);
+    let g = sonnplan::client::bench::synthetic_graph(n, 6, 8, -0.4, 0.4, 3);
     let w: Vec<f64> = g
         .weights()
         .iter()

@@ -1,16 +1,19 @@
 //! `latency-client`: N plan requests against a running `sonnplan serve`,
 //! closed loop or at a fixed rate; prints p50/p90/p99/p99.9/max of round
-//! trip and server compute. A thin binary over `sonnplan::service::bench`
-//! (the same code as `sonnplan bench`).
+//! trip and server compute. It is `sonnplan bench` (the arguments and the
+//! run are `src/cli/bench.rs`, included here, over `sonnplan::client::bench`)
+//! plus `--write-synthetic-graph`.
 
 use clap::Parser;
-use sonnplan::service::bench::{run_args, BenchArgs};
+
+#[path = "../../../src/cli/bench.rs"]
+mod bench;
 
 #[derive(Parser)]
 #[command(name = "latency-client", version, about)]
 struct Cli {
     #[command(flatten)]
-    bench: BenchArgs,
+    bench: bench::Args,
     /// Write a synthetic 6-joint benchmark graph (`.json`, or `.sonn` with tool sweeps) and exit.
     #[arg(long)]
     write_synthetic_graph: Option<std::path::PathBuf>,
@@ -27,8 +30,7 @@ fn main() -> anyhow::Result<()> {
         // for JSON; for `.sonn`, within ±0.4 rad of the UR3's upright pose
         // (clear of the table), with the UR3's tool-sweep bounds per edge.
         let (lo, hi) = if sonn { (-0.4, 0.4) } else { (-3.0, 3.0) };
-        let g =
-            sonnplan::service::bench::synthetic_graph(cli.neurons, 6, 8, lo, hi, cli.bench.seed);
+        let g = sonnplan::client::bench::synthetic_graph(cli.neurons, 6, 8, lo, hi, cli.bench.seed);
         if sonn {
             use sonnplan::graph::file::{write_graph, GraphMeta, WriteOptions};
             let h = std::f64::consts::FRAC_PI_2;
@@ -63,14 +65,5 @@ fn main() -> anyhow::Result<()> {
         );
         return Ok(());
     }
-    let r = run_args(&cli.bench)?;
-    if cli.bench.json {
-        println!("{}", serde_json::to_string(&r)?);
-    } else {
-        println!("{}", r.summary());
-    }
-    if let Some(why) = r.failure() {
-        anyhow::bail!(why);
-    }
-    Ok(())
+    bench::run(cli.bench)
 }

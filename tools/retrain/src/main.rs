@@ -1,18 +1,20 @@
-//! `sonnplan-retrain`: the hot-swap retraining tool as its own program (the
-//! same code as `sonnplan retrain`). Reads new trajectories, trains (from
+//! `sonnplan-retrain`: the hot-swap retraining tool as its own program. It
+//! is `sonnplan retrain` exactly: the arguments and the run are
+//! `src/cli/retrain.rs`, included here. Reads new trajectories, trains (from
 //! scratch or continuing a checkpoint), reduces, exports a new graph version
 //! into the graph directory, announces it, waits for the service's verdict.
 
 use clap::Parser;
-use sonnplan::service::publish::Outcome;
-use sonnplan::service::retrain::{run, RetrainArgs};
+
+#[path = "../../../src/cli/retrain.rs"]
+mod retrain;
 
 /// Retrain on new trajectories and hot-swap the graph into the running service.
 #[derive(Parser)]
 #[command(name = "sonnplan-retrain", version, about)]
 struct Cli {
     #[command(flatten)]
-    args: RetrainArgs,
+    args: retrain::Args,
 }
 
 fn main() -> anyhow::Result<()> {
@@ -22,18 +24,5 @@ fn main() -> anyhow::Result<()> {
         .with_env_filter(filter)
         .with_writer(std::io::stderr)
         .try_init();
-    let cli = Cli::parse();
-    let r = run(&cli.args)?;
-    if cli.args.json {
-        println!("{}", serde_json::to_string(&r)?);
-    } else {
-        println!("{}", r.summary());
-    }
-    match &r.result {
-        Outcome::Refused { code, reason } => anyhow::bail!("refused ({code}): {reason}"),
-        Outcome::Timeout { .. } => {
-            anyhow::bail!("the service did not take version {} in time", r.version)
-        }
-        _ => Ok(()),
-    }
+    retrain::run(Cli::parse().args)
 }
