@@ -39,10 +39,7 @@ use std::path::PathBuf;
 use sonnplan_ipc::{IpcError, RefusalCode};
 use thiserror::Error;
 
-pub use dir::{
-    list_versions, parse_version_name, resolve_in_dir, scan_graph_dir, version_file_name, Scan,
-};
-pub use load::{load_bounded, load_sonn, Expect, Loaded};
+pub use dir::{list_versions, parse_version_name, version_file_name};
 pub use loader::start;
 pub use slot::SwapHandle;
 pub use startup::{startup, Initial, StartupError};
