@@ -94,8 +94,26 @@ fn main() -> std::process::ExitCode {
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", chain(&e));
             std::process::ExitCode::FAILURE
         }
     }
+}
+
+/// `e` and its sources joined by `: ` (like `{:#}`), leaving out a source
+/// whose text the message before it already says: the library's messages
+/// name their source ("cannot read graph g.json: No such file ...") and
+/// keep it as `source()` too, which `{:#}` would print twice.
+fn chain(e: &anyhow::Error) -> String {
+    let mut out = e.to_string();
+    let mut prev = out.clone();
+    for cause in e.chain().skip(1) {
+        let c = cause.to_string();
+        if !prev.contains(&c) {
+            out.push_str(": ");
+            out.push_str(&c);
+        }
+        prev = c;
+    }
+    out
 }
