@@ -1,6 +1,7 @@
-//! Hot swap, trainer side: place a graph file in the graph directory under a
-//! new version name (atomically), announce it on `<prefix>graph`, and wait for
-//! the service to take it or refuse it.
+//! Hot swap, trainer side (`sonnplan publish`, and the last step of
+//! retraining): place a graph file in the graph directory under a new version
+//! name (atomically), announce it on `<prefix>graph`, and wait for the
+//! service to take it or refuse it. The service side is `crate::service::swap`.
 //!
 //! A published file is never rewritten: every version gets its own name
 //! (`graph-v000042.sonn`), so a file the service has mapped never changes
@@ -15,17 +16,20 @@ use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::prelude::*;
 use serde::Serialize;
+use sonnplan_ipc::error::{ipc_err, service_name};
 use sonnplan_ipc::swap::{notice_event, notice_service};
 use sonnplan_ipc::{
-    Client, ClientError, ClientOptions, ClientWait, GraphNotice, RefusalCode, ServiceNames,
+    Client, ClientError, ClientOptions, ClientWait, GraphNotice, IpcError, RefusalCode,
+    ServiceNames,
 };
 use thiserror::Error;
 
-use super::swap::{list_versions, parse_version_name, version_file_name, SwapError};
 use crate::graph::file::format::{header_crc, Header, HEADER_LEN, MAGIC};
 use crate::graph::file::{
     publish_with, GraphFile, OpenError, OpenPolicy, ReadOptions, WriteError, WriteOptions,
 };
+use crate::service::config::{ConfigError, ServiceConfig};
+use crate::service::swap::{list_versions, parse_version_name, version_file_name, SwapError};
 use sonnplan_ipc::swap::MAX_GRAPH_VERSION;
 use std::io::Write as _;
 
@@ -66,19 +70,42 @@ pub enum PublishError {
     #[error("path {0} is longer than {max} bytes; use a shorter graph directory", max = sonnplan_ipc::PATH_BYTES)]
     PathTooLong(String),
     /// An iceoryx2 call failed.
-    #[error("iceoryx2 {what} failed: {reason}")]
-    Ipc {
-        /// Which call.
-        what: &'static str,
-        /// iceoryx2's reason.
-        reason: String,
-    },
+    #[error(transparent)]
+    Ipc(#[from] IpcError),
+    /// The iceoryx2 config could not be loaded.
+    #[error(transparent)]
+    Iceoryx2Config(ClientError),
 }
 
-fn ipc_err<E: std::fmt::Debug>(what: &'static str) -> impl FnOnce(E) -> PublishError {
-    move |e| PublishError::Ipc {
-        what,
-        reason: format!("{e:?}"),
+/// Where a graph is published and which service hears of it: the graph
+/// directory and the service config (its prefix, iceoryx2 config and
+/// `[swap] graph_dir`), each optional.
+#[derive(Debug, Clone, Default)]
+pub struct Target {
+    /// The graph directory; `None` = the config's `[swap] graph_dir`.
+    pub graph_dir: Option<PathBuf>,
+    /// The service config file; `None` = the defaults.
+    pub config: Option<PathBuf>,
+    /// The service-name prefix; `None` = the config's.
+    pub prefix: Option<String>,
+}
+
+impl Target {
+    /// The service config (the file, or the defaults).
+    pub fn config(&self) -> Result<ServiceConfig, ConfigError> {
+        ServiceConfig::load(self.config.as_deref())
+    }
+
+    /// The graph directory: given, else `cfg`'s `[swap] graph_dir`, else `None`.
+    pub fn graph_dir(&self, cfg: &ServiceConfig) -> Option<PathBuf> {
+        self.graph_dir.clone().or_else(|| {
+            (!cfg.swap.graph_dir.is_empty()).then(|| PathBuf::from(&cfg.swap.graph_dir))
+        })
+    }
+
+    /// The prefix: given, else `cfg`'s.
+    pub fn prefix<'a>(&'a self, cfg: &'a ServiceConfig) -> &'a str {
+        self.prefix.as_deref().unwrap_or(&cfg.prefix)
     }
 }
 
@@ -366,6 +393,37 @@ pub enum Outcome {
     },
 }
 
+/// The service did not take an announced graph.
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+pub enum NotTaken {
+    /// The service refused it.
+    #[error("refused ({code}): {reason}")]
+    Refused {
+        /// [`RefusalCode`] name.
+        code: String,
+        /// The service's reason.
+        reason: String,
+    },
+    /// The service neither took nor refused it in time.
+    #[error("the service did not take version {0} in time")]
+    Timeout(u64),
+}
+
+impl Outcome {
+    /// `Ok` unless the service refused `version` or did not take it in time
+    /// (no service at all is fine: a starting service finds the file).
+    pub fn verdict(&self, version: u64) -> Result<(), NotTaken> {
+        match self {
+            Outcome::Refused { code, reason } => Err(NotTaken::Refused {
+                code: code.clone(),
+                reason: reason.clone(),
+            }),
+            Outcome::Timeout { .. } => Err(NotTaken::Timeout(version)),
+            _ => Ok(()),
+        }
+    }
+}
+
 /// Announces graphs and waits for the service's verdict. Not `Send`.
 pub struct Announcer {
     names: ServiceNames,
@@ -380,7 +438,7 @@ impl Announcer {
     /// Opens (or creates) the notice service under `prefix`.
     pub fn new(prefix: &str, iceoryx2_config: Option<PathBuf>) -> Result<Self, PublishError> {
         let config = sonnplan_ipc::client::load_iceoryx2_config(iceoryx2_config.as_deref())
-            .map_err(ipc_err("iceoryx2 config"))?;
+            .map_err(PublishError::Iceoryx2Config)?;
         let node = NodeBuilder::new()
             .config(&config)
             .create::<ipc::Service>()
@@ -388,13 +446,13 @@ impl Announcer {
         // A previous publisher may have been SIGKILLed: free its ports.
         node.try_cleanup_dead_nodes();
         let names = ServiceNames::new(prefix);
-        let gname = ServiceName::new(&names.graph()).map_err(ipc_err("service name"))?;
-        let svc = notice_service(&node, &gname).map_err(ipc_err("notice service"))?;
+        let gname = service_name(&names.graph())?;
+        let svc = notice_service(&node, &gname)?;
         let publisher = svc
             .publisher_builder()
             .create()
             .map_err(ipc_err("notice publisher"))?;
-        let ev = notice_event(&node, &gname).map_err(ipc_err("notice event"))?;
+        let ev = notice_event(&node, &gname)?;
         let notifier = ev
             .notifier_builder()
             .create()

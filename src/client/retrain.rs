@@ -1,7 +1,8 @@
-//! The retraining tool (`sonnplan retrain`, `tools/retrain`): read new
-//! trajectories, train (from scratch or continuing a checkpoint), reduce,
-//! export a new graph version into the graph directory, announce it, wait
-//! for the service to take or refuse it, and report.
+//! Retraining (`sonnplan retrain`, `tools/retrain`): read new trajectories,
+//! train (from scratch or continuing a checkpoint), reduce, export a new
+//! graph version into the graph directory, announce it, wait for the service
+//! to take or refuse it, and report. The command-line arguments are
+//! `src/cli/retrain.rs`.
 
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -9,8 +10,9 @@ use std::time::{Duration, Instant};
 use serde::Serialize;
 use thiserror::Error;
 
-use super::publish::{describe, next_version, versioned_path, Announcer, Outcome, PublishError};
-use super::ServiceConfig;
+use super::publish::{
+    describe, next_version, versioned_path, Announcer, Outcome, PublishError, Target,
+};
 use crate::data::{read_csv, CsvError};
 use crate::graph::file::{provenance_name, write_graph, WriteError, WriteOptions};
 use crate::plan::reduction::reduce;
@@ -20,60 +22,37 @@ use crate::sonn::preset::{Preset, PresetError};
 use crate::sonn::trainer::{interpolate, train, TrainError, TrainOptions};
 use crate::sonn::{Init, ModelKind};
 
-/// Settings of `sonnplan retrain` and `tools/retrain`.
-#[derive(Debug, Clone, clap::Args)]
-pub struct RetrainArgs {
+/// What a retraining run does ([`run`]).
+#[derive(Debug, Clone)]
+pub struct RetrainOptions {
     /// New training trajectories (CSV, radians).
-    #[arg(long)]
     pub data: PathBuf,
-    /// Model type to train from scratch (ignored with --resume).
-    #[arg(long, default_value = "gng")]
+    /// Model type of a fresh model (not used when resuming).
     pub model: ModelKind,
-    /// Preset TOML (default: the model's paper preset).
-    #[arg(long)]
+    /// Preset TOML; `None` = the model's paper preset.
     pub preset: Option<PathBuf>,
-    /// Continue training this checkpoint on the new data instead of starting afresh.
-    #[arg(long)]
+    /// A checkpoint to continue on the new data instead of starting afresh.
     pub resume: Option<PathBuf>,
-    /// Save the trained checkpoint here (to continue from next time).
-    #[arg(long)]
+    /// Where to save the trained checkpoint, if anywhere.
     pub checkpoint_out: Option<PathBuf>,
-    /// Runs over the new data (default: the preset's / checkpoint's).
-    #[arg(long)]
+    /// Runs over the new data; `None` = the preset's / checkpoint's.
     pub runs: Option<u32>,
-    /// Seed of a fresh model (default: the preset's).
-    #[arg(long)]
+    /// Seed of a fresh model; `None` = the preset's.
     pub seed: Option<u64>,
-    /// Skip connection reduction.
-    #[arg(long)]
-    pub no_reduce: bool,
+    /// Whether to apply connection reduction before publishing.
+    pub reduce: bool,
     /// Reduction threshold (degrees, Chebyshev edge length).
-    #[arg(long, default_value_t = 10.0)]
     pub threshold_deg: f64,
-    /// Graph directory (default: `[swap] graph_dir` of --config).
-    #[arg(long)]
-    pub graph_dir: Option<PathBuf>,
-    /// Service settings (prefix, iceoryx2 config, graph directory).
-    #[arg(long)]
-    pub config: Option<PathBuf>,
-    /// Override the service-name prefix.
-    #[arg(long)]
-    pub prefix: Option<String>,
-    /// Robot URDF (default: the built-in UR3).
-    #[arg(long)]
+    /// Where to publish, and which service to announce to.
+    pub target: Target,
+    /// Robot URDF; `None` = the built-in UR3.
     pub urdf: Option<PathBuf>,
     /// Tip frame of the URDF chain.
-    #[arg(long, default_value = "tool0")]
     pub tip: String,
-    /// How long to wait for the service's verdict (ms).
-    #[arg(long, default_value_t = 30_000)]
-    pub wait_ms: u64,
-    /// Print exactly one JSON object.
-    #[arg(long)]
-    pub json: bool,
-    /// No progress bar.
-    #[arg(long)]
-    pub quiet: bool,
+    /// How long to wait for the service's verdict.
+    pub wait: Duration,
+    /// Whether to show a progress bar while training.
+    pub progress: bool,
 }
 
 /// Why retraining failed.
@@ -81,7 +60,7 @@ pub struct RetrainArgs {
 pub enum RetrainError {
     /// The service config is unusable.
     #[error(transparent)]
-    Config(#[from] super::config::ConfigError),
+    Config(#[from] crate::service::config::ConfigError),
     /// No graph directory was given.
     #[error(
         "no graph directory: give --graph-dir or set `[swap] graph_dir` in the service config"
@@ -92,7 +71,7 @@ pub enum RetrainError {
     Csv(#[from] CsvError),
     /// The robot model cannot be loaded.
     #[error("robot: {0}")]
-    Robot(String),
+    Robot(#[source] crate::robot::RobotError),
     /// The preset cannot be used.
     #[error(transparent)]
     Preset(#[from] PresetError),
@@ -113,7 +92,7 @@ pub enum RetrainError {
     Publish(#[from] PublishError),
     /// The graph directory cannot be listed.
     #[error(transparent)]
-    Dir(#[from] super::swap::SwapError),
+    Dir(#[from] crate::service::swap::SwapError),
 }
 
 /// What a retraining run did (`--json` prints exactly this).
@@ -187,20 +166,11 @@ impl RetrainReport {
 }
 
 /// Runs one retraining: train, reduce, export, publish, wait.
-pub fn run(a: &RetrainArgs) -> Result<RetrainReport, RetrainError> {
-    let cfg = match &a.config {
-        Some(p) => ServiceConfig::from_file(p)?,
-        None => ServiceConfig::default(),
-    };
-    let dir = match (&a.graph_dir, cfg.swap.graph_dir.is_empty()) {
-        (Some(d), _) => d.clone(),
-        (None, false) => PathBuf::from(&cfg.swap.graph_dir),
-        (None, true) => return Err(RetrainError::NoGraphDir),
-    };
+pub fn run(a: &RetrainOptions) -> Result<RetrainReport, RetrainError> {
+    let cfg = a.target.config()?;
+    let dir = a.target.graph_dir(&cfg).ok_or(RetrainError::NoGraphDir)?;
     let robot = match &a.urdf {
-        Some(p) => {
-            Robot::from_urdf_file(p, &a.tip).map_err(|e| RetrainError::Robot(e.to_string()))?
-        }
+        Some(p) => Robot::from_urdf_file(p, &a.tip).map_err(RetrainError::Robot)?,
         None => Robot::ur3(),
     };
     let data = read_csv(&a.data, Some(&robot))?;
@@ -237,7 +207,7 @@ pub fn run(a: &RetrainArgs) -> Result<RetrainReport, RetrainError> {
     let runs_total = (start.div_ceil(n.max(1)) + tcfg.runs as u64).min(u32::MAX as u64) as u32;
     let opts = TrainOptions {
         stop_at: Some(start + tcfg.runs as u64 * n),
-        progress: !a.quiet && !a.json,
+        progress: a.progress,
     };
     train(model.model_mut(), &training, runs_total, &opts)?;
     let train_s = began.elapsed().as_secs_f64();
@@ -260,23 +230,20 @@ pub fn run(a: &RetrainArgs) -> Result<RetrainReport, RetrainError> {
     let m = model.model();
     let trained = m.graph();
     let edges_trained = trained.n_edges();
-    let graph = if a.no_reduce {
-        trained
-    } else {
+    let graph = if a.reduce {
         reduce(&trained, a.threshold_deg.to_radians()).0
+    } else {
+        trained
     };
     // The version must be newer than every file here and than what the service serves.
-    let mut ann = Announcer::new(
-        a.prefix.as_deref().unwrap_or(&cfg.prefix),
-        cfg.iceoryx2_config_path(),
-    )?;
+    let mut ann = Announcer::new(a.target.prefix(&cfg), cfg.iceoryx2_config_path())?;
     let active = ann.active_version().unwrap_or(0);
     let version = next_version(&dir, active.saturating_add(1))?;
     let meta = model.graph_meta(
         robot.name(),
         data.digest(),
         version,
-        !a.no_reduce,
+        a.reduce,
         serde_json::json!({
             "data": provenance_name(&a.data),
             "resumed_from": a.resume.as_deref().map(provenance_name),
@@ -287,7 +254,7 @@ pub fn run(a: &RetrainArgs) -> Result<RetrainReport, RetrainError> {
     let export_ms = t_export.elapsed().as_secs_f64() * 1e3;
     let placed = describe(&path)?;
     let sent = ann.announce(&placed)?;
-    let result = ann.wait_outcome(version, sent, Duration::from_millis(a.wait_ms));
+    let result = ann.wait_outcome(version, sent, a.wait);
     Ok(RetrainReport {
         trajectories: data.n_trajectories(),
         samples: data.n_samples(),
