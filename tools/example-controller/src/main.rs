@@ -102,10 +102,7 @@ fn main() -> anyhow::Result<()> {
             .map(|(a, b)| 0.5 * (a + b))
             .collect();
         let c = ur3_tool_position(&mid);
-        println!(
-            "box at ({:.3}, {:.3}, {:.3}), half extents 0.03 m",
-            c[0], c[1], c[2]
-        );
+        println!("box at ({}, {}, {}), half extents 0.03 m", c[0], c[1], c[2]);
         obstacles.push(Obstacle::new_box(c, [0.03; 3], [0.0; 4]));
     }
     let req = PlanRequest::new(client.next_id(), &start, &goal, 50_000).with_obstacles(&obstacles);
@@ -147,11 +144,12 @@ fn main() -> anyhow::Result<()> {
             bail!("jump of {step:.3} rad between waypoints {k} and {}", k + 1);
         }
     }
+    // Exact (shortest round-trip) values: what the service sent.
     for q in &r.waypoints {
         println!(
             "{}",
             q.iter()
-                .map(|x| format!("{x:.4}"))
+                .map(|x| format!("{x}"))
                 .collect::<Vec<_>>()
                 .join(" ")
         );
@@ -186,7 +184,7 @@ fn execute_timed(
     limits: Option<&(Vec<f32>, Vec<f32>)>,
 ) -> anyhow::Result<()> {
     let mut req = PlanRequest::new(client.next_id(), start, goal, 50_000).with_obstacles(obstacles);
-    req.flags = FLAG_SMOOTH | FLAG_TIMED;
+    req.flags |= FLAG_SMOOTH | FLAG_TIMED;
     let r: Box<PlanResponse> =
         client.request_with(&req, Duration::from_secs(2), |r| Box::new(*r))?;
     if r.status() == Status::InvalidRequest && r.detail == Detail::FlagCombination as u32 {
