@@ -330,3 +330,86 @@ print(s.ready, s.dof, s.requests >= 6)
         assert!(text.contains("trajectory: "), "{text}");
     }
 }
+
+#[test]
+fn python_client_plans_around_a_box_and_a_sphere_it_sends() {
+    use sonnplan::robot::Robot;
+    use sonnplan::scene::Scene;
+    use sonnplan_ipc::Obstacle;
+
+    let mut s = serve_trajectories("pyobstacles");
+    let (robot, scene) = (Robot::ur3(), Scene::table_and_barrier());
+    // Around the tool at the middle of the unobstructed path: a 3 cm box
+    // turned 45° about z, and (for another pair) a 3 cm sphere.
+    let turn = [0.0, 0.0, 0.382_683_43, 0.923_879_5];
+    let mid = |p: &[Vec<f64>]| tool_tip(&robot, &p[p.len() / 2]);
+    let boxed = find_detours(&mut s, 1, |_, _, p| {
+        Obstacle::new_box(mid(p), [0.03; 3], turn)
+    });
+    let sphered = find_detours(&mut s, 1, |_, _, p| Obstacle::new_sphere(mid(p), 0.03));
+    let b = boxed.first().expect("a detour around a box");
+    let sp = sphered.first().expect("a detour around a sphere");
+    let list = |v: &[f32]| {
+        let s: Vec<String> = v.iter().map(|x| format!("{x:?}")).collect();
+        format!("[{}]", s.join(", "))
+    };
+    let o = |d: &Detour| list(&d.obstacle.center);
+    let got = py(&format!(
+        r#"from sonnplan_ipc import Box, Client, Sphere
+c = Client(prefix={prefix:?})
+def show(r):
+    print(r.status.name, r.detail.name, r.detail_index, r.searches > 1, r.excluded_edges > 0)
+    print(' '.join(','.join(repr(x) for x in q) for q in r.waypoints))
+show(c.plan({bs}, {bg}, deadline_us=1_000_000,
+            obstacles=[Box(center={bc}, half_extents=(0.03, 0.03, 0.03), rotation={turn})]))
+show(c.plan({ss}, {sg}, deadline_us=1_000_000, obstacles=[Sphere(center={sc}, radius=0.03)]))
+far = Sphere(center=(2.0, 2.0, 2.0), radius=0.1)
+for bad in [[far, Box(center={bc}, half_extents=(0.03, -0.03, 0.03))],
+            [far, far, Sphere(center=(0.3, float('nan'), 0.2), radius=0.05)],
+            [Sphere(center={sc}, radius=-0.03)],
+            [far, Box(center=(0.3, 0.0, 0.2), half_extents=(0.05, 0.05, float('inf')))]]:
+    r = c.plan({bs}, {bg}, deadline_us=1_000_000, obstacles=bad)
+    print(r.status.name, r.detail.name, r.detail_index, r.n_waypoints)
+print(c.plan({bs}, {bg}, deadline_us=1_000_000).status.name)
+"#,
+        prefix = s.prefix,
+        bs = list(&b.start),
+        bg = list(&b.goal),
+        bc = o(b),
+        turn = list(&turn),
+        ss = list(&sp.start),
+        sg = list(&sp.goal),
+        sc = o(sp),
+    ));
+    let l: Vec<&str> = got.lines().collect();
+    let path = |line: &str| -> Vec<Vec<f64>> {
+        line.split(' ')
+            .map(|q| q.split(',').map(|x| x.parse().unwrap()).collect())
+            .collect()
+    };
+    for (k, d) in [b, sp].into_iter().enumerate() {
+        assert_eq!(l[2 * k], "OK NONE 0 True True", "{got}");
+        let p = path(l[2 * k + 1]);
+        // The service's detour (the same one Rust got), not the direct path
+        // through the obstacle; free of it and of the scene for the whole arm.
+        assert_eq!(p, d.detour, "case {k}: Python and Rust got different paths");
+        assert_ne!(p, d.plain);
+        let through = obstacle_clearance(&robot, &d.obstacle, &d.plain);
+        assert!(
+            through < 0.0,
+            "case {k}: the direct path misses it by {through} m"
+        );
+        assert_free(&robot, &scene, &d.obstacle, &p);
+    }
+    assert_eq!(
+        &l[4..9],
+        [
+            "INVALID_REQUEST OBSTACLE_BAD_SIZE 1 0",
+            "INVALID_REQUEST OBSTACLE_NON_FINITE 2 0",
+            "INVALID_REQUEST OBSTACLE_BAD_SIZE 0 0",
+            "INVALID_REQUEST OBSTACLE_NON_FINITE 1 0",
+            "OK",
+        ],
+        "{got}"
+    );
+}

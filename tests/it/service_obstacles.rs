@@ -5,86 +5,24 @@
 //! densely for the whole arm by the library's independent re-check
 //! (`scene::recheck`: sampling and parry distances, no bounds).
 
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
-use crate::support::{connect, serve, unique_prefix};
+use crate::support::{ask, q32, rows, serve_trajectories, tool_tip};
 use crate::support::{scene_planner, tally, trajectory_graph};
-use sonnplan::graph::file::{write_graph, GraphMeta, WriteOptions};
-use sonnplan::graph::Graph;
 use sonnplan::robot::Robot;
 use sonnplan::scene::obstacle_spec::random_boxes;
 use sonnplan::scene::recheck::path_clearance;
 use sonnplan::scene::Scene;
 use sonnplan::service::bench::barrier_region;
 use sonnplan_ipc::{
-    Client, ClientWait, Detail, Obstacle, PlanRequest, PlanResponse, Status, FLAG_OBSTACLES,
-    MAX_OBSTACLES,
+    Detail, Obstacle, PlanRequest, PlanResponse, Status, FLAG_OBSTACLES, MAX_OBSTACLES,
 };
-
-const T: Duration = Duration::from_secs(10);
-
-fn rows(r: &PlanResponse) -> Vec<Vec<f64>> {
-    (0..r.n_waypoints as usize)
-        .map(|i| {
-            r.waypoint(i)[..r.dof as usize]
-                .iter()
-                .map(|&x| x as f64)
-                .collect()
-        })
-        .collect()
-}
-
-fn ask(c: &mut Client, req: &PlanRequest) -> Box<PlanResponse> {
-    let mut out = Box::<PlanResponse>::default();
-    c.request_with(req, T, |r| *out = *r).expect("response");
-    out
-}
-
-fn q32(q: &[f64]) -> Vec<f32> {
-    q.iter().map(|&x| x as f32).collect()
-}
-
-/// The tool tip of the UR3 at `q` (m, base frame).
-fn tool(robot: &Robot, q: &[f64]) -> [f32; 3] {
-    robot.capsules(q).last().unwrap().b.map(|v| v as f32)
-}
-
-struct Served {
-    _dir: tempfile::TempDir,
-    _srv: crate::support::Proc,
-    c: Client,
-    g: Graph,
-    trajectories: Vec<std::ops::Range<usize>>,
-}
-
-fn served(name: &str) -> Served {
-    let robot = Robot::ur3();
-    let scene = Scene::table_and_barrier();
-    let (g, trajectories) = trajectory_graph(&robot, &scene, 30);
-    let dir = tempfile::tempdir().unwrap();
-    let gp = dir.path().join("graph.sonn");
-    let opts = WriteOptions {
-        durable: false,
-        ..Default::default()
-    };
-    write_graph(&gp, &g, &GraphMeta::default(), &robot, &opts).unwrap();
-    let prefix = unique_prefix(name);
-    let srv = serve(&prefix, Some(&gp), None, "event");
-    let c = connect(&prefix, ClientWait::Event);
-    Served {
-        _dir: dir,
-        _srv: srv,
-        c,
-        g,
-        trajectories,
-    }
-}
 
 #[test]
 fn obstacle_faults_get_their_detail_and_index_and_the_service_keeps_serving() {
-    let mut s = served("obstacle-faults");
+    let mut s = serve_trajectories("obstacle-faults");
     let r = s.trajectories[0].clone();
-    let (a, b) = (s.g.weight(r.start), s.g.weight(r.end - 1));
+    let (a, b) = (s.graph.weight(r.start), s.graph.weight(r.end - 1));
     let base = PlanRequest::new(1, &q32(a), &q32(b), 1_000_000);
     let far = Obstacle::new_sphere([2.0, 2.0, 2.0], 0.1);
     let with = |list: &[Obstacle]| base.with_obstacles(list);
@@ -118,7 +56,7 @@ fn obstacle_faults_get_their_detail_and_index_and_the_service_keeps_serving() {
         (unflagged, Detail::ObstaclesNotZero, 0),
     ];
     for (req, detail, index) in cases {
-        let out = ask(&mut s.c, &req);
+        let out = ask(&mut s.client, &req);
         assert_eq!(
             (out.status(), out.detail, out.detail_index, out.n_waypoints),
             (Status::InvalidRequest, detail as u32, index, 0),
@@ -126,9 +64,9 @@ fn obstacle_faults_get_their_detail_and_index_and_the_service_keeps_serving() {
         );
     }
     // Still serving; obstacles far from the arm change nothing.
-    let plain = ask(&mut s.c, &base);
+    let plain = ask(&mut s.client, &base);
     assert_eq!(plain.status(), Status::Ok);
-    let far8 = ask(&mut s.c, &with(&[far; MAX_OBSTACLES]));
+    let far8 = ask(&mut s.client, &with(&[far; MAX_OBSTACLES]));
     assert_eq!(far8.status(), Status::Ok);
     assert_eq!(rows(&far8), rows(&plain));
     assert_eq!((far8.searches, far8.excluded_edges), (1, 0));
@@ -136,27 +74,27 @@ fn obstacle_faults_get_their_detail_and_index_and_the_service_keeps_serving() {
 
 #[test]
 fn a_start_or_goal_inside_an_obstacle_is_in_collision_with_its_index() {
-    let mut s = served("obstacle-ends");
+    let mut s = serve_trajectories("obstacle-ends");
     let robot = Robot::ur3();
     let r = s.trajectories[1].clone();
-    let (a, b) = (s.g.weight(r.start), s.g.weight(r.end - 1));
+    let (a, b) = (s.graph.weight(r.start), s.graph.weight(r.end - 1));
     let far = Obstacle::new_sphere([2.0, 2.0, 2.0], 0.1);
-    let on_start = Obstacle::new_box(tool(&robot, a), [0.03; 3], [0.0; 4]);
-    let on_goal = Obstacle::new_sphere(tool(&robot, b), 0.03);
+    let on_start = Obstacle::new_box(tool_tip(&robot, a), [0.03; 3], [0.0; 4]);
+    let on_goal = Obstacle::new_sphere(tool_tip(&robot, b), 0.03);
     let req = PlanRequest::new(2, &q32(a), &q32(b), 1_000_000);
-    let out = ask(&mut s.c, &req.with_obstacles(&[far, on_start]));
+    let out = ask(&mut s.client, &req.with_obstacles(&[far, on_start]));
     assert_eq!(
         (out.status(), out.detail, out.detail_index),
         (Status::InCollision, Detail::StartInCollision as u32, 2)
     );
-    let out = ask(&mut s.c, &req.with_obstacles(&[on_goal]));
+    let out = ask(&mut s.client, &req.with_obstacles(&[on_goal]));
     assert_eq!(
         (out.status(), out.detail, out.detail_index),
         (Status::InCollision, Detail::GoalInCollision as u32, 1)
     );
     // A wall over the whole cell: both ends inside it, the start is named.
     let wall = Obstacle::new_box([0.0, 0.0, 0.3], [1.0, 1.0, 0.3], [0.0; 4]);
-    let out = ask(&mut s.c, &req.with_obstacles(&[wall]));
+    let out = ask(&mut s.client, &req.with_obstacles(&[wall]));
     assert_eq!(
         (out.status(), out.detail),
         (Status::InCollision, Detail::StartInCollision as u32)
@@ -165,7 +103,7 @@ fn a_start_or_goal_inside_an_obstacle_is_in_collision_with_its_index() {
 
 #[test]
 fn a_box_across_the_path_forces_a_detour_free_for_the_whole_arm() {
-    let mut s = served("obstacle-detour");
+    let mut s = serve_trajectories("obstacle-detour");
     let robot = Robot::ur3();
     let scene = Scene::table_and_barrier();
     let (mut detours, mut refused, mut tried) = (0, 0, 0);
@@ -177,19 +115,19 @@ fn a_box_across_the_path_forces_a_detour_free_for_the_whole_arm() {
             s.trajectories[(i + 7) % n].clone(),
         );
         let (a, b) = (
-            s.g.weight(ra.start).to_vec(),
-            s.g.weight(rb.end - 1).to_vec(),
+            s.graph.weight(ra.start).to_vec(),
+            s.graph.weight(rb.end - 1).to_vec(),
         );
         let req = PlanRequest::new(10 + i as u64, &q32(&a), &q32(&b), 1_000_000);
-        let plain = ask(&mut s.c, &req);
+        let plain = ask(&mut s.client, &req);
         if plain.status() != Status::Ok || plain.n_waypoints < 5 {
             continue;
         }
         tried += 1;
         // A 3 cm box around the tool at the middle of the unobstructed path.
         let p = rows(&plain);
-        let boxed = Obstacle::new_box(tool(&robot, &p[p.len() / 2]), [0.03; 3], [0.0; 4]);
-        let out = ask(&mut s.c, &req.with_obstacles(&[boxed]));
+        let boxed = Obstacle::new_box(tool_tip(&robot, &p[p.len() / 2]), [0.03; 3], [0.0; 4]);
+        let out = ask(&mut s.client, &req.with_obstacles(&[boxed]));
         match out.status() {
             Status::Ok => {
                 let q = rows(&out);
@@ -246,4 +184,106 @@ fn random_boxes_near_the_barrier_never_give_a_colliding_path() {
         oks >= 50 && detours >= 3,
         "{oks} OK, {detours} detours: {statuses:?}"
     );
+}
+
+#[test]
+fn the_command_line_plans_and_benches_with_obstacles() {
+    use crate::support::{assert_free, find_detours, output};
+    let mut s = serve_trajectories("obstacle-cli");
+    let (robot, scene) = (Robot::ur3(), Scene::table_and_barrier());
+    let d = find_detours(&mut s, 1, |_, _, p| {
+        Obstacle::new_box(tool_tip(&robot, &p[p.len() / 2]), [0.03; 3], [0.0; 4])
+    })
+    .pop()
+    .expect("a detour around a box");
+    let csv = |q: &[f32]| q.iter().map(|x| x.to_string()).collect::<Vec<_>>();
+    let c = d.obstacle.center;
+    let plan = |specs: &[String]| {
+        let (start, goal) = (csv(&d.start).join(","), csv(&d.goal).join(","));
+        let mut args = vec!["plan", "--service", "--prefix", &s.prefix, "--json"];
+        args.extend([
+            "--deadline-us",
+            "1000000",
+            "--start",
+            &start,
+            "--goal",
+            &goal,
+        ]);
+        for o in specs {
+            args.extend(["--obstacle", o.as_str()]);
+        }
+        let (ok, out, err) = output(&args);
+        let j: serde_json::Value =
+            serde_json::from_str(out.trim()).unwrap_or_else(|e| panic!("{e}: {out}{err}"));
+        (ok, j)
+    };
+    let path = |j: &serde_json::Value| -> Vec<Vec<f64>> {
+        let rows = j["waypoints"].as_array().unwrap();
+        rows.iter()
+            .map(|r| {
+                let r = r.as_array().unwrap();
+                r.iter()
+                    .map(|x| x.as_f64().unwrap() as f32 as f64)
+                    .collect()
+            })
+            .collect()
+    };
+    // `--obstacle box:…`: the service's detour, free of the box.
+    let (ok, j) = plan(&[format!("box:{},{},{},0.03,0.03,0.03", c[0], c[1], c[2])]);
+    assert!(ok && j["status"] == "OK", "{j}");
+    assert!(j["excluded_edges"].as_u64().unwrap() > 0, "{j}");
+    assert_eq!(path(&j), d.detour);
+    // `--obstacle sphere:…` at the same place: a path free of the sphere.
+    let sphere = Obstacle::new_sphere(c, 0.03);
+    let (ok, j) = plan(&[format!("sphere:{},{},{},0.03", c[0], c[1], c[2])]);
+    assert!(ok && j["status"] == "OK", "{j}");
+    assert_ne!(path(&j), d.plain);
+    assert_free(&robot, &scene, &sphere, &path(&j));
+    // A hostile second obstacle: refused with its index.
+    let (ok, j) = plan(&[
+        "sphere:2,2,2,0.1".into(),
+        "box:0.3,0,0.2,0.05,-0.05,0.1".into(),
+    ]);
+    assert!(!ok);
+    assert_eq!(
+        (&j["status"], &j["detail"], &j["detail_index"]),
+        (
+            &serde_json::json!("INVALID_REQUEST"),
+            &serde_json::json!("OBSTACLE_BAD_SIZE"),
+            &serde_json::json!(1)
+        ),
+        "{j}"
+    );
+
+    // `bench --obstacles N` (random boxes near the barrier) and
+    // `--obstacle-on-path` against the service: every request answered, never
+    // refused as invalid, some planned around their obstacles.
+    for extra in [&["--obstacles", "4"][..], &["--obstacle-on-path"][..]] {
+        let mut args = vec![
+            "bench",
+            "--json",
+            "--prefix",
+            &s.prefix,
+            "--requests",
+            "200",
+        ];
+        args.extend(["--deadline-us", "1000000", "--wait", "event"]);
+        args.extend_from_slice(extra);
+        let (ok, out, err) = output(&args);
+        let j: serde_json::Value = serde_json::from_str(out.trim())
+            .unwrap_or_else(|e| panic!("{extra:?}: {e}: {out}{err}"));
+        assert!(ok, "{extra:?}: {j}{err}");
+        assert_eq!(j["errors"], 0, "{extra:?}: {j}");
+        assert!(
+            j["statuses"].get("INVALID_REQUEST").is_none(),
+            "{extra:?}: {j}"
+        );
+        assert!(j["statuses"]["OK"].as_u64().unwrap() > 0, "{extra:?}: {j}");
+        assert!(
+            j["excluded_edges"]["max"].as_u64().unwrap() > 0,
+            "{extra:?}: {j}"
+        );
+    }
+    let (ok, _, err) = output(&["bench", "--prefix", &s.prefix, "--obstacles", "9"]);
+    assert!(!ok && err.contains("at most 8 obstacles"), "{err}");
 }

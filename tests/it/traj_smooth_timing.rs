@@ -4,16 +4,12 @@
 //! deadline honoured with `done_flags` telling an unfinished smoothing).
 //! That smoothed paths never collide is in `planner_safety.rs` (dense re-check).
 
-use std::time::Duration;
-
 use crate::support::*;
 use rand::{Rng, SeedableRng};
 use sonnplan::plan::timing::{time_path, Limits};
 use sonnplan::robot::Robot;
 use sonnplan_ipc::trajectory::Trajectory;
-use sonnplan_ipc::{
-    ClientWait, Detail, PlanRequest, PlanResponse, Status, FLAG_SMOOTH, FLAG_TIMED, MAX_DOF,
-};
+use sonnplan_ipc::{ClientWait, Detail, PlanRequest, Status, FLAG_SMOOTH, FLAG_TIMED, MAX_DOF};
 
 fn check_limits(rows: &[[f32; MAX_DOF]], lim: &Limits, times: &[f32]) -> (f64, f64, f64) {
     let dof = lim.dof();
@@ -73,13 +69,6 @@ fn timing_respects_the_limits_on_random_paths_at_1_khz() {
     }
     // Not trivially slow: the binding limit is (nearly) reached.
     assert!(best.0 > 0.99 && best.1 > 0.99, "{best:?}");
-}
-
-fn ask(c: &mut sonnplan_ipc::Client, req: &PlanRequest) -> Box<PlanResponse> {
-    let mut out = Box::<PlanResponse>::default();
-    c.request_with(req, Duration::from_secs(10), |r| *out = *r)
-        .expect("the service answers");
-    out
 }
 
 #[test]

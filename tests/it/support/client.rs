@@ -1,8 +1,8 @@
-//! Connecting to a test service and waiting on its status.
+//! Connecting to a test service, asking it and waiting on its status.
 
 use std::time::{Duration, Instant};
 
-use sonnplan_ipc::{Client, ClientOptions, ClientWait, StatusResponse};
+use sonnplan_ipc::{Client, ClientOptions, ClientWait, PlanRequest, PlanResponse, StatusResponse};
 
 /// Client options for `prefix`.
 pub fn opts(prefix: &str, wait: ClientWait) -> ClientOptions {
@@ -47,4 +47,29 @@ pub fn wait_status(
             s.swap.reason().to_string()
         ))
     );
+}
+
+/// Sends `req` and copies its response out of shared memory (panics after 10 s).
+pub fn ask(c: &mut Client, req: &PlanRequest) -> Box<PlanResponse> {
+    let mut out = Box::<PlanResponse>::default();
+    c.request_with(req, Duration::from_secs(10), |r| *out = *r)
+        .expect("the service answers");
+    out
+}
+
+/// The waypoints of `r` as rows of `f64` (`r.dof` joints each).
+pub fn rows(r: &PlanResponse) -> Vec<Vec<f64>> {
+    (0..r.n_waypoints as usize)
+        .map(|i| {
+            r.waypoint(i)[..r.dof as usize]
+                .iter()
+                .map(|&x| x as f64)
+                .collect()
+        })
+        .collect()
+}
+
+/// `q` as the wire's `f32`.
+pub fn q32(q: &[f64]) -> Vec<f32> {
+    q.iter().map(|&x| x as f32).collect()
 }

@@ -3,12 +3,16 @@
 
 use std::path::{Path, PathBuf};
 
+use sonnplan::graph::file::{write_graph, GraphMeta, WriteOptions};
 use sonnplan::graph::Graph;
-use sonnplan_ipc::{Client, ClientWait};
+use sonnplan::robot::Robot;
+use sonnplan::scene::recheck::path_clearance;
+use sonnplan::scene::Scene;
+use sonnplan_ipc::{Client, ClientWait, Obstacle, PlanRequest, Status};
 
 use super::{
-    chain_graph, connect, serve, serve_dir, status_graph, unique_prefix, write_sonn, write_version,
-    Proc,
+    ask, chain_graph, connect, obstacle_clearance, q32, rows, serve, serve_dir, status_graph,
+    trajectory_graph, unique_prefix, write_sonn, write_version, Proc,
 };
 
 /// Config for [`status_graph`]: small snap distance, limits ±5, a joint box
@@ -129,4 +133,122 @@ pub fn serve_chain(name: &str, v: u64, mode: &str) -> (Setup, String, Proc, Clie
     };
     let client = connect(&prefix, wait);
     (s, prefix, server, client)
+}
+
+/// A `sonnplan serve` (event mode, default config: the UR3 against the table
+/// and barrier) of [`trajectory_graph`]`(30)` as a `.sonn` file, with a
+/// connected client: generated trajectories across the barrier, joined where
+/// their samples come within 0.05 rad, so a path blocked by a small obstacle
+/// often has a detour over another trajectory.
+pub struct ServedTrajectories {
+    /// Holds the `.sonn` file (kept for the server's lifetime).
+    pub _dir: tempfile::TempDir,
+    /// The server (killed on drop).
+    pub _server: Proc,
+    /// Its service prefix.
+    pub prefix: String,
+    /// A connected client.
+    pub client: Client,
+    /// The served graph.
+    pub graph: Graph,
+    /// Each training trajectory's neuron range.
+    pub trajectories: Vec<std::ops::Range<usize>>,
+}
+
+/// [`ServedTrajectories`] under a prefix made from `name`.
+pub fn serve_trajectories(name: &str) -> ServedTrajectories {
+    let robot = Robot::ur3();
+    let (graph, trajectories) = trajectory_graph(&robot, &Scene::table_and_barrier(), 30);
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("graph.sonn");
+    let opts = WriteOptions {
+        durable: false,
+        ..Default::default()
+    };
+    write_graph(&path, &graph, &GraphMeta::default(), &robot, &opts).unwrap();
+    let prefix = unique_prefix(name);
+    let server = serve(&prefix, Some(&path), None, "event");
+    let client = connect(&prefix, ClientWait::Event);
+    ServedTrajectories {
+        _dir: dir,
+        _server: server,
+        prefix,
+        client,
+        graph,
+        trajectories,
+    }
+}
+
+/// Asserts that `path` is free for the whole arm: of `o` by
+/// [`obstacle_clearance`], of the static scene by `scene::recheck`.
+pub fn assert_free(robot: &Robot, scene: &Scene, o: &Obstacle, path: &[Vec<f64>]) {
+    let d = obstacle_clearance(robot, o, path);
+    assert!(d > 0.0, "the path comes {d} m near {o:?}");
+    let c = path_clearance(robot, &[], Some(scene), path, 0.001);
+    assert!(c.distance > 0.0, "the path touches the scene: {c:?}");
+}
+
+/// A request whose unobstructed path runs through an obstacle that the
+/// service plans around.
+#[derive(Debug, Clone)]
+pub struct Detour {
+    pub start: Vec<f32>,
+    pub goal: Vec<f32>,
+    pub obstacle: Obstacle,
+    /// The path without the obstacle: it touches the obstacle.
+    pub plain: Vec<Vec<f64>>,
+    /// The path with the obstacle: free of it and of the scene.
+    pub detour: Vec<Vec<f64>>,
+}
+
+/// Up to `want` [`Detour`]s served by `s`: two samples of one trajectory 16
+/// apart (the first at every 5th sample), an obstacle `place(start, goal,
+/// plain path)` that the unobstructed path touches for the whole arm, and an
+/// `OK` detour around it (over other trajectories joined to this one). Both
+/// findings by dense re-checks ([`assert_free`]), not the service's word.
+pub fn find_detours(
+    s: &mut ServedTrajectories,
+    want: usize,
+    mut place: impl FnMut(&[f32], &[f32], &[Vec<f64>]) -> Obstacle,
+) -> Vec<Detour> {
+    const SPAN: usize = 16;
+    let (robot, scene) = (Robot::ur3(), Scene::table_and_barrier());
+    let pairs: Vec<(usize, usize)> = s
+        .trajectories
+        .iter()
+        .flat_map(|r| (r.start..r.end.saturating_sub(SPAN)).step_by(5))
+        .map(|a| (a, a + SPAN))
+        .collect();
+    let mut found = Vec::new();
+    for (id, (a, b)) in pairs.into_iter().enumerate() {
+        if found.len() >= want {
+            break;
+        }
+        let start = q32(s.graph.weight(a));
+        let goal = q32(s.graph.weight(b));
+        let req = PlanRequest::new(id as u64, &start, &goal, 1_000_000);
+        let plain = ask(&mut s.client, &req);
+        if plain.status() != Status::Ok || plain.n_waypoints < 3 {
+            continue;
+        }
+        let plain = rows(&plain);
+        let obstacle = place(&start, &goal, &plain);
+        let out = ask(&mut s.client, &req.with_obstacles(&[obstacle]));
+        if out.status() != Status::Ok || out.excluded_edges == 0 {
+            continue;
+        }
+        if obstacle_clearance(&robot, &obstacle, &plain) >= 0.0 {
+            continue;
+        }
+        let detour = rows(&out);
+        assert_free(&robot, &scene, &obstacle, &detour);
+        found.push(Detour {
+            start,
+            goal,
+            obstacle,
+            plain,
+            detour,
+        });
+    }
+    found
 }
