@@ -129,8 +129,13 @@ pub fn c_measure(g: &Graph) -> CmReport {
                 let ws = &w[s * dof..(s + 1) * dof];
                 let reached = search::bfs(&ig, sc, &none, s as u32, None);
                 let mut acc = 0.0;
+                // Each unordered pair's distance once (from its lower index),
+                // counted for both orders below: half the distance work.
                 for &v in &sc.queue[1..reached] {
                     let v = v as usize;
+                    if v < s {
+                        continue;
+                    }
                     let wv = &w[v * dof..(v + 1) * dof];
                     let d2: f64 = ws.iter().zip(wv).map(|(a, b)| (a - b) * (a - b)).sum();
                     acc += d2.sqrt() * sc.dist[v] as f64;
@@ -139,6 +144,7 @@ pub fn c_measure(g: &Graph) -> CmReport {
             },
         )
         .reduce(|| (0.0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
+    let sum = 2.0 * sum;
     let csr = &ig.csr;
     let all = (n as u64) * (n as u64).saturating_sub(1);
     CmReport {

@@ -6,12 +6,14 @@
 //! # The checks a plan goes through
 //! 1. [`MotionCheck::begin`] once per validated request: [`SceneCheck`]
 //!    validates the request's obstacles and builds their shapes.
-//! 2. [`MotionCheck::config_free`] on the start and the goal.
-//! 3. [`MotionCheck::segment_free`] on the connecting segments start → first
-//!    neuron and last neuron → goal (no stored bound exists for them).
+//! 2. [`MotionCheck::segment_free`] on the connecting segments start → first
+//!    neuron and last neuron → goal (no stored bound exists for them). A free
+//!    segment must imply free ends: [`MotionCheck::config_free`] runs on the
+//!    start and the goal only when a connection fails, to tell "start (goal)
+//!    in collision" from "its segment collides".
 //!    Shortcut smoothing checks its new segments with
 //!    [`MotionCheck::shortcut_free`] (the same check with the edges' clearance).
-//! 4. [`MotionCheck::edge_free`] on every path edge, made cheap by the bounds
+//! 3. [`MotionCheck::edge_free`] on every path edge, made cheap by the bounds
 //!    stored per edge in the `.sonn` file. A failing edge is excluded for this
 //!    request and the search runs again (lazy invalidation). For the static
 //!    scene, [`SceneCheck`] boxes the tool's swept capsule and each arm
@@ -116,6 +118,8 @@ pub trait MotionCheck: Send {
     /// Whether configuration `q` is free; `Err(detail_index)` (0 = static scene).
     fn config_free(&mut self, q: &[f64]) -> Result<(), u32>;
     /// Whether the straight joint segment `qa → qb` is free; `Err(detail_index)`.
+    /// `Ok` must imply that `qa` and `qb` pass [`MotionCheck::config_free`]
+    /// (the planner checks the ends on their own only when this fails).
     fn segment_free(&mut self, qa: &[f64], qb: &[f64]) -> Result<(), u32>;
     /// Whether a straight segment the planner makes up (a smoothing shortcut)
     /// is free with the clearance the stored edges were checked with

@@ -338,43 +338,75 @@ impl<'a> Labels<'a> {
         (best.1 != u32::MAX).then_some(best)
     }
 
-    /// The entry of hub rank `hub` in `v`'s label.
+    /// The entry of hub rank `hub` in `v`'s label. A scan from the front: the
+    /// hub of a query is an important node, near the front of every label, and
+    /// a scan reads the label's cache lines in order (a binary search was a
+    /// quarter of a request on the demo graph, one dependent miss per probe).
     #[inline]
-    fn entry(&self, v: u32, hub: u32) -> &'a LabelEntry {
-        let l = self.of(v);
-        let k = l
-            .binary_search_by_key(&hub, |e| e.hub)
-            .expect("a parent toward a hub carries that hub");
-        &l[k]
+    fn entry(&self, v: u32, hub: u32) -> Option<&'a LabelEntry> {
+        self.of(v)
+            .iter()
+            .find(|e| e.hub >= hub)
+            .filter(|e| e.hub == hub)
     }
 
-    /// The neighbour of `v` one hop closer to hub rank `hub`.
+    /// One step from `v` (its entry `e` for hub rank `hub`) toward the hub:
+    /// the parent and its entry; `None` if the labels are inconsistent.
     #[inline]
-    fn parent(&self, g: &impl GraphView, v: u32, hub: u32) -> u32 {
-        g.neighbors(v as usize)[self.entry(v, hub).slot as usize]
+    fn step(
+        &self,
+        g: &impl GraphView,
+        v: u32,
+        e: &LabelEntry,
+        hub: u32,
+    ) -> Option<(u32, &'a LabelEntry)> {
+        let u = *g.neighbors(v as usize).get(e.slot as usize)?;
+        let eu = self.entry(u, hub)?;
+        (eu.dist + 1 == e.dist).then_some((u, eu))
     }
 
     /// A shortest path (hops) `s … t` of `g` (the graph the labels were built
-    /// on) into `out` (cleared); false if not connected.
+    /// on) into `out` (cleared; no allocation when its capacity holds the
+    /// path); false if not connected or if the labels do not describe `g`.
     pub fn path(&self, g: &impl GraphView, s: u32, t: u32, out: &mut Vec<u32>) -> bool {
         out.clear();
-        let Some((_, hub)) = self.query(s, t) else {
+        let Some((d, hub)) = self.query(s, t) else {
             return false;
         };
         let h = self.order[hub as usize];
-        let mut v = s;
-        out.push(v);
-        while v != h {
-            v = self.parent(g, v, hub);
-            out.push(v);
+        let (Some(es), Some(et)) = (self.entry(s, hub), self.entry(t, hub)) else {
+            return false;
+        };
+        let last = d as usize;
+        if last >= g.n_neurons() || es.dist as usize + et.dist as usize != last {
+            return false;
         }
-        let mid = out.len();
-        let mut v = t;
-        while v != h {
-            out.push(v);
-            v = self.parent(g, v, hub);
+        out.resize(last + 1, 0);
+        out[0] = s;
+        out[last] = t;
+        // Both halves walk toward the hub in one loop: their loads are
+        // independent, so the memory latencies of the two chains overlap.
+        // Every step lowers the distance by one, so the loop ends.
+        let (mut a, mut ea, mut b, mut eb) = (s, es, t, et);
+        while a != h || b != h {
+            if a != h {
+                let Some((u, eu)) = self.step(g, a, ea, hub) else {
+                    return false;
+                };
+                (a, ea) = (u, eu);
+                out[(es.dist - ea.dist) as usize] = a;
+            }
+            if b != h {
+                let Some((u, eu)) = self.step(g, b, eb, hub) else {
+                    return false;
+                };
+                (b, eb) = (u, eu);
+                out[last - (et.dist - eb.dist) as usize] = b;
+            }
+            if (a != h && ea.dist == 0) || (b != h && eb.dist == 0) {
+                return false;
+            }
         }
-        out[mid..].reverse();
         true
     }
 }

@@ -1,16 +1,18 @@
 //! The request planner: one [`Planner`] over the mapped `.sonn` graph
 //! ([`GraphFile`]), generic over what checks motions ([`MotionCheck`]).
 //!
-//! Per request: validate; check start and goal; snap each once (kd-tree); check
-//! the connecting segments (on a collision, try the next-nearest neurons within
-//! the snap distance); search with the request's [`Exclusion`] (edges always
-//! excluded by the checker stay excluded); check every path edge; exclude a
-//! failing edge and search again until a free path, no path, the search
-//! budget or the deadline. After the first failing path, every edge a request
-//! obstacle may block (the checker's broad phase) is excluded tentatively; if
-//! that leaves no path, the tentative exclusions are dropped and the search
-//! goes on learning blocked edges path by path. Everything is sized at construction: `plan` does not
-//! allocate (`tests/service_no_alloc.rs`).
+//! Per request: validate; snap start and goal once each (kd-tree); check the
+//! connecting segments (on a collision, try the next-nearest neurons within
+//! the snap distance; a free segment implies a free end, so start and goal
+//! are checked on their own only when a connection fails); search with the
+//! request's [`Exclusion`] (edges always excluded by the checker stay
+//! excluded); check every path edge; exclude a failing edge and search again
+//! until a free path, no path, the search budget or the deadline. After the
+//! first failing path, every edge a request obstacle may block (the checker's
+//! broad phase) is excluded tentatively; if that leaves no path, the tentative
+//! exclusions are dropped and the search goes on learning blocked edges path
+//! by path. Everything is sized at construction: `plan` does not allocate
+//! (`tests/no_alloc.rs`).
 
 use std::time::{Duration, Instant};
 
@@ -183,6 +185,10 @@ impl<C: MotionCheck> Planner<C> {
         if self.segment_to(q, first as u32, to_neuron) {
             return Ok(first as u32);
         }
+        if self.checker.config_free(q).is_err() {
+            // `q` itself collides: no other neuron helps.
+            return Err(ConnectError::Collides);
+        }
         // Rare path: the next-nearest neurons within the snap distance, by a
         // scan into a fixed array (no allocation).
         let mut cand = [(u32::MAX, f64::INFINITY); SNAP_CANDIDATES];
@@ -226,6 +232,27 @@ impl<C: MotionCheck> Planner<C> {
             self.checker.segment_free(&w[..dof], q)
         };
         r.is_ok()
+    }
+
+    /// The refusal when connecting `end` failed with `e`, in the order: start
+    /// in collision, goal in collision, the failed connection.
+    fn ends_refusal(&mut self, s: &[f64], g: &[f64], end: End, e: ConnectError) -> Refusal {
+        if let Err(i) = self.checker.config_free(s) {
+            return (Status::InCollision, Detail::StartInCollision, i);
+        }
+        if let Err(i) = self.checker.config_free(g) {
+            return (Status::InCollision, Detail::GoalInCollision, i);
+        }
+        match (end, e) {
+            (End::Start, ConnectError::TooFar) => (Status::StartUnreachable, Detail::None, 0),
+            (End::Start, ConnectError::Collides) => {
+                (Status::InCollision, Detail::StartSegmentCollides, 0)
+            }
+            (End::Goal, ConnectError::TooFar) => (Status::GoalUnreachable, Detail::None, 0),
+            (End::Goal, ConnectError::Collides) => {
+                (Status::InCollision, Detail::GoalSegmentCollides, 0)
+            }
+        }
     }
 
     /// How the file's labels of `metric` are used.
@@ -321,29 +348,17 @@ impl<C: MotionCheck> Planner<C> {
             g[j] = req.goal[j] as f64;
         }
         let (s, g) = (&s[..dof], &g[..dof]);
-        if let Err(i) = self.checker.config_free(s) {
-            return refuse(out, (Status::InCollision, Detail::StartInCollision, i));
-        }
-        if let Err(i) = self.checker.config_free(g) {
-            return refuse(out, (Status::InCollision, Detail::GoalInCollision, i));
-        }
+        // A free connecting segment implies free ends (the sweep's bound
+        // covers them), so the ends are checked on their own only when a
+        // connection fails: the statuses stay as if start and goal were
+        // checked first, at two forward kinematics less per request.
         let bs = match self.connect(s, true) {
             Ok(b) => b,
-            Err(ConnectError::TooFar) => {
-                return refuse(out, (Status::StartUnreachable, Detail::None, 0))
-            }
-            Err(ConnectError::Collides) => {
-                return refuse(out, (Status::InCollision, Detail::StartSegmentCollides, 0))
-            }
+            Err(e) => return refuse(out, self.ends_refusal(s, g, End::Start, e)),
         };
         let bg = match self.connect(g, false) {
             Ok(b) => b,
-            Err(ConnectError::TooFar) => {
-                return refuse(out, (Status::GoalUnreachable, Detail::None, 0))
-            }
-            Err(ConnectError::Collides) => {
-                return refuse(out, (Status::InCollision, Detail::GoalSegmentCollides, 0))
-            }
+            Err(e) => return refuse(out, self.ends_refusal(s, g, End::Goal, e)),
         };
         let metric = if req.flags & FLAG_LENGTH_METRIC != 0 {
             Metric::Length
@@ -485,6 +500,12 @@ fn label_use(file: &GraphFile, ex: &Exclusion, metric: Metric) -> LabelUse {
 enum ConnectError {
     TooFar,
     Collides,
+}
+
+/// Which end of a request a connection was for.
+enum End {
+    Start,
+    Goal,
 }
 
 impl<C: MotionCheck> crate::service::Planner for Planner<C> {

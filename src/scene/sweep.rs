@@ -193,8 +193,16 @@ fn sweep<O: ObstacleSet + ?Sized>(
         if root.pairs[..nc].iter().all(|m| *m == 0) {
             continue;
         }
-        let bound = Bound { margin, clearance };
-        sweep_chunk(robot, obs, qa, qb, bound, &disp[..nc], base, root)?;
+        let chunk = Chunk {
+            robot,
+            obs,
+            qa,
+            qb,
+            bound: Bound { margin, clearance },
+            disp: &disp[..nc],
+            base,
+        };
+        chunk.run(root)?;
     }
     Ok(())
 }
@@ -206,32 +214,52 @@ struct Bound {
     clearance: f64,
 }
 
-#[allow(clippy::too_many_arguments)]
-fn sweep_chunk<O: ObstacleSet + ?Sized>(
-    robot: &Robot,
-    obs: &O,
-    qa: &[f64],
-    qb: &[f64],
+/// One chunk's sweep: what every node test of the bisection reads.
+struct Chunk<'a, O: ?Sized> {
+    robot: &'a Robot,
+    obs: &'a O,
+    qa: &'a [f64],
+    qb: &'a [f64],
     bound: Bound,
-    disp: &[f64],
+    /// Per capsule, its largest point displacement over the whole segment.
+    disp: &'a [f64],
+    /// Index of the chunk's first obstacle in the set.
     base: usize,
-    root: Node,
-) -> Result<(), SweepHit> {
-    let nc = disp.len();
-    let dof = qa.len();
-    let mut stack = [root; MAX_DEPTH + 2];
-    let mut top = 1;
-    let mut q = [0.0; MAX_DOF];
-    let mut segs = [ZERO_SEG; MAX_CAPSULES];
-    while top > 0 {
-        top -= 1;
-        let node = stack[top];
+}
+
+impl<O: ObstacleSet + ?Sized> Chunk<'_, O> {
+    /// Bisects from `root`; most segments clear at the root, so the stack is
+    /// set up only when the root's interval must be halved.
+    fn run(&self, root: Node) -> Result<(), SweepHit> {
+        let Some(pairs) = self.touching(&root)? else {
+            return Ok(());
+        };
+        let mut stack = [root; MAX_DEPTH + 2];
+        let mut top = push_halves(&mut stack, 0, &root, pairs);
+        while top > 0 {
+            top -= 1;
+            let node = stack[top];
+            if let Some(pairs) = self.touching(&node)? {
+                top = push_halves(&mut stack, top, &node, pairs);
+            }
+        }
+        Ok(())
+    }
+
+    /// Tests the midpoint state of `node`'s interval, each capsule inflated by
+    /// how far it can move within the interval: the pairs that still touch
+    /// (`None`: the interval is free), or a hit where a touching pair's
+    /// inflation is already within the resolution.
+    fn touching(&self, node: &Node) -> Result<Option<PairMask>, SweepHit> {
+        let (nc, dof) = (self.disp.len(), self.qa.len());
         let tm = 0.5 * (node.t0 + node.t1);
         let half = 0.5 * (node.t1 - node.t0);
+        let mut q = [0.0; MAX_DOF];
         for j in 0..dof {
-            q[j] = qa[j] + tm * (qb[j] - qa[j]);
+            q[j] = self.qa[j] + tm * (self.qb[j] - self.qa[j]);
         }
-        robot.capsule_segments_fill(&q[..dof], &mut segs[..nc]);
+        let mut segs = [ZERO_SEG; MAX_CAPSULES];
+        self.robot.capsule_segments_fill(&q[..dof], &mut segs[..nc]);
         // Every touching pair of this state, not only the first.
         let mut touching = [0u32; MAX_CAPSULES];
         let mut any = false;
@@ -240,13 +268,13 @@ fn sweep_chunk<O: ObstacleSet + ?Sized>(
             while bits != 0 {
                 let o = bits.trailing_zeros() as usize;
                 bits &= bits - 1;
-                let inflate = disp[c] * half + F32_SLACK_M + bound.clearance;
-                if segment_touches(obs, &segs[c], inflate, base + o) {
-                    if disp[c] * half <= bound.margin || node.depth >= MAX_DEPTH {
+                let inflate = self.disp[c] * half + F32_SLACK_M + self.bound.clearance;
+                if segment_touches(self.obs, &segs[c], inflate, self.base + o) {
+                    if self.disp[c] * half <= self.bound.margin || node.depth >= MAX_DEPTH {
                         return Err(SweepHit {
                             fraction: tm,
                             capsule: c,
-                            obstacle: base + o,
+                            obstacle: self.base + o,
                         });
                     }
                     touching[c] |= 1 << o;
@@ -254,21 +282,23 @@ fn sweep_chunk<O: ObstacleSet + ?Sized>(
                 }
             }
         }
-        if !any {
-            continue;
-        }
-        // Right half below left half, so the left half is examined first.
-        for (t0, t1) in [(tm, node.t1), (node.t0, tm)] {
-            stack[top] = Node {
-                t0,
-                t1,
-                depth: node.depth + 1,
-                pairs: touching,
-            };
-            top += 1;
-        }
+        Ok(any.then_some(touching))
     }
-    Ok(())
+}
+
+/// Pushes the two halves of `node` (testing `pairs`) at `top`, the right half
+/// below the left so the left is examined first; returns the new top.
+fn push_halves(stack: &mut [Node], top: usize, node: &Node, pairs: PairMask) -> usize {
+    let tm = 0.5 * (node.t0 + node.t1);
+    for (k, (t0, t1)) in [(tm, node.t1), (node.t0, tm)].into_iter().enumerate() {
+        stack[top + k] = Node {
+            t0,
+            t1,
+            depth: node.depth + 1,
+            pairs,
+        };
+    }
+    top + 2
 }
 
 #[cfg(test)]
