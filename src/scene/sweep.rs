@@ -255,8 +255,8 @@ impl<O: ObstacleSet + ?Sized> Chunk<'_, O> {
         let tm = 0.5 * (node.t0 + node.t1);
         let half = 0.5 * (node.t1 - node.t0);
         let mut q = [0.0; MAX_DOF];
-        for j in 0..dof {
-            q[j] = self.qa[j] + tm * (self.qb[j] - self.qa[j]);
+        for ((x, a), b) in q.iter_mut().zip(self.qa).zip(self.qb) {
+            *x = a + tm * (b - a);
         }
         let mut segs = [ZERO_SEG; MAX_CAPSULES];
         self.robot.capsule_segments_fill(&q[..dof], &mut segs[..nc]);
