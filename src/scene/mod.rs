@@ -23,7 +23,7 @@ pub mod sweep;
 use crate::robot::{CapsuleSegment, Robot, WorldCapsule};
 use parry3d::math::{Pose, Vector};
 use parry3d::query;
-use parry3d::shape::{Capsule, Cuboid};
+use parry3d::shape::{Capsule, Cuboid, Segment, Shape};
 use serde::Deserialize;
 use std::path::Path;
 use thiserror::Error;
@@ -34,6 +34,17 @@ pub const DEFAULT_SCENE_TOML: &str = include_str!("../../configs/scene.toml");
 /// The one nalgebra/f64 → parry (glam, f32) conversion point.
 pub fn to_parry(p: [f64; 3]) -> Vector {
     Vector::new(p[0] as f32, p[1] as f32, p[2] as f32)
+}
+
+/// Distance (m) from the capsule `a–b` of radius `r` to `shape` at `pose`; 0
+/// when they touch. Measured from the capsule's axis segment minus the radius:
+/// parry 0.31's capsule–cuboid distance returns 0 for capsules a few
+/// millimetres away from a box.
+pub fn capsule_distance(a: [f64; 3], b: [f64; 3], r: f64, pose: &Pose, shape: &dyn Shape) -> f64 {
+    let axis = Segment::new(to_parry(a), to_parry(b));
+    query::distance(&Pose::IDENTITY, &axis, pose, shape)
+        .map(|d| (d.distance as f64 - r).max(0.0))
+        .unwrap_or(0.0)
 }
 
 /// Why a scene file could not be loaded.
@@ -354,9 +365,7 @@ impl Scene {
                 if self.is_exempt(&c.link, &o.name) {
                     continue;
                 }
-                let d = query::distance(&id, &shape, &o.pose, &o.shape)
-                    .map(|d| d.distance as f64)
-                    .unwrap_or(0.0);
+                let d = capsule_distance(c.a, c.b, c.radius, &o.pose, &o.shape);
                 if d > 0.0 {
                     if closest.is_none_or(|(b, _, _)| d < b) {
                         closest = Some((d, ci, oi));
@@ -502,6 +511,23 @@ impl Scene {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_capsule_a_millimetre_from_a_box_is_not_touching() {
+        // parry's own capsule–cuboid distance answers 0 here.
+        let (a, b, r) = (
+            [0.258037, -0.090005, 0.287899],
+            [0.258037, -0.090005, 0.247899],
+            0.02,
+        );
+        let c = [0.24611251, -0.11212872, 0.20685641];
+        let cube = Cuboid::new(Vector::splat(0.02));
+        let d = capsule_distance(a, b, r, &Pose::from_translation(to_parry(c)), &cube);
+        // By hand: x inside the box, dy = 2.124 mm, dz = 21.04 mm from the bottom end.
+        let hand = (0.002124f64.hypot(0.247899 - (c[2] + 0.02))) - r;
+        assert!((d - hand).abs() < 2e-5, "{d} vs {hand}");
+        assert!(d > 1e-3);
+    }
 
     #[test]
     fn bad_scene_files_name_the_key() {

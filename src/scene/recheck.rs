@@ -6,11 +6,10 @@
 //! no inflation, no bounding boxes.
 
 use parry3d::math::{Pose, Rotation, Vector};
-use parry3d::query;
-use parry3d::shape::{Ball, Capsule, Cuboid, Shape};
+use parry3d::shape::{Ball, Cuboid, Shape};
 use sonnplan_ipc::{Obstacle, OBSTACLE_SPHERE};
 
-use super::{to_parry, Scene};
+use super::{capsule_distance, to_parry, Scene};
 use crate::robot::Robot;
 
 /// The closest approach found along a path.
@@ -97,14 +96,11 @@ pub fn path_clearance(
                 .map(|(a, b)| a + s * (b - a))
                 .collect();
             for c in robot.capsules(&q) {
-                let cap = Capsule::new(to_parry(c.a), to_parry(c.b), c.radius as f32);
                 for (pose, shape, name) in &shapes {
                     if exempt(&c.link, name) {
                         continue;
                     }
-                    let d = query::distance(&Pose::IDENTITY, &cap, pose, shape.as_ref())
-                        .map(|d| d.distance as f64)
-                        .unwrap_or(0.0);
+                    let d = capsule_distance(c.a, c.b, c.radius, pose, shape.as_ref());
                     if d < best.distance {
                         best = Clearance {
                             distance: d,

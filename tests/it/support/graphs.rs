@@ -167,55 +167,6 @@ pub fn tool_tip(robot: &Robot, q: &[f64]) -> [f32; 3] {
     robot.capsules(q).last().unwrap().b.map(|v| v as f32)
 }
 
-/// The smallest distance (m; negative = inside) from the UR3's capsules to
-/// request obstacle `o` along `path`, sampled so that no capsule point moves
-/// more than 1 mm between states. Each capsule is measured as the distance
-/// of its axis segment minus its radius (exact for a capsule); parry's own
-/// capsule distance reports 0 for some capsules a few mm from a box.
-pub fn obstacle_clearance(robot: &Robot, o: &sonnplan_ipc::Obstacle, path: &[Vec<f64>]) -> f64 {
-    use parry3d::math::{Pose, Rotation, Vector};
-    use parry3d::shape::{Ball, Cuboid, Segment, Shape};
-    let v = |x: [f32; 3]| Vector::new(x[0], x[1], x[2]);
-    let (shape, pose): (Box<dyn Shape>, Pose) = if o.kind == sonnplan_ipc::OBSTACLE_SPHERE {
-        (
-            Box::new(Ball::new(o.half_extents[0])),
-            Pose::from_translation(v(o.center)),
-        )
-    } else {
-        let r = o.rotation;
-        let rot = if r == [0.0; 4] {
-            Rotation::IDENTITY
-        } else {
-            Rotation::from_xyzw(r[0], r[1], r[2], r[3]).normalize()
-        };
-        let b: Box<dyn Shape> = Box::new(Cuboid::new(v(o.half_extents)));
-        (b, Pose::from_parts(v(o.center), rot))
-    };
-    // The closest capsule at `q`: its axis's distance to the obstacle minus its radius.
-    let at = |q: &[f64]| {
-        let f = |p: [f64; 3]| v(p.map(|x| x as f32));
-        let each = robot.capsules(q).into_iter().map(|c| {
-            let axis = Segment::new(f(c.a), f(c.b));
-            let d = parry3d::query::distance(&Pose::IDENTITY, &axis, &pose, shape.as_ref());
-            d.expect("segment distances are supported").distance as f64 - c.radius
-        });
-        each.fold(f64::INFINITY, f64::min)
-    };
-    path.windows(2)
-        .flat_map(|w| {
-            let steps = robot.max_point_displacement(&w[0], &w[1]) / 0.001;
-            let n = (steps.ceil() as usize).max(1);
-            (0..=n).map(move |i| {
-                let t = i as f64 / n as f64;
-                (0..w[0].len())
-                    .map(|j| w[0][j] + t * (w[1][j] - w[0][j]))
-                    .collect::<Vec<_>>()
-            })
-        })
-        .map(|q| at(&q))
-        .fold(f64::INFINITY, f64::min)
-}
-
 /// A small `.sonn` graph near the UR3's upright pose (clear of the table),
 /// written with the UR3's tool-sweep bounds.
 pub fn write_sonn(path: &Path, n: usize) -> Graph {

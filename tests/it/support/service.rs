@@ -11,8 +11,8 @@ use sonnplan::scene::Scene;
 use sonnplan_ipc::{Client, ClientWait, Obstacle, PlanRequest, Status};
 
 use super::{
-    ask, chain_graph, connect, obstacle_clearance, q32, rows, serve, serve_dir, status_graph,
-    trajectory_graph, unique_prefix, write_sonn, write_version, Proc,
+    ask, chain_graph, connect, q32, rows, serve, serve_dir, status_graph, trajectory_graph,
+    unique_prefix, write_sonn, write_version, Proc,
 };
 
 /// Config for [`status_graph`]: small snap distance, limits ±5, a joint box
@@ -179,13 +179,19 @@ pub fn serve_trajectories(name: &str) -> ServedTrajectories {
     }
 }
 
-/// Asserts that `path` is free for the whole arm: of `o` by
-/// [`obstacle_clearance`], of the static scene by `scene::recheck`.
+/// Asserts that `path` is free for the whole arm of `o` and the static scene
+/// (`scene::recheck`, sampled at 1 mm of motion).
 pub fn assert_free(robot: &Robot, scene: &Scene, o: &Obstacle, path: &[Vec<f64>]) {
-    let d = obstacle_clearance(robot, o, path);
-    assert!(d > 0.0, "the path comes {d} m near {o:?}");
-    let c = path_clearance(robot, &[], Some(scene), path, 0.001);
-    assert!(c.distance > 0.0, "the path touches the scene: {c:?}");
+    let c = path_clearance(robot, &[*o], Some(scene), path, 0.001);
+    assert!(
+        c.distance > 0.0,
+        "the path touches {o:?} or the scene: {c:?}"
+    );
+}
+
+/// The whole arm's clearance (m; 0 = touching) to `o` along `path`.
+pub fn obstacle_clearance(robot: &Robot, o: &Obstacle, path: &[Vec<f64>]) -> f64 {
+    path_clearance(robot, &[*o], None, path, 0.001).distance
 }
 
 /// A request whose unobstructed path runs through an obstacle that the
@@ -237,7 +243,7 @@ pub fn find_detours(
         if out.status() != Status::Ok || out.excluded_edges == 0 {
             continue;
         }
-        if obstacle_clearance(&robot, &obstacle, &plain) >= 0.0 {
+        if obstacle_clearance(&robot, &obstacle, &plain) > 0.0 {
             continue;
         }
         let detour = rows(&out);
