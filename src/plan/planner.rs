@@ -39,7 +39,7 @@ pub const EXACT_SUSPECTS: usize = 512;
 pub const SNAP_CANDIDATES: usize = 8;
 
 /// Why a [`Planner`] could not be built.
-#[derive(Debug, thiserror::Error, PartialEq)]
+#[derive(Debug, thiserror::Error)]
 pub enum PlannerError {
     /// The graph has more joints than the wire carries.
     #[error("graph has dof {0}, the wire carries at most {MAX_DOF}")]
@@ -56,8 +56,8 @@ pub enum PlannerError {
     #[error(transparent)]
     Check(#[from] CheckError),
     /// A graph could not be turned into a `.sonn` image (empty, non-finite, too large).
-    #[error("the graph cannot be planned on: {0}")]
-    Image(String),
+    #[error("the graph cannot be planned on")]
+    Image(#[source] crate::graph::ImageError),
 }
 
 /// Plans on a mapped `.sonn` graph with the checks of `C`.

@@ -178,7 +178,9 @@ pub fn run_in_process(
         let pair = &pairs[i as usize % pairs.len()];
         let req = pair.request(i + 1, opts.deadline_us, opts.flags);
         let ts = Instant::now();
-        *out = PlanResponse::default();
+        // Zeroed in place as the server zeroes its loaned sample (a
+        // `PlanResponse::default()` built and copied cost twice that).
+        bytemuck::write_zeroes(&mut *out);
         planner.plan(&req, ts, &mut out);
         let ns = ts.elapsed().as_nanos() as u64;
         let a = Answer {
