@@ -24,6 +24,7 @@ use thiserror::Error;
 use super::gamma_gng::{GammaGng, GammaGngParams};
 use super::gamma_som::{GammaSom, GammaSomParams};
 use super::gng::{Gng, GngParams};
+use super::growing::GrowthParams;
 use super::mgng::{Mgng, MgngParams};
 use super::mng::{Mng, MngParams};
 use super::msom::{Msom, MsomParams};

@@ -8,9 +8,10 @@ use super::context::ContextReset;
 use super::distance::Norm;
 use super::entropy::{self, EntropyAlphaParams};
 use super::growing::{
-    ContextGng, ContextInit, GrowthConfig, Insertion, MergedDistance, SecondWinner,
+    ContextGngModel, ContextInit, GrowthConfig, GrowthParams, Insertion, MergedDistance,
+    SecondWinner,
 };
-use super::{impl_model, Init, ModelKind, ParamError};
+use super::ModelKind;
 
 /// γ-GNG parameters. `Default` is the paper run with depth K = 3 [D] and Fritzke error
 /// insertion (changed from SPEC §13.17's win counters by the study's evidence).
@@ -86,14 +87,11 @@ impl Default for GammaGngParams {
     }
 }
 
-impl GammaGngParams {
-    /// Checks every value's range; the error names the preset key.
-    pub fn validate(&self) -> Result<(), ParamError> {
-        self.growth_config().validate()
-    }
+impl GrowthParams for GammaGngParams {
+    const KIND: ModelKind = ModelKind::GammaGng;
 
     /// The shared growth configuration.
-    pub fn growth_config(&self) -> GrowthConfig {
+    fn growth_config(&self) -> GrowthConfig {
         GrowthConfig {
             eta_bmu: self.eta_bmu,
             eta_n: self.eta_n,
@@ -119,46 +117,4 @@ impl GammaGngParams {
 }
 
 /// A γ-GNG network.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct GammaGng {
-    params: GammaGngParams,
-    core: ContextGng,
-}
-
-impl GammaGng {
-    /// A new network: n0 neurons at random distinct samples (all contexts = weight), no edges.
-    pub fn new(params: &GammaGngParams, init: &Init) -> Result<GammaGng, ParamError> {
-        Ok(GammaGng {
-            params: params.clone(),
-            core: ContextGng::new(params.growth_config(), init)?,
-        })
-    }
-
-    /// A network with the given start neurons (contexts flat `K × dof`) and no edges,
-    /// for hand-computed examples; `start_size` is taken from `weights.len()`.
-    pub fn with_neurons(
-        params: &GammaGngParams,
-        dof: usize,
-        weights: &[Vec<f64>],
-        contexts: &[Vec<f64>],
-    ) -> Result<GammaGng, ParamError> {
-        Ok(GammaGng {
-            params: params.clone(),
-            core: ContextGng::with_neurons(params.growth_config(), dof, weights, contexts, 0)?,
-        })
-    }
-
-    /// The parameters it was built with.
-    pub fn params(&self) -> &GammaGngParams {
-        &self.params
-    }
-
-    /// The shared growth state (neurons, edges, contexts).
-    pub fn core(&self) -> &ContextGng {
-        &self.core
-    }
-}
-
-impl_model!(GammaGng, ModelKind::GammaGng, core.net, |m, x, start| m
-    .core
-    .present(x, start));
+pub type GammaGng = ContextGngModel<GammaGngParams>;

@@ -10,9 +10,10 @@ use super::context::ContextReset;
 use super::distance::Norm;
 use super::entropy::{self, EntropyAlphaParams};
 use super::growing::{
-    ContextGng, ContextInit, GrowthConfig, Insertion, MergedDistance, SecondWinner,
+    ContextGngModel, ContextInit, GrowthConfig, GrowthParams, Insertion, MergedDistance,
+    SecondWinner,
 };
-use super::{impl_model, Init, ModelKind, ParamError};
+use super::ModelKind;
 
 /// MGNG parameters. `Default` is the paper run (SPEC §5 "Paper run").
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -95,14 +96,13 @@ impl MgngParams {
             ..Default::default()
         }
     }
+}
 
-    /// Checks every value's range; the error names the preset key.
-    pub fn validate(&self) -> Result<(), ParamError> {
-        self.growth_config().validate()
-    }
+impl GrowthParams for MgngParams {
+    const KIND: ModelKind = ModelKind::Mgng;
 
     /// The shared growth configuration: depth 1, win counters.
-    pub fn growth_config(&self) -> GrowthConfig {
+    fn growth_config(&self) -> GrowthConfig {
         GrowthConfig {
             eta_bmu: self.eta_bmu,
             eta_n: self.eta_n,
@@ -128,46 +128,4 @@ impl MgngParams {
 }
 
 /// An MGNG network.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Mgng {
-    params: MgngParams,
-    core: ContextGng,
-}
-
-impl Mgng {
-    /// A new network: n0 neurons at random distinct samples, no edges.
-    pub fn new(params: &MgngParams, init: &Init) -> Result<Mgng, ParamError> {
-        Ok(Mgng {
-            params: params.clone(),
-            core: ContextGng::new(params.growth_config(), init)?,
-        })
-    }
-
-    /// A network with the given start neurons (contexts flat `K × dof`) and no edges,
-    /// for hand-computed examples; `start_size` is taken from `weights.len()`.
-    pub fn with_neurons(
-        params: &MgngParams,
-        dof: usize,
-        weights: &[Vec<f64>],
-        contexts: &[Vec<f64>],
-    ) -> Result<Mgng, ParamError> {
-        Ok(Mgng {
-            params: params.clone(),
-            core: ContextGng::with_neurons(params.growth_config(), dof, weights, contexts, 0)?,
-        })
-    }
-
-    /// The parameters it was built with.
-    pub fn params(&self) -> &MgngParams {
-        &self.params
-    }
-
-    /// The shared growth state (neurons, edges, context).
-    pub fn core(&self) -> &ContextGng {
-        &self.core
-    }
-}
-
-impl_model!(Mgng, ModelKind::Mgng, core.net, |m, x, start| m
-    .core
-    .present(x, start));
+pub type Mgng = ContextGngModel<MgngParams>;

@@ -183,9 +183,16 @@ pub trait ModelCore {
 
 /// `impl Model for $ty` with kind `$kind`: `present` runs the closure-like body, every
 /// other method forwards to the [`ModelCore`] at field path `$core` (e.g. `core.net`).
+/// A leading `impl<P: Bound>` makes it a generic impl.
 macro_rules! impl_model {
+    (impl<$g:ident: $bound:path> $ty:ty, $kind:expr, $($core:tt).+, |$m:ident, $x:ident, $start:ident| $present:expr) => {
+        $crate::sonn::impl_model!(@impl [$g: $bound] $ty, $kind, $($core).+, |$m, $x, $start| $present);
+    };
     ($ty:ty, $kind:expr, $($core:tt).+, |$m:ident, $x:ident, $start:ident| $present:expr) => {
-        impl $crate::sonn::Model for $ty {
+        $crate::sonn::impl_model!(@impl [] $ty, $kind, $($core).+, |$m, $x, $start| $present);
+    };
+    (@impl [$($gen:tt)*] $ty:ty, $kind:expr, $($core:tt).+, |$m:ident, $x:ident, $start:ident| $present:expr) => {
+        impl<$($gen)*> $crate::sonn::Model for $ty {
             fn kind(&self) -> $crate::sonn::ModelKind {
                 $kind
             }

@@ -8,7 +8,8 @@
 //!   that GNG, MGNG/γ-GNG and SGNG share;
 //! * [`insertion`]: where a new unit goes, the error split, the rewiring;
 //! * [`config`]: the growth settings of MGNG and γ-GNG and their checks;
-//! * [`model`]: the MGNG/γ-GNG step ([`ContextGng`]).
+//! * [`model`]: the MGNG/γ-GNG step ([`ContextGng`]);
+//! * [`kind`]: a model built on it from its parameter set ([`ContextGngModel`]).
 //!
 //! MGNG is [`ContextGng`] with depth K = 1 and win-counter insertion; γ-GNG is the
 //! same code with K ≥ 1. Keeping one implementation is what makes "γ-GNG with
@@ -20,6 +21,7 @@
 pub mod config;
 pub mod edges;
 pub mod insertion;
+pub mod kind;
 pub mod model;
 pub mod net;
 pub mod neurons;
@@ -28,6 +30,7 @@ pub mod search;
 pub use config::{ContextInit, GrowthConfig, Insertion, MergedDistance, SecondWinner};
 pub use edges::{Arcs, Edges};
 pub use insertion::argmax;
+pub use kind::{ContextGngModel, GrowthParams};
 pub use model::ContextGng;
 pub use net::Net;
 pub use neurons::{inv_norm, DistanceQuery, Neurons};
