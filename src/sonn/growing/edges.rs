@@ -1,27 +1,61 @@
 //! Edge stores of the growing models: undirected edges with ages ([`Edges`]; GNG,
 //! MGNG, γ-GNG, SGNG's topological links) and directed ones ([`Arcs`]; SGNG's
-//! temporal links). Node removal is order-preserving: later nodes shift down by one.
+//! temporal links), both per-node lists in one [`Adjacency`]. Node removal is
+//! order-preserving: later nodes shift down by one.
 
 use serde::{Deserialize, Serialize};
 
-/// Undirected edges with integer ages, as per-node adjacency lists `(neighbour, age)`.
-/// Both directions are stored and kept equal, so a node's incident edges are one slice.
+/// An entry of a node's list: the other node first, then what the store keeps.
+pub trait Entry: Clone {
+    /// The other node of the edge.
+    fn other(&self) -> u32;
+    /// The other node, to renumber.
+    fn other_mut(&mut self) -> &mut u32;
+}
+
+impl Entry for (u32, u32) {
+    fn other(&self) -> u32 {
+        self.0
+    }
+    fn other_mut(&mut self) -> &mut u32 {
+        &mut self.0
+    }
+}
+
+impl Entry for (u32, u32, bool) {
+    fn other(&self) -> u32 {
+        self.0
+    }
+    fn other_mut(&mut self) -> &mut u32 {
+        &mut self.0
+    }
+}
+
+/// Per-node lists of incident edges, every edge stored at both ends, and the number of
+/// edges.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-pub struct Edges {
-    adj: Vec<Vec<(u32, u32)>>,
+pub struct Adjacency<T> {
+    adj: Vec<Vec<T>>,
     count: usize,
 }
 
-impl Edges {
-    /// `n` isolated nodes.
+/// Undirected edges with integer ages, as per-node adjacency lists `(neighbour, age)`.
+/// Both directions are stored and kept equal, so a node's incident edges are one slice.
+pub type Edges = Adjacency<(u32, u32)>;
+
+/// Directed temporal edges with ages, stored at both ends: `(other, age, outgoing)`.
+pub type Arcs = Adjacency<(u32, u32, bool)>;
+
+impl<T: Entry> Adjacency<T> {
+    /// `n` nodes without edges.
     pub fn new(n: usize) -> Self {
-        Edges {
+        Adjacency {
             adj: vec![Vec::new(); n],
             count: 0,
         }
     }
 
-    /// Appends an isolated node.
+    /// Appends a node without edges.
     pub fn push_node(&mut self) {
         self.adj.push(Vec::new());
     }
@@ -31,19 +65,35 @@ impl Edges {
         self.adj.len()
     }
 
-    /// Number of undirected edges.
+    /// Number of edges (for [`Arcs`], of directed edges).
     pub fn count(&self) -> usize {
         self.count
     }
 
+    /// Number of edges (in or out) at node `i`.
+    pub fn degree(&self, i: usize) -> usize {
+        self.adj[i].len()
+    }
+
+    /// Drops the list of node `i`, whose edges are gone; nodes above `i` shift down by one.
+    fn drop_node(&mut self, i: usize) {
+        debug_assert!(self.adj[i].is_empty(), "node still has edges");
+        self.adj.remove(i);
+        let iu = i as u32;
+        for list in &mut self.adj {
+            for e in list.iter_mut() {
+                if e.other() > iu {
+                    *e.other_mut() -= 1;
+                }
+            }
+        }
+    }
+}
+
+impl Edges {
     /// `(neighbour, age)` of node `i`, in creation order.
     pub fn neighbors(&self, i: usize) -> &[(u32, u32)] {
         &self.adj[i]
-    }
-
-    /// Degree of node `i`.
-    pub fn degree(&self, i: usize) -> usize {
-        self.adj[i].len()
     }
 
     /// Age of edge `{i, j}`, if it exists.
@@ -140,15 +190,7 @@ impl Edges {
         for j in nb {
             self.disconnect(i, j);
         }
-        self.adj.remove(i);
-        let iu = i as u32;
-        for list in &mut self.adj {
-            for e in list.iter_mut() {
-                if e.0 > iu {
-                    e.0 -= 1;
-                }
-            }
-        }
+        self.drop_node(i);
     }
 
     /// Every edge once, as `[min, max]`, sorted.
@@ -180,37 +222,7 @@ impl Edges {
     }
 }
 
-/// Directed temporal edges with ages, stored at both ends: `(other, age, outgoing)`.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-pub struct Arcs {
-    adj: Vec<Vec<(u32, u32, bool)>>,
-    count: usize,
-}
-
 impl Arcs {
-    /// `n` nodes without arcs.
-    pub fn new(n: usize) -> Self {
-        Arcs {
-            adj: vec![Vec::new(); n],
-            count: 0,
-        }
-    }
-
-    /// Appends a node without arcs.
-    pub fn push_node(&mut self) {
-        self.adj.push(Vec::new());
-    }
-
-    /// Number of directed edges.
-    pub fn count(&self) -> usize {
-        self.count
-    }
-
-    /// Number of arcs (in or out) at `i`.
-    pub fn degree(&self, i: usize) -> usize {
-        self.adj[i].len()
-    }
-
     fn find(&mut self, i: usize, j: usize, out: bool) -> Option<&mut (u32, u32, bool)> {
         self.adj[i]
             .iter_mut()
@@ -286,15 +298,7 @@ impl Arcs {
                 self.remove(j, i);
             }
         }
-        self.adj.remove(i);
-        let iu = i as u32;
-        for list in &mut self.adj {
-            for e in list.iter_mut() {
-                if e.0 > iu {
-                    e.0 -= 1;
-                }
-            }
-        }
+        self.drop_node(i);
     }
 
     /// Every arc as `(from, to, age)`, sorted.
