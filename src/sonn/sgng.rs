@@ -19,7 +19,7 @@ use serde::{Deserialize, Serialize};
 
 use super::distance::{dist2, norm};
 use super::growing::insertion::{self, Split};
-use super::growing::search::{self, Blocked};
+use super::growing::search::{self, Blocked, SearchState};
 use super::growing::{Arcs, Edges};
 use super::params::{self, ParamError};
 use super::{Init, Model, ModelKind};
@@ -213,12 +213,7 @@ pub struct Sgng {
     last_tau: usize,
     rng: ChaCha8Rng,
     #[serde(skip)]
-    scratch: Vec<f64>,
-    /// Last step's (s1, s2): search hints only.
-    #[serde(skip)]
-    hint: Option<(usize, usize)>,
-    #[serde(skip)]
-    exhaustive: bool,
+    search: SearchState,
 }
 
 impl Sgng {
@@ -298,9 +293,7 @@ impl Sgng {
             last_dist: None,
             last_tau: 0,
             rng,
-            scratch: Vec::new(),
-            hint: None,
-            exhaustive: false,
+            search: SearchState::default(),
         }
     }
 
@@ -467,10 +460,10 @@ impl Sgng {
             .collect();
         let nu = norm(&u);
         let scale = self.params.parallel_scale.unwrap_or(0.5 * nu);
-        let mut lb = std::mem::take(&mut self.scratch);
+        let mut lb = std::mem::take(&mut self.search.buf);
         let exact = |i| self.seg_one(i, &mp, &u, nu, scale);
         let none = Blocked::none();
-        let found = if self.exhaustive {
+        let found = if self.search.exhaustive {
             None
         } else {
             lb.clear();
@@ -481,7 +474,7 @@ impl Sgng {
                     *l += diff * diff;
                 }
             }
-            let hints = search::hints(self.hint, &self.topo);
+            let hints = search::hints(self.search.last, &self.topo);
             // Slack: the parallel term may round a hair below 0.
             let threshold = |u2: f64| {
                 let lim = u2 * (1.0 + 1e-9) + scale * 1e-12 + 1e-300;
@@ -496,13 +489,13 @@ impl Sgng {
                 (s1, s2, exact(s1))
             }
         };
-        self.scratch = lb;
+        self.search.buf = lb;
         picked
     }
 
     /// Use the full scan instead of the pruned search (same results; test reference).
     pub fn set_exhaustive_search(&mut self, on: bool) {
-        self.exhaustive = on;
+        self.search.exhaustive = on;
     }
 
     fn adapt(&mut self, i: usize, eps: f64, p_minus: &[f64], p_plus: &[f64]) {
@@ -521,7 +514,7 @@ impl Sgng {
         let p_minus = hist[hist.len() - 1 - tau].to_vec();
         let p_plus = x.to_vec();
         let (s1, s2, d1) = self.select(&p_minus, &p_plus);
-        self.hint = Some((s1, s2));
+        self.search.last = Some((s1, s2));
         self.last_dist = Some(dist2(x, &self.b(s1)).sqrt());
         // 1. adaptation of the BMLS and its topological neighbours.
         self.adapt(s1, self.params.eta_bmu, &p_minus, &p_plus);

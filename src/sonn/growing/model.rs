@@ -14,7 +14,7 @@ use super::edges::Edges;
 use super::insertion;
 use super::net::Net;
 use super::neurons::{DistanceQuery, Neurons};
-use super::search;
+use super::search::{self, SearchState};
 
 /// A growing network with γ-context (K = 1: merge context): MGNG's 18-step listing
 /// (SPEC §5) generalised to depth K (§6).
@@ -26,13 +26,7 @@ pub struct ContextGng {
     rng: ChaCha8Rng,
     entropy: Option<EntropyAlpha>,
     #[serde(skip)]
-    scratch: Vec<f64>,
-    /// Last step's (r, s): search hints only (any value gives the same result).
-    #[serde(skip)]
-    hint: Option<(usize, usize)>,
-    /// Force the full scan (reference for tests of the pruned search).
-    #[serde(skip)]
-    exhaustive: bool,
+    search: SearchState,
 }
 
 impl ContextGng {
@@ -129,9 +123,7 @@ impl ContextGng {
             net: Net::new(dof, neurons, cfg.blocked),
             cfg,
             rng,
-            scratch: Vec::new(),
-            hint: None,
-            exhaustive: false,
+            search: SearchState::default(),
         }
     }
 
@@ -183,7 +175,7 @@ impl ContextGng {
     /// Use the full scan instead of the pruned search (same results, slower): the
     /// reference the pruned search is tested against.
     pub fn set_exhaustive_search(&mut self, on: bool) {
-        self.exhaustive = on;
+        self.search.exhaustive = on;
     }
 
     /// Winner, second winner and the winner's distance for `x` under the current global
@@ -193,13 +185,13 @@ impl ContextGng {
         let plain = self.cfg.merged == MergedDistance::Plain;
         let q = DistanceQuery::new(self.cfg.norm, x, &self.ctx.global, &a, plain);
         let blocked = self.net.blocking(false);
-        let mut buf = std::mem::take(&mut self.scratch);
-        let found = if self.exhaustive || a[0] <= 0.0 {
+        let mut buf = std::mem::take(&mut self.search.buf);
+        let found = if self.search.exhaustive || a[0] <= 0.0 {
             // No weight term, no bound (or the reference scan): full scan.
             None
         } else {
             self.net.neurons.weight_d2(x, &mut buf);
-            let hints = search::hints(self.hint, &self.net.edges);
+            let hints = search::hints(self.search.last, &self.net.edges);
             // Squared form: d ≥ a0‖x−w‖²; plain form: d ≥ a0‖x−w‖, i.e. ‖x−w‖² ≤ (U/a0)².
             // The factor is slack for rounding between the bound and the exact formula.
             let threshold = |u: f64| {
@@ -239,7 +231,7 @@ impl ContextGng {
                 }
             }
         }
-        self.scratch = buf;
+        self.search.buf = buf;
         (r, s, d)
     }
 
@@ -256,7 +248,7 @@ impl ContextGng {
         }
         // (6) winner r and second winner s by the context distance.
         let (r, s, d_r) = self.select(x);
-        self.hint = Some((r, s));
+        self.search.last = Some((r, s));
         self.net.note_winner(r);
         // (7) C_{t+1} from r's pre-update values; C_t is still needed for (11).
         let c_t = self.ctx.global.clone();

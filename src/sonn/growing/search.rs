@@ -190,6 +190,19 @@ pub fn full_scan(n: usize, blocked: &Blocked, exact: impl Fn(usize) -> f64) -> (
     (s1, s2)
 }
 
+/// The winner search's state between steps, not part of a checkpoint: a buffer for the
+/// bounds, last step's two winners (hints: they set the speed, never the result), and
+/// whether the full scan runs instead (the reference the pruned search is tested against).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct SearchState {
+    /// Lower bounds or distances of every neuron, reused between steps.
+    pub buf: Vec<f64>,
+    /// Last step's winner and second winner.
+    pub last: Option<(usize, usize)>,
+    /// Scan every neuron instead of the pruned search.
+    pub exhaustive: bool,
+}
+
 /// Search hints: last step's winner and second winner and the winner's neighbours.
 /// They only decide how tight the first bound is, never the result.
 pub fn hints(last: Option<(usize, usize)>, edges: &Edges) -> Vec<usize> {
