@@ -190,6 +190,47 @@ pub fn planning_edges(
     out
 }
 
+/// A portion `P = (p−, p+)` prepared for segment distances: its midpoint, its direction
+/// `u = p+ − p−` with length, and the weight of the parallel term.
+struct Portion {
+    mp: Vec<f64>,
+    u: Vec<f64>,
+    nu: f64,
+    scale: f64,
+}
+
+impl Portion {
+    fn new(p_minus: &[f64], p_plus: &[f64], parallel_scale: Option<f64>) -> Self {
+        let u: Vec<f64> = p_plus.iter().zip(p_minus).map(|(p, m)| p - m).collect();
+        let mp: Vec<f64> = p_plus
+            .iter()
+            .zip(p_minus)
+            .map(|(p, m)| 0.5 * (p + m))
+            .collect();
+        let nu = norm(&u);
+        let scale = parallel_scale.unwrap_or(0.5 * nu);
+        Portion { mp, u, nu, scale }
+    }
+
+    /// `d(S, P)` of a segment with `v = b − a` from `close2 = ‖m_S − m_P‖²`, `dot = v·u`
+    /// and `v2 = ‖v‖²`.
+    #[inline]
+    fn distance(&self, close2: f64, dot: f64, v2: f64, directed: bool) -> f64 {
+        let nv = v2.sqrt();
+        let par = if nv < 1e-12 || self.nu < 1e-12 {
+            0.0
+        } else {
+            let cos = dot / (nv * self.nu);
+            if directed {
+                1.0 - cos
+            } else {
+                1.0 - cos.abs()
+            }
+        };
+        close2.sqrt() + self.scale * par
+    }
+}
+
 /// An SGNG network.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Sgng {
@@ -373,21 +414,14 @@ impl Sgng {
 
     fn distances_into(&self, p_minus: &[f64], p_plus: &[f64], out: &mut Vec<f64>) {
         let n = self.n_segments();
-        let u: Vec<f64> = p_plus.iter().zip(p_minus).map(|(p, m)| p - m).collect();
-        let mp: Vec<f64> = p_plus
-            .iter()
-            .zip(p_minus)
-            .map(|(p, m)| 0.5 * (p + m))
-            .collect();
-        let nu = norm(&u);
-        let scale = self.params.parallel_scale.unwrap_or(0.5 * nu);
+        let q = Portion::new(p_minus, p_plus, self.params.parallel_scale);
         // Three accumulators per segment, one column at a time (vectorises over segments).
         let mut close = vec![0.0; n];
         let mut dot = vec![0.0; n];
         let mut vv = vec![0.0; n];
         for d in 0..self.dof {
             let (ca, cb) = (&self.a[d][..n], &self.b[d][..n]);
-            let (m, ud) = (mp[d], u[d]);
+            let (m, ud) = (q.mp[d], q.u[d]);
             for ((((c, p), q), &av), &bv) in close
                 .iter_mut()
                 .zip(dot.iter_mut())
@@ -405,46 +439,24 @@ impl Sgng {
         out.clear();
         out.resize(n, 0.0);
         let directed = self.params.directed;
-        for (((o, &c), &p), &q) in out.iter_mut().zip(&close).zip(&dot).zip(&vv) {
-            let nv = q.sqrt();
-            let par = if nv < 1e-12 || nu < 1e-12 {
-                0.0
-            } else {
-                let cos = p / (nv * nu);
-                if directed {
-                    1.0 - cos
-                } else {
-                    1.0 - cos.abs()
-                }
-            };
-            *o = c.sqrt() + scale * par;
+        for (((o, &c), &p), &v2) in out.iter_mut().zip(&close).zip(&dot).zip(&vv) {
+            *o = q.distance(c, p, v2, directed);
         }
     }
 
     /// Exact `d(S_i, P)`, the same operations in the same order as `distances_into`.
     #[inline]
-    fn seg_one(&self, i: usize, mp: &[f64], u: &[f64], nu: f64, scale: f64) -> f64 {
-        let (mut c, mut p, mut q) = (0.0, 0.0, 0.0);
+    fn seg_one(&self, i: usize, q: &Portion) -> f64 {
+        let (mut c, mut p, mut v2) = (0.0, 0.0, 0.0);
         for d in 0..self.dof {
             let (av, bv) = (self.a[d][i], self.b[d][i]);
-            let diff = 0.5 * (av + bv) - mp[d];
+            let diff = 0.5 * (av + bv) - q.mp[d];
             let v = bv - av;
             c += diff * diff;
-            p += v * u[d];
-            q += v * v;
+            p += v * q.u[d];
+            v2 += v * v;
         }
-        let nv = q.sqrt();
-        let par = if nv < 1e-12 || nu < 1e-12 {
-            0.0
-        } else {
-            let cos = p / (nv * nu);
-            if self.params.directed {
-                1.0 - cos
-            } else {
-                1.0 - cos.abs()
-            }
-        };
-        c.sqrt() + scale * par
+        q.distance(c, p, v2, self.params.directed)
     }
 
     /// Exact BMLS and second BMLS with the shared pruned search: `d ≥ d_close`, so one
@@ -452,23 +464,16 @@ impl Sgng {
     /// `d_close ≤ U` get the full distance (same result as the full scan).
     fn select(&mut self, p_minus: &[f64], p_plus: &[f64]) -> (usize, usize, f64) {
         let n = self.n_segments();
-        let u: Vec<f64> = p_plus.iter().zip(p_minus).map(|(p, m)| p - m).collect();
-        let mp: Vec<f64> = p_plus
-            .iter()
-            .zip(p_minus)
-            .map(|(p, m)| 0.5 * (p + m))
-            .collect();
-        let nu = norm(&u);
-        let scale = self.params.parallel_scale.unwrap_or(0.5 * nu);
+        let q = Portion::new(p_minus, p_plus, self.params.parallel_scale);
         let mut lb = std::mem::take(&mut self.search.buf);
-        let exact = |i| self.seg_one(i, &mp, &u, nu, scale);
+        let exact = |i| self.seg_one(i, &q);
         let none = Blocked::none();
         let found = if self.search.exhaustive {
             None
         } else {
             lb.clear();
             lb.resize(n, 0.0);
-            for ((ca, cb), &m) in self.a.iter().zip(&self.b).zip(&mp) {
+            for ((ca, cb), &m) in self.a.iter().zip(&self.b).zip(&q.mp) {
                 for ((l, &av), &bv) in lb.iter_mut().zip(&ca[..n]).zip(&cb[..n]) {
                     let diff = 0.5 * (av + bv) - m;
                     *l += diff * diff;
@@ -477,7 +482,7 @@ impl Sgng {
             let hints = search::hints(self.search.last, &self.topo);
             // Slack: the parallel term may round a hair below 0.
             let threshold = |u2: f64| {
-                let lim = u2 * (1.0 + 1e-9) + scale * 1e-12 + 1e-300;
+                let lim = u2 * (1.0 + 1e-9) + q.scale * 1e-12 + 1e-300;
                 lim * lim
             };
             search::pruned(&lb, &hints, &none, exact, threshold)
