@@ -40,17 +40,27 @@
 //! Candidates are evaluated in parallel (rayon) but each one depends only on the seed
 //! and its index, and results are collected in candidate order: the output is
 //! deterministic for a seed whatever the thread count.
+//!
+//! Here: the settings, their checks, the lattice, acceptance and the parallel run;
+//! [`paper`] and [`planner`] build one candidate of each style, [`spline`] times the
+//! paper style's path.
+
+mod paper;
+mod planner;
+mod spline;
 
 use super::Dataset;
-use crate::robot::{ik::tool_down_pose, Robot};
+use crate::robot::Robot;
 use crate::scene::Scene;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
-use std::f64::consts::PI;
 use std::time::{Duration, Instant};
 use thiserror::Error;
+
+use paper::candidate;
+use planner::planner_candidate;
 
 /// Which family of trajectories the generator makes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -268,7 +278,7 @@ impl GenerateReport {
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
-enum Reject {
+pub(super) enum Reject {
     Ik,
     Limits,
     Collision,
@@ -384,250 +394,9 @@ fn validate(cfg: &GenerateConfig) -> Result<(), GenerateError> {
     Ok(())
 }
 
-/// Chord-length knots of a joint-space polyline: the parameter advances with the
-/// Euclidean joint distance, so the speed stays even along the path whatever the
-/// spacing of the waypoints.
-fn chord_knots(pts: &[Vec<f64>]) -> Vec<f64> {
-    let mut t = vec![0.0];
-    for w in pts.windows(2) {
-        let d: f64 = w[0].iter().zip(&w[1]).map(|(a, b)| (a - b).powi(2)).sum();
-        // A tiny floor keeps knots strictly increasing for repeated waypoints.
-        t.push(t.last().copied().unwrap_or(0.0) + d.sqrt().max(1e-6));
-    }
-    let total = *t.last().unwrap_or(&1.0);
-    t.iter().map(|v| v / total).collect()
-}
-
-/// Cubic Hermite spline through `pts` at knots `knots` (Catmull–Rom tangents by finite
-/// differences, one-sided at the ends), evaluated at `s ∈ [0, 1]`. C¹ continuous.
-fn catmull_rom(pts: &[Vec<f64>], knots: &[f64], s: f64, out: &mut [f64]) {
-    let n = pts.len() - 1;
-    let s = s.clamp(0.0, 1.0);
-    let i = (0..n).rev().find(|&i| knots[i] <= s).unwrap_or(0);
-    let h = knots[i + 1] - knots[i];
-    let t = ((s - knots[i]) / h).clamp(0.0, 1.0);
-    let (t2, t3) = (t * t, t * t * t);
-    let (h00, h10, h01, h11) = (
-        2.0 * t3 - 3.0 * t2 + 1.0,
-        t3 - 2.0 * t2 + t,
-        -2.0 * t3 + 3.0 * t2,
-        t3 - t2,
-    );
-    for (k, o) in out.iter_mut().enumerate() {
-        let p = |m: usize| pts[m][k];
-        let tangent = |m: usize| {
-            if m == 0 {
-                (p(1) - p(0)) / (knots[1] - knots[0])
-            } else if m == n {
-                (p(n) - p(n - 1)) / (knots[n] - knots[n - 1])
-            } else {
-                (p(m + 1) - p(m - 1)) / (knots[m + 1] - knots[m - 1])
-            }
-        };
-        *o = h00 * p(i) + h10 * h * tangent(i) + h01 * p(i + 1) + h11 * h * tangent(i + 1);
-    }
-}
-
-fn min_jerk(t: f64) -> f64 {
-    t * t * t * (10.0 + t * (-15.0 + 6.0 * t))
-}
-
-/// The elbow-up, wrist-down reference the first IK solution is chosen near.
-fn reference_for(x: f64, y: f64) -> [f64; 6] {
-    [y.atan2(x), -1.0, 1.9, -2.5, -PI / 2.0, 0.0]
-}
-
-/// Tool yaw pointing radially: wrist 3 then barely turns while the base pans.
-fn yaw_at(p: [f64; 3]) -> f64 {
-    p[1].atan2(p[0])
-}
-
-/// Builds and checks one candidate from `a` to `b` (tool0 xy positions).
-fn candidate(
-    cfg: &GenerateConfig,
-    robot: &Robot,
-    scene: &Scene,
-    a: [f64; 2],
-    b: [f64; 2],
-    via_extra: f64,
-) -> Result<(Vec<f64>, f64), Reject> {
-    let (ra, rb) = (a[0].hypot(a[1]), b[0].hypot(b[1]));
-    let (aa, ab) = (a[1].atan2(a[0]), b[1].atan2(b[0]));
-    let (rm, am) = (0.5 * (ra + rb), 0.5 * (aa + ab));
-    let way = [
-        [a[0], a[1], cfg.tool_height],
-        [a[0], a[1], cfg.lift_height],
-        [rm * am.cos(), rm * am.sin(), cfg.via_height + via_extra],
-        [b[0], b[1], cfg.lift_height],
-        [b[0], b[1], cfg.tool_height],
-    ];
-    let mut qs: Vec<Vec<f64>> = Vec::with_capacity(way.len());
-    let mut reference = reference_for(a[0], a[1]).to_vec();
-    for p in way {
-        let q = robot
-            .ik_nearest(&tool_down_pose(p, yaw_at(p)), &reference)
-            .ok_or(Reject::Ik)?;
-        reference = q.clone();
-        qs.push(q);
-    }
-    let dof = robot.dof();
-    let knots = chord_knots(&qs);
-    // Duration: enough samples that the fastest joint moves about `step_target` per
-    // step at its peak (measured on a fine evaluation of the timed spline).
-    let fine = 400;
-    let mut prev = qs[0].clone();
-    let mut cur = vec![0.0; dof];
-    let mut peak = 0.0f64; // max |dq_j/dτ|
-    for k in 1..=fine {
-        catmull_rom(&qs, &knots, min_jerk(k as f64 / fine as f64), &mut cur);
-        for j in 0..dof {
-            peak = peak.max((cur[j] - prev[j]).abs() * fine as f64);
-        }
-        std::mem::swap(&mut prev, &mut cur);
-    }
-    let n = ((peak / cfg.step_target).ceil() as usize + 1).clamp(cfg.samples, cfg.max_samples);
-    let mut flat = vec![0.0; n * dof];
-    for k in 0..n {
-        let s = min_jerk(k as f64 / (n - 1) as f64);
-        catmull_rom(&qs, &knots, s, &mut flat[k * dof..(k + 1) * dof]);
-    }
-    accept(cfg, robot, scene, flat, cfg.max_step)
-}
-
-/// A tool pose at `p`: straight down turned by `yaw` about the vertical, then the tool
-/// axis tilted by `tilt` about the horizontal axis at angle `dir`.
-fn tilted_pose(p: [f64; 3], yaw: f64, tilt: f64, dir: f64) -> nalgebra::Isometry3<f64> {
-    use nalgebra::{Unit, UnitQuaternion, Vector3};
-    let down = tool_down_pose(p, yaw);
-    let axis = Unit::new_normalize(Vector3::new(dir.cos(), dir.sin(), 0.0));
-    let r = UnitQuaternion::from_axis_angle(&axis, tilt) * down.rotation;
-    nalgebra::Isometry3::from_parts(down.translation, r)
-}
-
-/// One pass of Chaikin corner cutting; the end points stay.
-fn chaikin(pts: &[Vec<f64>]) -> Vec<Vec<f64>> {
-    let mut out = Vec::with_capacity(2 * pts.len());
-    out.push(pts[0].clone());
-    for w in pts.windows(2) {
-        let lerp = |t: f64| -> Vec<f64> {
-            w[0].iter()
-                .zip(&w[1])
-                .map(|(a, b)| a + t * (b - a))
-                .collect()
-        };
-        out.push(lerp(0.25));
-        out.push(lerp(0.75));
-    }
-    out.push(pts[pts.len() - 1].clone());
-    out
-}
-
-fn chebyshev(a: &[f64], b: &[f64]) -> f64 {
-    a.iter()
-        .zip(b)
-        .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()))
-}
-
-/// `n` samples at equal Chebyshev arc length along the polyline `pts`.
-fn resample(pts: &[Vec<f64>], n: usize, dof: usize) -> Vec<f64> {
-    let mut cum = vec![0.0];
-    for w in pts.windows(2) {
-        cum.push(cum[cum.len() - 1] + chebyshev(&w[0], &w[1]).max(1e-12));
-    }
-    let total = cum[cum.len() - 1];
-    let mut flat = Vec::with_capacity(n * dof);
-    let mut seg = 0;
-    for k in 0..n {
-        let s = total * k as f64 / (n - 1) as f64;
-        while seg + 2 < cum.len() && cum[seg + 1] < s {
-            seg += 1;
-        }
-        let t = ((s - cum[seg]) / (cum[seg + 1] - cum[seg])).clamp(0.0, 1.0);
-        flat.extend(
-            pts[seg]
-                .iter()
-                .zip(&pts[seg + 1])
-                .map(|(a, b)| a + t * (b - a)),
-        );
-    }
-    flat
-}
-
-/// Builds and checks one planner-style candidate from `a` to `b`; `seed` drives every
-/// random choice of this candidate (redraws included).
-fn planner_candidate(
-    cfg: &GenerateConfig,
-    robot: &Robot,
-    scene: &Scene,
-    a: [f64; 2],
-    b: [f64; 2],
-    seed: u64,
-) -> Result<(Vec<f64>, f64), Reject> {
-    let ps = &cfg.planner;
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let mut last = Reject::Ik;
-    for _ in 0..ps.attempts.max(1) {
-        match planner_attempt(cfg, robot, scene, a, b, &mut rng) {
-            Ok(r) => return Ok(r),
-            Err(e) => last = e,
-        }
-    }
-    Err(last)
-}
-
-fn planner_attempt(
-    cfg: &GenerateConfig,
-    robot: &Robot,
-    scene: &Scene,
-    a: [f64; 2],
-    b: [f64; 2],
-    rng: &mut ChaCha8Rng,
-) -> Result<(Vec<f64>, f64), Reject> {
-    let ps = &cfg.planner;
-    let orient = |p: [f64; 3], rng: &mut ChaCha8Rng| {
-        let yaw = yaw_at(p) + rng.random_range(-ps.yaw_max..=ps.yaw_max);
-        let tilt = rng.random_range(0.0..=ps.tilt_max);
-        let dir = rng.random_range(0.0..2.0 * PI);
-        tilted_pose(p, yaw, tilt, dir)
-    };
-    let (ra, rb) = (a[0].hypot(a[1]), b[0].hypot(b[1]));
-    let (aa, ab) = (a[1].atan2(a[0]), b[1].atan2(b[0]));
-    let n_via = rng.random_range(1..=ps.via_max.max(1));
-    let mut fr: Vec<f64> = (0..n_via).map(|_| rng.random_range(0.15..0.85)).collect();
-    fr.sort_by(f64::total_cmp);
-    let mut poses = vec![orient([a[0], a[1], cfg.tool_height], rng)];
-    for f in fr {
-        let r = ra + f * (rb - ra) + rng.random_range(-ps.via_radial..=ps.via_radial);
-        let ang = aa + f * (ab - aa);
-        let z = rng.random_range(ps.via_height[0]..=ps.via_height[1]);
-        poses.push(orient([r * ang.cos(), r * ang.sin(), z], rng));
-    }
-    poses.push(orient([b[0], b[1], cfg.tool_height], rng));
-    let mut qs: Vec<Vec<f64>> = Vec::with_capacity(poses.len());
-    let mut reference = reference_for(a[0], a[1]).to_vec();
-    for pose in &poses {
-        let q = robot.ik_nearest(pose, &reference).ok_or(Reject::Ik)?;
-        // Stay on the reference's wrist branch (q4 < 0), as the paper style does.
-        if q[4] >= 0.0 {
-            return Err(Reject::Ik);
-        }
-        reference = q.clone();
-        qs.push(q);
-    }
-    for _ in 0..ps.smooth_passes {
-        qs = chaikin(&qs);
-    }
-    let dof = robot.dof();
-    let arc: f64 = qs.windows(2).map(|w| chebyshev(&w[0], &w[1])).sum();
-    let step = rng.random_range(ps.step_min..=ps.step_max);
-    let n = ((arc / step).ceil() as usize + 1).clamp(cfg.samples, cfg.max_samples);
-    let flat = resample(&qs, n, dof);
-    accept(cfg, robot, scene, flat, ps.max_step)
-}
-
 /// The acceptance shared by both styles: limits, step and velocity bound, whole-arm
 /// collision check of every segment. Returns the samples and their largest step.
-fn accept(
+pub(super) fn accept(
     cfg: &GenerateConfig,
     robot: &Robot,
     scene: &Scene,
@@ -754,6 +523,7 @@ pub fn generate(
 
 #[cfg(test)]
 mod tests {
+    use super::spline::{catmull_rom, chord_knots};
     use super::*;
 
     #[test]
