@@ -1,0 +1,105 @@
+//! What a report records about the data and the machine.
+
+use std::path::Path;
+
+use serde::Serialize;
+
+use crate::data::Dataset;
+
+/// Where the data came from and what it holds.
+#[derive(Debug, Clone, Serialize)]
+pub struct DataInfo {
+    /// The CSV path (given, or written by the study).
+    pub path: String,
+    /// Whether the study generated it (`GenerateConfig::default()`).
+    pub generated: bool,
+    /// Trajectories.
+    pub trajectories: usize,
+    /// Samples (one run, before interpolation).
+    pub samples: usize,
+    /// `Dataset::digest()` in hex (checkpoints record it).
+    pub digest: String,
+    /// Data span: RMS distance of the samples to their mean (rad); QE / span compares
+    /// data sets of different extent.
+    pub span: f64,
+    /// Generator style, if generated.
+    pub style: Option<String>,
+}
+
+impl DataInfo {
+    /// Describes `data` read from (or written to) `path`.
+    pub fn of(data: &Dataset, path: &Path, generated: bool) -> DataInfo {
+        DataInfo {
+            path: path.display().to_string(),
+            generated,
+            trajectories: data.n_trajectories(),
+            samples: data.n_samples(),
+            digest: format!("{:016x}", data.digest()),
+            span: span(data),
+            style: None,
+        }
+    }
+}
+
+/// RMS distance of the samples to their mean (rad).
+pub fn span(data: &Dataset) -> f64 {
+    let dof = data.dof();
+    let n = data.n_samples();
+    if n == 0 {
+        return f64::NAN;
+    }
+    let mut mean = vec![0.0; dof];
+    for q in data.flat().chunks_exact(dof) {
+        for (m, v) in mean.iter_mut().zip(q) {
+            *m += v / n as f64;
+        }
+    }
+    let ss: f64 = data
+        .flat()
+        .chunks_exact(dof)
+        .map(|q| crate::sonn::distance::dist2(q, &mean))
+        .sum();
+    (ss / n as f64).sqrt()
+}
+
+/// The machine a study ran on (best effort from `/proc`; `None` where unknown).
+#[derive(Debug, Clone, Serialize)]
+pub struct MachineInfo {
+    /// Logical CPUs available to the process.
+    pub cpus: usize,
+    /// The CPU model name.
+    pub cpu_model: Option<String>,
+    /// The 1-, 5-, 15-minute load averages at the start of the study.
+    pub load_start: Option<[f64; 3]>,
+    /// The same at the end.
+    pub load_end: Option<[f64; 3]>,
+}
+
+/// The load averages from `/proc/loadavg`.
+pub fn load_average() -> Option<[f64; 3]> {
+    let s = std::fs::read_to_string("/proc/loadavg").ok()?;
+    let v: Vec<f64> = s
+        .split_whitespace()
+        .take(3)
+        .filter_map(|x| x.parse().ok())
+        .collect();
+    (v.len() == 3).then(|| [v[0], v[1], v[2]])
+}
+
+impl MachineInfo {
+    /// The current machine, load average now.
+    pub fn current() -> MachineInfo {
+        let cpu_model = std::fs::read_to_string("/proc/cpuinfo").ok().and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split_once(':'))
+                .map(|(_, v)| v.trim().to_string())
+        });
+        MachineInfo {
+            cpus: std::thread::available_parallelism().map_or(1, |n| n.get()),
+            cpu_model,
+            load_start: load_average(),
+            load_end: None,
+        }
+    }
+}

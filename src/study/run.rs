@@ -1,0 +1,336 @@
+//! Training and measuring the rows: one row, the whole study, progress and timing.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use serde::Serialize;
+
+use super::info::{DataInfo, MachineInfo};
+use super::paper::PaperRow;
+use super::qualitative;
+use super::rows::{Plan, ReadingInfo, RowSpec, Skipped};
+use super::{write_json, StudyError, TableId};
+use crate::data::Dataset;
+use crate::metrics::{evaluate_model, EvalOptions, Evaluation};
+use crate::sonn::checkpoint::{AnyModel, Checkpoint};
+use crate::sonn::trainer::{interpolate, train, TrainConfig, TrainOptions};
+use crate::sonn::{Init, ModelKind};
+
+/// How rows are trained and measured.
+#[derive(Debug, Clone)]
+pub struct StudyOptions {
+    /// Evaluation settings (queries, seed, snap limit, CM).
+    pub eval: EvalOptions,
+    /// Override every preset's `#R` (quick runs; the paper's values when `None`).
+    pub runs: Option<u32>,
+    /// Where checkpoints and per-row JSON go.
+    pub out_dir: PathBuf,
+    /// Rows trained at the same time (each training is single-threaded; the
+    /// evaluation's QE/CM use the rayon pool as well).
+    pub jobs: usize,
+}
+
+/// The measured result of one row.
+#[derive(Debug, Clone, Serialize)]
+pub struct RowResult {
+    /// The data set's name (`paper`, `planner`, or `given` for `--data`).
+    pub data: String,
+    /// Its table.
+    pub table: TableId,
+    /// The row label.
+    pub id: String,
+    /// The model.
+    pub model: ModelKind,
+    /// The preset's description.
+    pub description: String,
+    /// How it was trained (after `--runs`).
+    pub train: TrainConfig,
+    /// The preset's `[params]` as JSON (norm, #B, ... for the table).
+    pub params: serde_json::Value,
+    /// Samples per run after interpolation.
+    pub samples_per_run: usize,
+    /// Adaptation steps `R·N`.
+    pub steps: u64,
+    /// Neurons deleted during training.
+    pub deleted_neurons: u64,
+    /// Why the model has no edges, when it has none by design (NG/MNG without CHL).
+    pub no_edges_reason: Option<&'static str>,
+    /// Training wall time (s).
+    pub train_seconds: f64,
+    /// Training CPU time of the training thread (s); the fair figure on a shared machine.
+    pub train_cpu_seconds: f64,
+    /// The checkpoint's file name inside the out directory.
+    pub checkpoint: String,
+    /// `metrics::evaluate` on the data set as given.
+    pub evaluation: Evaluation,
+    /// The paper's numbers for the row.
+    pub paper: Option<PaperRow>,
+    /// For a reading: its question and baseline.
+    pub reading: Option<ReadingInfo>,
+}
+
+/// One data set of a study.
+#[derive(Debug, Clone)]
+pub struct DataSet {
+    /// Its name in the report and in file names (`paper`, `planner`, `given`).
+    pub name: String,
+    /// The trajectories.
+    pub data: Dataset,
+    /// Where it came from.
+    pub info: DataInfo,
+}
+
+/// Reads a CPU-time clock (s); NaN where the OS does not say.
+fn cpu_clock(clock: libc::clockid_t) -> f64 {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: clock_gettime only writes the timespec we pass.
+    let rc = unsafe { libc::clock_gettime(clock, &mut ts) };
+    if rc == 0 {
+        ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
+    } else {
+        f64::NAN
+    }
+}
+
+/// CPU time of the whole process so far, user + system, all threads (s).
+pub fn process_cpu_seconds() -> f64 {
+    cpu_clock(libc::CLOCK_PROCESS_CPUTIME_ID)
+}
+
+/// CPU time of the calling thread (s).
+fn thread_cpu_seconds() -> f64 {
+    cpu_clock(libc::CLOCK_THREAD_CPUTIME_ID)
+}
+
+/// Trains, checkpoints and evaluates one row.
+pub fn run_row(
+    spec: &RowSpec,
+    set: &DataSet,
+    opts: &StudyOptions,
+) -> Result<RowResult, StudyError> {
+    let data = &set.data;
+    let row = format!("{} ({})", spec.label(), set.name);
+    let mut cfg = spec.preset.train.clone();
+    if let Some(r) = opts.runs {
+        cfg.runs = r;
+    }
+    let training = interpolate(data, cfg.interpolate);
+    let total = cfg.runs as u64 * training.n_samples() as u64;
+    let init = Init {
+        data: &training,
+        total_steps: total,
+        seed: cfg.seed,
+    };
+    let mut model = AnyModel::build(spec.kind, &spec.preset.params, &init).map_err(|source| {
+        StudyError::Build {
+            row: row.clone(),
+            source,
+        }
+    })?;
+    let (t0, c0) = (Instant::now(), thread_cpu_seconds());
+    let report = train(
+        model.model_mut(),
+        &training,
+        cfg.runs,
+        &TrainOptions {
+            stop_at: None,
+            progress: false,
+        },
+    )
+    .map_err(|source| StudyError::Train {
+        row: row.clone(),
+        source,
+    })?;
+    let (train_seconds, train_cpu_seconds) =
+        (t0.elapsed().as_secs_f64(), thread_cpu_seconds() - c0);
+    let checkpoint = format!("{}.ckpt", spec.file_stem(&set.name));
+    Checkpoint {
+        kind: spec.kind,
+        data_digest: data.digest(),
+        dof: data.dof(),
+        train: cfg.clone(),
+        model: model.clone(),
+    }
+    .save(&opts.out_dir.join(&checkpoint))
+    .map_err(|source| StudyError::Checkpoint {
+        row: row.clone(),
+        source,
+    })?;
+    let m = model.model();
+    let evaluation = evaluate_model(m, data, &opts.eval);
+    let result = RowResult {
+        data: set.name.clone(),
+        table: spec.table,
+        id: spec.id.clone(),
+        model: spec.kind,
+        description: spec.preset.model.description.clone(),
+        train: cfg,
+        params: serde_json::to_value(&spec.preset.params).unwrap_or(serde_json::Value::Null),
+        samples_per_run: report.samples_per_run,
+        steps: report.steps_total,
+        deleted_neurons: m.deleted_neurons(),
+        no_edges_reason: m.no_edges_reason(),
+        train_seconds,
+        train_cpu_seconds,
+        checkpoint,
+        evaluation,
+        paper: spec.paper,
+        reading: spec.reading,
+    };
+    write_json(
+        &opts
+            .out_dir
+            .join(format!("{}.json", spec.file_stem(&set.name))),
+        &result,
+    )?;
+    Ok(result)
+}
+
+/// A whole study: what `study.json` holds.
+#[derive(Debug, Clone, Serialize)]
+pub struct StudyReport {
+    /// The command line that produced it.
+    pub command: String,
+    /// The data sets, by name.
+    pub data: Vec<(String, DataInfo)>,
+    /// Evaluation settings.
+    pub eval: EvalOptions,
+    /// The `--runs` override, if any (the paper's `#R` otherwise).
+    pub runs_override: Option<u32>,
+    /// The machine.
+    pub machine: MachineInfo,
+    /// Rows in table order.
+    pub rows: Vec<RowResult>,
+    /// Rows this build could not run.
+    pub skipped: Vec<Skipped>,
+    /// The 3-joint, 15-trajectory qualitative experiment, per data set (empty: not run).
+    pub qualitative: Vec<qualitative::Qualitative>,
+    /// Wall time of the whole study (s).
+    pub seconds: f64,
+    /// CPU time of the whole process, user + system, all threads (s): on a shared
+    /// machine, this over the CPU count bounds the wall time on an idle one.
+    pub cpu_seconds: f64,
+}
+
+impl StudyReport {
+    /// The rows of one table.
+    pub fn table(&self, t: TableId) -> impl Iterator<Item = &RowResult> {
+        self.rows.iter().filter(move |r| r.table == t)
+    }
+
+    /// The row `table/id` on data set `data`.
+    pub fn row(&self, data: &str, label: &str) -> Option<&RowResult> {
+        self.rows
+            .iter()
+            .find(|r| r.data == data && format!("{}/{}", r.table.name(), r.id) == label)
+    }
+}
+
+/// What [`run`] reports while it works.
+#[derive(Debug)]
+pub enum Progress<'a> {
+    /// A row starts (`index` of `total`, 0-based).
+    Started {
+        /// Position in the plan.
+        index: usize,
+        /// Rows in the plan.
+        total: usize,
+        /// The row.
+        spec: &'a RowSpec,
+        /// The data set's name.
+        data: &'a str,
+    },
+    /// A row is done.
+    Finished {
+        /// Position in the plan.
+        index: usize,
+        /// Rows in the plan.
+        total: usize,
+        /// The result.
+        result: &'a RowResult,
+    },
+}
+
+/// A rough cost of a row (CPU s on the paper-scale data), to start the longest first.
+fn cost(spec: &RowSpec) -> f64 {
+    let base = match spec.kind {
+        ModelKind::GammaSom => 35.0,
+        ModelKind::Mng => 32.0,
+        ModelKind::Sgng => 30.0,
+        ModelKind::Ng => 26.0,
+        ModelKind::Msom => 20.0,
+        ModelKind::Som => 12.0,
+        _ => 6.0,
+    };
+    base * spec.preset.train.runs.max(1) as f64 * 4f64.powi(spec.preset.train.interpolate as i32)
+}
+
+/// Runs every row of `plan` on every data set (up to `opts.jobs` at a time, longest
+/// first); results keep the order data set × plan. Stops starting rows after the first
+/// failure (rows already running finish).
+pub fn run(
+    plan: &Plan,
+    sets: &[DataSet],
+    opts: &StudyOptions,
+    on_progress: &(dyn Fn(Progress<'_>) + Sync),
+) -> Result<Vec<RowResult>, StudyError> {
+    std::fs::create_dir_all(&opts.out_dir).map_err(|source| StudyError::Io {
+        path: opts.out_dir.display().to_string(),
+        source,
+    })?;
+    let jobs: Vec<(usize, usize)> = (0..sets.len())
+        .flat_map(|d| (0..plan.rows.len()).map(move |r| (d, r)))
+        .collect();
+    let total = jobs.len();
+    let mut order: Vec<usize> = (0..total).collect();
+    order.sort_by(|&a, &b| cost(&plan.rows[jobs[b].1]).total_cmp(&cost(&plan.rows[jobs[a].1])));
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let failed = std::sync::atomic::AtomicBool::new(false);
+    let slots: Vec<std::sync::Mutex<Option<Result<RowResult, StudyError>>>> =
+        (0..total).map(|_| std::sync::Mutex::new(None)).collect();
+    let worker = || loop {
+        use std::sync::atomic::Ordering::SeqCst;
+        if failed.load(SeqCst) {
+            return;
+        }
+        let k = next.fetch_add(1, SeqCst);
+        let Some(&index) = order.get(k) else { return };
+        let (d, r) = jobs[index];
+        let spec = &plan.rows[r];
+        on_progress(Progress::Started {
+            index,
+            total,
+            spec,
+            data: &sets[d].name,
+        });
+        let res = run_row(spec, &sets[d], opts);
+        match &res {
+            Ok(result) => on_progress(Progress::Finished {
+                index,
+                total,
+                result,
+            }),
+            Err(_) => failed.store(true, SeqCst),
+        }
+        *slots[index]
+            .lock()
+            .expect("no panics while holding the slot") = Some(res);
+    };
+    std::thread::scope(|s| {
+        for _ in 0..opts.jobs.max(1).min(total.max(1)) {
+            s.spawn(worker);
+        }
+    });
+    let mut out = Vec::with_capacity(total);
+    for slot in slots {
+        match slot.into_inner().expect("no panics while holding the slot") {
+            Some(Ok(r)) => out.push(r),
+            Some(Err(e)) => return Err(e),
+            None => {}
+        }
+    }
+    Ok(out)
+}
