@@ -1,0 +1,461 @@
+//! `study.md`: the two tables, ours beside the paper's ([`markdown`], with the shared
+//! cell formats here), then the sections [`readings`], [`hypotheses`] and [`qualitative`].
+
+mod hypotheses;
+mod qualitative;
+mod readings;
+
+use std::fmt::Write;
+
+use super::{paper, RowResult, StudyReport, TableId, READINGS};
+use crate::sonn::ModelKind;
+use hypotheses::hypotheses;
+use qualitative::qualitative;
+use readings::readings;
+
+/// How the paper (and this report) writes a model's name.
+pub fn display_name(kind: ModelKind) -> &'static str {
+    match kind {
+        ModelKind::Som => "SOM",
+        ModelKind::Ng => "NG",
+        ModelKind::Mng => "MNG",
+        ModelKind::Msom => "MSOM",
+        ModelKind::GammaSom => "γ-SOM",
+        ModelKind::Gng => "GNG",
+        ModelKind::Mgng => "MGNG",
+        ModelKind::GammaGng => "γ-GNG",
+        ModelKind::Sgng => "SGNG",
+    }
+}
+
+fn num(v: Option<f64>, digits: usize) -> String {
+    match v {
+        Some(x) if x.is_finite() => format!("{x:.digits$}"),
+        _ => "–".into(),
+    }
+}
+
+fn con_cm(edges: Option<u32>, cm: Option<f64>) -> String {
+    match edges {
+        Some(e) => format!("{e} / {}", num(cm, 2)),
+        None => "–".into(),
+    }
+}
+
+fn train_time(r: &RowResult) -> String {
+    format!("{:.1} ({:.1})", r.train_seconds, r.train_cpu_seconds)
+}
+
+fn paths(r: &RowResult) -> String {
+    let p = &r.evaluation.paths;
+    format!(
+        "{:.0} % · {} · {}°",
+        p.success_rate * 100.0,
+        num(Some(p.resolution_median), 0),
+        num(Some(p.max_jump_deg_median), 1)
+    )
+}
+
+fn ours(r: &RowResult) -> [String; 4] {
+    let e = &r.evaluation;
+    [
+        e.neurons.to_string(),
+        num(Some(e.qe), 4),
+        con_cm(Some(e.edges as u32), e.cm),
+        con_cm(e.edges_reduced.map(|r| r as u32), e.cm_reduced),
+    ]
+}
+
+fn theirs(r: &RowResult) -> [String; 4] {
+    match &r.paper {
+        Some(p) => [
+            p.neurons.to_string(),
+            num(Some(p.qe), 4),
+            con_cm(Some(p.edges), Some(p.cm)),
+            con_cm(p.edges_reduced, p.cm_reduced),
+        ],
+        None => std::array::from_fn(|_| "–".to_string()),
+    }
+}
+
+fn param(r: &RowResult, key: &str) -> String {
+    match r.params.get(key) {
+        Some(serde_json::Value::String(s)) => s.clone(),
+        Some(v) => v.to_string(),
+        None => "–".into(),
+    }
+}
+
+fn pct(v: f64) -> String {
+    if v.is_finite() {
+        format!("{:.1} %", v * 100.0)
+    } else {
+        "–".into()
+    }
+}
+
+/// Share of the edges the 10° reduction removed.
+fn removed(r: &RowResult) -> f64 {
+    let e = &r.evaluation;
+    match e.edges_reduced {
+        Some(red) if e.edges > 0 => (e.edges - red) as f64 / e.edges as f64,
+        _ => f64::NAN,
+    }
+}
+
+fn per_neuron(edges: f64, neurons: f64) -> f64 {
+    if neurons > 0.0 {
+        edges / neurons
+    } else {
+        f64::NAN
+    }
+}
+
+/// The four shape figures of a row: QE, edges per neuron, removed share, CM.
+fn shape(r: &RowResult) -> [f64; 4] {
+    let e = &r.evaluation;
+    [
+        e.qe,
+        per_neuron(e.edges as f64, e.neurons as f64),
+        removed(r),
+        e.cm.unwrap_or(f64::NAN),
+    ]
+}
+
+fn paper_shape(p: &paper::PaperRow) -> [f64; 4] {
+    [
+        p.qe,
+        per_neuron(p.edges as f64, p.neurons as f64),
+        p.edges_reduced
+            .map_or(f64::NAN, |red| (p.edges - red) as f64 / p.edges as f64),
+        p.cm,
+    ]
+}
+
+/// Mean |ln(ours / paper)| over the figures both have: 0 = the paper's shape.
+fn distance(o: &[f64; 4], p: &[f64; 4]) -> f64 {
+    let v: Vec<f64> = o
+        .iter()
+        .zip(p)
+        .filter(|(a, b)| a.is_finite() && b.is_finite() && **a > 0.0 && **b > 0.0)
+        .map(|(a, b)| (a / b).ln().abs())
+        .collect();
+    if v.is_empty() {
+        f64::NAN
+    } else {
+        v.iter().sum::<f64>() / v.len() as f64
+    }
+}
+
+fn fmt_shape(v: &[f64; 4]) -> String {
+    format!(
+        "{} · {} · {} · {}",
+        num(Some(v[0]), 4),
+        num(Some(v[1]), 2),
+        pct(v[2]),
+        num(Some(v[3]), 1)
+    )
+}
+
+/// [`fmt_shape`] with QE / span after the QE.
+fn fmt_shape_span(v: &[f64; 4], span: f64) -> String {
+    format!(
+        "{} ({}) · {} · {} · {}",
+        num(Some(v[0]), 4),
+        num(Some(v[0] / span), 4),
+        num(Some(v[1]), 2),
+        pct(v[2]),
+        num(Some(v[3]), 1)
+    )
+}
+
+fn label(r: &RowResult) -> String {
+    match r.table {
+        TableId::GngParams => format!("GNG {}", r.id),
+        TableId::Models => display_name(r.model).to_string(),
+        TableId::Readings => r.id.clone(),
+    }
+}
+
+/// The row a reading's ratios are taken against (same data set), and its paper row.
+fn reference_of(id: &str) -> &'static str {
+    match id {
+        "gng-1.6-block-second" => "gng-params/1.4",
+        "gng-9.1-block-second" => "gng-params/9.3",
+        "gng-9.2-block-second" => "gng-params/9.4",
+        "msom-entropy-alpha" => "models/gamma-som",
+        _ => "models/gng",
+    }
+}
+
+fn paper_of(label: &str) -> Option<paper::PaperRow> {
+    let (table, id) = label.split_once('/')?;
+    match table {
+        "gng-params" => paper::gng_param_row(id),
+        "models" => id.parse().ok().and_then(paper::comparison_row),
+        _ => None,
+    }
+}
+
+/// The Markdown report; `png` is the picture's file name (linked, not checked).
+pub fn markdown(rep: &StudyReport, png: &str) -> String {
+    let mut s = String::new();
+    let m = &rep.machine;
+    let load = |l: Option<[f64; 3]>| {
+        l.map_or("?".into(), |l| {
+            format!("{:.2} {:.2} {:.2}", l[0], l[1], l[2])
+        })
+    };
+    let sets: Vec<&str> = rep.data.iter().map(|(n, _)| n.as_str()).collect();
+    let _ = writeln!(s, "# The paper's study as one command: `sonnplan study`\n");
+    let _ = writeln!(
+        s,
+        "Generated by `{}` (this page is its `study.md`; every number below comes from that run). \
+It trains every row of the paper's two result tables (\"Parameter study for GNG\", \"SONN comparison\") \
+and the model readings on every data set, measures each with `sonnplan::metrics::evaluate` (the code of \
+`sonnplan eval`), runs the paper's 3-joint, 15-trajectory qualitative experiment, and derives the verdicts \
+on the paper's hypotheses H1–H4 from those numbers by the rules stated in each section.\n",
+        rep.command
+    );
+    let _ = writeln!(
+        s,
+        "```sh\ncargo build --release\n./target/release/sonnplan study --out out/study --docs docs   # regenerates this page\n\
+# options: --data F.csv | --data-style paper|planner|both   --table gng-params|models|readings|all\n\
+#          --models gng,mgng,..  --queries N  --runs R (not the paper's setting)  --jobs J  --no-cm  --no-qualitative  --json\n```\n\n\
+Output in OUT: `data-<set>.csv`, per row `<set>-<table>-<row>.ckpt` (a normal checkpoint for `eval`, `export`, \
+`plot`) and `.json`, `study.json` (everything), `study.md` (this page), `study.png`, `qualitative-<set>-*.png`. \
+Rows of both data sets run `--jobs` at a time (default: the CPUs), the longest first.\n"
+    );
+    let _ = writeln!(
+        s,
+        "Machine: {} CPUs, {}; load average {} at the start, {} at the end (the machine is shared; \
+CPU times are the fair figure). Study wall time **{:.0} s**; CPU time of the process {:.0} s \
+(user + system, all threads), i.e. at least {:.0} s of wall time on {} idle CPUs.{}\n",
+        m.cpus,
+        m.cpu_model.as_deref().unwrap_or("unknown CPU"),
+        load(m.load_start),
+        load(m.load_end),
+        rep.seconds,
+        rep.cpu_seconds,
+        rep.cpu_seconds / m.cpus.max(1) as f64,
+        m.cpus,
+        rep.runs_override.map_or(String::new(), |r| format!(
+            " **#R overridden to {r} for every row** (not the paper's setting)."
+        )),
+    );
+    let _ = writeln!(
+        s,
+        "Columns: QE over all samples of the data set (not interpolated); span = RMS distance of the samples \
+to their mean; E/N = edges per neuron; removed = share of edges the 10° Chebyshev reduction removed; \
+CM = SPEC §10.3 (mean over reachable neuron pairs of weight distance × hops); \"comp.\" = connected \
+components before the reduction; train = wall s (CPU s); paths = {} seeded queries on the reduced graph: \
+success · median neurons · median largest joint step. Paper values: `paper.tex`; – = not reported.\n",
+        rep.eval.queries
+    );
+
+    // Data sets.
+    let _ = writeln!(s, "## Data sets\n");
+    let _ = writeln!(s, "| set | trajectories | samples | span (rad) | digest | GNG 9.4: QE / span · E/N · removed · CM | paper GNG 9.4 |");
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|");
+    let p94 = paper::gng_param_row("9.4").expect("the paper has 9.4");
+    for (name, d) in &rep.data {
+        let g = rep.row(name, "gng-params/9.4");
+        let cell = g.map_or("–".into(), |r| {
+            let v = shape(r);
+            format!(
+                "{} · {} · {} · {}",
+                num(Some(v[0] / d.span), 4),
+                num(Some(v[1]), 2),
+                pct(v[2]),
+                num(Some(v[3]), 1)
+            )
+        });
+        let pv = paper_shape(&p94);
+        let _ = writeln!(
+            s,
+            "| {name} | {} | {} | {:.3} | `{}` | {} | QE {} · {} · {} · {} |",
+            d.trajectories,
+            d.samples,
+            d.span,
+            d.digest,
+            cell,
+            num(Some(pv[0]), 4),
+            num(Some(pv[1]), 2),
+            pct(pv[2]),
+            num(Some(pv[3]), 1)
+        );
+    }
+    let _ = writeln!(
+        s,
+        "\n`paper` = `sonnplan generate --style paper` (lift, via over the barrier, lower; tool down), \
+`planner` = `--style planner` (private random vias, varied tool orientation, smoothed piecewise-linear \
+joint paths at a constant speed, its own step bound); `given` = `--data`. The paper's span is unknown, so \
+its QE / span cannot be formed; QE itself is compared below.\n"
+    );
+    if sets.len() > 1 {
+        let _ = writeln!(
+            s,
+            "### Per data set, and which set is closer to the paper, row by row\n"
+        );
+        let _ = writeln!(s, "Each cell: QE (QE / span) · E/N · removed · CM; the paper's cell has no span (unknown). Distance = mean |ln(ours / paper)| over QE, E/N, removed and CM (0 = the paper's numbers); the closer set has the smaller distance.\n");
+        let _ = write!(s, "| row | the paper |");
+        for n in &sets {
+            let _ = write!(s, " data `{n}` (distance) |");
+        }
+        let _ = writeln!(s, " closer |");
+        let _ = writeln!(s, "|---|---|{}---|", "---|".repeat(sets.len()));
+        let mut wins = vec![0usize; sets.len()];
+        for r in rep
+            .rows
+            .iter()
+            .filter(|r| r.data == sets[0] && r.paper.is_some() && r.table != TableId::Readings)
+        {
+            let p = paper_shape(&r.paper.expect("filtered"));
+            let lab = format!("{}/{}", r.table.name(), r.id);
+            let mut best = (f64::INFINITY, usize::MAX);
+            let _ = write!(s, "| {} | {} |", label(r), fmt_shape(&p));
+            for (k, n) in sets.iter().enumerate() {
+                match rep.row(n, &lab) {
+                    Some(o) => {
+                        let v = shape(o);
+                        let d = distance(&v, &p);
+                        if d < best.0 {
+                            best = (d, k);
+                        }
+                        let span = rep
+                            .data
+                            .iter()
+                            .find(|(m, _)| m == n)
+                            .map_or(f64::NAN, |(_, i)| i.span);
+                        let _ = write!(s, " {} ({:.2}) |", fmt_shape_span(&v, span), d);
+                    }
+                    None => {
+                        let _ = write!(s, " – |");
+                    }
+                }
+            }
+            let c = if best.1 == usize::MAX {
+                "–"
+            } else {
+                wins[best.1] += 1;
+                sets[best.1]
+            };
+            let _ = writeln!(s, " {c} |");
+        }
+        let _ = writeln!(
+            s,
+            "\nCloser in {}.\n",
+            sets.iter()
+                .zip(&wins)
+                .map(|(n, w)| format!("{w} rows: {n}"))
+                .collect::<Vec<_>>()
+                .join("; ")
+        );
+    }
+
+    for name in &sets {
+        let gng: Vec<&RowResult> = rep
+            .table(TableId::GngParams)
+            .filter(|r| r.data == *name)
+            .collect();
+        if !gng.is_empty() {
+            let _ = writeln!(s, "## Parameter study for GNG — data `{name}`\n");
+            let _ = writeln!(s, "| test | #R | norm | #B | int. | #N ours | #N paper | QE ours | QE paper | #Con. / CM ours | #Con. / CM paper | #Red. / CM ours | #Red. / CM paper | removed ours / paper | comp. | train s | paths |");
+            let _ = writeln!(
+                s,
+                "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+            );
+            for r in gng {
+                let (o, p) = (ours(r), theirs(r));
+                let int = match r.train.interpolate {
+                    0 => "no".to_string(),
+                    k => format!("{k}x"),
+                };
+                let pr = r.paper.map_or(f64::NAN, |p| paper_shape(&p)[2]);
+                let _ = writeln!(
+                    s,
+                    "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} / {} | {} | {} | {} |",
+                    r.id, r.train.runs, param(r, "norm"), param(r, "blocked"), int,
+                    o[0], p[0], o[1], p[1], o[2], p[2], o[3], p[3], pct(removed(r)), pct(pr),
+                    r.evaluation.components, train_time(r), paths(r)
+                );
+            }
+            s.push('\n');
+        }
+        let models: Vec<&RowResult> = rep
+            .table(TableId::Models)
+            .filter(|r| r.data == *name)
+            .collect();
+        if !models.is_empty() {
+            let _ = writeln!(s, "## SONN comparison — data `{name}`\n");
+            let _ = writeln!(s, "| model | #N ours | #N paper | QE ours | QE paper | #Con. / CM ours | #Con. / CM paper | #Red. / CM ours | #Red. / CM paper | removed ours / paper | comp. | TE | train s | paths |");
+            let _ = writeln!(
+                s,
+                "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+            );
+            for r in models {
+                let (o, p) = (ours(r), theirs(r));
+                let pr = r.paper.map_or(f64::NAN, |p| paper_shape(&p)[2]);
+                let _ =
+                    writeln!(
+                    s,
+                    "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} / {} | {} | {} | {} | {} |",
+                    display_name(r.model), o[0], p[0], o[1], p[1], o[2], p[2], o[3], p[3],
+                    pct(removed(r)), pct(pr),
+                    r.evaluation.components,
+                    num(Some(r.evaluation.te), 3),
+                    train_time(r),
+                    paths(r)
+                );
+            }
+            s.push('\n');
+        }
+    }
+    if rep
+        .rows
+        .iter()
+        .any(|r| r.model == crate::sonn::ModelKind::Sgng)
+    {
+        let _ = writeln!(
+            s,
+            "**SGNG is kept out of every ranking and hypothesis below**: it is SPEC §7's low-confidence \
+reconstruction with two private nodes per segment, so it has about twice the other GNG models' nodes \
+(paper: fewer, 8968) and a QE that is not comparable. Its rows are reported, not ranked.\n"
+        );
+    }
+
+    readings(&mut s, rep, &sets);
+    hypotheses(&mut s, rep, &sets);
+    qualitative(&mut s, rep);
+
+    let no_edges: Vec<&RowResult> = rep
+        .rows
+        .iter()
+        .filter(|r| r.no_edges_reason.is_some() && r.data == sets[0])
+        .collect();
+    if !no_edges.is_empty() {
+        let _ = writeln!(s, "## Notes\n\nNo edges by design:\n");
+        for r in no_edges {
+            let _ = writeln!(
+                s,
+                "* {}: {}",
+                display_name(r.model),
+                r.no_edges_reason.unwrap_or_default()
+            );
+        }
+        s.push('\n');
+    }
+    if !rep.skipped.is_empty() {
+        let _ = writeln!(s, "Skipped (not in this build):\n");
+        for k in &rep.skipped {
+            let _ = writeln!(s, "* {} {}: {}", k.table.name(), k.model, k.reason);
+        }
+        s.push('\n');
+    }
+    let _ = writeln!(
+        s,
+        "![QE, edges and CM per row on the `{}` data, ours (blue) vs the paper (orange)]({png})",
+        sets.first().copied().unwrap_or("")
+    );
+    s
+}
