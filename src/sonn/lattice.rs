@@ -113,6 +113,26 @@ pub(crate) fn check_total_steps(total_steps: u64) -> Result<(), ParamError> {
     )
 }
 
+/// Checks given start weights: row-major `n × dof` for the lattice, and T ≥ 1 steps.
+pub(crate) fn check_start(
+    lat: &Lattice,
+    dof: usize,
+    weights: &[f64],
+    total_steps: u64,
+) -> Result<(), ParamError> {
+    check_total_steps(total_steps)?;
+    if dof == 0 || weights.len() != lat.n() * dof {
+        return Err(ParamError::Data(format!(
+            "{} weights given, a {}×{} map in {dof}-D needs {}",
+            weights.len(),
+            lat.rows,
+            lat.cols,
+            lat.n() * dof
+        )));
+    }
+    Ok(())
+}
+
 /// `m` random distinct training samples (distinct sample indices), row-major `m × dof` (§0.5).
 pub(crate) fn init_from_samples(
     data: &crate::data::Dataset,

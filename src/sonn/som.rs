@@ -82,16 +82,7 @@ impl Som {
         seed: u64,
     ) -> Result<Som, ParamError> {
         let lat = params.validate()?;
-        lattice::check_total_steps(total_steps)?;
-        if dof == 0 || weights.len() != lat.n() * dof {
-            return Err(ParamError::Data(format!(
-                "{} weights given, a {}×{} map in {dof}-D needs {}",
-                weights.len(),
-                lat.rows,
-                lat.cols,
-                lat.n() * dof
-            )));
-        }
+        lattice::check_start(&lat, dof, weights, total_steps)?;
         let rng = lattice::rng_from_seed(seed);
         Ok(Som::build(params, lat, dof, weights, total_steps, rng))
     }
