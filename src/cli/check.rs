@@ -2,8 +2,6 @@
 
 use anyhow::bail;
 use sonnplan::data::read_csv;
-use sonnplan::robot::Robot;
-use sonnplan::scene::Scene;
 use std::path::PathBuf;
 
 /// Arguments of `sonnplan check`.
@@ -28,14 +26,7 @@ pub struct Args {
 
 /// Runs `sonnplan check`.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let robot = match &args.urdf {
-        Some(p) => Robot::from_urdf_file(p, "tool0")?,
-        None => Robot::ur3(),
-    };
-    let scene = match &args.scene {
-        Some(p) => Scene::from_toml_file(p)?,
-        None => Scene::table_and_barrier(),
-    };
+    let (robot, scene) = super::robot_and_scene(args.urdf.as_deref(), args.scene.as_deref())?;
     if !(args.margin.is_finite() && args.margin > 0.0) {
         bail!("--margin must be a positive number of metres");
     }

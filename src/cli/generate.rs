@@ -2,8 +2,6 @@
 
 use anyhow::Context;
 use sonnplan::data::{generate, interpolate, write_csv, GenerateConfig};
-use sonnplan::robot::Robot;
-use sonnplan::scene::Scene;
 use std::path::PathBuf;
 
 /// Arguments of `sonnplan generate`.
@@ -38,14 +36,7 @@ pub struct Args {
 
 /// Runs `sonnplan generate`.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let robot = match &args.urdf {
-        Some(p) => Robot::from_urdf_file(p, "tool0")?,
-        None => Robot::ur3(),
-    };
-    let scene = match &args.scene {
-        Some(p) => Scene::from_toml_file(p)?,
-        None => Scene::table_and_barrier(),
-    };
+    let (robot, scene) = super::robot_and_scene(args.urdf.as_deref(), args.scene.as_deref())?;
     let mut cfg = match &args.config {
         Some(p) => {
             let text = std::fs::read_to_string(p)

@@ -1,4 +1,4 @@
-//! One file per subcommand.
+//! One file per subcommand, and what several of them share.
 
 pub mod bench;
 pub mod check;
@@ -18,3 +18,20 @@ pub mod status;
 pub mod study;
 pub mod train;
 pub mod verify;
+
+/// The robot (`--urdf`, tip `tool0`; default the UR3) and the scene (`--scene`; default
+/// the table with the barrier) a command works in.
+pub fn robot_and_scene(
+    urdf: Option<&std::path::Path>,
+    scene: Option<&std::path::Path>,
+) -> anyhow::Result<(sonnplan::robot::Robot, sonnplan::scene::Scene)> {
+    let robot = match urdf {
+        Some(p) => sonnplan::robot::Robot::from_urdf_file(p, "tool0")?,
+        None => sonnplan::robot::Robot::ur3(),
+    };
+    let scene = match scene {
+        Some(p) => sonnplan::scene::Scene::from_toml_file(p)?,
+        None => sonnplan::scene::Scene::table_and_barrier(),
+    };
+    Ok((robot, scene))
+}

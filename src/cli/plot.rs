@@ -2,8 +2,6 @@
 
 use anyhow::{bail, Context};
 use sonnplan::data::read_csv;
-use sonnplan::robot::Robot;
-use sonnplan::scene::Scene;
 use std::path::PathBuf;
 
 /// What to draw.
@@ -47,14 +45,7 @@ pub fn run(cmd: Command) -> anyhow::Result<()> {
 }
 
 fn data(a: DataArgs) -> anyhow::Result<()> {
-    let robot = match &a.urdf {
-        Some(p) => Robot::from_urdf_file(p, "tool0")?,
-        None => Robot::ur3(),
-    };
-    let scene = match &a.scene {
-        Some(p) => Scene::from_toml_file(p)?,
-        None => Scene::table_and_barrier(),
-    };
+    let (robot, scene) = super::robot_and_scene(a.urdf.as_deref(), a.scene.as_deref())?;
     let joints: Vec<usize> = a
         .joints
         .split(',')
