@@ -101,7 +101,7 @@ pub fn status_json(s: &StatusResponse) -> serde_json::Value {
             "p999": hist_percentile(h, 0.999),
         },
     });
-    // Hot-swap fields (issue 7): active_version, active_path, last_refusal, ...
+    // Hot-swap fields: active_version, active_path, last_refusal, ...
     if let Some(m) = j.as_object_mut() {
         m.extend(sonnplan::service::swap::state_json(&s.swap));
     }

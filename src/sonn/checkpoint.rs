@@ -1,6 +1,6 @@
 //! Checkpoints: the full training state of any model, saved atomically to a file.
 //!
-//! # Adding a model (h/som, h/grow)
+//! # Adding a model
 //! 1. Derive `Debug, Clone, PartialEq, Serialize, Deserialize` on the model struct and its
 //!    params (keep the RNG `ChaCha8Rng` inside the struct; `#[serde(skip)]` scratch buffers
 //!    only, so a resumed model continues bit-identically).

@@ -7,9 +7,8 @@
 //! `sonnplan eval`, so a row of `study.json` equals `eval` on its checkpoint.
 //! [`paper`] holds the paper's numbers; [`markdown`] and [`plot_study`] put ours beside them.
 //!
-//! Models that this build cannot train yet ([`BuildError::NotBuilt`], or no paper preset)
-//! are skipped with a note rather than failing the study, so the table grows as models
-//! are registered in [`AnyModel`].
+//! A row whose model this build cannot train ([`BuildError::NotBuilt`], or no paper
+//! preset) is skipped with a note rather than failing the study.
 //!
 //! * [`rows`]: the rows of each table and their presets ([`plan`]);
 //! * [`run`]: training and measuring a row, and the whole study ([`run()`]);
