@@ -1,6 +1,6 @@
 //! Checkpoints: the full training state of any model, saved atomically to a file.
 //!
-//! # Adding a model (h/som, h/grow)
+//! # Adding a model
 //! 1. Derive `Debug, Clone, PartialEq, Serialize, Deserialize` on the model struct and its
 //!    params (keep the RNG `ChaCha8Rng` inside the struct; `#[serde(skip)]` scratch buffers
 //!    only, so a resumed model continues bit-identically).
@@ -24,6 +24,7 @@ use thiserror::Error;
 use super::gamma_gng::{GammaGng, GammaGngParams};
 use super::gamma_som::{GammaSom, GammaSomParams};
 use super::gng::{Gng, GngParams};
+use super::growing::GrowthParams;
 use super::mgng::{Mgng, MgngParams};
 use super::mng::{Mng, MngParams};
 use super::msom::{Msom, MsomParams};
