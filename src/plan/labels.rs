@@ -362,7 +362,7 @@ impl<'a> Labels<'a> {
     ) -> Option<(u32, &'a LabelEntry)> {
         let u = *g.neighbors(v as usize).get(e.slot as usize)?;
         let eu = self.entry(u, hub)?;
-        (eu.dist + 1 == e.dist).then_some((u, eu))
+        (e.dist.checked_sub(1) == Some(eu.dist)).then_some((u, eu))
     }
 
     /// A shortest path (hops) `s … t` of `g` (the graph the labels were built
@@ -386,7 +386,8 @@ impl<'a> Labels<'a> {
         out[last] = t;
         // Both halves walk toward the hub in one loop: their loads are
         // independent, so the memory latencies of the two chains overlap.
-        // Every step lowers the distance by one, so the loop ends.
+        // Every step lowers the distance by one (a node at distance 0 that is
+        // not the hub has no step), so the loop ends within `last` steps.
         let (mut a, mut ea, mut b, mut eb) = (s, es, t, et);
         while a != h || b != h {
             if a != h {
@@ -402,9 +403,6 @@ impl<'a> Labels<'a> {
                 };
                 (b, eb) = (u, eu);
                 out[last - (et.dist - eb.dist) as usize] = b;
-            }
-            if (a != h && ea.dist == 0) || (b != h && eb.dist == 0) {
-                return false;
             }
         }
         true
