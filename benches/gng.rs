@@ -6,7 +6,7 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use sonnplan::graph::Graph;
-use sonnplan::plan::{IndexedGraph, Wavefront};
+use sonnplan::plan::{IndexedGraph, Wavefront, WavefrontPlanner};
 use sonnplan::sonn::distance::Norm;
 use sonnplan::sonn::gng::{Gng, GngParams};
 use sonnplan::sonn::Model;

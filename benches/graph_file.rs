@@ -14,7 +14,7 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use graph_file_common::{synth_graph, Lcg, TestArm};
 use sonnplan::graph::file::{write_graph, GraphFile, GraphMeta, WriteOptions};
 use sonnplan::graph::Graph;
-use sonnplan::plan::wavefront::Wavefront;
+use sonnplan::plan::wavefront::{Wavefront, WavefrontPlanner};
 use sonnplan::plan::{GraphView, IndexedGraph};
 
 const N: usize = 10_000;

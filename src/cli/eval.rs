@@ -19,6 +19,16 @@ pub struct Args {
     /// Trajectories to measure QE/TE on and to draw queries from (CSV).
     #[arg(long)]
     pub data: PathBuf,
+    #[command(flatten)]
+    pub measures: Measures,
+    /// Print one compact JSON line (default: pretty JSON).
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// The path-measure options `eval` and `study` share.
+#[derive(clap::Args)]
+pub struct Measures {
     /// Number of start/goal queries (first sample of one trajectory → last of another).
     #[arg(long, default_value_t = 200)]
     pub queries: usize,
@@ -28,12 +38,21 @@ pub struct Args {
     /// Snap limit for start/goal (radians).
     #[arg(long, default_value_t = sonnplan::plan::wavefront::DEFAULT_MAX_SNAP)]
     pub max_snap: f64,
-    /// Skip the C-measure (it costs one BFS per neuron).
+    /// Skip the C-measure (it costs one BFS per neuron of every graph).
     #[arg(long)]
     pub no_cm: bool,
-    /// Print one compact JSON line (default: pretty JSON).
-    #[arg(long)]
-    pub json: bool,
+}
+
+impl Measures {
+    /// The library's options for these flags.
+    pub fn options(&self) -> EvalOptions {
+        EvalOptions {
+            queries: self.queries,
+            query_seed: self.query_seed,
+            max_snap: self.max_snap,
+            cm: !self.no_cm,
+        }
+    }
 }
 
 /// Runs `sonnplan eval`.
@@ -43,12 +62,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let data = read_csv(&a.data, None).with_context(|| format!("reading {}", a.data.display()))?;
     ck.check_data(&data)?;
     let m = ck.model.model();
-    let opts = EvalOptions {
-        queries: a.queries,
-        query_seed: a.query_seed,
-        max_snap: a.max_snap,
-        cm: !a.no_cm,
-    };
+    let opts = a.measures.options();
     let e = evaluate_model(m, &data, &opts);
     // Keys as before the evaluation moved into the library (tests and scripts read them).
     let out = json!({

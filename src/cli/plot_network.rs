@@ -12,7 +12,8 @@ use sonnplan::plan::check::SceneCheck;
 use sonnplan::plan::reduction::{reduce, DEFAULT_THRESHOLD};
 use sonnplan::plan::smooth::smooth;
 use sonnplan::plan::timing::{time_path, Limits};
-use sonnplan::plan::{IndexedGraph, Wavefront};
+use sonnplan::plan::{IndexedGraph, Wavefront, WavefrontPlanner};
+use sonnplan::plot::{chart3d, Camera};
 use sonnplan::sonn::checkpoint::Checkpoint;
 use sonnplan_ipc::trajectory::{path_length, Trajectory};
 use sonnplan_ipc::{MAX_DOF, MAX_WAYPOINTS};
@@ -159,7 +160,6 @@ pub fn network(a: NetworkArgs) -> anyhow::Result<()> {
         pts.extend(d.flat().chunks_exact(d.dof()).map(pick));
     }
     let b = bounds(pts.into_iter());
-    sonnplan::plot::register_fonts();
     let root = BitMapBackend::new(&a.out, (1400, 1200)).into_drawing_area();
     root.fill(&WHITE)?;
     let title = format!(
@@ -169,16 +169,12 @@ pub fn network(a: NetworkArgs) -> anyhow::Result<()> {
         g.n_edges(),
         if a.reduced { " (reduced)" } else { "" }
     );
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 28))
-        .margin(20)
-        .build_cartesian_3d(b[0].0..b[0].1, b[1].0..b[1].1, b[2].0..b[2].1)?;
-    chart.with_projection(|mut p| {
-        p.pitch = 0.45;
-        p.yaw = 0.6;
-        p.scale = 0.85;
-        p.into_matrix()
-    });
+    let camera = Camera {
+        pitch: 0.45,
+        yaw: 0.6,
+        scale: 0.85,
+    };
+    let mut chart = chart3d(&root, title, 28, 20, b, camera)?;
     chart
         .configure_axes()
         .x_formatter(&|v| format!("q{} {v:.1}", j[0]))
@@ -304,42 +300,35 @@ pub fn path(a: PathArgs) -> anyhow::Result<()> {
         r.1 = r.1.min(0.6);
     }
     b[2].1 = b[2].1.min(0.8);
-    sonnplan::plot::register_fonts();
     let root = BitMapBackend::new(&a.out, (1400, 1200)).into_drawing_area();
     root.fill(&WHITE)?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(
-            format!(
-                "tool path, query {}: {} neurons, {} hops{}{}",
-                a.query,
-                out.len(),
-                info.hops,
-                if a.unreduced {
-                    " (unreduced graph)"
-                } else {
-                    " (reduced graph)"
-                },
-                match &clearance {
-                    Some(c) if c.distance > 0.0 => {
-                        format!(
-                            "; arm clears the request obstacles by {:.0} mm",
-                            c.distance * 1e3
-                        )
-                    }
-                    Some(c) => format!("; {} touches {}", c.link, c.obstacle),
-                    None => String::new(),
-                }
-            ),
-            ("sans-serif", 28),
-        )
-        .margin(20)
-        .build_cartesian_3d(b[0].0..b[0].1, b[2].0..b[2].1, b[1].0..b[1].1)?;
-    chart.with_projection(|mut p| {
-        p.pitch = 0.4;
-        p.yaw = 0.7;
-        p.scale = 0.85;
-        p.into_matrix()
-    });
+    let title = format!(
+        "tool path, query {}: {} neurons, {} hops{}{}",
+        a.query,
+        out.len(),
+        info.hops,
+        if a.unreduced {
+            " (unreduced graph)"
+        } else {
+            " (reduced graph)"
+        },
+        match &clearance {
+            Some(c) if c.distance > 0.0 => {
+                format!(
+                    "; arm clears the request obstacles by {:.0} mm",
+                    c.distance * 1e3
+                )
+            }
+            Some(c) => format!("; {} touches {}", c.link, c.obstacle),
+            None => String::new(),
+        }
+    );
+    let camera = Camera {
+        pitch: 0.4,
+        yaw: 0.7,
+        scale: 0.85,
+    };
+    let mut chart = chart3d(&root, title, 28, 20, [b[0], b[2], b[1]], camera)?;
     chart
         .configure_axes()
         .x_formatter(&|v| format!("x {v:.2}"))

@@ -8,7 +8,6 @@ use std::time::Instant;
 use anyhow::Context;
 
 use sonnplan::data::{generate, read_csv, write_csv, GenerateConfig, Style};
-use sonnplan::metrics::EvalOptions;
 use sonnplan::robot::Robot;
 use sonnplan::scene::Scene;
 use sonnplan::study::{
@@ -42,18 +41,8 @@ pub struct Args {
     /// Output directory (checkpoints, one JSON per row, study.json, study.md, study.png).
     #[arg(long, default_value = "out/study")]
     pub out: PathBuf,
-    /// Start/goal queries per row for the path measures.
-    #[arg(long, default_value_t = 200)]
-    pub queries: usize,
-    /// Seed of the query set.
-    #[arg(long, default_value_t = 7)]
-    pub query_seed: u64,
-    /// Snap limit for start/goal (radians).
-    #[arg(long, default_value_t = sonnplan::plan::wavefront::DEFAULT_MAX_SNAP)]
-    pub max_snap: f64,
-    /// Skip the C-measure (one BFS per neuron per graph).
-    #[arg(long)]
-    pub no_cm: bool,
+    #[command(flatten)]
+    pub measures: super::eval::Measures,
     /// Override every row's number of runs #R (quick looks; not the paper's setting).
     #[arg(long)]
     pub runs: Option<u32>,
@@ -123,12 +112,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         }
     };
     let opts = StudyOptions {
-        eval: EvalOptions {
-            queries: a.queries,
-            query_seed: a.query_seed,
-            max_snap: a.max_snap,
-            cm: !a.no_cm,
-        },
+        eval: a.measures.options(),
         runs: a.runs,
         out_dir: a.out.clone(),
         jobs: a
@@ -190,7 +174,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             q.push(study::qualitative::run(
                 &set.name,
                 &set.data,
-                a.query_seed,
+                a.measures.query_seed,
                 opts.jobs,
                 &a.out,
             )?);

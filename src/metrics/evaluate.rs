@@ -11,7 +11,7 @@ use super::{sequence_preservation, PathStats, Query, SequenceStats};
 use crate::data::Dataset;
 use crate::graph::Graph;
 use crate::plan::reduction::{reduce, DEFAULT_THRESHOLD};
-use crate::plan::{BiWavefront, IndexedGraph, Wavefront};
+use crate::plan::{BiWavefront, IndexedGraph, Wavefront, WavefrontPlanner};
 use crate::sonn::{Model, ModelKind};
 
 /// How to evaluate (the defaults are `eval`'s).

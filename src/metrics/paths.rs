@@ -4,7 +4,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use crate::data::Dataset;
-use crate::plan::{IndexedGraph, Wavefront};
+use crate::plan::{IndexedGraph, Wavefront, WavefrontPlanner};
 use crate::sonn::distance::{chebyshev, dist2};
 
 /// Steps longer than this (Chebyshev) count as joint-angle jumps: 10°.

@@ -17,7 +17,7 @@
 //!    reference).
 
 use super::search::{Exclusion, Scratch};
-use super::wavefront::{snap, PlanError, PlanInfo, DEFAULT_MAX_SNAP};
+use super::wavefront::{PlanError, WavefrontPlanner, DEFAULT_MAX_SNAP};
 use super::GraphView;
 
 /// Per-side BFS state on the shared [`Scratch`]: `dist` = level, `mark` = on a
@@ -83,34 +83,15 @@ impl BiWavefront {
         self.max_snap = max_snap;
         self
     }
+}
 
-    /// Plans like [`super::Wavefront::plan`] and returns the same path.
-    pub fn plan(
-        &mut self,
-        g: &impl GraphView,
-        start: &[f64],
-        goal: &[f64],
-        excluded: &[[u32; 2]],
-        out: &mut Vec<u32>,
-    ) -> Result<PlanInfo, PlanError> {
-        out.clear();
-        if g.n_neurons() == 0 {
-            return Err(PlanError::EmptyGraph);
-        }
-        let (bs, ds, bg, dg) = snap(g, start, goal, self.max_snap)?;
-        let (hops, visited) = self.plan_neurons(g, bs as u32, bg as u32, excluded, out)?;
-        Ok(PlanInfo {
-            start: bs as u32,
-            goal: bg as u32,
-            start_distance: ds,
-            goal_distance: dg,
-            hops,
-            visited,
-        })
+/// [`WavefrontPlanner::plan`] returns the same path as [`super::Wavefront`]'s.
+impl WavefrontPlanner for BiWavefront {
+    fn max_snap(&self) -> f64 {
+        self.max_snap
     }
 
-    /// Plans between two neurons; returns (hops, labelled neurons).
-    pub fn plan_neurons(
+    fn plan_neurons(
         &mut self,
         g: &impl GraphView,
         bs: u32,

@@ -26,7 +26,7 @@ pub use check::MotionCheck;
 pub use planner::Planner;
 pub use reduction::{reduce, ReductionReport};
 pub use search::{Exclusion, Scratch};
-pub use wavefront::{PlanError, PlanInfo, Wavefront};
+pub use wavefront::{PlanError, PlanInfo, Wavefront, WavefrontPlanner};
 
 use crate::graph::{Csr, Graph};
 

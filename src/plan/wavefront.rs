@@ -115,48 +115,6 @@ impl Wavefront {
         self.ex.clear();
         self.ex.insert_pairs(g, excluded);
     }
-
-    /// Plans from `start` to `goal`, skipping the undirected edges in `excluded`.
-    /// Writes the neuron sequence `b_s … b_g` into `out` (cleared first); no heap
-    /// allocation when `out` has capacity and the graph fits the buffers.
-    pub fn plan(
-        &mut self,
-        g: &impl GraphView,
-        start: &[f64],
-        goal: &[f64],
-        excluded: &[[u32; 2]],
-        out: &mut Vec<u32>,
-    ) -> Result<PlanInfo, PlanError> {
-        out.clear();
-        let n = g.n_neurons();
-        if n == 0 {
-            return Err(PlanError::EmptyGraph);
-        }
-        let (bs, ds, bg, dg) = snap(g, start, goal, self.max_snap)?;
-        self.exclude(g, excluded);
-        let (hops, visited) = wavefront(g, &mut self.sc, &self.ex, bs as u32, bg as u32, out)?;
-        Ok(PlanInfo {
-            start: bs as u32,
-            goal: bg as u32,
-            start_distance: ds,
-            goal_distance: dg,
-            hops,
-            visited,
-        })
-    }
-
-    /// Plans between two neurons directly (no snapping).
-    pub fn plan_neurons(
-        &mut self,
-        g: &impl GraphView,
-        bs: u32,
-        bg: u32,
-        excluded: &[[u32; 2]],
-        out: &mut Vec<u32>,
-    ) -> Result<u32, PlanError> {
-        self.exclude(g, excluded);
-        wavefront(g, &mut self.sc, &self.ex, bs, bg, out).map(|(h, _)| h)
-    }
 }
 
 /// The spec's wavefront between two neurons on a caller's [`Scratch`] and
@@ -204,6 +162,69 @@ pub fn wavefront(
         l -= 1;
     }
     Ok((l0, visited))
+}
+
+/// The two wavefront planners ([`Wavefront`], [`super::BiWavefront`]) differ only
+/// in the search between the snapped neurons; the front end is this trait's.
+pub trait WavefrontPlanner {
+    /// Snap limit (radians), see [`DEFAULT_MAX_SNAP`].
+    fn max_snap(&self) -> f64;
+
+    /// The search between two neurons, skipping the undirected edges in
+    /// `excluded`: writes `b_s … b_g` to `out`, returns `(hops, labelled neurons)`.
+    fn plan_neurons(
+        &mut self,
+        g: &impl GraphView,
+        bs: u32,
+        bg: u32,
+        excluded: &[[u32; 2]],
+        out: &mut Vec<u32>,
+    ) -> Result<(u32, u32), PlanError>;
+
+    /// Plans from `start` to `goal` ([`snap`], then [`Self::plan_neurons`]). Writes the
+    /// neuron sequence `b_s … b_g` into `out` (cleared first); no heap allocation
+    /// when `out` has capacity and the graph fits the buffers.
+    fn plan(
+        &mut self,
+        g: &impl GraphView,
+        start: &[f64],
+        goal: &[f64],
+        excluded: &[[u32; 2]],
+        out: &mut Vec<u32>,
+    ) -> Result<PlanInfo, PlanError> {
+        out.clear();
+        if g.n_neurons() == 0 {
+            return Err(PlanError::EmptyGraph);
+        }
+        let (bs, ds, bg, dg) = snap(g, start, goal, self.max_snap())?;
+        let (hops, visited) = self.plan_neurons(g, bs as u32, bg as u32, excluded, out)?;
+        Ok(PlanInfo {
+            start: bs as u32,
+            goal: bg as u32,
+            start_distance: ds,
+            goal_distance: dg,
+            hops,
+            visited,
+        })
+    }
+}
+
+impl WavefrontPlanner for Wavefront {
+    fn max_snap(&self) -> f64 {
+        self.max_snap
+    }
+
+    fn plan_neurons(
+        &mut self,
+        g: &impl GraphView,
+        bs: u32,
+        bg: u32,
+        excluded: &[[u32; 2]],
+        out: &mut Vec<u32>,
+    ) -> Result<(u32, u32), PlanError> {
+        self.exclude(g, excluded);
+        wavefront(g, &mut self.sc, &self.ex, bs, bg, out)
+    }
 }
 
 /// Maps start and goal to their nearest neurons (SPEC §12 step 1), refusing a

@@ -8,6 +8,8 @@
 pub mod data;
 pub mod trajectory;
 
+use plotters::coord::cartesian::Cartesian3d;
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
@@ -97,6 +99,46 @@ pub fn padded_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
 
 /// A 3-D scatter of coloured points with axis names, in `area`.
 ///
+/// A camera for [`chart3d`]: plotters' pitch and yaw (radians) and scale.
+#[derive(Debug, Clone, Copy)]
+pub struct Camera {
+    /// Tilt toward the viewer.
+    pub pitch: f64,
+    /// Turn about the vertical axis.
+    pub yaw: f64,
+    /// Zoom (1 = the whole area).
+    pub scale: f64,
+}
+
+/// The 3-D chart every 3-D picture draws on: a caption of `caption_size` px,
+/// `margin` px, plotters' axis ranges `[x, y (up), z (depth)]`, seen from `camera`.
+pub fn chart3d<'a, DB: DrawingBackend>(
+    area: &'a DrawingArea<DB, Shift>,
+    caption: impl AsRef<str>,
+    caption_size: u32,
+    margin: u32,
+    ranges: [(f64, f64); 3],
+    camera: Camera,
+) -> Result<Chart3d<'a, DB>, DrawingAreaErrorKind<DB::ErrorType>> {
+    register_fonts();
+    let [x, y, z] = ranges;
+    let mut chart = ChartBuilder::on(area)
+        .caption(caption, (FONT, caption_size))
+        .margin(margin)
+        .build_cartesian_3d(x.0..x.1, y.0..y.1, z.0..z.1)?;
+    chart.with_projection(move |mut p| {
+        p.pitch = camera.pitch;
+        p.yaw = camera.yaw;
+        p.scale = camera.scale;
+        p.into_matrix()
+    });
+    Ok(chart)
+}
+
+/// What [`chart3d`] returns.
+pub type Chart3d<'a, DB> =
+    ChartContext<'a, DB, Cartesian3d<RangedCoordf64, RangedCoordf64, RangedCoordf64>>;
+
 /// `ranges` are the axis ranges; points outside are clipped by plotters.
 pub fn scatter3d<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
@@ -106,22 +148,14 @@ pub fn scatter3d<DB: DrawingBackend>(
     points: impl Iterator<Item = ([f64; 3], RGBColor)>,
     point_size: u32,
 ) -> Result<(), String> {
-    register_fonts();
-    let mut chart = ChartBuilder::on(area)
-        .caption(title, (FONT, 22))
-        .margin(10)
-        .build_cartesian_3d(
-            ranges[0].0..ranges[0].1,
-            ranges[2].0..ranges[2].1,
-            ranges[1].0..ranges[1].1,
-        )
-        .map_err(|e| format!("{e:?}"))?;
-    chart.with_projection(|mut p| {
-        p.yaw = 0.7;
-        p.pitch = 0.35;
-        p.scale = 0.75;
-        p.into_matrix()
-    });
+    let camera = Camera {
+        pitch: 0.35,
+        yaw: 0.7,
+        scale: 0.75,
+    };
+    let (x, y, z) = (ranges[0], ranges[2], ranges[1]);
+    let mut chart =
+        chart3d(area, title, 22, 10, [x, y, z], camera).map_err(|e| format!("{e:?}"))?;
     chart
         .configure_axes()
         .label_style((FONT, 13))
@@ -138,7 +172,6 @@ pub fn scatter3d<DB: DrawingBackend>(
     // Axis names beside the edges that carry the tick labels (plotters draws x ticks
     // along z = max, depth ticks along x = max, height ticks along x = min, z = max).
     let style = (FONT, 17).into_font().color(&BLACK);
-    let (x, y, z) = (ranges[0], ranges[2], ranges[1]);
     let below = y.0 - 0.16 * (y.1 - y.0);
     let labels = [
         (axis_names[0], (0.5 * (x.0 + x.1), below, z.1)),

@@ -18,7 +18,7 @@ use super::StudyError;
 use crate::data::Dataset;
 use crate::graph::Graph;
 use crate::metrics::{components, quantization_error, sequence_preservation};
-use crate::plot::{draw_err, register_fonts, PlotError, FONT};
+use crate::plot::{chart3d, draw_err, register_fonts, Camera, PlotError, FONT};
 use crate::sonn::checkpoint::AnyModel;
 use crate::sonn::preset::Preset;
 use crate::sonn::trainer::{interpolate, train, TrainOptions};
@@ -260,17 +260,12 @@ fn draw(
             r.edges,
             r.components
         );
-        let mut chart = ChartBuilder::on(area)
-            .caption(title, (FONT, 20))
-            .margin(8)
-            .build_cartesian_3d(b[0].0..b[0].1, b[2].0..b[2].1, b[1].0..b[1].1)
-            .map_err(&err)?;
-        chart.with_projection(|mut p| {
-            p.yaw = 0.7;
-            p.pitch = 0.35;
-            p.scale = 0.8;
-            p.into_matrix()
-        });
+        let camera = Camera {
+            pitch: 0.35,
+            yaw: 0.7,
+            scale: 0.8,
+        };
+        let mut chart = chart3d(area, title, 20, 8, [b[0], b[2], b[1]], camera).map_err(&err)?;
         chart
             .configure_axes()
             .label_style((FONT, 11))

@@ -10,7 +10,7 @@ use sonnplan::graph::file::{
     point_segment_distance, write_graph, GraphFile, GraphMeta, ReadOptions, WriteOptions,
 };
 use sonnplan::graph::Graph;
-use sonnplan::plan::wavefront::Wavefront;
+use sonnplan::plan::wavefront::{Wavefront, WavefrontPlanner};
 use sonnplan::plan::IndexedGraph;
 use sonnplan::robot::Robot;
 

@@ -3,7 +3,7 @@
 use proptest::prelude::*;
 use sonnplan::graph::Graph;
 use sonnplan::plan::reduction::{reduce, DEFAULT_THRESHOLD};
-use sonnplan::plan::wavefront::{PlanError, Wavefront};
+use sonnplan::plan::wavefront::{PlanError, Wavefront, WavefrontPlanner};
 use sonnplan::plan::{GraphView, IndexedGraph};
 use std::collections::VecDeque;
 
@@ -90,7 +90,7 @@ proptest! {
         let mut out = Vec::new();
         let d = bfs(&g, t);
         match wf.plan_neurons(&ig, s as u32, t as u32, &[], &mut out) {
-            Ok(h) => {
+            Ok((h, _)) => {
                 prop_assert_eq!(Some(h), d[s]);
                 prop_assert_eq!(out.len() as u32, h + 1);
                 prop_assert_eq!(out[0] as usize, s);
