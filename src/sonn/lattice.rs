@@ -440,62 +440,65 @@ impl LatticeCore {
             }),
             _ => None,
         };
-        let best = run_pass(self, pv.as_ref(), search, gw, norm, grow, acc, s);
+        let best = run_pass(Pass {
+            core: self,
+            pv: pv.as_ref(),
+            search,
+            gw,
+            norm,
+            grow,
+            acc,
+            s,
+        });
         self.scratch = sc;
         best
     }
 }
 
+/// What one fused pass works on: the core, the pending update, the search targets with
+/// their group weights and norm, and the row buffers.
+struct Pass<'a> {
+    core: &'a mut LatticeCore,
+    pv: Option<&'a PendingView<'a>>,
+    search: Option<&'a [f64]>,
+    gw: &'a [f64],
+    norm: Norm,
+    grow: &'a mut [f64],
+    acc: &'a mut [f64],
+    s: &'a mut [f64],
+}
+
 /// Dispatches the pass to an AVX2 build of the same code when the CPU has it.
 /// Only the vector width changes (no FMA contraction in Rust), so results are identical.
-#[allow(clippy::too_many_arguments)]
-fn run_pass(
-    core: &mut LatticeCore,
-    pv: Option<&PendingView>,
-    search: Option<&[f64]>,
-    gw: &[f64],
-    norm: Norm,
-    grow: &mut [f64],
-    acc: &mut [f64],
-    s: &mut [f64],
-) -> Option<usize> {
+fn run_pass(pass: Pass<'_>) -> Option<usize> {
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU supports AVX2 (checked just above).
-            return unsafe { pass_avx2(core, pv, search, gw, norm, grow, acc, s) };
+            return unsafe { pass_avx2(pass) };
         }
     }
-    pass_impl(core, pv, search, gw, norm, grow, acc, s)
+    pass_impl(pass)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-#[allow(clippy::too_many_arguments)]
-fn pass_avx2(
-    core: &mut LatticeCore,
-    pv: Option<&PendingView>,
-    search: Option<&[f64]>,
-    gw: &[f64],
-    norm: Norm,
-    grow: &mut [f64],
-    acc: &mut [f64],
-    s: &mut [f64],
-) -> Option<usize> {
-    pass_impl(core, pv, search, gw, norm, grow, acc, s)
+fn pass_avx2(pass: Pass<'_>) -> Option<usize> {
+    pass_impl(pass)
 }
 
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
 fn pass_impl(
-    core: &mut LatticeCore,
-    pv: Option<&PendingView>,
-    search: Option<&[f64]>,
-    gw: &[f64],
-    norm: Norm,
-    grow: &mut [f64],
-    acc: &mut [f64],
-    s: &mut [f64],
+    Pass {
+        core,
+        pv,
+        search,
+        gw,
+        norm,
+        grow,
+        acc,
+        s,
+    }: Pass<'_>,
 ) -> Option<usize> {
     let Lattice { rows, cols } = core.lattice;
     let n = rows * cols;
