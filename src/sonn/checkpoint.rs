@@ -4,9 +4,9 @@
 //! 1. Derive `Debug, Clone, PartialEq, Serialize, Deserialize` on the model struct and its
 //!    params (keep the RNG `ChaCha8Rng` inside the struct; `#[serde(skip)]` scratch buffers
 //!    only, so a resumed model continues bit-identically).
-//! 2. Add one variant to [`AnyModel`], e.g. `Som(super::som::Som)`.
-//! 3. Add one arm to each `match` in this file's `impl AnyModel` (`model`, `model_mut`,
-//!    `check_params`, `build`) — the compiler lists them — and one line in
+//! 2. Add one row at the end of this file's `any_model!` table (variant named like the
+//!    [`ModelKind`], model type, params type, where it stores its params, how they are
+//!    checked): [`AnyModel`] and its matches are generated from it. Add one line in
 //!    `super::preset::default_preset_text` naming your `configs/presets/<kind>-paper.toml`.
 //!
 //! Nothing else changes: trainer, CLI, metrics and planning go through [`Model`].
@@ -38,81 +38,106 @@ use super::{Init, Model, ModelKind, ParamError};
 pub const FORMAT_VERSION: u32 = 3;
 const MAGIC: &[u8; 8] = b"SONNCKPT";
 
-/// One trained (or partly trained) network of any of the nine kinds.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub enum AnyModel {
+/// Declares [`AnyModel`] from one table: per kind its variant (named like its
+/// [`ModelKind`]), model type and preset parameter type, how to reach the parameters it
+/// stores (`params: |m| ..`) and how to check a parsed parameter set (`check: |p| ..`).
+/// Every `match` over the kinds below is generated from it.
+macro_rules! any_model {
+    ($(
+        $(#[$doc:meta])*
+        $kind:ident($ty:ty, $params:ty),
+            params: |$m:ident| $stored:expr,
+            check: |$p:ident| $check:expr;
+    )*) => {
+        /// One trained (or partly trained) network of any of the nine kinds.
+        #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+        pub enum AnyModel {
+            $($(#[$doc])* $kind($ty),)*
+        }
+
+        impl AnyModel {
+            /// The model behind the common interface.
+            pub fn model(&self) -> &dyn Model {
+                match self {
+                    $(AnyModel::$kind(m) => m,)*
+                }
+            }
+
+            /// The model behind the common interface, mutable.
+            pub fn model_mut(&mut self) -> &mut dyn Model {
+                match self {
+                    $(AnyModel::$kind(m) => m,)*
+                }
+            }
+
+            /// The model's parameters as JSON (provenance in graph files and reports).
+            pub fn params_json(&self) -> serde_json::Value {
+                let v = match self {
+                    $(AnyModel::$kind($m) => serde_json::to_value($stored),)*
+                };
+                // Parameter structs are plain numbers, enums and strings: serialising cannot fail.
+                v.unwrap_or(serde_json::Value::Null)
+            }
+
+            /// Checks a `[params]` table for `kind` without building (unknown keys, ranges).
+            pub fn check_params(kind: ModelKind, params: &toml::Table) -> Result<(), BuildError> {
+                match kind {
+                    $(ModelKind::$kind => {
+                        let $p = parse::<$params>(params)?;
+                        Ok($check?)
+                    })*
+                }
+            }
+
+            /// Builds a fresh model of `kind` from a preset's `[params]` table.
+            /// Unknown keys and out-of-range values are errors naming the key.
+            pub fn build(
+                kind: ModelKind,
+                params: &toml::Table,
+                init: &Init,
+            ) -> Result<AnyModel, BuildError> {
+                if init.data.is_empty() {
+                    return Err(BuildError::Model(ParamError::Data(
+                        "the data set is empty: give a CSV with at least one trajectory".into(),
+                    )));
+                }
+                match kind {
+                    $(ModelKind::$kind => Ok(AnyModel::$kind(<$ty>::new(
+                        &parse::<$params>(params)?,
+                        init,
+                    )?)),)*
+                }
+            }
+        }
+    };
+}
+
+// The variant order is the bincode variant index of checkpoints: append, never reorder.
+any_model! {
     /// Growing Neural Gas (§4).
-    Gng(Gng),
+    Gng(Gng, GngParams), params: |m| m.params(), check: |p| p.validate();
     /// Merge Growing Neural Gas (§5).
-    Mgng(Mgng),
+    Mgng(Mgng, MgngParams), params: |m| m.params(), check: |p| p.validate();
     /// γ-GNG (§6).
-    GammaGng(GammaGng),
+    GammaGng(GammaGng, GammaGngParams), params: |m| m.params(), check: |p| p.validate();
     /// Segment Growing Neural Gas (§7, reconstructed).
-    Sgng(Sgng),
+    Sgng(Sgng, SgngParams), params: |m| m.params(), check: |p| p.validate();
     /// Kohonen SOM (§1).
-    Som(Som),
+    Som(Som, SomParams), params: |m| &m.params, check: |p| p.validate().map(drop);
     /// Neural Gas (§2).
-    Ng(Ng),
+    Ng(Ng, NgParams), params: |m| &m.params, check: |p| p.validate();
     /// Merge Neural Gas (§3).
-    Mng(Mng),
-    /// Merge SOM (§8).
-    Msom(Msom),
+    Mng(Mng, MngParams), params: |m| &m.params, check: |p| p.validate();
+    /// Merge SOM (§8). It is the K = 1 γ-SOM: it stores (and reports) the γ-SOM form.
+    Msom(Msom, MsomParams), params: |m| &m.0.params, check: |p| p.to_gamma().validate().map(drop);
     /// γ-SOM (§9).
-    GammaSom(GammaSom),
+    GammaSom(GammaSom, GammaSomParams), params: |m| &m.0.params, check: |p| p.validate().map(drop);
 }
 
 impl AnyModel {
-    /// The model behind the common interface.
-    pub fn model(&self) -> &dyn Model {
-        match self {
-            AnyModel::Gng(m) => m,
-            AnyModel::Mgng(m) => m,
-            AnyModel::GammaGng(m) => m,
-            AnyModel::Sgng(m) => m,
-            AnyModel::Som(m) => m,
-            AnyModel::Ng(m) => m,
-            AnyModel::Mng(m) => m,
-            AnyModel::Msom(m) => m,
-            AnyModel::GammaSom(m) => m,
-        }
-    }
-
-    /// The model behind the common interface, mutable.
-    pub fn model_mut(&mut self) -> &mut dyn Model {
-        match self {
-            AnyModel::Gng(m) => m,
-            AnyModel::Mgng(m) => m,
-            AnyModel::GammaGng(m) => m,
-            AnyModel::Sgng(m) => m,
-            AnyModel::Som(m) => m,
-            AnyModel::Ng(m) => m,
-            AnyModel::Mng(m) => m,
-            AnyModel::Msom(m) => m,
-            AnyModel::GammaSom(m) => m,
-        }
-    }
-
     /// Which kind this is.
     pub fn kind(&self) -> ModelKind {
         self.model().kind()
-    }
-
-    /// The model's parameters as JSON (provenance in graph files and reports).
-    pub fn params_json(&self) -> serde_json::Value {
-        let v = match self {
-            AnyModel::Gng(m) => serde_json::to_value(m.params()),
-            AnyModel::Mgng(m) => serde_json::to_value(m.params()),
-            AnyModel::GammaGng(m) => serde_json::to_value(m.params()),
-            AnyModel::Sgng(m) => serde_json::to_value(m.params()),
-            AnyModel::Som(m) => serde_json::to_value(&m.params),
-            AnyModel::Ng(m) => serde_json::to_value(&m.params),
-            AnyModel::Mng(m) => serde_json::to_value(&m.params),
-            // MSOM is the K = 1 γ-SOM; its stored parameters are the γ-SOM form.
-            AnyModel::Msom(m) => serde_json::to_value(&m.0.params),
-            AnyModel::GammaSom(m) => serde_json::to_value(&m.0.params),
-        };
-        // Parameter structs are plain numbers, enums and strings: serialising cannot fail.
-        v.unwrap_or(serde_json::Value::Null)
     }
 
     /// The `.sonn` header metadata of this model's graph: kind, a fingerprint of
@@ -148,64 +173,6 @@ impl AnyModel {
             reduced,
             created_unix_ms: None,
             meta_json: Some(meta_json.to_string()),
-        }
-    }
-
-    /// Checks a `[params]` table for `kind` without building (unknown keys, ranges).
-    pub fn check_params(kind: ModelKind, params: &toml::Table) -> Result<(), BuildError> {
-        match kind {
-            ModelKind::Gng => Ok(parse::<GngParams>(params)?.validate()?),
-            ModelKind::Mgng => Ok(parse::<MgngParams>(params)?.validate()?),
-            ModelKind::GammaGng => Ok(parse::<GammaGngParams>(params)?.validate()?),
-            ModelKind::Sgng => Ok(parse::<SgngParams>(params)?.validate()?),
-            ModelKind::Som => Ok(parse::<SomParams>(params)?.validate().map(|_| ())?),
-            ModelKind::Ng => Ok(parse::<NgParams>(params)?.validate()?),
-            ModelKind::Mng => Ok(parse::<MngParams>(params)?.validate()?),
-            ModelKind::Msom => Ok(parse::<MsomParams>(params)?
-                .to_gamma()
-                .validate()
-                .map(|_| ())?),
-            ModelKind::GammaSom => Ok(parse::<GammaSomParams>(params)?.validate().map(|_| ())?),
-        }
-    }
-
-    /// Builds a fresh model of `kind` from a preset's `[params]` table.
-    /// Unknown keys and out-of-range values are errors naming the key.
-    pub fn build(
-        kind: ModelKind,
-        params: &toml::Table,
-        init: &Init,
-    ) -> Result<AnyModel, BuildError> {
-        if init.data.is_empty() {
-            return Err(BuildError::Model(ParamError::Data(
-                "the data set is empty: give a CSV with at least one trajectory".into(),
-            )));
-        }
-        match kind {
-            ModelKind::Gng => Ok(AnyModel::Gng(Gng::new(&parse::<GngParams>(params)?, init)?)),
-            ModelKind::Mgng => Ok(AnyModel::Mgng(Mgng::new(
-                &parse::<MgngParams>(params)?,
-                init,
-            )?)),
-            ModelKind::GammaGng => Ok(AnyModel::GammaGng(GammaGng::new(
-                &parse::<GammaGngParams>(params)?,
-                init,
-            )?)),
-            ModelKind::Sgng => Ok(AnyModel::Sgng(Sgng::new(
-                &parse::<SgngParams>(params)?,
-                init,
-            )?)),
-            ModelKind::Som => Ok(AnyModel::Som(Som::new(&parse::<SomParams>(params)?, init)?)),
-            ModelKind::Ng => Ok(AnyModel::Ng(Ng::new(&parse::<NgParams>(params)?, init)?)),
-            ModelKind::Mng => Ok(AnyModel::Mng(Mng::new(&parse::<MngParams>(params)?, init)?)),
-            ModelKind::Msom => Ok(AnyModel::Msom(Msom::new(
-                &parse::<MsomParams>(params)?,
-                init,
-            )?)),
-            ModelKind::GammaSom => Ok(AnyModel::GammaSom(GammaSom::new(
-                &parse::<GammaSomParams>(params)?,
-                init,
-            )?)),
         }
     }
 }
