@@ -3,7 +3,8 @@
 //! [`ContextSom`] is the SOM lattice with `K` context vectors per neuron and the
 //! shared [`GammaContext`] recursion; MSOM is exactly its `K = 1` case (see
 //! `msom.rs`), so "γ-SOM with K = 1 equals MSOM" holds by construction and is
-//! checked step by step in the tests.
+//! checked step by step in the tests. MSOM's parameter keys are γ-SOM's without
+//! `depth`, so both sets are declared here, once.
 
 use super::context::{ContextReset, GammaContext};
 use super::distance::{dist2, Norm};
@@ -14,51 +15,38 @@ use super::{impl_model, Init, ModelCore, ModelKind};
 use crate::graph::Graph;
 use rand_chacha::ChaCha8Rng;
 
-/// γ-SOM parameters (preset `[model]` keys). `Default` = the paper's SOM values, K = 3.
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct GammaSomParams {
+params::params_pair! {
+    /// γ-SOM parameters (preset `[model]` keys). `Default` = the paper's SOM values, K = 3.
+    pub struct GammaSomParams;
+    /// MSOM parameters (preset `[model]` keys): γ-SOM's without `depth` (K = 1).
+    /// `Default` = the paper's values.
+    pub struct MsomParams;
+
     /// Grid rows (paper: 100).
-    pub rows: usize,
+    rows: usize = 100,
     /// Grid columns (paper: 100).
-    pub cols: usize,
+    cols: usize = 100,
     /// Initial neighbourhood radius σ0 (paper: 5.0).
-    pub sigma0: f64,
+    sigma0: f64 = 5.0,
     /// Initial learning rate η0, for weights and contexts alike (paper: 0.2; §13.26).
-    pub eta0: f64,
+    eta0: f64 = 0.2,
     /// Context weight α in the distance (paper: 0.3).
-    pub alpha: f64,
-    /// Memory weight β of the context recursion (paper: 0.7).
-    pub beta: f64,
-    /// Context depth K (default 3, §13.16; 1 = MSOM).
-    pub depth: usize,
+    alpha: f64 = 0.3,
+    /// Memory weight β of the context recursion, MSOM's merge weight (paper: 0.7).
+    beta: f64 = 0.7,
+    @wide_only {
+        /// Context depth K (default 3, §13.16; 1 = MSOM).
+        depth: usize = 3,
+    }
     /// Global-context reset at trajectory starts: `first` (default), `zero`, `carry-over`.
-    pub reset: ContextReset,
+    reset: ContextReset = ContextReset::First,
     /// Weight distance `Dw`: `euclid` (default) or `euclid+cos`.
-    pub norm: Norm,
+    norm: Norm = Norm::Euclid,
     /// Skip neurons whose neighbourhood `h` is below this (0 = exact, default).
-    pub neighbourhood_cutoff: f64,
+    neighbourhood_cutoff: f64 = 0.0,
     /// Entropy-controlled α (§3; off by default). When on, α starts at 0.
     #[serde(with = "entropy::setting")]
-    pub entropy_alpha: Option<EntropyAlphaParams>,
-}
-
-impl Default for GammaSomParams {
-    fn default() -> Self {
-        GammaSomParams {
-            rows: 100,
-            cols: 100,
-            sigma0: 5.0,
-            eta0: 0.2,
-            alpha: 0.3,
-            beta: 0.7,
-            depth: 3,
-            reset: ContextReset::First,
-            norm: Norm::Euclid,
-            neighbourhood_cutoff: 0.0,
-            entropy_alpha: None,
-        }
-    }
+    entropy_alpha: Option<EntropyAlphaParams> = None,
 }
 
 impl GammaSomParams {

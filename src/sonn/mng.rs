@@ -2,92 +2,21 @@
 //! `ng.rs`) on the merge distance of the shared [`GammaContext`] (K = 1), with the
 //! shared entropy-controlled α option (`entropy.rs`).
 
-use super::context::{ContextReset, GammaContext};
+use super::context::GammaContext;
 use super::distance::{dist2, Norm};
 use super::entropy::{self, EntropyAlpha, EntropyAlphaParams};
 use super::lattice;
-use super::ng::{GasCore, NgParams};
+use super::ng::GasCore;
 use super::params::{self, ParamError};
 use super::{impl_model, Init, ModelKind};
 use rand_chacha::ChaCha8Rng;
 
-/// MNG parameters (preset `[model]` keys): NG's, plus the merge context.
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct MngParams {
-    /// Number of neurons M (10000).
-    pub n_neurons: usize,
-    /// Initial learning rate ε_i (0.5).
-    pub eps_i: f64,
-    /// Final learning rate ε_f (0.005).
-    pub eps_f: f64,
-    /// Initial neighbourhood range λ_i (10).
-    pub lambda_i: f64,
-    /// Final neighbourhood range λ_f (0.01).
-    pub lambda_f: f64,
-    /// Stop updating at the rank where `exp(−k/λ) < rank_cutoff` (0 = exact, default).
-    pub rank_cutoff: f64,
-    /// Competitive Hebbian edges (off: no edges).
-    pub chl: bool,
-    /// Initial maximum CHL edge age (20).
-    pub age_i: f64,
-    /// Final maximum CHL edge age (200).
-    pub age_f: f64,
-    /// Weight distance `Dw`: `euclid` (default) or `euclid+cos`.
-    pub norm: Norm,
-    /// Context weight α (0.3, §13.6).
-    pub alpha: f64,
-    /// Merge weight β (0.7).
-    pub beta: f64,
-    /// Global-context reset at trajectory starts: `first` (default), `zero`, `carry-over`.
-    pub reset: ContextReset,
-    /// Entropy-controlled α (off by default). When on, α starts at 0.
-    #[serde(with = "entropy::setting")]
-    pub entropy_alpha: Option<EntropyAlphaParams>,
-}
-
-impl Default for MngParams {
-    fn default() -> Self {
-        let n = NgParams::default();
-        MngParams {
-            n_neurons: n.n_neurons,
-            eps_i: n.eps_i,
-            eps_f: n.eps_f,
-            lambda_i: n.lambda_i,
-            lambda_f: n.lambda_f,
-            rank_cutoff: n.rank_cutoff,
-            chl: n.chl,
-            age_i: n.age_i,
-            age_f: n.age_f,
-            norm: n.norm,
-            alpha: 0.3,
-            beta: 0.7,
-            reset: ContextReset::First,
-            entropy_alpha: None,
-        }
-    }
-}
+pub use super::ng::MngParams;
 
 impl MngParams {
-    /// The NG part.
-    pub fn ng(&self) -> NgParams {
-        NgParams {
-            n_neurons: self.n_neurons,
-            eps_i: self.eps_i,
-            eps_f: self.eps_f,
-            lambda_i: self.lambda_i,
-            lambda_f: self.lambda_f,
-            rank_cutoff: self.rank_cutoff,
-            chl: self.chl,
-            age_i: self.age_i,
-            age_f: self.age_f,
-            norm: self.norm,
-        }
-    }
-
     /// Range checks; the error names the offending key.
     pub fn validate(&self) -> Result<(), ParamError> {
-        self.ng().validate()?;
+        self.narrow().validate()?;
         params::unit("alpha", self.alpha)?;
         params::unit("beta", self.beta)?;
         EntropyAlphaParams::validate_option(&self.entropy_alpha)
@@ -160,7 +89,7 @@ impl Mng {
         let alpha = entropy::initial_alpha(&p.entropy_alpha, p.alpha);
         Mng {
             params: p.clone(),
-            core: GasCore::new(&p.ng(), 2, dof, w, total),
+            core: GasCore::new(&p.narrow(), 2, dof, w, total),
             ctx: GammaContext::new(1, alpha, p.beta, p.reset, dof),
             entropy: EntropyAlpha::from_setting(&p.entropy_alpha, n, run_len),
             rng,
@@ -230,6 +159,7 @@ impl_model!(Mng, ModelKind::Mng, core, |m, x, start| m
 
 #[cfg(test)]
 mod tests {
+    use super::super::context::ContextReset;
     use super::*;
     use rand::{Rng, SeedableRng};
 

@@ -1,5 +1,6 @@
 //! Neural Gas (SPEC §2) and the gas machinery MNG shares: exact ranking,
-//! the exponential schedules and optional competitive Hebbian edges.
+//! the exponential schedules and optional competitive Hebbian edges. MNG's parameter
+//! keys are NG's plus the merge context, so both sets are declared here, once.
 //!
 //! Exact ranking without a full sort: a rank-k neuron moves by
 //! `ε·exp(−k/λ)·(x − w)`. Once `exp(−k/λ)` is exactly 0.0 in f64 (k/λ ≳ 745),
@@ -8,7 +9,9 @@
 //! identical to ranking all M neurons. The option `rank_cutoff` stops earlier
 //! (at `exp(−k/λ) < rank_cutoff`), which is an approximation.
 
+use super::context::ContextReset;
 use super::distance::{dist2, Norm};
+use super::entropy::{self, EntropyAlphaParams};
 use super::lattice;
 use super::params::{self, ParamError};
 use super::{impl_model, Init, ModelCore, ModelKind};
@@ -21,46 +24,42 @@ pub fn exp_schedule(initial: f64, last: f64, t: u64, total_steps: u64) -> f64 {
     initial * (last / initial).powf(t as f64 / total_steps as f64)
 }
 
-/// NG parameters (preset `[model]` keys). `Default` = literature values (§2, §13.27).
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct NgParams {
-    /// Number of neurons M (10000, for comparability with the SOMs).
-    pub n_neurons: usize,
-    /// Initial learning rate ε_i (0.5).
-    pub eps_i: f64,
-    /// Final learning rate ε_f (0.005).
-    pub eps_f: f64,
-    /// Initial neighbourhood range λ_i (10).
-    pub lambda_i: f64,
-    /// Final neighbourhood range λ_f (0.01).
-    pub lambda_f: f64,
-    /// Stop updating at the rank where `exp(−k/λ) < rank_cutoff` (0 = exact, default; e.g. 1e-9).
-    pub rank_cutoff: f64,
-    /// Competitive Hebbian edges between the two best neurons (off: no edges, §2).
-    pub chl: bool,
-    /// Initial maximum edge age T_i of CHL (20).
-    pub age_i: f64,
-    /// Final maximum edge age T_f of CHL (200).
-    pub age_f: f64,
-    /// Weight distance `Dw` (ranked by `Dw²`): `euclid` (default) or `euclid+cos`.
-    pub norm: Norm,
-}
+params::params_pair! {
+    /// MNG parameters (preset `[model]` keys): NG's, plus the merge context.
+    pub struct MngParams;
+    /// NG parameters (preset `[model]` keys). `Default` = literature values (§2, §13.27).
+    pub struct NgParams;
 
-impl Default for NgParams {
-    fn default() -> Self {
-        NgParams {
-            n_neurons: 10_000,
-            eps_i: 0.5,
-            eps_f: 0.005,
-            lambda_i: 10.0,
-            lambda_f: 0.01,
-            rank_cutoff: 0.0,
-            chl: false,
-            age_i: 20.0,
-            age_f: 200.0,
-            norm: Norm::Euclid,
-        }
+    /// Number of neurons M (10000, for comparability with the SOMs).
+    n_neurons: usize = 10_000,
+    /// Initial learning rate ε_i (0.5).
+    eps_i: f64 = 0.5,
+    /// Final learning rate ε_f (0.005).
+    eps_f: f64 = 0.005,
+    /// Initial neighbourhood range λ_i (10).
+    lambda_i: f64 = 10.0,
+    /// Final neighbourhood range λ_f (0.01).
+    lambda_f: f64 = 0.01,
+    /// Stop updating at the rank where `exp(−k/λ) < rank_cutoff` (0 = exact, default; e.g. 1e-9).
+    rank_cutoff: f64 = 0.0,
+    /// Competitive Hebbian edges between the two best neurons (off: no edges, §2).
+    chl: bool = false,
+    /// Initial maximum edge age T_i of CHL (20).
+    age_i: f64 = 20.0,
+    /// Final maximum edge age T_f of CHL (200).
+    age_f: f64 = 200.0,
+    /// Weight distance `Dw` (ranked by `Dw²`): `euclid` (default) or `euclid+cos`.
+    norm: Norm = Norm::Euclid,
+    @wide_only {
+        /// Context weight α (0.3, §13.6).
+        alpha: f64 = 0.3,
+        /// Merge weight β (0.7).
+        beta: f64 = 0.7,
+        /// Global-context reset at trajectory starts: `first` (default), `zero`, `carry-over`.
+        reset: ContextReset = ContextReset::First,
+        /// Entropy-controlled α (off by default). When on, α starts at 0.
+        #[serde(with = "entropy::setting")]
+        entropy_alpha: Option<EntropyAlphaParams> = None,
     }
 }
 

@@ -120,6 +120,103 @@ pub(crate) fn refuse_renamed(
     Ok(())
 }
 
+/// Declares the preset parameters of two models where one (`$narrow`, e.g. MSOM) has
+/// the keys of the other (`$wide`, e.g. γ-SOM) but those in `@wide_only { .. }` blocks,
+/// which it fixes. Each field is written once, with its doc and default; both structs get
+/// `#[serde(deny_unknown_fields, default)]`, the listed field order (the order of their
+/// bincode encoding in checkpoints and of their JSON), and `Default` from the listed
+/// values. `$wide::narrow` keeps the shared keys; `$narrow::widen(rest)` is `rest` with
+/// the shared keys taken from `self`.
+///
+/// Not `#[serde(flatten)]` of a shared struct: bincode cannot decode flattened fields
+/// and `deny_unknown_fields` does not work with them.
+macro_rules! params_pair {
+    (
+        $(#[$wide_meta:meta])*
+        pub struct $wide:ident;
+        $(#[$narrow_meta:meta])*
+        pub struct $narrow:ident;
+        $($(#[$a_meta:meta])* $a:ident: $a_ty:ty = $a_default:expr,)*
+        $(@wide_only {
+            $($(#[$b_meta:meta])* $b:ident: $b_ty:ty = $b_default:expr,)*
+        }
+        $($(#[$c_meta:meta])* $c:ident: $c_ty:ty = $c_default:expr,)*
+        $(@wide_only {
+            $($(#[$d_meta:meta])* $d:ident: $d_ty:ty = $d_default:expr,)*
+        }
+        $($(#[$e_meta:meta])* $e:ident: $e_ty:ty = $e_default:expr,)*)?)?
+    ) => {
+        $(#[$wide_meta])*
+        #[derive(Debug, Clone, PartialEq, ::serde::Serialize, ::serde::Deserialize)]
+        #[serde(deny_unknown_fields, default)]
+        pub struct $wide {
+            $($(#[$a_meta])* pub $a: $a_ty,)*
+            $(
+                $($(#[$b_meta])* pub $b: $b_ty,)*
+                $($(#[$c_meta])* pub $c: $c_ty,)*
+                $(
+                    $($(#[$d_meta])* pub $d: $d_ty,)*
+                    $($(#[$e_meta])* pub $e: $e_ty,)*
+                )?
+            )?
+        }
+
+        $(#[$narrow_meta])*
+        #[derive(Debug, Clone, PartialEq, ::serde::Serialize, ::serde::Deserialize)]
+        #[serde(deny_unknown_fields, default)]
+        pub struct $narrow {
+            $($(#[$a_meta])* pub $a: $a_ty,)*
+            $(
+                $($(#[$c_meta])* pub $c: $c_ty,)*
+                $($($(#[$e_meta])* pub $e: $e_ty,)*)?
+            )?
+        }
+
+        impl Default for $wide {
+            fn default() -> Self {
+                $wide {
+                    $($a: $a_default,)*
+                    $(
+                        $($b: $b_default,)*
+                        $($c: $c_default,)*
+                        $($($d: $d_default,)* $($e: $e_default,)*)?
+                    )?
+                }
+            }
+        }
+
+        impl Default for $narrow {
+            fn default() -> Self {
+                $wide::default().narrow()
+            }
+        }
+
+        impl $wide {
+            #[doc = concat!("The keys [`", stringify!($narrow), "`] shares with these.")]
+            pub fn narrow(&self) -> $narrow {
+                let w = self.clone();
+                $narrow {
+                    $($a: w.$a,)*
+                    $($($c: w.$c,)* $($($e: w.$e,)*)?)?
+                }
+            }
+        }
+
+        impl $narrow {
+            #[doc = concat!("`rest` with the keys shared with [`", stringify!($wide), "`] taken from `self`.")]
+            pub fn widen(&self, rest: $wide) -> $wide {
+                let n = self.clone();
+                $wide {
+                    $($a: n.$a,)*
+                    $($($c: n.$c,)* $($($e: n.$e,)*)?)?
+                    ..rest
+                }
+            }
+        }
+    };
+}
+pub(crate) use params_pair;
+
 #[cfg(test)]
 mod tests {
     use super::*;
