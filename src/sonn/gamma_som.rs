@@ -9,7 +9,7 @@
 use super::context::{ContextReset, GammaContext};
 use super::distance::{dist2, Norm};
 use super::entropy::{self, EntropyAlpha, EntropyAlphaParams};
-use super::lattice::{self, Lattice, LatticeCore, SomSchedule};
+use super::lattice::{self, Lattice, LatticeCore, MapStart};
 use super::params::{self, ParamError};
 use super::{impl_model, Init, ModelCore, ModelKind};
 use crate::graph::Graph;
@@ -81,19 +81,11 @@ pub struct ContextSom {
 impl ContextSom {
     /// Initialised from random distinct samples; contexts start equal to the weights.
     pub fn new(params: &GammaSomParams, init: &Init) -> Result<ContextSom, ParamError> {
-        let lat = params.validate()?;
-        lattice::check_total_steps(init.total_steps)?;
-        let mut rng = lattice::rng_from_seed(init.seed);
-        let w = lattice::init_from_samples(init.data, lat.n(), &mut rng)?;
-        let n = init.data.n_samples() as u64;
+        let start = MapStart::from_samples(params.validate()?, init)?;
         Ok(ContextSom::build(
             params,
-            lat,
-            init.data.dof(),
-            &w,
-            init.total_steps,
-            n,
-            rng,
+            start,
+            init.data.n_samples() as u64,
         ))
     }
 
@@ -107,42 +99,19 @@ impl ContextSom {
         run_len: u64,
         seed: u64,
     ) -> Result<ContextSom, ParamError> {
-        let lat = params.validate()?;
-        lattice::check_start(&lat, dof, weights, total_steps)?;
-        let rng = lattice::rng_from_seed(seed);
-        Ok(ContextSom::build(
-            params,
-            lat,
-            dof,
-            weights,
-            total_steps,
-            run_len,
-            rng,
-        ))
+        let start = MapStart::from_weights(params.validate()?, dof, weights, total_steps, seed)?;
+        Ok(ContextSom::build(params, start, run_len))
     }
 
-    fn build(
-        params: &GammaSomParams,
-        lat: Lattice,
-        dof: usize,
-        w: &[f64],
-        total: u64,
-        run_len: u64,
-        rng: ChaCha8Rng,
-    ) -> ContextSom {
-        let core = LatticeCore::new(
-            lat,
-            dof,
+    fn build(params: &GammaSomParams, start: MapStart, run_len: u64) -> ContextSom {
+        let (core, rng) = start.core(
             1 + params.depth,
-            w,
-            SomSchedule {
-                sigma0: params.sigma0,
-                eta0: params.eta0,
-                cutoff: params.neighbourhood_cutoff,
-                total_steps: total,
-            },
+            params.sigma0,
+            params.eta0,
+            params.neighbourhood_cutoff,
         );
-        let entropy = EntropyAlpha::from_setting(&params.entropy_alpha, lat.n(), run_len);
+        let dof = core.dof;
+        let entropy = EntropyAlpha::from_setting(&params.entropy_alpha, core.n(), run_len);
         let alpha = entropy::initial_alpha(&params.entropy_alpha, params.alpha);
         let ctx = GammaContext::new(params.depth, alpha, params.beta, params.reset, dof);
         ContextSom {

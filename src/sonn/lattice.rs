@@ -114,7 +114,7 @@ pub(crate) fn check_total_steps(total_steps: u64) -> Result<(), ParamError> {
 }
 
 /// Checks given start weights: row-major `n × dof` for the lattice, and T ≥ 1 steps.
-pub(crate) fn check_start(
+fn check_start(
     lat: &Lattice,
     dof: usize,
     weights: &[f64],
@@ -133,8 +133,81 @@ pub(crate) fn check_start(
     Ok(())
 }
 
+/// Start weights of a model with `m` neurons, drawn from random distinct samples of
+/// `init.data` (§0.5), with the model's generator that drew them; checks T ≥ 1 first.
+pub(crate) fn start_from_samples(
+    init: &crate::sonn::Init,
+    m: usize,
+) -> Result<(Vec<f64>, ChaCha8Rng), ParamError> {
+    check_total_steps(init.total_steps)?;
+    let mut rng = rng_from_seed(init.seed);
+    let w = init_from_samples(init.data, m, &mut rng)?;
+    Ok((w, rng))
+}
+
+/// Where a SOM-family map starts: its grid, row-major `n × dof` start weights, the T
+/// of its schedules and the model's generator.
+pub(crate) struct MapStart {
+    lat: Lattice,
+    dof: usize,
+    weights: Vec<f64>,
+    total_steps: u64,
+    rng: ChaCha8Rng,
+}
+
+impl MapStart {
+    /// Start weights from random distinct samples of `init.data` (§0.5).
+    pub(crate) fn from_samples(lat: Lattice, init: &crate::sonn::Init) -> Result<Self, ParamError> {
+        let (weights, rng) = start_from_samples(init, lat.n())?;
+        Ok(MapStart {
+            lat,
+            dof: init.data.dof(),
+            weights,
+            total_steps: init.total_steps,
+            rng,
+        })
+    }
+
+    /// Given start weights (checked against the grid), the generator from `seed`.
+    pub(crate) fn from_weights(
+        lat: Lattice,
+        dof: usize,
+        weights: &[f64],
+        total_steps: u64,
+        seed: u64,
+    ) -> Result<Self, ParamError> {
+        check_start(&lat, dof, weights, total_steps)?;
+        Ok(MapStart {
+            lat,
+            dof,
+            weights: weights.to_vec(),
+            total_steps,
+            rng: rng_from_seed(seed),
+        })
+    }
+
+    /// The core with `groups` vector groups (1 + K) on the schedule `σ0`, `η0`, `cutoff`,
+    /// and the generator.
+    pub(crate) fn core(
+        self,
+        groups: usize,
+        sigma0: f64,
+        eta0: f64,
+        cutoff: f64,
+    ) -> (LatticeCore, ChaCha8Rng) {
+        let schedule = SomSchedule {
+            sigma0,
+            eta0,
+            cutoff,
+            total_steps: self.total_steps,
+        };
+        let core = LatticeCore::new(self.lat, self.dof, groups, &self.weights, schedule);
+        (core, self.rng)
+    }
+}
+
 /// `m` random distinct training samples (distinct sample indices), row-major `m × dof` (§0.5).
-pub(crate) fn init_from_samples(
+fn init_from_samples(
     data: &crate::data::Dataset,
     m: usize,
     rng: &mut ChaCha8Rng,

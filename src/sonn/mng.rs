@@ -6,7 +6,7 @@ use super::context::GammaContext;
 use super::distance::{dist2, Norm};
 use super::entropy::{self, EntropyAlpha, EntropyAlphaParams};
 use super::lattice;
-use super::ng::GasCore;
+use super::ng::{whole_vectors, GasCore};
 use super::params::{self, ParamError};
 use super::{impl_model, Init, ModelKind};
 use rand_chacha::ChaCha8Rng;
@@ -41,9 +41,7 @@ impl Mng {
     /// An MNG initialised from random distinct samples; contexts start equal to weights.
     pub fn new(params: &MngParams, init: &Init) -> Result<Mng, ParamError> {
         params.validate()?;
-        lattice::check_total_steps(init.total_steps)?;
-        let mut rng = lattice::rng_from_seed(init.seed);
-        let w = lattice::init_from_samples(init.data, params.n_neurons, &mut rng)?;
+        let (w, rng) = lattice::start_from_samples(init, params.n_neurons)?;
         Ok(Mng::build(
             params,
             init.data.dof(),
@@ -63,14 +61,8 @@ impl Mng {
         run_len: u64,
         seed: u64,
     ) -> Result<Mng, ParamError> {
-        if dof == 0 || weights.is_empty() || !weights.len().is_multiple_of(dof) {
-            return Err(ParamError::Data(format!(
-                "{} weights are not a whole number of {dof}-D vectors",
-                weights.len()
-            )));
-        }
         let mut p = params.clone();
-        p.n_neurons = weights.len() / dof;
+        p.n_neurons = whole_vectors(dof, weights)?;
         p.validate()?;
         lattice::check_total_steps(total_steps)?;
         let rng = lattice::rng_from_seed(seed);

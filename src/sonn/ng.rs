@@ -359,13 +359,23 @@ pub struct Ng {
     rng: ChaCha8Rng,
 }
 
+/// The number of neurons in row-major `n × dof` start weights (a gas takes its size
+/// from them).
+pub(crate) fn whole_vectors(dof: usize, weights: &[f64]) -> Result<usize, ParamError> {
+    if dof == 0 || weights.is_empty() || !weights.len().is_multiple_of(dof) {
+        return Err(ParamError::Data(format!(
+            "{} weights are not a whole number of {dof}-D vectors",
+            weights.len()
+        )));
+    }
+    Ok(weights.len() / dof)
+}
+
 impl Ng {
     /// An NG initialised from random distinct samples of `init.data` (§0.5).
     pub fn new(params: &NgParams, init: &Init) -> Result<Ng, ParamError> {
         params.validate()?;
-        lattice::check_total_steps(init.total_steps)?;
-        let mut rng = lattice::rng_from_seed(init.seed);
-        let w = lattice::init_from_samples(init.data, params.n_neurons, &mut rng)?;
+        let (w, rng) = lattice::start_from_samples(init, params.n_neurons)?;
         Ok(Ng {
             params: params.clone(),
             core: GasCore::new(params, 1, init.data.dof(), &w, init.total_steps),
@@ -382,13 +392,7 @@ impl Ng {
         seed: u64,
     ) -> Result<Ng, ParamError> {
         let mut p = params.clone();
-        if dof == 0 || weights.is_empty() || !weights.len().is_multiple_of(dof) {
-            return Err(ParamError::Data(format!(
-                "{} weights are not a whole number of {dof}-D vectors",
-                weights.len()
-            )));
-        }
-        p.n_neurons = weights.len() / dof;
+        p.n_neurons = whole_vectors(dof, weights)?;
         p.validate()?;
         lattice::check_total_steps(total_steps)?;
         Ok(Ng {

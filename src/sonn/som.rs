@@ -2,7 +2,7 @@
 //! neighbourhood, MiniSom's asymptotic decay of η and σ over all T steps.
 
 use super::distance::{dist2, Norm};
-use super::lattice::{self, Lattice, LatticeCore, SomSchedule};
+use super::lattice::{self, Lattice, LatticeCore, MapStart};
 use super::{Init, Model, ModelKind, ParamError};
 use crate::graph::Graph;
 use rand_chacha::ChaCha8Rng;
@@ -59,18 +59,8 @@ pub struct Som {
 impl Som {
     /// A SOM initialised from random distinct samples of `init.data` (§0.5).
     pub fn new(params: &SomParams, init: &Init) -> Result<Som, ParamError> {
-        let lat = params.validate()?;
-        lattice::check_total_steps(init.total_steps)?;
-        let mut rng = lattice::rng_from_seed(init.seed);
-        let w = lattice::init_from_samples(init.data, lat.n(), &mut rng)?;
-        Ok(Som::build(
-            params,
-            lat,
-            init.data.dof(),
-            &w,
-            init.total_steps,
-            rng,
-        ))
+        let start = MapStart::from_samples(params.validate()?, init)?;
+        Ok(Som::build(params, start))
     }
 
     /// A SOM with given row-major `n × dof` initial weights (tests, external reproductions).
@@ -81,32 +71,12 @@ impl Som {
         total_steps: u64,
         seed: u64,
     ) -> Result<Som, ParamError> {
-        let lat = params.validate()?;
-        lattice::check_start(&lat, dof, weights, total_steps)?;
-        let rng = lattice::rng_from_seed(seed);
-        Ok(Som::build(params, lat, dof, weights, total_steps, rng))
+        let start = MapStart::from_weights(params.validate()?, dof, weights, total_steps, seed)?;
+        Ok(Som::build(params, start))
     }
 
-    fn build(
-        params: &SomParams,
-        lat: Lattice,
-        dof: usize,
-        w: &[f64],
-        total: u64,
-        rng: ChaCha8Rng,
-    ) -> Som {
-        let core = LatticeCore::new(
-            lat,
-            dof,
-            1,
-            w,
-            SomSchedule {
-                sigma0: params.sigma0,
-                eta0: params.eta0,
-                cutoff: params.neighbourhood_cutoff,
-                total_steps: total,
-            },
-        );
+    fn build(params: &SomParams, start: MapStart) -> Som {
+        let (core, rng) = start.core(1, params.sigma0, params.eta0, params.neighbourhood_cutoff);
         Som {
             params: params.clone(),
             core,
