@@ -11,7 +11,7 @@ use super::distance::{dist2, Norm};
 use super::entropy::{self, EntropyAlpha, EntropyAlphaParams};
 use super::lattice::{self, Lattice, LatticeCore, MapStart};
 use super::params::{self, ParamError};
-use super::{impl_model, Init, ModelCore, ModelKind};
+use super::{impl_model, Init, ModelKind};
 use crate::graph::Graph;
 use rand_chacha::ChaCha8Rng;
 
@@ -197,27 +197,5 @@ impl GammaSom {
     }
 }
 
-impl_model!(GammaSom, ModelKind::GammaSom, 0, |m, x, start| m
-    .0
-    .step(x, start));
-
-impl ModelCore for ContextSom {
-    fn n_neurons(&self) -> usize {
-        self.core.n()
-    }
-    fn n_edges(&self) -> usize {
-        self.core.lattice.n_edges()
-    }
-    fn graph(&self) -> Graph {
-        self.core.planning_graph()
-    }
-    fn steps(&self) -> u64 {
-        self.core.t
-    }
-    fn dof(&self) -> usize {
-        self.core.dof
-    }
-    fn last_bmu_distance(&self) -> Option<f64> {
-        self.last_distance
-    }
-}
+impl_model!(GammaSom, ModelKind::GammaSom, 0.core,
+    |m, x, start| m.0.step(x, start), last_bmu_distance: |m| m.0.last_distance());

@@ -8,6 +8,7 @@
 
 use super::distance::Norm;
 use super::params::{self, ParamError};
+use super::ModelCore;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
@@ -539,6 +540,24 @@ struct Pass<'a> {
     grow: &'a mut [f64],
     acc: &'a mut [f64],
     s: &'a mut [f64],
+}
+
+impl ModelCore for LatticeCore {
+    fn n_neurons(&self) -> usize {
+        self.n()
+    }
+    fn n_edges(&self) -> usize {
+        self.lattice.n_edges()
+    }
+    fn graph(&self) -> crate::graph::Graph {
+        self.planning_graph()
+    }
+    fn steps(&self) -> u64 {
+        self.t
+    }
+    fn dof(&self) -> usize {
+        self.dof
+    }
 }
 
 /// Dispatches the pass to an AVX2 build of the same code when the CPU has it.

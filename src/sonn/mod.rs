@@ -154,8 +154,8 @@ pub struct Init<'a> {
 }
 
 /// The part of [`Model`] that a shared implementation answers for the kinds built on
-/// it (`ContextGng` for MGNG and γ-GNG, `ContextSom` for MSOM and γ-SOM, `GasCore` for
-/// NG and MNG); [`impl_model!`] forwards to it, so the kinds need no copies.
+/// it (`Net` for GNG, MGNG and γ-GNG, `LatticeCore` for SOM, MSOM and γ-SOM, `GasCore`
+/// for NG and MNG); [`impl_model!`] forwards to it, so the kinds need no copies.
 pub trait ModelCore {
     /// Current number of neurons.
     fn n_neurons(&self) -> usize;
@@ -182,16 +182,24 @@ pub trait ModelCore {
 }
 
 /// `impl Model for $ty` with kind `$kind`: `present` runs the closure-like body, every
-/// other method forwards to the [`ModelCore`] at field path `$core` (e.g. `core.net`).
-/// A leading `impl<P: Bound>` makes it a generic impl.
+/// other method forwards to the [`ModelCore`] at field path `$core` (e.g. `core.net`),
+/// but `last_bmu_distance` when a trailing `last_bmu_distance: |m| ..` reads it from the
+/// model itself. A leading `impl<P: Bound>` makes it a generic impl.
 macro_rules! impl_model {
-    (impl<$g:ident: $bound:path> $ty:ty, $kind:expr, $($core:tt).+, |$m:ident, $x:ident, $start:ident| $present:expr) => {
-        $crate::sonn::impl_model!(@impl [$g: $bound] $ty, $kind, $($core).+, |$m, $x, $start| $present);
+    (impl<$g:ident: $bound:path> $ty:ty, $kind:expr, $($core:tt).+, |$m:ident, $x:ident, $start:ident| $present:expr $(, last_bmu_distance: |$lm:ident| $last:expr)?) => {
+        $crate::sonn::impl_model!(@impl [$g: $bound] $ty, $kind, $($core).+, |$m, $x, $start| $present $(, |$lm| $last)?);
     };
-    ($ty:ty, $kind:expr, $($core:tt).+, |$m:ident, $x:ident, $start:ident| $present:expr) => {
-        $crate::sonn::impl_model!(@impl [] $ty, $kind, $($core).+, |$m, $x, $start| $present);
+    ($ty:ty, $kind:expr, $($core:tt).+, |$m:ident, $x:ident, $start:ident| $present:expr $(, last_bmu_distance: |$lm:ident| $last:expr)?) => {
+        $crate::sonn::impl_model!(@impl [] $ty, $kind, $($core).+, |$m, $x, $start| $present $(, |$lm| $last)?);
     };
-    (@impl [$($gen:tt)*] $ty:ty, $kind:expr, $($core:tt).+, |$m:ident, $x:ident, $start:ident| $present:expr) => {
+    (@last $s:ident, $($core:tt).+) => {
+        $crate::sonn::ModelCore::last_bmu_distance(&$s.$($core).+)
+    };
+    (@last $s:ident, $($core:tt).+, |$lm:ident| $last:expr) => {{
+        let $lm = $s;
+        $last
+    }};
+    (@impl [$($gen:tt)*] $ty:ty, $kind:expr, $($core:tt).+, |$m:ident, $x:ident, $start:ident| $present:expr $(, |$lm:ident| $last:expr)?) => {
         impl<$($gen)*> $crate::sonn::Model for $ty {
             fn kind(&self) -> $crate::sonn::ModelKind {
                 $kind
@@ -216,7 +224,7 @@ macro_rules! impl_model {
                 $crate::sonn::ModelCore::dof(&self.$($core).+)
             }
             fn last_bmu_distance(&self) -> Option<f64> {
-                $crate::sonn::ModelCore::last_bmu_distance(&self.$($core).+)
+                $crate::sonn::impl_model!(@last self, $($core).+ $(, |$lm| $last)?)
             }
             fn deleted_neurons(&self) -> u64 {
                 $crate::sonn::ModelCore::deleted_neurons(&self.$($core).+)

@@ -31,4 +31,5 @@ impl Msom {
     }
 }
 
-impl_model!(Msom, ModelKind::Msom, 0, |m, x, start| m.0.step(x, start));
+impl_model!(Msom, ModelKind::Msom, 0.core,
+    |m, x, start| m.0.step(x, start), last_bmu_distance: |m| m.0.last_distance());

@@ -3,8 +3,7 @@
 
 use super::distance::{dist2, Norm};
 use super::lattice::{self, Lattice, LatticeCore, MapStart};
-use super::{Init, Model, ModelKind, ParamError};
-use crate::graph::Graph;
+use super::{impl_model, Init, ModelKind, ParamError};
 use rand_chacha::ChaCha8Rng;
 
 /// SOM parameters (preset `[model]` keys). `Default` = the paper's values.
@@ -85,6 +84,13 @@ impl Som {
         }
     }
 
+    /// One step: the BMU, its pending update, and the sample's distance to its
+    /// pre-update weight.
+    fn step(&mut self, x: &[f64]) {
+        let b = self.core.step(x, &[1.0], Norm::Euclid);
+        self.last_distance = Some(dist2(x, &self.core.raw_vector(0, b)).sqrt());
+    }
+
     /// The BMU of `x` (Euclidean, lowest index on ties), without updating.
     pub fn bmu(&self, x: &[f64]) -> usize {
         self.core.bmu(x, &[1.0], Norm::Euclid)
@@ -106,30 +112,5 @@ impl Som {
     }
 }
 
-impl Model for Som {
-    fn kind(&self) -> ModelKind {
-        ModelKind::Som
-    }
-    fn present(&mut self, x: &[f64], _trajectory_start: bool) {
-        let b = self.core.step(x, &[1.0], Norm::Euclid);
-        self.last_distance = Some(dist2(x, &self.core.raw_vector(0, b)).sqrt());
-    }
-    fn dof(&self) -> usize {
-        self.core.dof
-    }
-    fn last_bmu_distance(&self) -> Option<f64> {
-        self.last_distance
-    }
-    fn n_neurons(&self) -> usize {
-        self.core.n()
-    }
-    fn n_edges(&self) -> usize {
-        self.core.lattice.n_edges()
-    }
-    fn graph(&self) -> Graph {
-        self.core.planning_graph()
-    }
-    fn steps(&self) -> u64 {
-        self.core.t
-    }
-}
+impl_model!(Som, ModelKind::Som, core,
+    |m, x, _start| m.step(x), last_bmu_distance: |m| m.last_distance);
