@@ -3,62 +3,50 @@
 //! [`ContextSom`] is the SOM lattice with `K` context vectors per neuron and the
 //! shared [`GammaContext`] recursion; MSOM is exactly its `K = 1` case (see
 //! `msom.rs`), so "γ-SOM with K = 1 equals MSOM" holds by construction and is
-//! checked step by step in the tests.
+//! checked step by step in the tests. MSOM's parameter keys are γ-SOM's without
+//! `depth`, so both sets are declared here, once.
 
 use super::context::{ContextReset, GammaContext};
 use super::distance::{dist2, Norm};
 use super::entropy::{self, EntropyAlpha, EntropyAlphaParams};
-use super::lattice::{self, Lattice, LatticeCore, SomSchedule};
+use super::lattice::{self, Lattice, LatticeCore, MapStart};
 use super::params::{self, ParamError};
-use super::{impl_model, Init, ModelCore, ModelKind};
+use super::{impl_model, Init, ModelKind};
 use crate::graph::Graph;
 use rand_chacha::ChaCha8Rng;
 
-/// γ-SOM parameters (preset `[model]` keys). `Default` = the paper's SOM values, K = 3.
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct GammaSomParams {
+params::params_pair! {
+    /// γ-SOM parameters (preset `[model]` keys). `Default` = the paper's SOM values, K = 3.
+    pub struct GammaSomParams;
+    /// MSOM parameters (preset `[model]` keys): γ-SOM's without `depth` (K = 1).
+    /// `Default` = the paper's values.
+    pub struct MsomParams;
+
     /// Grid rows (paper: 100).
-    pub rows: usize,
+    rows: usize = 100,
     /// Grid columns (paper: 100).
-    pub cols: usize,
+    cols: usize = 100,
     /// Initial neighbourhood radius σ0 (paper: 5.0).
-    pub sigma0: f64,
+    sigma0: f64 = 5.0,
     /// Initial learning rate η0, for weights and contexts alike (paper: 0.2; §13.26).
-    pub eta0: f64,
+    eta0: f64 = 0.2,
     /// Context weight α in the distance (paper: 0.3).
-    pub alpha: f64,
-    /// Memory weight β of the context recursion (paper: 0.7).
-    pub beta: f64,
-    /// Context depth K (default 3, §13.16; 1 = MSOM).
-    pub depth: usize,
+    alpha: f64 = 0.3,
+    /// Memory weight β of the context recursion, MSOM's merge weight (paper: 0.7).
+    beta: f64 = 0.7,
+    @wide_only {
+        /// Context depth K (default 3, §13.16; 1 = MSOM).
+        depth: usize = 3,
+    }
     /// Global-context reset at trajectory starts: `first` (default), `zero`, `carry-over`.
-    pub reset: ContextReset,
+    reset: ContextReset = ContextReset::First,
     /// Weight distance `Dw`: `euclid` (default) or `euclid+cos`.
-    pub norm: Norm,
+    norm: Norm = Norm::Euclid,
     /// Skip neurons whose neighbourhood `h` is below this (0 = exact, default).
-    pub neighbourhood_cutoff: f64,
+    neighbourhood_cutoff: f64 = 0.0,
     /// Entropy-controlled α (§3; off by default). When on, α starts at 0.
     #[serde(with = "entropy::setting")]
-    pub entropy_alpha: Option<EntropyAlphaParams>,
-}
-
-impl Default for GammaSomParams {
-    fn default() -> Self {
-        GammaSomParams {
-            rows: 100,
-            cols: 100,
-            sigma0: 5.0,
-            eta0: 0.2,
-            alpha: 0.3,
-            beta: 0.7,
-            depth: 3,
-            reset: ContextReset::First,
-            norm: Norm::Euclid,
-            neighbourhood_cutoff: 0.0,
-            entropy_alpha: None,
-        }
-    }
+    entropy_alpha: Option<EntropyAlphaParams> = None,
 }
 
 impl GammaSomParams {
@@ -93,19 +81,11 @@ pub struct ContextSom {
 impl ContextSom {
     /// Initialised from random distinct samples; contexts start equal to the weights.
     pub fn new(params: &GammaSomParams, init: &Init) -> Result<ContextSom, ParamError> {
-        let lat = params.validate()?;
-        lattice::check_total_steps(init.total_steps)?;
-        let mut rng = lattice::rng_from_seed(init.seed);
-        let w = lattice::init_from_samples(init.data, lat.n(), &mut rng)?;
-        let n = init.data.n_samples() as u64;
+        let start = MapStart::from_samples(params.validate()?, init)?;
         Ok(ContextSom::build(
             params,
-            lat,
-            init.data.dof(),
-            &w,
-            init.total_steps,
-            n,
-            rng,
+            start,
+            init.data.n_samples() as u64,
         ))
     }
 
@@ -119,42 +99,19 @@ impl ContextSom {
         run_len: u64,
         seed: u64,
     ) -> Result<ContextSom, ParamError> {
-        let lat = params.validate()?;
-        lattice::check_start(&lat, dof, weights, total_steps)?;
-        let rng = lattice::rng_from_seed(seed);
-        Ok(ContextSom::build(
-            params,
-            lat,
-            dof,
-            weights,
-            total_steps,
-            run_len,
-            rng,
-        ))
+        let start = MapStart::from_weights(params.validate()?, dof, weights, total_steps, seed)?;
+        Ok(ContextSom::build(params, start, run_len))
     }
 
-    fn build(
-        params: &GammaSomParams,
-        lat: Lattice,
-        dof: usize,
-        w: &[f64],
-        total: u64,
-        run_len: u64,
-        rng: ChaCha8Rng,
-    ) -> ContextSom {
-        let core = LatticeCore::new(
-            lat,
-            dof,
+    fn build(params: &GammaSomParams, start: MapStart, run_len: u64) -> ContextSom {
+        let (core, rng) = start.core(
             1 + params.depth,
-            w,
-            SomSchedule {
-                sigma0: params.sigma0,
-                eta0: params.eta0,
-                cutoff: params.neighbourhood_cutoff,
-                total_steps: total,
-            },
+            params.sigma0,
+            params.eta0,
+            params.neighbourhood_cutoff,
         );
-        let entropy = EntropyAlpha::from_setting(&params.entropy_alpha, lat.n(), run_len);
+        let dof = core.dof;
+        let entropy = EntropyAlpha::from_setting(&params.entropy_alpha, core.n(), run_len);
         let alpha = entropy::initial_alpha(&params.entropy_alpha, params.alpha);
         let ctx = GammaContext::new(params.depth, alpha, params.beta, params.reset, dof);
         ContextSom {
@@ -240,27 +197,5 @@ impl GammaSom {
     }
 }
 
-impl_model!(GammaSom, ModelKind::GammaSom, 0, |m, x, start| m
-    .0
-    .step(x, start));
-
-impl ModelCore for ContextSom {
-    fn n_neurons(&self) -> usize {
-        self.core.n()
-    }
-    fn n_edges(&self) -> usize {
-        self.core.lattice.n_edges()
-    }
-    fn graph(&self) -> Graph {
-        self.core.planning_graph()
-    }
-    fn steps(&self) -> u64 {
-        self.core.t
-    }
-    fn dof(&self) -> usize {
-        self.core.dof
-    }
-    fn last_bmu_distance(&self) -> Option<f64> {
-        self.last_distance
-    }
-}
+impl_model!(GammaSom, ModelKind::GammaSom, 0.core,
+    |m, x, start| m.0.step(x, start), last_bmu_distance: |m| m.0.last_distance());

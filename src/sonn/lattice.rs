@@ -8,6 +8,7 @@
 
 use super::distance::Norm;
 use super::params::{self, ParamError};
+use super::ModelCore;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
@@ -114,7 +115,7 @@ pub(crate) fn check_total_steps(total_steps: u64) -> Result<(), ParamError> {
 }
 
 /// Checks given start weights: row-major `n × dof` for the lattice, and T ≥ 1 steps.
-pub(crate) fn check_start(
+fn check_start(
     lat: &Lattice,
     dof: usize,
     weights: &[f64],
@@ -133,8 +134,81 @@ pub(crate) fn check_start(
     Ok(())
 }
 
+/// Start weights of a model with `m` neurons, drawn from random distinct samples of
+/// `init.data` (§0.5), with the model's generator that drew them; checks T ≥ 1 first.
+pub(crate) fn start_from_samples(
+    init: &crate::sonn::Init,
+    m: usize,
+) -> Result<(Vec<f64>, ChaCha8Rng), ParamError> {
+    check_total_steps(init.total_steps)?;
+    let mut rng = rng_from_seed(init.seed);
+    let w = init_from_samples(init.data, m, &mut rng)?;
+    Ok((w, rng))
+}
+
+/// Where a SOM-family map starts: its grid, row-major `n × dof` start weights, the T
+/// of its schedules and the model's generator.
+pub(crate) struct MapStart {
+    lat: Lattice,
+    dof: usize,
+    weights: Vec<f64>,
+    total_steps: u64,
+    rng: ChaCha8Rng,
+}
+
+impl MapStart {
+    /// Start weights from random distinct samples of `init.data` (§0.5).
+    pub(crate) fn from_samples(lat: Lattice, init: &crate::sonn::Init) -> Result<Self, ParamError> {
+        let (weights, rng) = start_from_samples(init, lat.n())?;
+        Ok(MapStart {
+            lat,
+            dof: init.data.dof(),
+            weights,
+            total_steps: init.total_steps,
+            rng,
+        })
+    }
+
+    /// Given start weights (checked against the grid), the generator from `seed`.
+    pub(crate) fn from_weights(
+        lat: Lattice,
+        dof: usize,
+        weights: &[f64],
+        total_steps: u64,
+        seed: u64,
+    ) -> Result<Self, ParamError> {
+        check_start(&lat, dof, weights, total_steps)?;
+        Ok(MapStart {
+            lat,
+            dof,
+            weights: weights.to_vec(),
+            total_steps,
+            rng: rng_from_seed(seed),
+        })
+    }
+
+    /// The core with `groups` vector groups (1 + K) on the schedule `σ0`, `η0`, `cutoff`,
+    /// and the generator.
+    pub(crate) fn core(
+        self,
+        groups: usize,
+        sigma0: f64,
+        eta0: f64,
+        cutoff: f64,
+    ) -> (LatticeCore, ChaCha8Rng) {
+        let schedule = SomSchedule {
+            sigma0,
+            eta0,
+            cutoff,
+            total_steps: self.total_steps,
+        };
+        let core = LatticeCore::new(self.lat, self.dof, groups, &self.weights, schedule);
+        (core, self.rng)
+    }
+}
+
 /// `m` random distinct training samples (distinct sample indices), row-major `m × dof` (§0.5).
-pub(crate) fn init_from_samples(
+fn init_from_samples(
     data: &crate::data::Dataset,
     m: usize,
     rng: &mut ChaCha8Rng,
@@ -440,62 +514,83 @@ impl LatticeCore {
             }),
             _ => None,
         };
-        let best = run_pass(self, pv.as_ref(), search, gw, norm, grow, acc, s);
+        let best = run_pass(Pass {
+            core: self,
+            pv: pv.as_ref(),
+            search,
+            gw,
+            norm,
+            grow,
+            acc,
+            s,
+        });
         self.scratch = sc;
         best
     }
 }
 
+/// What one fused pass works on: the core, the pending update, the search targets with
+/// their group weights and norm, and the row buffers.
+struct Pass<'a> {
+    core: &'a mut LatticeCore,
+    pv: Option<&'a PendingView<'a>>,
+    search: Option<&'a [f64]>,
+    gw: &'a [f64],
+    norm: Norm,
+    grow: &'a mut [f64],
+    acc: &'a mut [f64],
+    s: &'a mut [f64],
+}
+
+impl ModelCore for LatticeCore {
+    fn n_neurons(&self) -> usize {
+        self.n()
+    }
+    fn n_edges(&self) -> usize {
+        self.lattice.n_edges()
+    }
+    fn graph(&self) -> crate::graph::Graph {
+        self.planning_graph()
+    }
+    fn steps(&self) -> u64 {
+        self.t
+    }
+    fn dof(&self) -> usize {
+        self.dof
+    }
+}
+
 /// Dispatches the pass to an AVX2 build of the same code when the CPU has it.
 /// Only the vector width changes (no FMA contraction in Rust), so results are identical.
-#[allow(clippy::too_many_arguments)]
-fn run_pass(
-    core: &mut LatticeCore,
-    pv: Option<&PendingView>,
-    search: Option<&[f64]>,
-    gw: &[f64],
-    norm: Norm,
-    grow: &mut [f64],
-    acc: &mut [f64],
-    s: &mut [f64],
-) -> Option<usize> {
+fn run_pass(pass: Pass<'_>) -> Option<usize> {
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU supports AVX2 (checked just above).
-            return unsafe { pass_avx2(core, pv, search, gw, norm, grow, acc, s) };
+            return unsafe { pass_avx2(pass) };
         }
     }
-    pass_impl(core, pv, search, gw, norm, grow, acc, s)
+    pass_impl(pass)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-#[allow(clippy::too_many_arguments)]
-fn pass_avx2(
-    core: &mut LatticeCore,
-    pv: Option<&PendingView>,
-    search: Option<&[f64]>,
-    gw: &[f64],
-    norm: Norm,
-    grow: &mut [f64],
-    acc: &mut [f64],
-    s: &mut [f64],
-) -> Option<usize> {
-    pass_impl(core, pv, search, gw, norm, grow, acc, s)
+fn pass_avx2(pass: Pass<'_>) -> Option<usize> {
+    pass_impl(pass)
 }
 
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
 fn pass_impl(
-    core: &mut LatticeCore,
-    pv: Option<&PendingView>,
-    search: Option<&[f64]>,
-    gw: &[f64],
-    norm: Norm,
-    grow: &mut [f64],
-    acc: &mut [f64],
-    s: &mut [f64],
+    Pass {
+        core,
+        pv,
+        search,
+        gw,
+        norm,
+        grow,
+        acc,
+        s,
+    }: Pass<'_>,
 ) -> Option<usize> {
     let Lattice { rows, cols } = core.lattice;
     let n = rows * cols;

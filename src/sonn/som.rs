@@ -2,9 +2,8 @@
 //! neighbourhood, MiniSom's asymptotic decay of η and σ over all T steps.
 
 use super::distance::{dist2, Norm};
-use super::lattice::{self, Lattice, LatticeCore, SomSchedule};
-use super::{Init, Model, ModelKind, ParamError};
-use crate::graph::Graph;
+use super::lattice::{self, Lattice, LatticeCore, MapStart};
+use super::{impl_model, Init, ModelKind, ParamError};
 use rand_chacha::ChaCha8Rng;
 
 /// SOM parameters (preset `[model]` keys). `Default` = the paper's values.
@@ -59,18 +58,8 @@ pub struct Som {
 impl Som {
     /// A SOM initialised from random distinct samples of `init.data` (§0.5).
     pub fn new(params: &SomParams, init: &Init) -> Result<Som, ParamError> {
-        let lat = params.validate()?;
-        lattice::check_total_steps(init.total_steps)?;
-        let mut rng = lattice::rng_from_seed(init.seed);
-        let w = lattice::init_from_samples(init.data, lat.n(), &mut rng)?;
-        Ok(Som::build(
-            params,
-            lat,
-            init.data.dof(),
-            &w,
-            init.total_steps,
-            rng,
-        ))
+        let start = MapStart::from_samples(params.validate()?, init)?;
+        Ok(Som::build(params, start))
     }
 
     /// A SOM with given row-major `n × dof` initial weights (tests, external reproductions).
@@ -81,38 +70,25 @@ impl Som {
         total_steps: u64,
         seed: u64,
     ) -> Result<Som, ParamError> {
-        let lat = params.validate()?;
-        lattice::check_start(&lat, dof, weights, total_steps)?;
-        let rng = lattice::rng_from_seed(seed);
-        Ok(Som::build(params, lat, dof, weights, total_steps, rng))
+        let start = MapStart::from_weights(params.validate()?, dof, weights, total_steps, seed)?;
+        Ok(Som::build(params, start))
     }
 
-    fn build(
-        params: &SomParams,
-        lat: Lattice,
-        dof: usize,
-        w: &[f64],
-        total: u64,
-        rng: ChaCha8Rng,
-    ) -> Som {
-        let core = LatticeCore::new(
-            lat,
-            dof,
-            1,
-            w,
-            SomSchedule {
-                sigma0: params.sigma0,
-                eta0: params.eta0,
-                cutoff: params.neighbourhood_cutoff,
-                total_steps: total,
-            },
-        );
+    fn build(params: &SomParams, start: MapStart) -> Som {
+        let (core, rng) = start.core(1, params.sigma0, params.eta0, params.neighbourhood_cutoff);
         Som {
             params: params.clone(),
             core,
             last_distance: None,
             rng,
         }
+    }
+
+    /// One step: the BMU, its pending update, and the sample's distance to its
+    /// pre-update weight.
+    fn step(&mut self, x: &[f64]) {
+        let b = self.core.step(x, &[1.0], Norm::Euclid);
+        self.last_distance = Some(dist2(x, &self.core.raw_vector(0, b)).sqrt());
     }
 
     /// The BMU of `x` (Euclidean, lowest index on ties), without updating.
@@ -136,30 +112,5 @@ impl Som {
     }
 }
 
-impl Model for Som {
-    fn kind(&self) -> ModelKind {
-        ModelKind::Som
-    }
-    fn present(&mut self, x: &[f64], _trajectory_start: bool) {
-        let b = self.core.step(x, &[1.0], Norm::Euclid);
-        self.last_distance = Some(dist2(x, &self.core.raw_vector(0, b)).sqrt());
-    }
-    fn dof(&self) -> usize {
-        self.core.dof
-    }
-    fn last_bmu_distance(&self) -> Option<f64> {
-        self.last_distance
-    }
-    fn n_neurons(&self) -> usize {
-        self.core.n()
-    }
-    fn n_edges(&self) -> usize {
-        self.core.lattice.n_edges()
-    }
-    fn graph(&self) -> Graph {
-        self.core.planning_graph()
-    }
-    fn steps(&self) -> u64 {
-        self.core.t
-    }
-}
+impl_model!(Som, ModelKind::Som, core,
+    |m, x, _start| m.step(x), last_bmu_distance: |m| m.last_distance);
