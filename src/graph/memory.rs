@@ -62,6 +62,20 @@ impl Csr {
     pub fn neighbors(&self, i: usize) -> &[u32] {
         &self.neighbors[self.offsets[i] as usize..self.offsets[i + 1] as usize]
     }
+
+    /// Edge id of every entry: `edges` are sorted `[min, max]` (as [`Graph`]
+    /// keeps them), so a binary search finds each.
+    pub fn edge_ids(&self, edges: &[[u32; 2]]) -> Vec<u32> {
+        let mut ids = vec![0u32; self.neighbors.len()];
+        for i in 0..self.n() {
+            let (lo, hi) = (self.offsets[i] as usize, self.offsets[i + 1] as usize);
+            for (e, &j) in ids[lo..hi].iter_mut().zip(&self.neighbors[lo..hi]) {
+                let key = [(i as u32).min(j), (i as u32).max(j)];
+                *e = edges.binary_search(&key).expect("CSR entry has an edge") as u32;
+            }
+        }
+        ids
+    }
 }
 
 impl Graph {

@@ -1,5 +1,6 @@
 //! The exact goal-directed searches and the structure they read from the
-//! `.sonn` file.
+//! `.sonn` file: building it (export time) and searching with it. The
+//! structure's layout and lookups are the format's ([`crate::graph::file::Labels`]).
 //!
 //! **Hops: hub labels** (pruned landmark labeling, Akiba, Iwata & Yoshida
 //! 2013), an exact distance oracle. Every node `v` keeps a label: entries
@@ -23,6 +24,7 @@
 
 use super::search::{Exclusion, Scratch};
 use super::GraphView;
+use crate::graph::file::{LabelEntry, Labels, SELF_SLOT};
 
 /// Which metric: hop count or joint-space length (Euclidean, rad).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -33,39 +35,10 @@ pub enum Metric {
     Length = 1,
 }
 
-/// One hop-label entry as stored in the file (8 bytes).
-#[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, Eq, bytemuck::Pod, bytemuck::Zeroable)]
-pub struct LabelEntry {
-    /// Rank of the hub (index into the hub order).
-    pub hub: u32,
-    /// Hops to the hub.
-    pub dist: u16,
-    /// Index in the node's neighbour list of the neighbour one hop closer to
-    /// the hub; [`SELF_SLOT`] for the hub's own entry.
-    pub slot: u8,
-    /// Zero.
-    pub pad: u8,
-}
-const _: () = assert!(std::mem::size_of::<LabelEntry>() == 8);
-
-/// [`LabelEntry::slot`] of a hub's entry for itself.
-pub const SELF_SLOT: u8 = u8::MAX;
 /// Largest degree hub labels can describe (slots are bytes).
 pub const MAX_LABEL_DEGREE: usize = 254;
 /// Most label entries per node on average before [`build`] gives up.
 pub const MAX_MEAN_LABEL: usize = 128;
-
-/// Hop labels of every node: `entries[offsets[v]..offsets[v+1]]` sorted by hub rank.
-#[derive(Debug, Clone, Copy)]
-pub struct Labels<'a> {
-    /// `n + 1` offsets.
-    pub offsets: &'a [u32],
-    /// All entries.
-    pub entries: &'a [LabelEntry],
-    /// Rank → node.
-    pub order: &'a [u32],
-}
 
 /// Hop labels built in memory (export time).
 #[derive(Debug, Clone, Default)]
@@ -86,35 +59,6 @@ impl BuiltLabels {
             entries: &self.entries,
             order: &self.order,
         }
-    }
-}
-
-/// Landmark distance rows for A* in the length metric: `dist[v * count + l]`
-/// = length distance from landmark `l` to `v` (`f32::INFINITY`: unreachable).
-#[derive(Debug, Clone, Copy)]
-pub struct Landmarks<'a> {
-    /// Landmarks per row.
-    pub count: usize,
-    /// `n × count`.
-    pub dist: &'a [f32],
-}
-
-impl Landmarks<'_> {
-    /// Lower bound of `d(v, t)`; `None` if the rows prove `t` unreachable from `v`.
-    #[inline]
-    pub fn bound(&self, v: u32, t: u32) -> Option<f32> {
-        let (a, b) = (v as usize * self.count, t as usize * self.count);
-        let mut h = 0.0f32;
-        for l in 0..self.count {
-            let (dv, dt) = (self.dist[a + l], self.dist[b + l]);
-            if dv.is_finite() != dt.is_finite() {
-                return None;
-            }
-            if dv.is_finite() {
-                h = h.max((dt - dv).abs());
-            }
-        }
-        Some(h)
     }
 }
 
@@ -307,49 +251,9 @@ fn settle(lab: &mut Vec<LabelEntry>, hub_d: &[u32], rank: u32, slot: u8, d: u32)
     true
 }
 
+/// Searching with the file's labels (the view and its lookups are
+/// [`crate::graph::file::Labels`], with the format).
 impl<'a> Labels<'a> {
-    /// Label of `v`.
-    #[inline]
-    pub fn of(&self, v: u32) -> &'a [LabelEntry] {
-        &self.entries[self.offsets[v as usize] as usize..self.offsets[v as usize + 1] as usize]
-    }
-
-    /// `(d(s, t), hub rank)` through the best common hub; `None` if not connected.
-    #[inline]
-    pub fn query(&self, s: u32, t: u32) -> Option<(u32, u32)> {
-        let (a, b) = (self.of(s), self.of(t));
-        let (mut i, mut j) = (0, 0);
-        let mut best = (u32::MAX, u32::MAX);
-        while i < a.len() && j < b.len() {
-            let (ha, hb) = (a[i].hub, b[j].hub);
-            if ha == hb {
-                let d = a[i].dist as u32 + b[j].dist as u32;
-                if d < best.0 {
-                    best = (d, ha);
-                }
-                i += 1;
-                j += 1;
-            } else if ha < hb {
-                i += 1;
-            } else {
-                j += 1;
-            }
-        }
-        (best.1 != u32::MAX).then_some(best)
-    }
-
-    /// The entry of hub rank `hub` in `v`'s label. A scan from the front: the
-    /// hub of a query is an important node, near the front of every label, and
-    /// a scan reads the label's cache lines in order (a binary search was a
-    /// quarter of a request on the demo graph, one dependent miss per probe).
-    #[inline]
-    fn entry(&self, v: u32, hub: u32) -> Option<&'a LabelEntry> {
-        self.of(v)
-            .iter()
-            .find(|e| e.hub >= hub)
-            .filter(|e| e.hub == hub)
-    }
-
     /// One step from `v` (its entry `e` for hub rank `hub`) toward the hub:
     /// the parent and its entry; `None` if the labels are inconsistent.
     #[inline]

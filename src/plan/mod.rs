@@ -28,6 +28,7 @@ pub use reduction::{reduce, ReductionReport};
 pub use search::{Exclusion, Scratch};
 pub use wavefront::{PlanError, PlanInfo, Wavefront};
 
+use crate::graph::file::FileView;
 use crate::graph::{Csr, Graph};
 
 /// Graph search of the `.sonn` planner.
@@ -77,27 +78,13 @@ impl IndexedGraph {
     /// Builds the adjacency of `graph`.
     pub fn new(graph: Graph) -> Self {
         let csr = graph.csr();
-        let edge_ids = csr_edge_ids(graph.edges(), &csr);
+        let edge_ids = csr.edge_ids(graph.edges());
         IndexedGraph {
             graph,
             csr,
             edge_ids,
         }
     }
-}
-
-/// Edge id of every CSR entry: `edges` are sorted `[min, max]` (as [`Graph`]
-/// keeps them), so a binary search finds each.
-pub fn csr_edge_ids(edges: &[[u32; 2]], csr: &Csr) -> Vec<u32> {
-    let mut ids = vec![0u32; csr.neighbors.len()];
-    for i in 0..csr.n() {
-        let (lo, hi) = (csr.offsets[i] as usize, csr.offsets[i + 1] as usize);
-        for (e, &j) in ids[lo..hi].iter_mut().zip(&csr.neighbors[lo..hi]) {
-            let key = [(i as u32).min(j), (i as u32).max(j)];
-            *e = edges.binary_search(&key).expect("CSR entry has an edge") as u32;
-        }
-    }
-    ids
 }
 
 impl GraphView for IndexedGraph {
@@ -132,5 +119,35 @@ impl GraphView for IndexedGraph {
             }
         }
         (best.0, best.1.sqrt())
+    }
+}
+
+/// The `.sonn` file as the service plans on it.
+impl GraphView for FileView<'_> {
+    fn dof(&self) -> usize {
+        self.dof
+    }
+    fn n_neurons(&self) -> usize {
+        self.n
+    }
+    #[inline]
+    fn neighbors(&self, i: usize) -> &[u32] {
+        self.neighbors_of(i)
+    }
+    #[inline]
+    fn edge_ids(&self, i: usize) -> &[u32] {
+        self.edge_ids_of(i)
+    }
+    fn n_edges(&self) -> usize {
+        self.edges.len()
+    }
+    #[inline]
+    fn weight(&self, i: usize, k: usize) -> f64 {
+        assert!(k < self.dof);
+        self.weights[i * self.dof + k] as f64
+    }
+    #[inline]
+    fn nearest(&self, q: &[f64]) -> (usize, f64) {
+        self.nearest_neuron(q)
     }
 }

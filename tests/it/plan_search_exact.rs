@@ -6,8 +6,9 @@
 use std::collections::{BinaryHeap, HashSet, VecDeque};
 
 use rand::{Rng, SeedableRng};
+use sonnplan::graph::file::Landmarks;
 use sonnplan::graph::Graph;
-use sonnplan::plan::labels::{astar, build, build_landmarks, Landmarks, Metric};
+use sonnplan::plan::labels::{astar, build, build_landmarks, Metric};
 use sonnplan::plan::{Exclusion, GraphView, IndexedGraph, Scratch};
 
 fn len(g: &Graph, a: u32, b: u32) -> f64 {

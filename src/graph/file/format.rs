@@ -161,6 +161,25 @@ pub struct LabelInfo {
 }
 const _: () = assert!(std::mem::size_of::<LabelInfo>() == 64);
 
+/// One hop-label entry as stored in the file (8 bytes).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Pod, Zeroable)]
+pub struct LabelEntry {
+    /// Rank of the hub (index into the hub order).
+    pub hub: u32,
+    /// Hops to the hub.
+    pub dist: u16,
+    /// Index in the node's neighbour list of the neighbour one hop closer to
+    /// the hub; [`SELF_SLOT`] for the hub's own entry.
+    pub slot: u8,
+    /// Zero.
+    pub pad: u8,
+}
+const _: () = assert!(std::mem::size_of::<LabelEntry>() == 8);
+
+/// [`LabelEntry::slot`] of a hub's entry for itself.
+pub const SELF_SLOT: u8 = u8::MAX;
+
 /// Axis-aligned box `[min x, min y, min z, max x, max y, max z]` (metres, base frame).
 pub type Aabb = [f32; 6];
 

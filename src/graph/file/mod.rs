@@ -6,11 +6,13 @@
 //! - [`GraphFile`]: open and read (`open.rs`), validated once (`validate.rs`),
 //!   refused with one [`OpenError`] variant per defect class (`error.rs`)
 //! - [`FileView`]: typed slices for planning and nearest-neighbour lookups (`view.rs`)
+//! - [`Labels`], [`Landmarks`]: the hub-label and landmark sections as read (`labels.rs`)
 //! - [`kdtree`]: the flat nearest-neighbour index stored in the file
 
 mod error;
 pub mod format;
 pub mod kdtree;
+mod labels;
 mod open;
 mod validate;
 mod view;
@@ -18,9 +20,10 @@ mod write;
 
 pub use error::OpenError;
 pub use format::{
-    fingerprint, Aabb, ArmInfo, EdgeSweep, Header, LabelInfo, SectionKind, ToolBall,
-    FORMAT_VERSION, MAX_READ_VERSION, MIN_READ_VERSION,
+    fingerprint, Aabb, ArmInfo, EdgeSweep, Header, LabelEntry, LabelInfo, SectionKind, ToolBall,
+    FORMAT_VERSION, MAX_READ_VERSION, MIN_READ_VERSION, SELF_SLOT,
 };
+pub use labels::{Labels, Landmarks};
 pub use open::{FileStats, GraphFile, OpenPolicy, ReadOptions};
 pub use view::FileView;
 pub use write::{

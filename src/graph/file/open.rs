@@ -13,6 +13,7 @@ use super::error::OpenError;
 use super::format::{
     model_kind_str, Aabb, ArmInfo, EdgeSweep, Header, LabelInfo, ToolBall, FLAG_REDUCED, HEADER_LEN,
 };
+use super::labels::{Labels, Landmarks};
 use super::validate::check_header;
 
 /// What to check beyond the file itself.
@@ -268,8 +269,8 @@ impl GraphFile {
 
     /// The hop labels (`None`: the file has none).
     #[inline]
-    pub fn labels(&self) -> Option<crate::plan::labels::Labels<'_>> {
-        Some(crate::plan::labels::Labels {
+    pub fn labels(&self) -> Option<Labels<'_>> {
+        Some(Labels {
             offsets: self.slice(self.sec.label_offsets.as_ref()?),
             entries: self.slice(self.sec.label_entries.as_ref()?),
             order: self.slice(self.sec.hub_order.as_ref()?),
@@ -278,9 +279,9 @@ impl GraphFile {
 
     /// The landmark rows of the length metric (`None`: the file has none).
     #[inline]
-    pub fn landmarks(&self) -> Option<crate::plan::labels::Landmarks<'_>> {
+    pub fn landmarks(&self) -> Option<Landmarks<'_>> {
         let info = self.label_info()?;
-        Some(crate::plan::labels::Landmarks {
+        Some(Landmarks {
             count: info.landmarks as usize,
             dist: self.slice(self.sec.landmarks.as_ref()?),
         })

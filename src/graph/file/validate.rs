@@ -8,9 +8,9 @@ use std::path::PathBuf;
 
 use super::error::OpenError;
 use super::format::{
-    header_crc, ArmInfo, Header, SectionEntry, SectionKind, FLAGS_REQUIRED_KNOWN,
+    header_crc, ArmInfo, Header, LabelEntry, SectionEntry, SectionKind, FLAGS_REQUIRED_KNOWN,
     FLAGS_REQUIRED_MASK, HEADER_LEN, MAGIC, MAX_DOF, MAX_READ_VERSION, MIN_READ_VERSION,
-    SECTION_ALIGN, SECTION_ENTRY_LEN,
+    SECTION_ALIGN, SECTION_ENTRY_LEN, SELF_SLOT,
 };
 use super::kdtree;
 use super::open::{GraphFile, ReadOptions, Sections};
@@ -464,12 +464,11 @@ impl GraphFile {
                     }
                 }
                 let off: &[u32] = self.slice(o);
-                let ent: &[crate::plan::labels::LabelEntry] = self.slice(e);
+                let ent: &[LabelEntry] = self.slice(e);
                 if off[0] != 0 || off[n] as usize != ent.len() {
                     return Err(bad("label offsets do not span the entries"));
                 }
                 let nb = self.offsets();
-                let self_slot = crate::plan::labels::SELF_SLOT;
                 for v in 0..n {
                     let (a, b) = (off[v] as usize, off[v + 1] as usize);
                     if b < a || b > ent.len() {
@@ -480,7 +479,7 @@ impl GraphFile {
                     let mut prev = None;
                     for x in l {
                         if x.hub as usize >= n
-                            || (x.slot != self_slot && x.slot as u32 >= deg)
+                            || (x.slot != SELF_SLOT && x.slot as u32 >= deg)
                             || prev.is_some_and(|p| p >= x.hub)
                         {
                             return Err(bad("a label entry is out of range or out of order"));

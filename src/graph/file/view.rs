@@ -11,7 +11,8 @@ use super::open::GraphFile;
 
 /// Typed slices of a validated file, made once (a handful of casts) and then
 /// used without any per-access conversion: the service takes one view per
-/// request. Made by [`GraphFile::view`]; implements [`crate::plan::GraphView`].
+/// request. Made by [`GraphFile::view`]; the searches read it as a
+/// `crate::plan::GraphView`.
 #[derive(Debug, Clone, Copy)]
 pub struct FileView<'a> {
     /// Joints per neuron.
@@ -115,35 +116,6 @@ impl<'a> FileView<'a> {
             max_dist * max_dist,
         );
         (i != usize::MAX).then(|| (i, d2.sqrt()))
-    }
-}
-
-impl crate::plan::GraphView for FileView<'_> {
-    fn dof(&self) -> usize {
-        self.dof
-    }
-    fn n_neurons(&self) -> usize {
-        self.n
-    }
-    #[inline]
-    fn neighbors(&self, i: usize) -> &[u32] {
-        self.neighbors_of(i)
-    }
-    #[inline]
-    fn edge_ids(&self, i: usize) -> &[u32] {
-        self.edge_ids_of(i)
-    }
-    fn n_edges(&self) -> usize {
-        self.edges.len()
-    }
-    #[inline]
-    fn weight(&self, i: usize, k: usize) -> f64 {
-        assert!(k < self.dof);
-        self.weights[i * self.dof + k] as f64
-    }
-    #[inline]
-    fn nearest(&self, q: &[f64]) -> (usize, f64) {
-        self.nearest_neuron(q)
     }
 }
 

@@ -189,7 +189,7 @@ pub fn build_image(
     let weights: Vec<f32> = graph.weights().iter().map(|&v| v as f32).collect();
     let csr = graph.csr();
     let edges = graph.edges();
-    let csr_edge = crate::plan::csr_edge_ids(edges, &csr);
+    let csr_edge = csr.edge_ids(edges);
     let lengths: Vec<f32> = edges
         .iter()
         .map(|&[a, b]| {
