@@ -12,8 +12,9 @@ use std::time::Instant;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use graph_file_common::{synth_graph, Lcg, TestArm};
-use sonnplan::graph::file::{write_graph, GraphFile, GraphMeta, WriteOptions};
+use sonnplan::graph::file::{GraphFile, GraphMeta};
 use sonnplan::graph::Graph;
+use sonnplan::plan::export::{write_graph, WriteOptions};
 use sonnplan::plan::wavefront::Wavefront;
 use sonnplan::plan::{GraphView, IndexedGraph};
 

@@ -3,7 +3,8 @@
 use std::path::PathBuf;
 
 use anyhow::Context;
-use sonnplan::graph::file::{fingerprint, provenance_name, write_graph, WriteOptions};
+use sonnplan::graph::file::{fingerprint, provenance_name};
+use sonnplan::plan::export::{write_graph, WriteOptions};
 use sonnplan::robot::Robot;
 use sonnplan::sonn::checkpoint::Checkpoint;
 

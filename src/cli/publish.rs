@@ -7,7 +7,7 @@ use std::time::Duration;
 
 use anyhow::Context;
 use sonnplan::client::publish::{self, place_file, Announcer, Outcome};
-use sonnplan::graph::file::WriteOptions;
+use sonnplan::graph::file::PublishOptions;
 
 /// Arguments of `sonnplan publish`.
 #[derive(clap::Args)]
@@ -48,7 +48,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         &dir,
         a.version,
         a.unchecked,
-        &WriteOptions::default(),
+        &PublishOptions::default(),
     )
     .with_context(|| format!("placing {} in {}", a.file.display(), dir.display()))?;
     let mut ann = Announcer::new(target.prefix(&cfg), cfg.iceoryx2_config_path())?;

@@ -6,7 +6,7 @@
 //! A published file is never rewritten: every version gets its own name
 //! (`graph-v000042.sonn`), so a file the service has mapped never changes
 //! under it. Files are written by [`crate::graph::file::publish_bytes`] /
-//! [`crate::graph::file::write_graph`] (temporary dot-file, fsync, rename,
+//! [`crate::plan::export::write_graph`] (temporary dot-file, fsync, rename,
 //! fsync directory): a writer killed mid-write leaves only a dot-named
 //! temporary, which no reader lists and the next publisher removes.
 
@@ -26,7 +26,7 @@ use thiserror::Error;
 
 use crate::graph::file::format::{header_crc, Header, HEADER_LEN, MAGIC};
 use crate::graph::file::{
-    publish_with, GraphFile, OpenError, OpenPolicy, ReadOptions, WriteError, WriteOptions,
+    publish_with, GraphFile, OpenError, OpenPolicy, PublishOptions, ReadOptions, WriteError,
 };
 use crate::service::config::{ConfigError, ServiceConfig};
 use crate::service::swap::{list_versions, parse_version_name, version_file_name, SwapError};
@@ -184,7 +184,7 @@ pub fn place_file(
     dir: &Path,
     version: Option<u64>,
     unchecked: bool,
-    opts: &WriteOptions,
+    opts: &PublishOptions,
 ) -> Result<Placed, PublishError> {
     clean_stale_temps(dir);
     if let Some(v) = version {
@@ -257,7 +257,7 @@ fn place_unchecked(
     src: &Path,
     dir_abs: &Path,
     version: Option<u64>,
-    opts: &WriteOptions,
+    opts: &PublishOptions,
 ) -> Result<Placed, PublishError> {
     use std::os::unix::fs::OpenOptionsExt as _;
     let read_err = |source| PublishError::Read {
@@ -340,7 +340,7 @@ pub fn versioned_path(dir: &Path, version: u64) -> PathBuf {
     dir_abs.join(version_file_name(version))
 }
 
-/// Describes a written file (after [`crate::graph::file::write_graph`]).
+/// Describes a written file (after [`crate::plan::export::write_graph`]).
 pub fn describe(path: &Path) -> Result<Placed, PublishError> {
     let f = GraphFile::open(path).map_err(|source| PublishError::Invalid {
         path: path.into(),

@@ -14,7 +14,8 @@ use super::publish::{
     describe, next_version, versioned_path, Announcer, Outcome, PublishError, Target,
 };
 use crate::data::{read_csv, CsvError};
-use crate::graph::file::{provenance_name, write_graph, WriteError, WriteOptions};
+use crate::graph::file::{provenance_name, WriteError};
+use crate::plan::export::{write_graph, WriteOptions};
 use crate::plan::reduction::reduce;
 use crate::robot::Robot;
 use crate::sonn::checkpoint::{AnyModel, BuildError, Checkpoint, CheckpointError};

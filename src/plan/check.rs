@@ -332,7 +332,7 @@ pub fn swept_boxes(robot: &Robot, qa: &[f64], qb: &[f64]) -> Vec<Aabb> {
         }
         prev = q;
     }
-    let m = crate::graph::file::F32_MARGIN_M;
+    let m = super::export::F32_MARGIN_M;
     acc.iter()
         .map(|x| {
             std::array::from_fn(|j| {

@@ -1,9 +1,11 @@
 //! Planning on a learned graph: connection reduction (SPEC §11), the
 //! wavefront search (§12), the one search module every search uses
 //! ([`search`]), the choice among the searches ([`Search`]), motion checks
-//! ([`check`]), request validation ([`request`]) and the request planner
-//! ([`planner::Planner`]). Nothing here knows the service: `crate::service`
-//! builds on this module, never the reverse.
+//! ([`check`]), request validation ([`request`]), the request planner
+//! ([`planner::Planner`]) and what a `.sonn` file holds for it ([`export`]:
+//! every section computed and written; [`graph_image`]: the same in memory).
+//! Nothing here knows the service: `crate::service` builds on this module,
+//! never the reverse; the file format itself is `crate::graph::file`, below it.
 //!
 //! The searches are written against [`GraphView`], so the same code runs on the
 //! in-memory graph during evaluation and on the memory-mapped `.sonn` file in
@@ -11,7 +13,9 @@
 
 pub mod bidir;
 pub mod check;
+pub mod export;
 pub mod finish;
+pub mod image;
 pub mod labels;
 pub mod planner;
 pub mod reduction;
@@ -23,6 +27,7 @@ pub mod wavefront;
 
 pub use bidir::BiWavefront;
 pub use check::MotionCheck;
+pub use image::{graph_image, ImageError};
 pub use planner::Planner;
 pub use reduction::{reduce, ReductionReport};
 pub use search::{Exclusion, Scratch};

@@ -57,7 +57,7 @@ pub enum PlannerError {
     Check(#[from] CheckError),
     /// A graph could not be turned into a `.sonn` image (empty, non-finite, too large).
     #[error("the graph cannot be planned on")]
-    Image(#[source] crate::graph::ImageError),
+    Image(#[source] super::ImageError),
 }
 
 /// Plans on a mapped `.sonn` graph with the checks of `C`.
@@ -511,8 +511,9 @@ enum End {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::graph::{graph_image, Graph};
+    use crate::graph::Graph;
     use crate::plan::check::{JointBox, JointBoxes, NoChecks};
+    use crate::plan::graph_image;
 
     fn line(n: usize) -> Graph {
         let w: Vec<f64> = (0..n).map(|i| i as f64 * 0.1).collect();

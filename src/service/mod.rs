@@ -256,7 +256,7 @@ pub fn build_planner(
     version: u64,
     cfg: &ServiceConfig,
 ) -> Result<crate::plan::Planner<JointBoxes>, PlannerError> {
-    let file = crate::graph::graph_image(graph, version).map_err(PlannerError::Image)?;
+    let file = crate::plan::graph_image(graph, version).map_err(PlannerError::Image)?;
     Ok(crate::plan::Planner::new(
         file,
         JointBoxes::new(&cfg.joint_boxes),

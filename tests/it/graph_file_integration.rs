@@ -6,10 +6,9 @@ use crate::support;
 use std::process::Command;
 
 use crate::support::graph_file::{queries, synth_graph};
-use sonnplan::graph::file::{
-    point_segment_distance, write_graph, GraphFile, GraphMeta, ReadOptions, WriteOptions,
-};
+use sonnplan::graph::file::{GraphFile, GraphMeta, ReadOptions};
 use sonnplan::graph::Graph;
+use sonnplan::plan::export::{point_segment_distance, write_graph, WriteOptions};
 use sonnplan::plan::wavefront::Wavefront;
 use sonnplan::plan::IndexedGraph;
 use sonnplan::robot::Robot;

@@ -4,9 +4,8 @@
 use std::os::unix::fs::PermissionsExt;
 
 use crate::support::graph_file::{synth_graph, TestArm};
-use sonnplan::graph::file::{
-    build_image, write_graph, GraphFile, GraphMeta, WriteError, WriteOptions,
-};
+use sonnplan::graph::file::{GraphFile, GraphMeta, WriteError};
+use sonnplan::plan::export::{build_image, write_graph, WriteOptions};
 
 fn meta(version: u64) -> GraphMeta {
     GraphMeta {

@@ -3,9 +3,8 @@
 
 use crate::support;
 use crate::support::graph_file::{queries, synth_graph, TestArm};
-use sonnplan::graph::file::{
-    point_segment_distance, write_graph, GraphFile, GraphMeta, ReadOptions, ToolFk, WriteOptions,
-};
+use sonnplan::graph::file::{GraphFile, GraphMeta, ReadOptions};
+use sonnplan::plan::export::{point_segment_distance, write_graph, ToolFk, WriteOptions};
 use sonnplan::plan::GraphView;
 
 fn meta() -> GraphMeta {

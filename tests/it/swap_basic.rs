@@ -111,7 +111,7 @@ fn refuses_corrupt_older_and_wrong_dof_files_and_keeps_serving() {
     // Another dof.
     let g3 = sonnplan::graph::Graph::new(1, vec![0.0, 0.01, 0.02], vec![[0, 1], [1, 2]]).unwrap();
     struct Arm1;
-    impl sonnplan::graph::file::ToolFk for Arm1 {
+    impl sonnplan::plan::export::ToolFk for Arm1 {
         fn dof(&self) -> usize {
             1
         }
@@ -123,7 +123,7 @@ fn refuses_corrupt_older_and_wrong_dof_files_and_keeps_serving() {
         }
     }
     let d1 = s.dir.path().join("dof1.sonn");
-    sonnplan::graph::file::write_graph(
+    sonnplan::plan::export::write_graph(
         &d1,
         &g3,
         &sonnplan::graph::file::GraphMeta {
@@ -197,8 +197,14 @@ fn a_graph_built_for_another_robot_is_refused() {
         meta_json: Some(r#"{"robot":"ur5e"}"#.into()),
         ..Default::default()
     };
-    sonnplan::graph::file::write_graph(&p, &chain_graph(100, 2), &meta, &Arm2, &Default::default())
-        .unwrap();
+    sonnplan::plan::export::write_graph(
+        &p,
+        &chain_graph(100, 2),
+        &meta,
+        &Arm2,
+        &Default::default(),
+    )
+    .unwrap();
     let (ok, out, _) = publish(&prefix, s.graphs.to_str().unwrap(), &p, &[], T);
     assert!(!ok, "{out}");
     let j: serde_json::Value = serde_json::from_str(out.trim()).unwrap();

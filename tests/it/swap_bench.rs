@@ -16,7 +16,8 @@ use std::time::{Duration, Instant};
 use crate::support::*;
 use sonnplan::client::bench::synthetic_graph;
 use sonnplan::client::publish::{place_file, Announcer, Outcome};
-use sonnplan::graph::file::{write_graph, GraphMeta, WriteOptions};
+use sonnplan::graph::file::{GraphMeta, PublishOptions};
+use sonnplan::plan::export::{write_graph, WriteOptions};
 use sonnplan::robot::Robot;
 use sonnplan_ipc::ClientWait;
 
@@ -57,7 +58,7 @@ fn swap_pause_and_publish_to_active() {
         "graphs: {n} neurons, 6 dof, {size} bytes each (built in {:.1} s)",
         t0.elapsed().as_secs_f64()
     );
-    place_file(&src[0], &graphs, Some(1), false, &WriteOptions::default()).unwrap();
+    place_file(&src[0], &graphs, Some(1), false, &PublishOptions::default()).unwrap();
     let cfg = dir.path().join("service.toml");
     std::fs::write(&cfg, "scene = \"none\"\n").unwrap();
     let prefix = unique_prefix("swapbench");
@@ -101,7 +102,7 @@ fn swap_pause_and_publish_to_active() {
             &graphs,
             Some(v),
             false,
-            &WriteOptions::default(),
+            &PublishOptions::default(),
         )
         .unwrap();
         let sent = ann.announce(&placed).unwrap();

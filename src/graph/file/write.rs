@@ -1,5 +1,12 @@
-//! Writing a `.sonn` file: build the image in memory, then publish it atomically
-//! (temporary file in the same directory, fsync, rename, fsync the directory).
+//! Writing a `.sonn` file: assemble the image in memory from its sections,
+//! then publish it atomically (temporary file in the same directory, fsync,
+//! rename, fsync the directory).
+//!
+//! The writer lays out what it is given: the sections that need kinematics,
+//! a scene or a search (tool sweeps, whole-arm bounds, hub labels) are
+//! computed by the exporter, `crate::plan::export`; the ones that follow from
+//! the graph alone (f32 weights, CSR adjacency, edge ids, kd-tree) are
+//! derived here.
 //!
 //! A published file is never modified again: a new graph is a new file renamed
 //! over the old name. Readers that mapped the old file keep the old inode, so the
@@ -9,20 +16,15 @@ use std::io::Write;
 use std::os::unix::fs::{OpenOptionsExt, PermissionsExt};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
-use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+use std::time::{SystemTime, UNIX_EPOCH};
 
 use super::format::{
-    align_up, header_crc, ArmInfo, EdgeSweep, Header, LabelInfo, SectionEntry, SectionKind,
+    align_up, header_crc, Aabb, ArmInfo, EdgeSweep, Header, LabelInfo, SectionEntry, SectionKind,
     ToolBall, FLAG_REDUCED, FORMAT_VERSION, HEADER_LEN, MAGIC, MAX_DOF, SECTION_ENTRY_LEN,
 };
-use super::{kdtree, ToolFk};
+use super::kdtree;
+use super::labels::Labels;
 use crate::graph::Graph;
-
-/// Landmarks stored for the length metric's A* bound.
-pub const LANDMARKS: usize = 16;
-
-/// Margin added to every sweep radius for rounding the capsule ends to f32 (metres).
-pub const F32_MARGIN_M: f64 = 1e-5;
 
 /// What the file says about where the graph came from.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -51,56 +53,22 @@ pub fn provenance_name(path: &Path) -> String {
         .map_or_else(String::new, |n| n.to_string_lossy().into_owned())
 }
 
-/// How to write.
-#[derive(Debug, Clone)]
-pub struct WriteOptions {
-    /// The static scene the per-edge whole-arm flags are computed against
-    /// (only when the forward kinematics is a robot, [`ToolFk::arm`]); `None`
-    /// writes no whole-arm sections.
-    pub scene: Option<crate::scene::Scene>,
+/// How a file is published.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct PublishOptions {
     /// Unix permission bits of the published file (default 0o600: owner only).
     pub mode: u32,
-    /// Target spacing of FK samples along an edge, as a bound on tool motion (metres).
-    pub sweep_step_m: f64,
-    /// Most FK samples per edge (bounds export time; the bound stays conservative).
-    pub max_sweep_samples: usize,
     /// fsync file and directory (turn off only in throwaway tests).
     pub durable: bool,
-    /// Store hub labels (hops and joint-space length) for the exact
-    /// goal-directed search (export time grows by about a second per 10k neurons).
-    pub labels: bool,
 }
 
-impl Default for WriteOptions {
+impl Default for PublishOptions {
     fn default() -> Self {
-        WriteOptions {
-            scene: Some(crate::scene::Scene::table_and_barrier()),
+        PublishOptions {
             mode: 0o600,
-            sweep_step_m: 0.01,
-            max_sweep_samples: 32,
             durable: true,
-            labels: true,
         }
     }
-}
-
-/// What was written.
-#[derive(Debug, Clone, PartialEq)]
-pub struct WriteReport {
-    /// The published path.
-    pub path: PathBuf,
-    /// File length in bytes.
-    pub bytes: u64,
-    /// Neurons.
-    pub n_neurons: usize,
-    /// Undirected edges.
-    pub n_edges: usize,
-    /// Largest edge-sweep radius (metres).
-    pub max_sweep_radius: f64,
-    /// Largest deviation part of a sweep radius (metres).
-    pub max_sweep_deviation: f64,
-    /// Time to build and publish.
-    pub elapsed: Duration,
 }
 
 /// Why a file could not be written.
@@ -153,22 +121,54 @@ pub enum WriteError {
     },
 }
 
-/// Builds the complete file image of `graph` (no I/O). [`write_graph`] publishes it.
-pub fn build_image(
-    graph: &Graph,
-    meta: &GraphMeta,
-    fk: &dyn ToolFk,
-    options: &WriteOptions,
-) -> Result<(Vec<u8>, SweepStats), WriteError> {
-    let dof = graph.dof();
-    if fk.dof() != dof {
-        return Err(WriteError::DofMismatch {
-            graph: dof,
-            robot: fk.dof(),
-        });
-    }
-    let n = graph.n_neurons();
-    let m = graph.n_edges();
+/// The sections of an image beyond those the writer derives from the graph:
+/// computed by the exporter from the graph, the kinematics and the scene.
+/// Per-edge arrays are indexed like `graph.edges()`, per-neuron ones like the
+/// neurons.
+#[derive(Debug, Clone, Copy)]
+pub struct ImageSections<'a> {
+    /// The graph (weights are stored as f32).
+    pub graph: &'a Graph,
+    /// Chebyshev length of each edge.
+    pub edge_lengths: &'a [f32],
+    /// Tool sweep bound of each edge.
+    pub edge_sweeps: &'a [EdgeSweep],
+    /// Tool position and radius at each neuron.
+    pub tool_balls: &'a [ToolBall],
+    /// The whole-arm sections (`None`: the file has none).
+    pub arm: Option<ArmSections<'a>>,
+    /// The hub-label and landmark sections (`None`: the file has none).
+    pub labels: Option<LabelSections<'a>>,
+}
+
+/// The whole-arm sections: what they were computed for, per edge and capsule
+/// a swept box, per edge a free flag.
+#[derive(Debug, Clone, Copy)]
+pub struct ArmSections<'a> {
+    /// What the sections were computed for.
+    pub info: ArmInfo,
+    /// `n_edges × info.n_capsules` boxes.
+    pub boxes: &'a [Aabb],
+    /// Per edge: 1 = whole arm free of the scene, 0 = not.
+    pub free: &'a [u8],
+}
+
+/// The hub-label sections.
+#[derive(Debug, Clone, Copy)]
+pub struct LabelSections<'a> {
+    /// What the labels were built on.
+    pub info: LabelInfo,
+    /// The hop labels (`None`: too large to store).
+    pub hops: Option<Labels<'a>>,
+    /// Landmark rows, `n × info.landmarks`.
+    pub landmarks: &'a [f32],
+}
+
+/// Whether the format can hold `graph` with `meta` (indices fit 32 bits, at
+/// least one neuron, a short model kind, finite weights). The exporter checks
+/// it before computing any section; [`assemble`] checks it again (cheap).
+pub fn check_graph(graph: &Graph, meta: &GraphMeta) -> Result<(), WriteError> {
+    let (n, m, dof) = (graph.n_neurons(), graph.n_edges(), graph.dof());
     if dof as u64 > MAX_DOF as u64 || n >= u32::MAX as usize || 2 * m >= u32::MAX as usize {
         return Err(WriteError::TooLarge {
             what: format!("n = {n}, m = {m}, dof = {dof}"),
@@ -185,95 +185,23 @@ pub fn build_image(
             return Err(WriteError::NonFiniteWeight { neuron: i });
         }
     }
+    Ok(())
+}
 
+/// Lays out the complete file image (no I/O). Panics if a section's length
+/// does not match the graph (an exporter defect).
+pub fn assemble(parts: &ImageSections<'_>, meta: &GraphMeta) -> Result<Vec<u8>, WriteError> {
+    let graph = parts.graph;
+    check_graph(graph, meta)?;
+    let (n, m, dof) = (graph.n_neurons(), graph.n_edges(), graph.dof());
+    assert_eq!(parts.edge_lengths.len(), m, "edge lengths per edge");
+    assert_eq!(parts.edge_sweeps.len(), m, "edge sweeps per edge");
+    assert_eq!(parts.tool_balls.len(), n, "tool balls per neuron");
     let weights: Vec<f32> = graph.weights().iter().map(|&v| v as f32).collect();
     let csr = graph.csr();
     let edges = graph.edges();
     let csr_edge = csr.edge_ids(edges);
-    let lengths: Vec<f32> = edges
-        .iter()
-        .map(|&[a, b]| {
-            crate::sonn::distance::chebyshev(graph.weight(a as usize), graph.weight(b as usize))
-                as f32
-        })
-        .collect();
-    let tool: Vec<ToolBall> = (0..n)
-        .map(|i| {
-            let (p, r) = fk.tool_ball(graph.weight(i));
-            ToolBall {
-                p: p.map(|v| v as f32),
-                radius: (r + F32_MARGIN_M) as f32,
-            }
-        })
-        .collect();
-    if tool
-        .iter()
-        .any(|t| t.p.iter().any(|v| !v.is_finite()) || !t.radius.is_finite())
-    {
-        return Err(WriteError::NonFiniteFk { a: 0, b: 0 });
-    }
-    let mut stats = SweepStats::default();
-    let mut sweeps = Vec::with_capacity(m);
-    for &[a, b] in edges {
-        let s = edge_sweep(
-            fk,
-            graph.weight(a as usize),
-            graph.weight(b as usize),
-            options,
-        );
-        let vals = s.a.iter().chain(&s.b).chain([&s.radius, &s.deviation]);
-        if vals.into_iter().any(|v| !v.is_finite()) {
-            return Err(WriteError::NonFiniteFk { a, b });
-        }
-        stats.max_radius = stats.max_radius.max(s.radius as f64);
-        stats.max_deviation = stats.max_deviation.max(s.deviation as f64);
-        sweeps.push(s);
-    }
     let kd = kdtree::build(&weights, dof);
-    // Whole-arm bounds per edge, from the f32 weights the service plans with.
-    let arm = match (fk.arm(), &options.scene) {
-        (Some(robot), Some(scene)) => {
-            let w64: Vec<f64> = weights.iter().map(|&v| v as f64).collect();
-            let (boxes, flags) = crate::plan::check::arm_sections(robot, scene, &w64, dof, edges);
-            let info = ArmInfo {
-                digest: crate::plan::check::arm_digest(robot, scene),
-                n_capsules: robot.n_capsules() as u32,
-                margin_m: crate::plan::check::ARM_MARGIN_M as f32,
-                n_blocked: flags.iter().filter(|&&f| f == 0).count() as u32,
-                reserved: [0; 20],
-            };
-            Some((info, boxes, flags))
-        }
-        _ => None,
-    };
-    stats.arm_blocked = arm.as_ref().map(|a| a.0.n_blocked as usize);
-    // Hub labels on the graph the service searches: the f32 weights, without
-    // the edges whose whole arm collides.
-    let labels = options.labels.then(|| {
-        use crate::plan::labels::{build, build_landmarks};
-        let g32 = Graph::new(
-            dof,
-            weights.iter().map(|&v| v as f64).collect(),
-            edges.to_vec(),
-        )
-        .expect("the graph's own edges");
-        let ig = crate::plan::IndexedGraph::new(g32);
-        let mut ex = crate::plan::Exclusion::new(m, 0);
-        if let Some((_, _, flags)) = &arm {
-            for (e, _) in flags.iter().enumerate().filter(|(_, &f)| f == 0) {
-                ex.exclude_always(e as u32);
-            }
-        }
-        let hops = build(&ig, &ex);
-        let lm = build_landmarks(&ig, &ex, LANDMARKS);
-        let info = LabelInfo {
-            without_arm_blocked: arm.is_some() as u32,
-            metrics: hops.is_some() as u32 | 2,
-            landmarks: (lm.len() / n) as u32,
-            reserved: [0; 13],
-        };
-        (info, hops, lm)
-    });
     let mut sections: Vec<(SectionKind, &[u8], u64)> = vec![
         (
             SectionKind::Weights,
@@ -298,15 +226,19 @@ pub fn build_image(
         (SectionKind::Edges, bytemuck::cast_slice(edges), m as u64),
         (
             SectionKind::EdgeLength,
-            bytemuck::cast_slice(&lengths),
+            bytemuck::cast_slice(parts.edge_lengths),
             m as u64,
         ),
         (
             SectionKind::EdgeSweep,
-            bytemuck::cast_slice(&sweeps),
+            bytemuck::cast_slice(parts.edge_sweeps),
             m as u64,
         ),
-        (SectionKind::ToolBall, bytemuck::cast_slice(&tool), n as u64),
+        (
+            SectionKind::ToolBall,
+            bytemuck::cast_slice(parts.tool_balls),
+            n as u64,
+        ),
         (
             SectionKind::KdPerm,
             bytemuck::cast_slice(&kd.perm),
@@ -319,31 +251,40 @@ pub fn build_image(
             (n * dof) as u64,
         ),
     ];
-    if let Some((info, boxes, flags)) = &arm {
-        sections.push((SectionKind::ArmInfo, bytemuck::bytes_of(info), 1));
+    if let Some(arm) = &parts.arm {
+        assert_eq!(arm.free.len(), m, "arm flags per edge");
+        assert_eq!(
+            arm.boxes.len(),
+            m * arm.info.n_capsules as usize,
+            "arm boxes"
+        );
+        sections.push((SectionKind::ArmInfo, bytemuck::bytes_of(&arm.info), 1));
         sections.push((
             SectionKind::EdgeArmBox,
-            bytemuck::cast_slice(boxes),
-            boxes.len() as u64,
+            bytemuck::cast_slice(arm.boxes),
+            arm.boxes.len() as u64,
         ));
-        sections.push((SectionKind::EdgeArmFree, flags, m as u64));
+        sections.push((SectionKind::EdgeArmFree, arm.free, m as u64));
     }
-    if let Some((info, hops, lm)) = &labels {
-        sections.push((SectionKind::LabelInfo, bytemuck::bytes_of(info), 1));
-        if let Some(h) = hops {
+    if let Some(labels) = &parts.labels {
+        let lm = labels.landmarks;
+        sections.push((SectionKind::LabelInfo, bytemuck::bytes_of(&labels.info), 1));
+        if let Some(h) = &labels.hops {
+            assert_eq!(h.offsets.len(), n + 1, "label offsets per neuron");
+            assert_eq!(h.order.len(), n, "hub order per neuron");
             sections.push((
                 SectionKind::HubOrder,
-                bytemuck::cast_slice(&h.order),
+                bytemuck::cast_slice(h.order),
                 n as u64,
             ));
             sections.push((
                 SectionKind::LabelHopOffsets,
-                bytemuck::cast_slice(&h.offsets),
+                bytemuck::cast_slice(h.offsets),
                 (n + 1) as u64,
             ));
             sections.push((
                 SectionKind::LabelHopEntries,
-                bytemuck::cast_slice(&h.entries),
+                bytemuck::cast_slice(h.entries),
                 h.entries.len() as u64,
             ));
         }
@@ -407,104 +348,16 @@ pub fn build_image(
     };
     h.header_crc32 = header_crc(&h);
     img[..HEADER_LEN].copy_from_slice(bytemuck::bytes_of(&h));
-    Ok((img, stats))
-}
-
-/// Largest sweep figures of an image.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct SweepStats {
-    /// Largest sweep radius (metres).
-    pub max_radius: f64,
-    /// Largest deviation part (metres).
-    pub max_deviation: f64,
-    /// Edges whose whole arm collides with the scene (`None`: no whole-arm sections).
-    pub arm_blocked: Option<usize>,
-}
-
-/// The swept-volume bound of the straight joint segment `qa → qb`.
-///
-/// With reference points `p_i` of `K + 1` evenly spaced samples (`K` chosen so
-/// that the tool moves at most about `sweep_step_m` between samples), every tool
-/// point at a configuration between samples `i` and `i+1` is within
-/// `r_tool + D_i` of `p_i` (`D_i` = [`ToolFk::max_point_displacement`] of that
-/// piece), and `p_i` is within `dev = max_i dist(p_i, [p_0, p_K])` of the axis.
-/// So the capsule `[p_0, p_K]` with radius `r_tool + dev + max_i D_i` (+ f32
-/// margin) holds the whole sweep.
-pub fn edge_sweep(fk: &dyn ToolFk, qa: &[f64], qb: &[f64], options: &WriteOptions) -> EdgeSweep {
-    let total = fk.max_point_displacement(qa, qb);
-    let k = if options.sweep_step_m > 0.0 && total.is_finite() {
-        ((total / options.sweep_step_m).ceil() as usize).clamp(1, options.max_sweep_samples.max(1))
-    } else {
-        1
-    };
-    let lerp = |s: f64| -> Vec<f64> { qa.iter().zip(qb).map(|(a, b)| a + s * (b - a)).collect() };
-    let (pa, ra) = fk.tool_ball(qa);
-    let (pb, _) = fk.tool_ball(qb);
-    let mut r_tool: f64 = ra;
-    let mut dev: f64 = 0.0;
-    let mut disp: f64 = 0.0;
-    let mut prev = qa.to_vec();
-    for i in 1..=k {
-        let q = if i == k {
-            qb.to_vec()
-        } else {
-            lerp(i as f64 / k as f64)
-        };
-        let (p, r) = fk.tool_ball(&q);
-        r_tool = r_tool.max(r);
-        dev = dev.max(point_segment_distance(p, pa, pb));
-        disp = disp.max(fk.max_point_displacement(&prev, &q));
-        prev = q;
-    }
-    let deviation = dev + disp;
-    EdgeSweep {
-        a: pa.map(|v| v as f32),
-        radius: (r_tool + deviation + F32_MARGIN_M) as f32,
-        b: pb.map(|v| v as f32),
-        deviation: deviation as f32,
-    }
-}
-
-/// Distance from `p` to the segment `[a, b]`.
-pub fn point_segment_distance(p: [f64; 3], a: [f64; 3], b: [f64; 3]) -> f64 {
-    let ab = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
-    let ap = [p[0] - a[0], p[1] - a[1], p[2] - a[2]];
-    let l2 = ab[0] * ab[0] + ab[1] * ab[1] + ab[2] * ab[2];
-    let t = if l2 > 0.0 {
-        ((ap[0] * ab[0] + ap[1] * ab[1] + ap[2] * ab[2]) / l2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    let d = [ap[0] - t * ab[0], ap[1] - t * ab[1], ap[2] - t * ab[2]];
-    (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
-}
-
-/// Writes `graph` to `path` atomically: a reader sees either the old file or the
-/// complete new one, never a part. The file gets `options.mode` (0o600 by default).
-pub fn write_graph(
-    path: &Path,
-    graph: &Graph,
-    meta: &GraphMeta,
-    fk: &dyn ToolFk,
-    options: &WriteOptions,
-) -> Result<WriteReport, WriteError> {
-    let t0 = Instant::now();
-    let (img, stats) = build_image(graph, meta, fk, options)?;
-    publish_bytes(path, &img, options)?;
-    Ok(WriteReport {
-        path: path.to_path_buf(),
-        bytes: img.len() as u64,
-        n_neurons: graph.n_neurons(),
-        n_edges: graph.n_edges(),
-        max_sweep_radius: stats.max_radius,
-        max_sweep_deviation: stats.max_deviation,
-        elapsed: t0.elapsed(),
-    })
+    Ok(img)
 }
 
 /// Publishes `bytes` at `path` atomically with `options.mode` (also used by tools
 /// that copy a validated image).
-pub fn publish_bytes(path: &Path, bytes: &[u8], options: &WriteOptions) -> Result<(), WriteError> {
+pub fn publish_bytes(
+    path: &Path,
+    bytes: &[u8],
+    options: &PublishOptions,
+) -> Result<(), WriteError> {
     publish_with(path, options, |f| f.write_all(bytes))
 }
 
@@ -513,7 +366,7 @@ pub fn publish_bytes(path: &Path, bytes: &[u8], options: &WriteOptions) -> Resul
 /// of another file), so no whole image has to be assembled in memory.
 pub fn publish_with(
     path: &Path,
-    options: &WriteOptions,
+    options: &PublishOptions,
     fill: impl FnOnce(&mut std::fs::File) -> std::io::Result<()>,
 ) -> Result<(), WriteError> {
     static COUNTER: AtomicU64 = AtomicU64::new(0);

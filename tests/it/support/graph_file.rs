@@ -1,8 +1,8 @@
 //! Shared by the `graph_file_*` tests and the graph-file benchmark: a simple
 //! closed-form arm with a conservative displacement bound, and synthetic graphs.
 
-use sonnplan::graph::file::ToolFk;
 use sonnplan::graph::Graph;
+use sonnplan::plan::export::ToolFk;
 
 /// A 6-joint arm: base yaw `q0`, then a planar chain (`q1..q3`, links 0.25,
 /// 0.2, 0.1 m) in the vertical plane; `q4, q5` turn only the tool. The tool is

@@ -8,9 +8,10 @@ use sonnplan::data::generate::{generate, GenerateConfig};
 use sonnplan::data::Dataset;
 use std::path::{Path, PathBuf};
 
-use sonnplan::graph::file::{build_image, write_graph, GraphMeta, ToolFk, WriteOptions};
+use sonnplan::graph::file::GraphMeta;
 use sonnplan::graph::{Graph, GraphFile};
 use sonnplan::plan::check::SceneCheck;
+use sonnplan::plan::export::{build_image, write_graph, ToolFk, WriteOptions};
 use sonnplan::plan::Planner;
 use sonnplan::robot::Robot;
 use sonnplan::scene::Scene;

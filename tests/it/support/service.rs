@@ -3,8 +3,9 @@
 
 use std::path::{Path, PathBuf};
 
-use sonnplan::graph::file::{write_graph, GraphMeta, WriteOptions};
+use sonnplan::graph::file::GraphMeta;
 use sonnplan::graph::Graph;
+use sonnplan::plan::export::{write_graph, WriteOptions};
 use sonnplan::robot::Robot;
 use sonnplan::scene::recheck::path_clearance;
 use sonnplan::scene::Scene;

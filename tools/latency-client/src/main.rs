@@ -32,7 +32,8 @@ fn main() -> anyhow::Result<()> {
         let (lo, hi) = if sonn { (-0.4, 0.4) } else { (-3.0, 3.0) };
         let g = sonnplan::client::bench::synthetic_graph(cli.neurons, 6, 8, lo, hi, cli.bench.seed);
         if sonn {
-            use sonnplan::graph::file::{write_graph, GraphMeta, WriteOptions};
+            use sonnplan::graph::file::GraphMeta;
+            use sonnplan::plan::export::{write_graph, WriteOptions};
             let h = std::f64::consts::FRAC_PI_2;
             let up = [0.0, -h, 0.0, -h, 0.0, 0.0];
             let w: Vec<f64> = g

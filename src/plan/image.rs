@@ -4,8 +4,9 @@
 
 use thiserror::Error;
 
-use super::file::{build_image, GraphFile, GraphMeta, NoArm, OpenError, WriteError, WriteOptions};
-use super::Graph;
+use super::export::{build_image, NoArm, WriteOptions};
+use crate::graph::file::{GraphFile, GraphMeta, OpenError, WriteError};
+use crate::graph::Graph;
 
 /// Why a graph could not become an in-memory `.sonn` image.
 #[derive(Debug, Error)]
