@@ -1,0 +1,344 @@
+//! [`SceneCheck`]: the robot's capsules against the static scene (decided
+//! per edge once, at attach, from the file's stored bounds) and against each
+//! request's obstacles (the stored swept boxes as the broad phase, the
+//! whole-arm segment check of [`crate::scene::sweep`] for the pairs they
+//! cannot clear).
+
+use parry3d::math::Vector;
+use parry3d::partitioning::{Bvh, BvhBuildStrategy};
+use parry3d::shape::Capsule;
+use sonnplan_ipc::{PlanRequest, FLAG_OBSTACLES, MAX_DOF};
+
+use super::arm::{arm_digest, boxes_hit, ARM_MARGIN_M};
+use super::{request_obstacles, CheckError, MotionCheck};
+use crate::graph::file::Aabb;
+use crate::graph::GraphFile;
+use crate::plan::request::Refusal;
+use crate::plan::search::Exclusion;
+use crate::robot::Robot;
+use crate::scene::obstacles::RequestObstacles;
+use crate::scene::{sweep, ObstacleSet, Scene};
+
+/// Smallest inflation [`SceneCheck::segment_free`] subdivides to (metres).
+pub const MIN_INFLATE_M: f64 = 0.0005;
+
+/// The static scene and a request's obstacles as one [`ObstacleSet`]: the
+/// scene's obstacles first (`0..ns`, exemptions from the pair mask), then
+/// request obstacle `k` at `ns + k`. One check runs over both.
+struct WithRequest<'a> {
+    scene: &'a Scene,
+    mask: &'a [bool],
+    req: &'a RequestObstacles,
+}
+
+impl WithRequest<'_> {
+    /// The wire `detail_index` of set obstacle `i`: 0 = static scene, `k + 1` = request obstacle `k`.
+    fn detail_index(&self, i: usize) -> u32 {
+        let ns = self.scene.n_obstacles();
+        if i < ns {
+            0
+        } else {
+            (i - ns + 1) as u32
+        }
+    }
+}
+
+impl ObstacleSet for WithRequest<'_> {
+    fn n_obstacles(&self) -> usize {
+        self.scene.n_obstacles() + self.req.len()
+    }
+    fn obstacle_aabb(&self, i: usize) -> ([f64; 3], [f64; 3]) {
+        let ns = self.scene.n_obstacles();
+        if i < ns {
+            self.scene.obstacle_aabb(i)
+        } else {
+            self.req.obstacle_aabb(i - ns)
+        }
+    }
+    fn capsule_touches(&self, i: usize, capsule: &Capsule) -> bool {
+        let ns = self.scene.n_obstacles();
+        if i < ns {
+            self.scene.capsule_touches(i, capsule)
+        } else {
+            self.req.capsule_touches(i - ns, capsule)
+        }
+    }
+    fn exempt(&self, _robot: &Robot, capsule: usize, i: usize) -> bool {
+        let ns = self.scene.n_obstacles();
+        i < ns && !self.mask[capsule * ns + i]
+    }
+}
+
+/// The robot's capsules against the static scene and the request's
+/// obstacles: production checks.
+///
+/// # Request obstacles
+/// [`MotionCheck::begin`] validates the request's boxes and spheres into
+/// parry shapes held in fixed arrays ([`RequestObstacles`]; a fault is
+/// `INVALID_REQUEST` with its detail and the obstacle's index). Then
+/// `config_free` and `segment_free` run one check over the scene and the
+/// obstacles together ([`sweep::state_collides`], [`sweep::segment_free`]:
+/// every capsule and the tool, adaptive inflated-capsule bisection down to
+/// [`MIN_INFLATE_M`]), reporting obstacle `k` as `detail_index` `k + 1`.
+/// `edge_free` first decides the static scene from the file (as without
+/// obstacles), then compares the edge's stored per-capsule swept boxes with
+/// each obstacle's bounding box and runs the exact segment check only for the
+/// (capsule, obstacle) pairs whose boxes meet.
+///
+/// The bound: a swept box holds its capsule at every configuration of the
+/// edge and an obstacle's bounding box holds its shape, so disjoint boxes
+/// mean no contact; the bisection reports free only when every sub-segment's
+/// inflated midpoint capsules contain the capsules of the whole sub-segment
+/// and miss the obstacle. So no configuration between checked states can
+/// touch an obstacle; the price is that motions passing closer than
+/// [`MIN_INFLATE_M`] (plus f32 rounding) to a request obstacle are refused.
+#[derive(Debug, Clone)]
+pub struct SceneCheck {
+    robot: Robot,
+    scene: Scene,
+    mask: Vec<bool>,
+    digest: [u8; 32],
+    /// The file's per-edge flags were computed for this robot and scene.
+    trust_flags: bool,
+    /// Per edge of the attached file: 1 if tool and whole arm are free of the
+    /// static scene ([`SceneCheck::static_edge_free`], once at attach).
+    edge_ok: Vec<u8>,
+    n_caps: usize,
+    /// The current request's obstacles (validated by `begin`).
+    req: RequestObstacles,
+    /// The attached file's per-edge, per-capsule swept boxes (leaf
+    /// `e · n_caps + c`): finds the edges near a request obstacle.
+    near: Bvh,
+}
+
+impl SceneCheck {
+    /// Checks of `robot` against `scene`.
+    pub fn new(robot: Robot, scene: Scene) -> Self {
+        let mask = scene.pair_mask(&robot);
+        let digest = arm_digest(&robot, &scene);
+        let n_caps = robot.n_capsules();
+        SceneCheck {
+            mask,
+            digest,
+            trust_flags: false,
+            edge_ok: Vec::new(),
+            n_caps,
+            req: RequestObstacles::EMPTY,
+            near: Bvh::default(),
+            robot,
+            scene,
+        }
+    }
+
+    /// The robot.
+    pub fn robot(&self) -> &Robot {
+        &self.robot
+    }
+
+    /// The scene.
+    pub fn scene(&self) -> &Scene {
+        &self.scene
+    }
+
+    /// Whether the attached file's per-edge flags are trusted (same robot and scene).
+    pub fn trusts_file_flags(&self) -> bool {
+        self.trust_flags
+    }
+
+    fn set(&self) -> WithRequest<'_> {
+        WithRequest {
+            scene: &self.scene,
+            mask: &self.mask,
+            req: &self.req,
+        }
+    }
+
+    fn tool_sweep_free(&self, file: &GraphFile, e: u32) -> bool {
+        let s = file.edge_sweep(e as usize);
+        let f = |p: [f32; 3]| [p[0] as f64, p[1] as f64, p[2] as f64];
+        !self.scene.capsule_hits(f(s.a), f(s.b), s.radius as f64)
+    }
+    /// Whether edge `e` of `file` is free of the static scene: the tool's swept
+    /// capsule and each arm capsule's swept box against the obstacles' boxes
+    /// (about twenty box tests clear a typical edge); where a box meets an
+    /// obstacle, the exact verdicts: the tool's by parry, the whole arm's
+    /// stored in the file for this scene (another scene: the boxes decide).
+    fn static_edge_free(&self, file: &GraphFile, e: u32) -> bool {
+        let boxes = file.edge_arm_boxes().expect("checked at attach");
+        let nc = self.n_caps;
+        let arm = &boxes[e as usize * nc..(e as usize + 1) * nc];
+        let t = file.edge_sweep(e as usize);
+        let r = t.radius;
+        let tool: Aabb = std::array::from_fn(|j| {
+            let (a, b) = (t.a[j % 3], t.b[j % 3]);
+            if j < 3 {
+                a.min(b) - r
+            } else {
+                a.max(b) + r
+            }
+        });
+        let tool_clear = !self.scene.aabb_hits(
+            std::array::from_fn(|k| tool[k] as f64),
+            std::array::from_fn(|k| tool[k + 3] as f64),
+        );
+        if tool_clear && !boxes_hit(&self.scene, arm, &self.mask) {
+            return true;
+        }
+        if !tool_clear && !self.tool_sweep_free(file, e) {
+            return false;
+        }
+        !boxes_hit(&self.scene, arm, &self.mask)
+            || (self.trust_flags
+                && file.edge_arm_free().expect("checked at attach")[e as usize] == 1)
+    }
+
+    /// Edge `e` against the request's obstacles: the stored swept boxes as the
+    /// broad phase, the exact segment check for the pairs whose boxes meet.
+    fn edge_request_free(&self, file: &GraphFile, e: u32) -> bool {
+        if self.req.is_empty() {
+            return true;
+        }
+        let nc = self.n_caps;
+        let boxes = file.edge_arm_boxes().expect("checked at attach");
+        let boxes = &boxes[e as usize * nc..(e as usize + 1) * nc];
+        let ns = self.scene.n_obstacles();
+        // A scene too large for one pair mask: no broad phase, every pair is
+        // checked exactly (conservative).
+        let fits = ns + self.req.len() <= 32;
+        let mut pairs: sweep::PairMask = [0; sweep::MAX_CAPSULES];
+        let mut any = !fits;
+        for k in 0..if fits { self.req.len() } else { 0 } {
+            let (lo, hi) = self.req.obstacle_aabb(k);
+            for (c, x) in boxes.iter().enumerate().take(sweep::MAX_CAPSULES) {
+                if (0..3).all(|j| x[j] as f64 <= hi[j] && x[j + 3] as f64 >= lo[j]) {
+                    pairs[c] |= 1 << (ns + k);
+                    any = true;
+                }
+            }
+        }
+        if !any {
+            return true;
+        }
+        let pairs = fits.then_some(&pairs);
+        let [a, b] = file.edges()[e as usize];
+        let dof = file.dof().min(MAX_DOF);
+        let mut qa = [0f64; MAX_DOF];
+        let mut qb = [0f64; MAX_DOF];
+        for (j, (x, y)) in file
+            .weight_f32(a as usize)
+            .iter()
+            .zip(file.weight_f32(b as usize))
+            .enumerate()
+            .take(dof)
+        {
+            qa[j] = *x as f64;
+            qb[j] = *y as f64;
+        }
+        sweep::segment_free_pairs(
+            &self.robot,
+            &self.set(),
+            &qa[..dof],
+            &qb[..dof],
+            MIN_INFLATE_M,
+            pairs,
+        )
+        .is_ok()
+    }
+}
+
+impl MotionCheck for SceneCheck {
+    fn attach(&mut self, file: &GraphFile, always: &mut Exclusion) -> Result<(), CheckError> {
+        if file.dof() != self.robot.dof() {
+            return Err(CheckError::Dof {
+                graph: file.dof(),
+                robot: self.robot.dof(),
+            });
+        }
+        if let Err(e) = sweep::check_robot(&self.robot) {
+            return Err(CheckError::Robot(e));
+        }
+        let (Some(info), Some(_)) = (file.arm_info(), file.edge_arm_free()) else {
+            return Err(CheckError::NoArmBounds);
+        };
+        if info.n_capsules as usize != self.n_caps {
+            return Err(CheckError::Capsules {
+                file: info.n_capsules as usize,
+                robot: self.n_caps,
+            });
+        }
+        self.trust_flags = info.digest == self.digest;
+        // The scene is static: each edge's verdict is computed once, here, and
+        // an edge that fails is never offered by a search.
+        self.edge_ok = (0..file.n_edges() as u32)
+            .map(|e| self.static_edge_free(file, e) as u8)
+            .collect();
+        for (e, ok) in self.edge_ok.iter().enumerate() {
+            if *ok == 0 {
+                always.exclude_always(e as u32);
+            }
+        }
+        let boxes = file.edge_arm_boxes().expect("checked above");
+        let leaf = |b: &Aabb| {
+            parry3d::bounding_volume::Aabb::new(
+                Vector::new(b[0], b[1], b[2]),
+                Vector::new(b[3], b[4], b[5]),
+            )
+        };
+        self.near = Bvh::from_iter(
+            BvhBuildStrategy::Binned,
+            boxes.iter().enumerate().map(|(k, b)| (k, leaf(b))),
+        );
+        Ok(())
+    }
+
+    fn begin(&mut self, req: &PlanRequest) -> Result<(), Refusal> {
+        if req.flags & FLAG_OBSTACLES == 0 {
+            // `validate` has checked that the obstacle fields are zero.
+            self.req = RequestObstacles::EMPTY;
+            return Ok(());
+        }
+        self.req = request_obstacles(req)?;
+        Ok(())
+    }
+
+    fn config_free(&mut self, q: &[f64]) -> Result<(), u32> {
+        let set = self.set();
+        match sweep::state_collides(&self.robot, &set, q) {
+            Some((_, o)) => Err(set.detail_index(o)),
+            None => Ok(()),
+        }
+    }
+
+    fn segment_free(&mut self, qa: &[f64], qb: &[f64]) -> Result<(), u32> {
+        let set = self.set();
+        sweep::segment_free(&self.robot, &set, qa, qb, MIN_INFLATE_M)
+            .map_err(|h| set.detail_index(h.obstacle))
+    }
+
+    fn shortcut_free(&mut self, qa: &[f64], qb: &[f64]) -> Result<(), u32> {
+        let set = self.set();
+        sweep::segment_clear(&self.robot, &set, qa, qb, MIN_INFLATE_M, ARM_MARGIN_M)
+            .map_err(|h| set.detail_index(h.obstacle))
+    }
+
+    fn edge_free(&mut self, file: &GraphFile, e: u32) -> bool {
+        self.edge_ok[e as usize] == 1 && self.edge_request_free(file, e)
+    }
+
+    fn exclude_suspects(&mut self, _file: &GraphFile, ex: &mut Exclusion) -> usize {
+        let nc = self.n_caps.max(1);
+        let mut n = 0;
+        for k in 0..self.req.len() {
+            let (lo, hi) = self.req.obstacle_aabb(k);
+            // Rounded outward to the boxes' f32 (and then some).
+            let f = |x: [f64; 3], d: f64| {
+                Vector::new(x[0] as f32, x[1] as f32, x[2] as f32) + Vector::splat(d as f32)
+            };
+            let q = parry3d::bounding_volume::Aabb::new(f(lo, -1e-5), f(hi, 1e-5));
+            for leaf in self.near.intersect_aabb(&q) {
+                n += ex.insert(leaf / nc as u32) as usize;
+            }
+        }
+        n
+    }
+}
