@@ -18,6 +18,7 @@ mod graph_file_fuzz;
 mod graph_file_integration;
 mod graph_file_publish;
 mod graph_file_roundtrip;
+mod house;
 mod ipc_capi;
 mod ipc_python;
 mod metrics_by_hand;
