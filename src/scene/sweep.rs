@@ -111,46 +111,44 @@ pub fn segment_free<O: ObstacleSet + ?Sized>(
     qb: &[f64],
     margin: f64,
 ) -> Result<(), SweepHit> {
-    segment_free_pairs(robot, obs, qa, qb, margin, None)
+    let how = Sweep {
+        margin,
+        clearance: 0.0,
+        pairs: None,
+    };
+    sweep(robot, obs, qa, qb, how)
 }
 
-/// [`segment_free`] keeping `clearance` (m) to every obstacle: each tested
-/// capsule is inflated by it besides the motion bound (planner-made segments
-/// such as smoothing shortcuts keep the clearance the stored edges were checked with).
-pub fn segment_clear<O: ObstacleSet + ?Sized>(
+/// How [`sweep`] tests a segment, beyond [`segment_free`]'s resolution.
+#[derive(Debug, Clone, Copy)]
+pub struct Sweep<'a> {
+    /// The resolution: a pair touching at this inflation or less is a hit (m;
+    /// must be positive, else 1 mm is used).
+    pub margin: f64,
+    /// Clearance kept to every obstacle (m): each tested capsule is inflated by it
+    /// besides the motion bound (planner-made segments such as smoothing shortcuts
+    /// keep the clearance the stored edges were checked with).
+    pub clearance: f64,
+    /// For a set of at most 32 obstacles, the (capsule, obstacle) pairs to test
+    /// (`None`: every pair that is not exempt): a broad phase that already cleared
+    /// some pairs (e.g. by swept boxes stored per graph edge) passes the rest.
+    pub pairs: Option<&'a PairMask>,
+}
+
+/// [`segment_free`] as `how` says.
+pub fn sweep<O: ObstacleSet + ?Sized>(
     robot: &Robot,
     obs: &O,
     qa: &[f64],
     qb: &[f64],
-    margin: f64,
-    clearance: f64,
+    how: Sweep<'_>,
 ) -> Result<(), SweepHit> {
-    sweep(robot, obs, qa, qb, margin, clearance.max(0.0), None)
-}
-
-/// [`segment_free`] for a set of at most 32 obstacles, testing only the pairs in
-/// `pairs` (`None`: every pair that is not exempt): a broad phase that already
-/// cleared some pairs (e.g. by swept boxes stored per graph edge) passes the rest.
-pub fn segment_free_pairs<O: ObstacleSet + ?Sized>(
-    robot: &Robot,
-    obs: &O,
-    qa: &[f64],
-    qb: &[f64],
-    margin: f64,
-    pairs: Option<&PairMask>,
-) -> Result<(), SweepHit> {
-    sweep(robot, obs, qa, qb, margin, 0.0, pairs)
-}
-
-fn sweep<O: ObstacleSet + ?Sized>(
-    robot: &Robot,
-    obs: &O,
-    qa: &[f64],
-    qb: &[f64],
-    margin: f64,
-    clearance: f64,
-    pairs: Option<&PairMask>,
-) -> Result<(), SweepHit> {
+    let Sweep {
+        margin,
+        clearance,
+        pairs,
+    } = how;
+    let clearance = clearance.max(0.0);
     let refused = SweepHit {
         fraction: 0.0,
         capsule: 0,

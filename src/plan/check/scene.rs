@@ -234,15 +234,12 @@ impl SceneCheck {
             qa[j] = *x as f64;
             qb[j] = *y as f64;
         }
-        sweep::segment_free_pairs(
-            &self.robot,
-            &self.set(),
-            &qa[..dof],
-            &qb[..dof],
-            MIN_INFLATE_M,
+        let how = sweep::Sweep {
+            margin: MIN_INFLATE_M,
+            clearance: 0.0,
             pairs,
-        )
-        .is_ok()
+        };
+        sweep::sweep(&self.robot, &self.set(), &qa[..dof], &qb[..dof], how).is_ok()
     }
 }
 
@@ -317,8 +314,12 @@ impl MotionCheck for SceneCheck {
 
     fn shortcut_free(&mut self, qa: &[f64], qb: &[f64]) -> Result<(), u32> {
         let set = self.set();
-        sweep::segment_clear(&self.robot, &set, qa, qb, MIN_INFLATE_M, ARM_MARGIN_M)
-            .map_err(|h| set.detail_index(h.obstacle))
+        let how = sweep::Sweep {
+            margin: MIN_INFLATE_M,
+            clearance: ARM_MARGIN_M,
+            pairs: None,
+        };
+        sweep::sweep(&self.robot, &set, qa, qb, how).map_err(|h| set.detail_index(h.obstacle))
     }
 
     fn edge_free(&mut self, file: &GraphFile, e: u32) -> bool {
