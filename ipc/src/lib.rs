@@ -405,6 +405,11 @@ impl Detail {
     pub fn name(self) -> &'static str {
         Self::ALL[self as usize].1
     }
+
+    /// The name of a wire value (`UNKNOWN` for a value this version does not know).
+    pub fn name_of(v: u32) -> &'static str {
+        Self::from_u32(v).map_or("UNKNOWN", Detail::name)
+    }
 }
 
 /// Asks the status service for a [`StatusResponse`].
@@ -598,6 +603,11 @@ mod tests {
             assert_eq!(*d as usize, i);
             assert_eq!(Detail::from_u32(i as u32), Some(*d));
         }
+        assert_eq!(
+            Detail::name_of(Detail::FlagCombination as u32),
+            "FLAG_COMBINATION"
+        );
+        assert_eq!(Detail::name_of(Detail::ALL.len() as u32), "UNKNOWN");
     }
 
     #[test]

@@ -126,7 +126,7 @@ fn print_response(r: &PlanResponse, json: bool, csv: bool) {
     let rows: Vec<Vec<f32>> = (0..r.n_waypoints as usize)
         .map(|i| r.waypoints[i][..dof].to_vec())
         .collect();
-    let detail = Detail::from_u32(r.detail).map(|d| d.name()).unwrap_or("?");
+    let detail = Detail::name_of(r.detail);
     let status = r.status();
     let smoothed = r.done_flags & FLAG_SMOOTH != 0;
     let times = (r.done_flags & FLAG_TIMED != 0).then(|| &r.times[..rows.len()]);

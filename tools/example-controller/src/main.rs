@@ -120,7 +120,7 @@ fn main() -> anyhow::Result<()> {
         excluded
     );
     if r.status != Status::Ok {
-        bail!("no path: {} (detail {})", r.status, r.detail);
+        bail!("no path: {} ({})", r.status, Detail::name_of(r.detail));
     }
     // Validate before moving anything.
     let dof = start.len();
@@ -193,9 +193,9 @@ fn execute_timed(
     }
     let tr = Trajectory::from_response(&r).with_context(|| {
         format!(
-            "smoothed, timed request answered {} (detail {})",
+            "smoothed, timed request answered {} ({})",
             r.status(),
-            r.detail
+            Detail::name_of(r.detail)
         )
     })?;
     println!(
