@@ -274,15 +274,14 @@ impl<'a> Labels<'a> {
     /// path); false if not connected or if the labels do not describe `g`.
     pub fn path(&self, g: &impl GraphView, s: u32, t: u32, out: &mut Vec<u32>) -> bool {
         out.clear();
-        let Some((d, hub)) = self.query(s, t) else {
+        let Some((es, et)) = self.meet(s, t) else {
             return false;
         };
-        let h = self.order[hub as usize];
-        let (Some(es), Some(et)) = (self.entry(s, hub), self.entry(t, hub)) else {
+        let (hub, last) = (es.hub, es.dist as usize + et.dist as usize);
+        let Some(&h) = self.order.get(hub as usize) else {
             return false;
         };
-        let last = d as usize;
-        if last >= g.n_neurons() || es.dist as usize + et.dist as usize != last {
+        if last >= g.n_neurons() {
             return false;
         }
         out.resize(last + 1, 0);
@@ -309,7 +308,9 @@ impl<'a> Labels<'a> {
                 out[last - (et.dist - eb.dist) as usize] = b;
             }
         }
-        true
+        // Both halves filled their positions only if the hub's own entry is
+        // at distance 0 (a crafted label set could say otherwise).
+        ea.dist == 0 && eb.dist == 0
     }
 }
 
@@ -415,4 +416,41 @@ fn pop(h: &mut Vec<(f32, u32)>) -> Option<(f32, u32)> {
         i = m;
     }
     Some(top)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::graph::Graph;
+    use crate::plan::IndexedGraph;
+
+    #[test]
+    fn a_label_set_shifted_at_its_top_hub_gives_no_path_or_a_real_one() {
+        // Every entry of the top hub one hop too far, its own entry included:
+        // the distances still add up, but the walks stop one short of the hub.
+        let n = 40u32;
+        let w: Vec<f64> = (0..n).map(|i| i as f64 * 0.01).collect();
+        let e: Vec<[u32; 2]> = (1..n).map(|i| [i - 1, i]).collect();
+        let g = IndexedGraph::new(Graph::new(1, w, e).unwrap());
+        let mut built = build(&g, &Exclusion::new(g.n_edges(), 0)).expect("labels of a chain");
+        for en in built.entries.iter_mut().filter(|en| en.hub == 0) {
+            en.dist += 1;
+        }
+        let labels = built.view();
+        let mut out = Vec::new();
+        let mut refused = 0;
+        for s in 0..n {
+            for t in 0..n {
+                if !labels.path(&g, s, t, &mut out) {
+                    refused += 1;
+                    continue;
+                }
+                assert_eq!((out[0], *out.last().unwrap()), (s, t), "{out:?}");
+                for p in out.windows(2) {
+                    assert_eq!(p[0].abs_diff(p[1]), 1, "{s} → {t}: not a path: {out:?}");
+                }
+            }
+        }
+        assert!(refused > 0, "the shift changed no answer");
+    }
 }

@@ -55,15 +55,23 @@ impl<'a> Labels<'a> {
     /// `(d(s, t), hub rank)` through the best common hub; `None` if not connected.
     #[inline]
     pub fn query(&self, s: u32, t: u32) -> Option<(u32, u32)> {
+        self.meet(s, t)
+            .map(|(es, et)| (es.dist as u32 + et.dist as u32, es.hub))
+    }
+
+    /// The entries of `s` and of `t` for their best common hub (the one of
+    /// [`Self::query`]); `None` if not connected.
+    #[inline]
+    pub fn meet(&self, s: u32, t: u32) -> Option<(&'a LabelEntry, &'a LabelEntry)> {
         let (a, b) = (self.of(s), self.of(t));
         let (mut i, mut j) = (0, 0);
-        let mut best = (u32::MAX, u32::MAX);
+        let mut best: Option<(u32, &'a LabelEntry, &'a LabelEntry)> = None;
         while i < a.len() && j < b.len() {
             let (ha, hb) = (a[i].hub, b[j].hub);
             if ha == hb {
                 let d = a[i].dist as u32 + b[j].dist as u32;
-                if d < best.0 {
-                    best = (d, ha);
+                if best.is_none_or(|(bd, _, _)| d < bd) {
+                    best = Some((d, &a[i], &b[j]));
                 }
                 i += 1;
                 j += 1;
@@ -73,7 +81,7 @@ impl<'a> Labels<'a> {
                 j += 1;
             }
         }
-        (best.1 != u32::MAX).then_some(best)
+        best.map(|(_, es, et)| (es, et))
     }
 
     /// The entry of hub rank `hub` in `v`'s label. A scan from the front: the
