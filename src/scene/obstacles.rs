@@ -93,13 +93,16 @@ impl ShapeObstacle {
         (self.lo, self.hi)
     }
 
-    /// Distance (m) from a capsule to this obstacle (0 when touching).
+    /// Distance (m) from a capsule to this obstacle (0 when touching), measured
+    /// as [`super::capsule_distance`] measures it.
     pub fn distance_to(&self, capsule: &Capsule) -> f64 {
-        let d = match &self.shape {
-            Shape::Cuboid(c) => query::distance(&Pose::IDENTITY, capsule, &self.pose, c),
-            Shape::Ball(b) => query::distance(&Pose::IDENTITY, capsule, &self.pose, b),
+        let p = |v: Vector| [v.x as f64, v.y as f64, v.z as f64];
+        let shape: &dyn parry3d::shape::Shape = match &self.shape {
+            Shape::Cuboid(c) => c,
+            Shape::Ball(b) => b,
         };
-        d.map(|d| d.distance as f64).unwrap_or(0.0)
+        let (a, b, r) = (p(capsule.segment.a), p(capsule.segment.b), capsule.radius);
+        super::capsule_distance(a, b, r as f64, &self.pose, shape)
     }
 }
 

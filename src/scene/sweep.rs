@@ -196,7 +196,8 @@ pub fn sweep<O: ObstacleSet + ?Sized>(
             obs,
             qa,
             qb,
-            bound: Bound { margin, clearance },
+            margin,
+            clearance,
             disp: &disp[..nc],
             base,
         };
@@ -205,20 +206,16 @@ pub fn sweep<O: ObstacleSet + ?Sized>(
     Ok(())
 }
 
-/// The resolution (`margin`) and the kept `clearance` of one sweep.
-#[derive(Clone, Copy)]
-struct Bound {
-    margin: f64,
-    clearance: f64,
-}
-
 /// One chunk's sweep: what every node test of the bisection reads.
 struct Chunk<'a, O: ?Sized> {
     robot: &'a Robot,
     obs: &'a O,
     qa: &'a [f64],
     qb: &'a [f64],
-    bound: Bound,
+    /// The resolution ([`Sweep::margin`], made positive).
+    margin: f64,
+    /// The kept clearance ([`Sweep::clearance`], at least 0).
+    clearance: f64,
     /// Per capsule, its largest point displacement over the whole segment.
     disp: &'a [f64],
     /// Index of the chunk's first obstacle in the set.
@@ -229,7 +226,9 @@ impl<O: ObstacleSet + ?Sized> Chunk<'_, O> {
     /// Bisects from `root`; most segments clear at the root, so the stack is
     /// set up only when the root's interval must be halved.
     fn run(&self, root: Node) -> Result<(), SweepHit> {
-        let Some(pairs) = self.touching(&root)? else {
+        // The capsules of the state under test, set up once for every node.
+        let mut segs = [ZERO_SEG; MAX_CAPSULES];
+        let Some(pairs) = self.touching(&root, &mut segs)? else {
             return Ok(());
         };
         let mut stack = [root; MAX_DEPTH + 2];
@@ -237,7 +236,7 @@ impl<O: ObstacleSet + ?Sized> Chunk<'_, O> {
         while top > 0 {
             top -= 1;
             let node = stack[top];
-            if let Some(pairs) = self.touching(&node)? {
+            if let Some(pairs) = self.touching(&node, &mut segs)? {
                 top = push_halves(&mut stack, top, &node, pairs);
             }
         }
@@ -248,7 +247,11 @@ impl<O: ObstacleSet + ?Sized> Chunk<'_, O> {
     /// how far it can move within the interval: the pairs that still touch
     /// (`None`: the interval is free), or a hit where a touching pair's
     /// inflation is already within the resolution.
-    fn touching(&self, node: &Node) -> Result<Option<PairMask>, SweepHit> {
+    fn touching(
+        &self,
+        node: &Node,
+        segs: &mut [CapsuleSegment; MAX_CAPSULES],
+    ) -> Result<Option<PairMask>, SweepHit> {
         let (nc, dof) = (self.disp.len(), self.qa.len());
         let tm = 0.5 * (node.t0 + node.t1);
         let half = 0.5 * (node.t1 - node.t0);
@@ -256,7 +259,6 @@ impl<O: ObstacleSet + ?Sized> Chunk<'_, O> {
         for ((x, a), b) in q.iter_mut().zip(self.qa).zip(self.qb) {
             *x = a + tm * (b - a);
         }
-        let mut segs = [ZERO_SEG; MAX_CAPSULES];
         self.robot.capsule_segments_fill(&q[..dof], &mut segs[..nc]);
         // Every touching pair of this state, not only the first.
         let mut touching = [0u32; MAX_CAPSULES];
@@ -266,9 +268,9 @@ impl<O: ObstacleSet + ?Sized> Chunk<'_, O> {
             while bits != 0 {
                 let o = bits.trailing_zeros() as usize;
                 bits &= bits - 1;
-                let inflate = self.disp[c] * half + F32_SLACK_M + self.bound.clearance;
+                let inflate = self.disp[c] * half + F32_SLACK_M + self.clearance;
                 if segment_touches(self.obs, &segs[c], inflate, self.base + o) {
-                    if self.disp[c] * half <= self.bound.margin || node.depth >= MAX_DEPTH {
+                    if self.disp[c] * half <= self.margin || node.depth >= MAX_DEPTH {
                         return Err(SweepHit {
                             fraction: tm,
                             capsule: c,
