@@ -37,7 +37,6 @@ pub fn graph_image(graph: &Graph, version: u64) -> Result<GraphFile, ImageError>
     };
     let opts = WriteOptions {
         scene: None,
-        durable: false,
         labels: false,
         ..WriteOptions::default()
     };

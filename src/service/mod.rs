@@ -26,7 +26,8 @@ use std::path::{Path, PathBuf};
 use sonnplan_ipc::IpcError;
 use thiserror::Error;
 
-pub use crate::plan::check::{JointBoxes, NoChecks, SceneCheck};
+use crate::plan::check::{JointBoxes, NoChecks, SceneCheck};
+
 pub use config::{ServiceConfig, WaitMode};
 pub use planner::{NotReady, Planner, PlannerInfo};
 pub use server::{Server, Stats};

@@ -72,9 +72,8 @@ struct Loader {
 
 impl Loader {
     fn new(shared: Arc<Shared>, cfg: ServiceConfig, initial: Initial) -> Result<Self, SwapError> {
-        let config =
-            sonnplan_ipc::client::load_iceoryx2_config(cfg.iceoryx2_config_path().as_deref())
-                .map_err(|source| SwapError::Iceoryx2Config { source })?;
+        let config = crate::service::iceoryx2_config(&cfg)
+            .map_err(|source| SwapError::Iceoryx2Config { source })?;
         let node = NodeBuilder::new()
             .config(&config)
             // The loader must not swallow SIGTERM meant for the request loop.

@@ -76,12 +76,13 @@ pub enum SwapError {
         #[from]
         source: IpcError,
     },
-    /// The iceoryx2 config could not be loaded.
+    /// The iceoryx2 config could not be loaded (or its runtime directory
+    /// cannot be trusted), as [`crate::service::iceoryx2_config`] says.
     #[error("hot swap: {source}")]
     Iceoryx2Config {
         /// Why.
         #[source]
-        source: sonnplan_ipc::ClientError,
+        source: crate::service::ServeError,
     },
     /// The loader thread could not be started.
     #[error(

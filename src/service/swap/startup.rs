@@ -35,8 +35,8 @@ pub enum StartupError {
     Swap(#[from] SwapError),
 }
 
-/// The start-up graph: `graph` if given (`.sonn` validated here, `.json` via
-/// [`service::open_planner`]), else the newest valid file of `[swap] graph_dir`,
+/// The start-up graph: `graph` if given (`.sonn` validated here, `.json` read by
+/// [`service::load_graph`] and planned on by [`service::build_planner`]), else the newest valid file of `[swap] graph_dir`,
 /// else none (NOT_READY until the first notice).
 pub fn startup(
     graph: Option<&Path>,
