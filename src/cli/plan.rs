@@ -106,10 +106,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         c.request_with(&req, Duration::from_secs(2), |r| *out = *r)
             .context("the service did not answer")?;
     } else {
-        let cfg = match &args.config {
-            Some(p) => ServiceConfig::from_file(p)?,
-            None => ServiceConfig::default(),
-        };
+        let cfg = ServiceConfig::load(args.config.as_deref())?;
         let path = args.graph.expect("clap requires --graph without --service");
         let mut o = sonnplan::service::open_planner(&path, &cfg)
             .with_context(|| format!("opening {}", path.display()))?;
