@@ -529,19 +529,6 @@ impl LatticeCore {
     }
 }
 
-/// What one fused pass works on: the core, the pending update, the search targets with
-/// their group weights and norm, and the row buffers.
-struct Pass<'a> {
-    core: &'a mut LatticeCore,
-    pv: Option<&'a PendingView<'a>>,
-    search: Option<&'a [f64]>,
-    gw: &'a [f64],
-    norm: Norm,
-    grow: &'a mut [f64],
-    acc: &'a mut [f64],
-    s: &'a mut [f64],
-}
-
 impl ModelCore for LatticeCore {
     fn n_neurons(&self) -> usize {
         self.n()
@@ -558,6 +545,19 @@ impl ModelCore for LatticeCore {
     fn dof(&self) -> usize {
         self.dof
     }
+}
+
+/// What one fused pass works on: the core, the pending update, the search targets with
+/// their group weights and norm, and the row buffers.
+struct Pass<'a> {
+    core: &'a mut LatticeCore,
+    pv: Option<&'a PendingView<'a>>,
+    search: Option<&'a [f64]>,
+    gw: &'a [f64],
+    norm: Norm,
+    grow: &'a mut [f64],
+    acc: &'a mut [f64],
+    s: &'a mut [f64],
 }
 
 /// Dispatches the pass to an AVX2 build of the same code when the CPU has it.

@@ -126,7 +126,8 @@ pub(crate) fn refuse_renamed(
 /// `#[serde(deny_unknown_fields, default)]`, the listed field order (the order of their
 /// bincode encoding in checkpoints and of their JSON), and `Default` from the listed
 /// values. `$wide::narrow` keeps the shared keys; `$narrow::widen(rest)` is `rest` with
-/// the shared keys taken from `self`.
+/// the shared keys taken from `self`. At most two `@wide_only` blocks; the shared runs
+/// around them are `$s1`, `$s2`, `$s3`, the wide-only ones `$w1`, `$w2`.
 ///
 /// Not `#[serde(flatten)]` of a shared struct: bincode cannot decode flattened fields
 /// and `deny_unknown_fields` does not work with them.
@@ -136,27 +137,27 @@ macro_rules! params_pair {
         pub struct $wide:ident;
         $(#[$narrow_meta:meta])*
         pub struct $narrow:ident;
-        $($(#[$a_meta:meta])* $a:ident: $a_ty:ty = $a_default:expr,)*
+        $($(#[$s1_meta:meta])* $s1:ident: $s1_ty:ty = $s1_default:expr,)*
         $(@wide_only {
-            $($(#[$b_meta:meta])* $b:ident: $b_ty:ty = $b_default:expr,)*
+            $($(#[$w1_meta:meta])* $w1:ident: $w1_ty:ty = $w1_default:expr,)*
         }
-        $($(#[$c_meta:meta])* $c:ident: $c_ty:ty = $c_default:expr,)*
+        $($(#[$s2_meta:meta])* $s2:ident: $s2_ty:ty = $s2_default:expr,)*
         $(@wide_only {
-            $($(#[$d_meta:meta])* $d:ident: $d_ty:ty = $d_default:expr,)*
+            $($(#[$w2_meta:meta])* $w2:ident: $w2_ty:ty = $w2_default:expr,)*
         }
-        $($(#[$e_meta:meta])* $e:ident: $e_ty:ty = $e_default:expr,)*)?)?
+        $($(#[$s3_meta:meta])* $s3:ident: $s3_ty:ty = $s3_default:expr,)*)?)?
     ) => {
         $(#[$wide_meta])*
         #[derive(Debug, Clone, PartialEq, ::serde::Serialize, ::serde::Deserialize)]
         #[serde(deny_unknown_fields, default)]
         pub struct $wide {
-            $($(#[$a_meta])* pub $a: $a_ty,)*
+            $($(#[$s1_meta])* pub $s1: $s1_ty,)*
             $(
-                $($(#[$b_meta])* pub $b: $b_ty,)*
-                $($(#[$c_meta])* pub $c: $c_ty,)*
+                $($(#[$w1_meta])* pub $w1: $w1_ty,)*
+                $($(#[$s2_meta])* pub $s2: $s2_ty,)*
                 $(
-                    $($(#[$d_meta])* pub $d: $d_ty,)*
-                    $($(#[$e_meta])* pub $e: $e_ty,)*
+                    $($(#[$w2_meta])* pub $w2: $w2_ty,)*
+                    $($(#[$s3_meta])* pub $s3: $s3_ty,)*
                 )?
             )?
         }
@@ -165,21 +166,21 @@ macro_rules! params_pair {
         #[derive(Debug, Clone, PartialEq, ::serde::Serialize, ::serde::Deserialize)]
         #[serde(deny_unknown_fields, default)]
         pub struct $narrow {
-            $($(#[$a_meta])* pub $a: $a_ty,)*
+            $($(#[$s1_meta])* pub $s1: $s1_ty,)*
             $(
-                $($(#[$c_meta])* pub $c: $c_ty,)*
-                $($($(#[$e_meta])* pub $e: $e_ty,)*)?
+                $($(#[$s2_meta])* pub $s2: $s2_ty,)*
+                $($($(#[$s3_meta])* pub $s3: $s3_ty,)*)?
             )?
         }
 
         impl Default for $wide {
             fn default() -> Self {
                 $wide {
-                    $($a: $a_default,)*
+                    $($s1: $s1_default,)*
                     $(
-                        $($b: $b_default,)*
-                        $($c: $c_default,)*
-                        $($($d: $d_default,)* $($e: $e_default,)*)?
+                        $($w1: $w1_default,)*
+                        $($s2: $s2_default,)*
+                        $($($w2: $w2_default,)* $($s3: $s3_default,)*)?
                     )?
                 }
             }
@@ -194,10 +195,9 @@ macro_rules! params_pair {
         impl $wide {
             #[doc = concat!("The keys [`", stringify!($narrow), "`] shares with these.")]
             pub fn narrow(&self) -> $narrow {
-                let w = self.clone();
                 $narrow {
-                    $($a: w.$a,)*
-                    $($($c: w.$c,)* $($($e: w.$e,)*)?)?
+                    $($s1: self.$s1.clone(),)*
+                    $($($s2: self.$s2.clone(),)* $($($s3: self.$s3.clone(),)*)?)?
                 }
             }
         }
@@ -205,10 +205,9 @@ macro_rules! params_pair {
         impl $narrow {
             #[doc = concat!("`rest` with the keys shared with [`", stringify!($wide), "`] taken from `self`.")]
             pub fn widen(&self, rest: $wide) -> $wide {
-                let n = self.clone();
                 $wide {
-                    $($a: n.$a,)*
-                    $($($c: n.$c,)* $($($e: n.$e,)*)?)?
+                    $($s1: self.$s1.clone(),)*
+                    $($($s2: self.$s2.clone(),)* $($($s3: self.$s3.clone(),)*)?)?
                     ..rest
                 }
             }

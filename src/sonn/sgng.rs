@@ -422,7 +422,7 @@ impl Sgng {
         for d in 0..self.dof {
             let (ca, cb) = (&self.a[d][..n], &self.b[d][..n]);
             let (m, ud) = (q.mp[d], q.u[d]);
-            for ((((c, p), q), &av), &bv) in close
+            for ((((c, p), v2), &av), &bv) in close
                 .iter_mut()
                 .zip(dot.iter_mut())
                 .zip(vv.iter_mut())
@@ -433,7 +433,7 @@ impl Sgng {
                 let v = bv - av;
                 *c += diff * diff;
                 *p += v * ud;
-                *q += v * v;
+                *v2 += v * v;
             }
         }
         out.clear();

@@ -7,25 +7,17 @@ use serde::{Deserialize, Serialize};
 
 /// An entry of a node's list: the other node first, then what the store keeps.
 pub trait Entry: Clone {
-    /// The other node of the edge.
-    fn other(&self) -> u32;
-    /// The other node, to renumber.
+    /// The other node of the edge (mutable, to renumber).
     fn other_mut(&mut self) -> &mut u32;
 }
 
 impl Entry for (u32, u32) {
-    fn other(&self) -> u32 {
-        self.0
-    }
     fn other_mut(&mut self) -> &mut u32 {
         &mut self.0
     }
 }
 
 impl Entry for (u32, u32, bool) {
-    fn other(&self) -> u32 {
-        self.0
-    }
     fn other_mut(&mut self) -> &mut u32 {
         &mut self.0
     }
@@ -82,8 +74,9 @@ impl<T: Entry> Adjacency<T> {
         let iu = i as u32;
         for list in &mut self.adj {
             for e in list.iter_mut() {
-                if e.other() > iu {
-                    *e.other_mut() -= 1;
+                let o = e.other_mut();
+                if *o > iu {
+                    *o -= 1;
                 }
             }
         }
