@@ -2,7 +2,8 @@
 
 use std::fmt::Write;
 
-use super::*;
+use super::{label, num, pct};
+use crate::study::{RowResult, StudyReport};
 
 /// A verdict line and the reason.
 pub(super) struct Verdict {

@@ -7,7 +7,7 @@ mod readings;
 
 use std::fmt::Write;
 
-use super::{paper, RowResult, StudyReport, TableId, READINGS};
+use super::{paper, RowResult, StudyReport, TableId};
 use crate::sonn::ModelKind;
 use hypotheses::hypotheses;
 use qualitative::qualitative;

@@ -2,7 +2,8 @@
 
 use std::fmt::Write;
 
-use super::*;
+use super::{display_name, num, pct};
+use crate::study::StudyReport;
 
 pub(super) fn qualitative(s: &mut String, rep: &StudyReport) {
     if rep.qualitative.is_empty() {

@@ -2,7 +2,8 @@
 
 use std::fmt::Write;
 
-use super::*;
+use super::{con_cm, num, paper_of, pct, reference_of, removed};
+use crate::study::{RowResult, StudyReport, TableId, READINGS};
 
 pub(super) fn ratio(a: f64, b: f64) -> f64 {
     if b != 0.0 && a.is_finite() && b.is_finite() {
