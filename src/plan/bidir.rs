@@ -51,7 +51,7 @@ impl Side {
     }
 }
 
-/// Bidirectional planner; same contract as [`super::Wavefront::plan`].
+/// Bidirectional planner; the same contract as [`super::Wavefront`] ([`WavefrontPlanner`]).
 #[derive(Debug, Clone)]
 pub struct BiWavefront {
     s: Side,

@@ -2,8 +2,9 @@
 //!
 //! Shared helpers live here so every picture looks alike: [`register_fonts`]
 //! (an embedded DejaVu Sans, so text renders on machines without fonts),
-//! [`trajectory_color`], [`scatter3d`] (a 3-D scatter with labelled axes, the
-//! paper's coverage view) and [`PlotError`]. [`data`] draws training data.
+//! [`trajectory_color`], [`chart3d`] (the one 3-D chart setup), [`scatter3d`]
+//! (a 3-D scatter with labelled axes, the paper's coverage view) and
+//! [`PlotError`]. [`data`] draws training data.
 
 pub mod data;
 pub mod trajectory;
@@ -97,8 +98,6 @@ pub fn padded_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     (lo - pad, hi + pad)
 }
 
-/// A 3-D scatter of coloured points with axis names, in `area`.
-///
 /// A camera for [`chart3d`]: plotters' pitch and yaw (radians) and scale.
 #[derive(Debug, Clone, Copy)]
 pub struct Camera {
@@ -139,6 +138,8 @@ pub fn chart3d<'a, DB: DrawingBackend>(
 pub type Chart3d<'a, DB> =
     ChartContext<'a, DB, Cartesian3d<RangedCoordf64, RangedCoordf64, RangedCoordf64>>;
 
+/// A 3-D scatter of coloured points with axis names, in `area`.
+///
 /// `ranges` are the axis ranges; points outside are clipped by plotters.
 pub fn scatter3d<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
