@@ -79,6 +79,11 @@ pub struct Args {
     /// answered `OK` (slow: an offline check).
     #[arg(long, requires = "in_process")]
     pub exhaustive: bool,
+    /// Benchmark the collision checker alone (no service): state and 0.3-rad
+    /// motion checks with 0, 1 and 8 random boxes, vectorized against the
+    /// capsule check it replaced; `--requests` motions per box count.
+    #[arg(long)]
+    pub checks: bool,
 }
 
 fn parse_wait(s: &str) -> Result<ClientWait, String> {
@@ -121,6 +126,15 @@ impl Args {
 /// Runs the benchmark, prints its report (`--json`: one JSON object), and
 /// fails when requests failed.
 pub fn run(args: Args) -> anyhow::Result<()> {
+    if args.checks {
+        let r = bench::checks::run(args.requests as usize, args.seed);
+        if args.json {
+            println!("{}", serde_json::to_string(&r)?);
+        } else {
+            print!("{}", r.summary());
+        }
+        return Ok(());
+    }
     let r = bench::run(&args.setup())?;
     if args.json {
         println!("{}", serde_json::to_string(&r)?);

@@ -17,7 +17,9 @@ pub mod collision;
 pub mod error;
 pub mod ik;
 pub mod kinematics;
+pub mod lanes;
 pub mod motion_bound;
+pub mod spheres;
 pub mod urdf;
 
 use nalgebra::Isometry3;

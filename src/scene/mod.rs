@@ -18,6 +18,7 @@
 pub mod obstacle_spec;
 pub mod obstacles;
 pub mod recheck;
+pub mod simd;
 pub mod sweep;
 
 use crate::robot::{CapsuleSegment, Robot, WorldCapsule};

@@ -93,6 +93,23 @@ impl ShapeObstacle {
         (self.lo, self.hi)
     }
 
+    /// The obstacle's shape as plain numbers: centre, half extents (a
+    /// sphere's are zero), the rotation's matrix (world from obstacle, rows)
+    /// and the radius the shape is rounded by (a sphere's radius, 0 for a box).
+    pub fn primitive(&self) -> ([f64; 3], [f64; 3], [[f64; 3]; 3], f64) {
+        let t = self.pose.translation;
+        let c = [t.x as f64, t.y as f64, t.z as f64];
+        let r = self.pose.rotation;
+        let m = rotation_matrix([r.x as f64, r.y as f64, r.z as f64, r.w as f64]);
+        match &self.shape {
+            Shape::Cuboid(b) => {
+                let h = b.half_extents;
+                (c, [h.x as f64, h.y as f64, h.z as f64], m, 0.0)
+            }
+            Shape::Ball(b) => (c, [0.0; 3], m, b.radius as f64),
+        }
+    }
+
     /// Distance (m) from a capsule to this obstacle (0 when touching), measured
     /// as [`super::capsule_distance`] measures it.
     pub fn distance_to(&self, capsule: &Capsule) -> f64 {

@@ -1,6 +1,9 @@
-//! The whole-arm check of a straight joint-space segment against an
-//! [`ObstacleSet`], conservative and allocation-free: every link capsule and the
-//! tool capsule ([`Robot::capsules`]), at every configuration of `qa → qb`.
+//! The capsule reference check of a straight joint-space segment against an
+//! [`ObstacleSet`], conservative and allocation-free: every link capsule and
+//! the tool capsule ([`Robot::capsules`]), at every configuration of
+//! `qa → qb`, with parry's exact capsule queries. The request path checks
+//! motions with the vectorized [`super::simd::SimdChecker`]; this scalar
+//! check is its test oracle and the baseline of `sonnplan bench --checks`.
 //!
 //! # The bound
 //! Along the segment every joint turns monotonically, so a point of capsule `c`
@@ -21,8 +24,50 @@
 
 use sonnplan_ipc::MAX_DOF;
 
-use super::{segment_touches, state_hit, ObstacleSet};
+use parry3d::shape::Capsule;
+
+use super::obstacles::RequestObstacles;
+use super::{segment_touches, state_hit, ObstacleSet, Scene};
 use crate::robot::{CapsuleSegment, Robot};
+
+/// The static scene and a request's obstacles as one [`ObstacleSet`]: the
+/// scene's obstacles first (`0..ns`, exemptions from the scene's
+/// [`Scene::pair_mask`]), then request obstacle `k` at `ns + k`.
+#[derive(Debug, Clone, Copy)]
+pub struct SceneWithRequest<'a> {
+    /// The static scene.
+    pub scene: &'a Scene,
+    /// `scene.pair_mask(robot)`.
+    pub mask: &'a [bool],
+    /// The request's obstacles.
+    pub req: &'a RequestObstacles,
+}
+
+impl ObstacleSet for SceneWithRequest<'_> {
+    fn n_obstacles(&self) -> usize {
+        self.scene.n_obstacles() + self.req.len()
+    }
+    fn obstacle_aabb(&self, i: usize) -> ([f64; 3], [f64; 3]) {
+        let ns = self.scene.n_obstacles();
+        if i < ns {
+            self.scene.obstacle_aabb(i)
+        } else {
+            self.req.obstacle_aabb(i - ns)
+        }
+    }
+    fn capsule_touches(&self, i: usize, capsule: &Capsule) -> bool {
+        let ns = self.scene.n_obstacles();
+        if i < ns {
+            self.scene.capsule_touches(i, capsule)
+        } else {
+            self.req.capsule_touches(i - ns, capsule)
+        }
+    }
+    fn exempt(&self, _robot: &Robot, capsule: usize, i: usize) -> bool {
+        let ns = self.scene.n_obstacles();
+        i < ns && !self.mask[capsule * ns + i]
+    }
+}
 
 /// Capsules the allocation-free checks handle (the UR3 model has 9); a robot
 /// with more is refused by [`check_robot`] and treated as colliding.

@@ -5,6 +5,7 @@
 
 mod support;
 
+mod checks_simd;
 mod cli_output;
 mod foundation_cli;
 mod foundation_generate;

@@ -5,10 +5,12 @@
 //! - [`pairs`]: what is sent (start/goal pairs, request obstacles, a synthetic graph).
 //! - [`runner`]: the request loop (closed loop or fixed rate) and the exhaustive check.
 //! - [`report`]: percentiles, counts and the [`BenchReport`].
+//! - [`checks`]: the collision checker alone (`--checks`), vectorized against the capsule check.
 //!
 //! [`run`] does what `sonnplan bench` does with a [`BenchSetup`] (the
 //! command-line arguments are `src/cli/bench.rs`).
 
+pub mod checks;
 pub mod pairs;
 pub mod report;
 pub mod runner;

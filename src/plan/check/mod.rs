@@ -76,7 +76,7 @@ pub enum CheckError {
     NoArmBounds,
     /// The robot's collision model is too large for the allocation-free checks.
     #[error("{0}")]
-    Robot(crate::scene::sweep::SweepRobotError),
+    Robot(crate::scene::simd::SimdCheckerError),
     /// The file's bounds were computed for another robot model.
     #[error("the graph's whole-arm bounds are for {file} capsules, the robot has {robot}; re-export it for this robot")]
     Capsules {

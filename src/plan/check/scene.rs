@@ -1,12 +1,12 @@
-//! [`SceneCheck`]: the robot's capsules against the static scene (decided
-//! per edge once, at attach, from the file's stored bounds) and against each
+//! [`SceneCheck`]: the robot against the static scene (decided per edge
+//! once, at attach, from the file's stored bounds) and against each
 //! request's obstacles (the stored swept boxes as the broad phase, the
-//! whole-arm segment check of [`crate::scene::sweep`] for the pairs they
-//! cannot clear).
+//! vectorized whole-arm check of [`crate::scene::simd`] for the pairs they
+//! cannot clear); every motion check of a request goes through that one
+//! checker.
 
 use parry3d::math::Vector;
 use parry3d::partitioning::{Bvh, BvhBuildStrategy};
-use parry3d::shape::Capsule;
 use sonnplan_ipc::{PlanRequest, FLAG_OBSTACLES, MAX_DOF};
 
 use super::arm::{arm_digest, boxes_hit, ARM_MARGIN_M};
@@ -17,57 +17,11 @@ use crate::plan::request::Refusal;
 use crate::plan::search::Exclusion;
 use crate::robot::Robot;
 use crate::scene::obstacles::RequestObstacles;
+use crate::scene::simd::{SimdChecker, SimdCheckerError};
 use crate::scene::{sweep, ObstacleSet, Scene};
 
 /// Smallest inflation [`SceneCheck::segment_free`] subdivides to (metres).
 pub const MIN_INFLATE_M: f64 = 0.0005;
-
-/// The static scene and a request's obstacles as one [`ObstacleSet`]: the
-/// scene's obstacles first (`0..ns`, exemptions from the pair mask), then
-/// request obstacle `k` at `ns + k`. One check runs over both.
-struct WithRequest<'a> {
-    scene: &'a Scene,
-    mask: &'a [bool],
-    req: &'a RequestObstacles,
-}
-
-impl WithRequest<'_> {
-    /// The wire `detail_index` of set obstacle `i`: 0 = static scene, `k + 1` = request obstacle `k`.
-    fn detail_index(&self, i: usize) -> u32 {
-        let ns = self.scene.n_obstacles();
-        if i < ns {
-            0
-        } else {
-            (i - ns + 1) as u32
-        }
-    }
-}
-
-impl ObstacleSet for WithRequest<'_> {
-    fn n_obstacles(&self) -> usize {
-        self.scene.n_obstacles() + self.req.len()
-    }
-    fn obstacle_aabb(&self, i: usize) -> ([f64; 3], [f64; 3]) {
-        let ns = self.scene.n_obstacles();
-        if i < ns {
-            self.scene.obstacle_aabb(i)
-        } else {
-            self.req.obstacle_aabb(i - ns)
-        }
-    }
-    fn capsule_touches(&self, i: usize, capsule: &Capsule) -> bool {
-        let ns = self.scene.n_obstacles();
-        if i < ns {
-            self.scene.capsule_touches(i, capsule)
-        } else {
-            self.req.capsule_touches(i - ns, capsule)
-        }
-    }
-    fn exempt(&self, _robot: &Robot, capsule: usize, i: usize) -> bool {
-        let ns = self.scene.n_obstacles();
-        i < ns && !self.mask[capsule * ns + i]
-    }
-}
 
 /// The robot's capsules against the static scene and the request's
 /// obstacles: production checks.
@@ -76,10 +30,10 @@ impl ObstacleSet for WithRequest<'_> {
 /// [`MotionCheck::begin`] validates the request's boxes and spheres into
 /// parry shapes held in fixed arrays ([`RequestObstacles`]; a fault is
 /// `INVALID_REQUEST` with its detail and the obstacle's index). Then
-/// `config_free` and `segment_free` run one check over the scene and the
-/// obstacles together ([`sweep::state_collides`], [`sweep::segment_free`]:
-/// every capsule and the tool, adaptive inflated-capsule bisection down to
-/// [`MIN_INFLATE_M`]), reporting obstacle `k` as `detail_index` `k + 1`.
+/// `config_free`, `segment_free` and `shortcut_free` run one check over the
+/// scene and the obstacles together ([`SimdChecker`]: the arm's sphere model
+/// in SIMD lanes, adaptive refinement down to [`MIN_INFLATE_M`]), reporting
+/// obstacle `k` as `detail_index` `k + 1`.
 /// `edge_free` first decides the static scene from the file (as without
 /// obstacles), then compares the edge's stored per-capsule swept boxes with
 /// each obstacle's bounding box and runs the exact segment check only for the
@@ -87,11 +41,11 @@ impl ObstacleSet for WithRequest<'_> {
 ///
 /// The bound: a swept box holds its capsule at every configuration of the
 /// edge and an obstacle's bounding box holds its shape, so disjoint boxes
-/// mean no contact; the bisection reports free only when every sub-segment's
-/// inflated midpoint capsules contain the capsules of the whole sub-segment
-/// and miss the obstacle. So no configuration between checked states can
-/// touch an obstacle; the price is that motions passing closer than
-/// [`MIN_INFLATE_M`] (plus f32 rounding) to a request obstacle are refused.
+/// mean no contact; the vectorized check reports free only when every part's
+/// inflated spheres contain the capsules of the whole part and miss the
+/// obstacle. So no configuration between checked states can touch an
+/// obstacle; the price is that motions passing closer than [`MIN_INFLATE_M`]
+/// plus the sphere model's excess to an obstacle are refused.
 #[derive(Debug, Clone)]
 pub struct SceneCheck {
     robot: Robot,
@@ -109,6 +63,8 @@ pub struct SceneCheck {
     /// The attached file's per-edge, per-capsule swept boxes (leaf
     /// `e · n_caps + c`): finds the edges near a request obstacle.
     near: Bvh,
+    /// The one motion checker (an error for a robot or scene too large for it).
+    simd: Result<SimdChecker, SimdCheckerError>,
 }
 
 impl SceneCheck {
@@ -117,7 +73,9 @@ impl SceneCheck {
         let mask = scene.pair_mask(&robot);
         let digest = arm_digest(&robot, &scene);
         let n_caps = robot.n_capsules();
+        let simd = SimdChecker::new(&robot, &scene);
         SceneCheck {
+            simd,
             mask,
             digest,
             trust_flags: false,
@@ -145,12 +103,25 @@ impl SceneCheck {
         self.trust_flags
     }
 
-    fn set(&self) -> WithRequest<'_> {
-        WithRequest {
-            scene: &self.scene,
-            mask: &self.mask,
-            req: &self.req,
+    /// The wire `detail_index` of the checker's obstacle `i`: 0 = static
+    /// scene, `k + 1` = request obstacle `k`.
+    fn detail_index(&self, i: usize) -> u32 {
+        let ns = self.scene.n_obstacles();
+        if i < ns {
+            0
+        } else {
+            (i - ns + 1) as u32
         }
+    }
+
+    /// `qa → qb` through the one checker; a checker that could not be built
+    /// (refused at attach) reports every motion as colliding.
+    fn motion(&mut self, qa: &[f64], qb: &[f64], how: sweep::Sweep<'_>) -> Result<(), u32> {
+        let hit = match &mut self.simd {
+            Ok(c) => c.motion_free(qa, qb, how),
+            Err(_) => return Err(0),
+        };
+        hit.map_err(|h| self.detail_index(h.obstacle))
     }
 
     fn tool_sweep_free(&self, file: &GraphFile, e: u32) -> bool {
@@ -194,7 +165,7 @@ impl SceneCheck {
 
     /// Edge `e` against the request's obstacles: the stored swept boxes as the
     /// broad phase, the exact segment check for the pairs whose boxes meet.
-    fn edge_request_free(&self, file: &GraphFile, e: u32) -> bool {
+    fn edge_request_free(&mut self, file: &GraphFile, e: u32) -> bool {
         if self.req.is_empty() {
             return true;
         }
@@ -202,12 +173,9 @@ impl SceneCheck {
         let boxes = file.edge_arm_boxes().expect("checked at attach");
         let boxes = &boxes[e as usize * nc..(e as usize + 1) * nc];
         let ns = self.scene.n_obstacles();
-        // A scene too large for one pair mask: no broad phase, every pair is
-        // checked exactly (conservative).
-        let fits = ns + self.req.len() <= 32;
         let mut pairs: sweep::PairMask = [0; sweep::MAX_CAPSULES];
-        let mut any = !fits;
-        for k in 0..if fits { self.req.len() } else { 0 } {
+        let mut any = false;
+        for k in 0..self.req.len() {
             let (lo, hi) = self.req.obstacle_aabb(k);
             for (c, x) in boxes.iter().enumerate().take(sweep::MAX_CAPSULES) {
                 if (0..3).all(|j| x[j] as f64 <= hi[j] && x[j + 3] as f64 >= lo[j]) {
@@ -219,7 +187,6 @@ impl SceneCheck {
         if !any {
             return true;
         }
-        let pairs = fits.then_some(&pairs);
         let [a, b] = file.edges()[e as usize];
         let dof = file.dof().min(MAX_DOF);
         let mut qa = [0f64; MAX_DOF];
@@ -237,9 +204,9 @@ impl SceneCheck {
         let how = sweep::Sweep {
             margin: MIN_INFLATE_M,
             clearance: 0.0,
-            pairs,
+            pairs: Some(&pairs),
         };
-        sweep::sweep(&self.robot, &self.set(), &qa[..dof], &qb[..dof], how).is_ok()
+        self.motion(&qa[..dof], &qb[..dof], how).is_ok()
     }
 }
 
@@ -251,8 +218,8 @@ impl MotionCheck for SceneCheck {
                 robot: self.robot.dof(),
             });
         }
-        if let Err(e) = sweep::check_robot(&self.robot) {
-            return Err(CheckError::Robot(e));
+        if let Err(e) = &self.simd {
+            return Err(CheckError::Robot(e.clone()));
         }
         let (Some(info), Some(_)) = (file.arm_info(), file.edge_arm_free()) else {
             return Err(CheckError::NoArmBounds);
@@ -291,35 +258,46 @@ impl MotionCheck for SceneCheck {
     fn begin(&mut self, req: &PlanRequest) -> Result<(), Refusal> {
         if req.flags & FLAG_OBSTACLES == 0 {
             // `validate` has checked that the obstacle fields are zero.
-            self.req = RequestObstacles::EMPTY;
+            if !self.req.is_empty() {
+                self.req = RequestObstacles::EMPTY;
+                if let Ok(c) = &mut self.simd {
+                    c.set_request(&self.req);
+                }
+            }
             return Ok(());
         }
         self.req = request_obstacles(req)?;
+        if let Ok(c) = &mut self.simd {
+            c.set_request(&self.req);
+        }
         Ok(())
     }
 
     fn config_free(&mut self, q: &[f64]) -> Result<(), u32> {
-        let set = self.set();
-        match sweep::state_collides(&self.robot, &set, q) {
-            Some((_, o)) => Err(set.detail_index(o)),
-            None => Ok(()),
-        }
+        let how = sweep::Sweep {
+            margin: MIN_INFLATE_M,
+            clearance: 0.0,
+            pairs: None,
+        };
+        self.motion(q, q, how)
     }
 
     fn segment_free(&mut self, qa: &[f64], qb: &[f64]) -> Result<(), u32> {
-        let set = self.set();
-        sweep::segment_free(&self.robot, &set, qa, qb, MIN_INFLATE_M)
-            .map_err(|h| set.detail_index(h.obstacle))
+        let how = sweep::Sweep {
+            margin: MIN_INFLATE_M,
+            clearance: 0.0,
+            pairs: None,
+        };
+        self.motion(qa, qb, how)
     }
 
     fn shortcut_free(&mut self, qa: &[f64], qb: &[f64]) -> Result<(), u32> {
-        let set = self.set();
         let how = sweep::Sweep {
             margin: MIN_INFLATE_M,
             clearance: ARM_MARGIN_M,
             pairs: None,
         };
-        sweep::sweep(&self.robot, &set, qa, qb, how).map_err(|h| set.detail_index(h.obstacle))
+        self.motion(qa, qb, how)
     }
 
     fn edge_free(&mut self, file: &GraphFile, e: u32) -> bool {
