@@ -367,8 +367,13 @@ struct Pass<'a> {
 
 /// The lanes set in a mask, as bits.
 #[inline(always)]
-fn lane_bits<S: Simd>(m: S::m32s) -> u32 {
-    let u: <S as Simd>::u32s = bytemuck::cast(m);
+fn lane_bits<S: Simd>(s: S, m: S::m32s) -> u32 {
+    // A mask is lane-sized on x86; the scalar fallback's is a `bool`.
+    let u: <S as Simd>::u32s = if size_of::<S::m32s>() == size_of::<S::u32s>() {
+        bytemuck::cast(m)
+    } else {
+        bytemuck::cast(s.select_f32s(m, s.splat_f32s(1.0), s.splat_f32s(0.0)))
+    };
     let lanes = bytemuck::cast_slice::<_, u32>(std::slice::from_ref(&u));
     let mut b = 0;
     for i in 0..lanes.len() {
@@ -450,7 +455,7 @@ impl WithSimd for Pass<'_> {
                                 s.greater_than_or_equal_f32s(hi[k], s.splat_f32s(sh.lo[k])),
                             );
                         }
-                        near[o] = lane_bits::<S>(m) & real;
+                        near[o] = lane_bits(s, m) & real;
                         any |= near[o];
                     }
                     if any == 0 {
@@ -467,7 +472,7 @@ impl WithSimd for Pass<'_> {
                             bits &= bits - 1;
                             if near[o] != 0 {
                                 hit[o] |=
-                                    lane_bits::<S>(self.shapes[o].touches(s, &p, sph.r + grow));
+                                    lane_bits(s, self.shapes[o].touches(s, &p, sph.r + grow));
                             }
                         }
                     }
