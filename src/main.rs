@@ -51,6 +51,7 @@ enum Command {
     /// Announce an existing `.sonn` file to the running service.
     Publish(cli::publish::Args),
     /// Retrain on new trajectories, publish, and wait for the service to take the graph.
+    #[command(mut_arg("graph_dir", |a| a.help(cli::retrain::RETRAIN_GRAPH_DIR_HELP)))]
     Retrain(cli::retrain::Args),
 }
 

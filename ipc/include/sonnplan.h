@@ -32,6 +32,9 @@
 #define SONNPLAN_FLAG_SMOOTH (1u << 1)        /* shortcut the path (deadline-bounded) */
 #define SONNPLAN_FLAG_TIMED (1u << 2)         /* fill times[] within velocity/acceleration limits */
 #define SONNPLAN_FLAG_LENGTH_METRIC (1u << 3) /* shortest joint-space length, not fewest edges */
+/* The time budget (µs) to pass as deadline_us when you have no other: the same
+ * default as `sonnplan plan` and the Rust and Python clients. */
+#define SONNPLAN_DEFAULT_DEADLINE_US 100000u
 #define SONNPLAN_KNOWN_FLAGS \
     (SONNPLAN_FLAG_OBSTACLES | SONNPLAN_FLAG_SMOOTH | SONNPLAN_FLAG_TIMED | SONNPLAN_FLAG_LENGTH_METRIC)
 

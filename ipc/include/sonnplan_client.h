@@ -7,7 +7,7 @@
  *   SonnplanClient *c = sonnplan_client_open("sonnplan/", NULL);
  *   if (!c) { fprintf(stderr, "%s\n", sonnplan_last_error()); return 1; }
  *   static SonnplanPlanResponse r;   (9280 bytes: keep it off small stacks)
- *   if (sonnplan_plan(c, start, goal, 6, NULL, 0, 0, 10000, 1000000, &r) == SONNPLAN_E_OK
+ *   if (sonnplan_plan(c, start, goal, 6, NULL, 0, 0, SONNPLAN_DEFAULT_DEADLINE_US, 1000000, &r) == SONNPLAN_E_OK
  *       && r.status == SONNPLAN_OK) { ... r.waypoints[0 .. r.n_waypoints) ... }
  *   sonnplan_client_close(c);
  *

@@ -53,6 +53,11 @@ pub const FLAG_LENGTH_METRIC: u32 = 1 << 3;
 pub const KNOWN_FLAGS: u32 = FLAG_OBSTACLES | FLAG_SMOOTH | FLAG_TIMED | FLAG_LENGTH_METRIC;
 
 /// Kind of a request-time obstacle (`Obstacle::kind`).
+/// The service's time budget per request (µs) when a caller gives none: the
+/// same in `sonnplan plan`, the Rust, C and Python clients. 100 ms leaves room
+/// for request obstacles, smoothing and timing on a loaded machine; a plan
+/// returns as soon as it is done, so an unused budget costs nothing.
+pub const DEFAULT_DEADLINE_US: u32 = 100_000;
 pub const OBSTACLE_NONE: u32 = 0;
 /// Axis-aligned-in-its-frame box: `center`, `half_extents`, `rotation` (x, y, z, w).
 pub const OBSTACLE_BOX: u32 = 1;

@@ -201,6 +201,15 @@ fn status_values_match_the_header() {
         );
         assert!(h.contains(&line), "header lacks `{line}`");
     }
+    let line = format!("#define SONNPLAN_DEFAULT_DEADLINE_US {DEFAULT_DEADLINE_US}u");
+    assert!(h.contains(&line), "header lacks `{line}`");
+    let py = include_str!("../python/sonnplan_ipc/__init__.py");
+    let line = format!(
+        "DEFAULT_DEADLINE_US = {}_{:03}",
+        DEFAULT_DEADLINE_US / 1000,
+        DEFAULT_DEADLINE_US % 1000
+    );
+    assert!(py.contains(&line), "the Python package lacks `{line}`");
     for (name, tn) in [
         ("PLAN_REQUEST", unsafe { PlanRequest::type_name() }),
         ("PLAN_RESPONSE", unsafe { PlanResponse::type_name() }),

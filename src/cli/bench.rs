@@ -34,7 +34,7 @@ pub struct Args {
     /// Service settings (prefix, iceoryx2 config, planner settings).
     #[arg(long)]
     pub config: Option<std::path::PathBuf>,
-    /// Override the service-name prefix.
+    /// Override the service-name prefix (default: `prefix` of --config, else `sonnplan/`).
     #[arg(long)]
     pub prefix: Option<String>,
     /// Client wait: `spin` (busy-poll) or `event` (block on response event).

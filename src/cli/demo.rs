@@ -48,7 +48,7 @@ fn show(args: &[String]) -> String {
 }
 
 /// Runs one step in the foreground and fails with its command line if it fails.
-fn step(n: usize, title: &str, args: &[String]) -> anyhow::Result<Duration> {
+fn step(n: &str, title: &str, args: &[String]) -> anyhow::Result<Duration> {
     println!("\n== {n}. {title}\n$ {}", show(args));
     let t0 = Instant::now();
     let status = Command::new(exe()?)
@@ -89,13 +89,16 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     if a.quick {
         gen.extend(strings(&["--trajectories", "200"]));
     }
-    let mut times = vec![("generate", step(1, "generate training trajectories", &gen)?)];
+    let mut times = vec![(
+        "generate",
+        step("1", "generate training trajectories", &gen)?,
+    )];
 
     let check = vec!["check".into(), "--data".into(), s(&data)];
     times.push((
         "check",
         step(
-            2,
+            "2",
             "validate them and check every step for collisions",
             &check,
         )?,
@@ -108,7 +111,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     }
     times.push((
         "train",
-        step(3, "train a GNG with the paper's parameters", &train)?,
+        step("3", "train a GNG with the paper's parameters", &train)?,
     ));
 
     let eval = vec![
@@ -122,7 +125,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     ];
     times.push((
         "eval",
-        step(4, "QE, C-measure, reduction and path figures", &eval)?,
+        step("4", "QE, C-measure, reduction and path figures", &eval)?,
     ));
 
     let export = vec![
@@ -135,11 +138,11 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     ];
     times.push((
         "export",
-        step(5, "export the reduced graph as a .sonn file", &export)?,
+        step("5", "export the reduced graph as a .sonn file", &export)?,
     ));
 
     let verify = vec!["verify".into(), s(&graph)];
-    step(6, "validate the file as the service will", &verify)?;
+    step("6", "validate the file as the service will", &verify)?;
 
     let pictures = [
         (
@@ -164,11 +167,11 @@ pub fn run(a: Args) -> anyhow::Result<()> {
                 "--out".into(),
                 s(&a.out.join("network.png")),
             ],
-            "network.png: neurons (red), edges and samples (blue), three joints",
+            "network.png: the served (reduced) graph's neurons at their tool positions, coloured by degree",
         ),
     ];
     for (i, (args, what)) in pictures.iter().enumerate() {
-        step(7 + i, what, args)?;
+        step(&(7 + i).to_string(), what, args)?;
     }
     let mut path_pngs = Vec::new();
     for q in 0..3 {
@@ -186,7 +189,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             s(&png),
         ];
         step(
-            9,
+            &format!("9{}", ["a", "b", "c"][q]),
             &format!("path-{q}.png: the tool's path for planned query {q}, with table and barrier"),
             &args,
         )?;
@@ -229,26 +232,103 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     ];
     times.push((
         "bench",
-        step(11, "plan requests over iceoryx2 shared memory", &bench)?,
+        step("11", "plan requests over iceoryx2 shared memory", &bench)?,
     ));
+    println!(
+        "   (round trip: from sending a request to reading its answer, across processes; server \
+compute: the planner's own time in the service. Pairs are drawn from the training data, so \
+some need the search repeated around edges the whole-arm check excludes: those make the \
+p90/p99. README's figures are cross-barrier pairs on a nearly idle machine.)"
+    );
     let status = vec!["status".into(), "--prefix".into(), prefix.clone()];
-    step(12, "the service's counters", &status)?;
+    step("12", "the service's counters", &status)?;
+
+    // A start and goal of the training data (the first trajectory's ends,
+    // on either side of the barrier): free, and the graph connects them.
+    let (start, goal) = try_pair(&data)?;
+    let plan = vec![
+        "plan".into(),
+        "--service".into(),
+        "--prefix".into(),
+        prefix.clone(),
+        "--start".into(),
+        start.clone(),
+        "--goal".into(),
+        goal.clone(),
+        "--smooth".into(),
+        "--timed".into(),
+    ];
+    step(
+        "13",
+        "one request over the service: smoothed and timed, as a controller asks",
+        &plan,
+    )?;
+    let arm_png = a.out.join("arm.png");
+    let arm_html = a.out.join("arm.html");
+    let arm = vec![
+        "plot".into(),
+        "arm".into(),
+        "--graph".into(),
+        s(&graph),
+        "--start".into(),
+        start.clone(),
+        "--goal".into(),
+        goal.clone(),
+        "--out".into(),
+        s(&arm_png),
+        "--html".into(),
+        s(&arm_html),
+    ];
+    step(
+        "14",
+        "arm.png, arm.html: the arm along that trajectory, raw and smoothed, and animated",
+        &arm,
+    )?;
 
     println!("\n== done in {:.1} s", began.elapsed().as_secs_f64());
     for (what, t) in &times {
         println!("  {what:<9} {:>7.2} s", t.as_secs_f64());
     }
     println!(
-        "  pictures: {}, {}, {}",
+        "  pictures: {}, {}, {}, {}; animation: {}",
         a.out.join("data.png").display(),
         a.out.join("network.png").display(),
         path_pngs
             .iter()
             .map(|p| p.display().to_string())
             .collect::<Vec<_>>()
-            .join(", ")
+            .join(", "),
+        arm_png.display(),
+        arm_html.display()
+    );
+    let g = s(&graph);
+    println!(
+        "\nTry next (the demo's service has stopped; these plan in this process):\n  \
+sonnplan plan --graph {g} --start {start} --goal {goal}\n  \
+sonnplan plan --graph {g} --start {start} --goal {goal} --smooth --timed\n  \
+sonnplan plan --graph {g} --start {start} --goal {goal} --obstacle box:0.2,0.1,0.3,0.05,0.05,0.05\n\
+or serve it: sonnplan serve --graph {g}   and ask with --service instead of --graph."
     );
     Ok(())
+}
+
+/// The first trajectory's first and last samples as `--start`/`--goal` texts
+/// (rounded to 1e-3 rad: a tool move under a millimetre).
+fn try_pair(data: &Path) -> anyhow::Result<(String, String)> {
+    let d = sonnplan::data::read_csv(data, None)
+        .with_context(|| format!("reading {}", data.display()))?;
+    if d.n_trajectories() == 0 {
+        bail!("{} has no trajectories", data.display());
+    }
+    let t = d.trajectory(0);
+    let dof = d.dof();
+    let text = |q: &[f64]| {
+        q.iter()
+            .map(|v| format!("{v:.3}"))
+            .collect::<Vec<_>>()
+            .join(",")
+    };
+    Ok((text(&t[..dof]), text(&t[t.len() - dof..])))
 }
 
 /// Polls `sonnplan status` until the service answers (bounded: 30 s).

@@ -90,7 +90,57 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     if a.json {
         println!("{out}");
     } else {
-        println!("{}", serde_json::to_string_pretty(&out)?);
+        print_summary(m.kind().name(), &e, t0.elapsed().as_secs_f64());
     }
     Ok(())
+}
+
+/// The figures a reader needs first, with units and which way is good;
+/// `--json` has every figure.
+fn print_summary(model: &str, e: &sonnplan::metrics::Evaluation, secs: f64) {
+    let edges = match e.edges_reduced {
+        Some(r) => format!("{} edges, {r} after the 10° connection reduction", e.edges),
+        None => format!("{} edges (lattice: not reduced)", e.edges),
+    };
+    println!("{model}: {} neurons, {edges}", e.neurons);
+    println!(
+        "  QE  {} rad   mean joint-space distance of a sample to its nearest neuron (lower is better)",
+        fmt_qe(e.qe)
+    );
+    println!(
+        "  TE  {:.4}       share of samples whose two nearest neurons share no edge (lower is better)",
+        e.te
+    );
+    if let Some(cm) = e.cm {
+        let red = e
+            .cm_reduced
+            .map(|c| format!(", reduced graph {c:.2}"))
+            .unwrap_or_default();
+        println!(
+            "  CM  {cm:.2}         C-measure: mean weight distance × hops over neuron pairs{red} (compare models on the same data)"
+        );
+    }
+    let p = &e.paths;
+    println!(
+        "  paths on the served (reduced) graph, {} seeded queries: {:.1} % found; median {:.0} neurons, {:.2} rad, \
+largest step {:.1}° (worst {:.1}°), {:.2}× the straight line, {:.1} µs to plan",
+        p.queries,
+        p.success_rate * 100.0,
+        p.resolution_median,
+        p.length_median,
+        p.max_jump_deg_median,
+        p.max_jump_deg_max,
+        p.detour_median,
+        p.plan_us_median
+    );
+    println!(
+        "  {} connected component{} ({secs:.1} s; --json prints every figure)",
+        e.components,
+        if e.components == 1 { "" } else { "s" }
+    );
+}
+
+/// QE printed the same way by `train` (its estimate) and `eval`.
+pub fn fmt_qe(qe: f64) -> String {
+    format!("{qe:.4}")
 }

@@ -10,6 +10,7 @@ pub mod generate;
 pub mod inspect;
 pub mod plan;
 pub mod plot;
+pub mod plot_arm;
 pub mod plot_network;
 pub mod publish;
 pub mod retrain;

@@ -20,7 +20,7 @@ pub struct Args {
     /// Ask the running service instead of planning in this process.
     #[arg(long, conflicts_with = "graph")]
     pub service: bool,
-    /// Service-name prefix (with `--service`).
+    /// Service-name prefix (with `--service`) (default: `prefix` of --config, else `sonnplan/`).
     #[arg(long)]
     pub prefix: Option<String>,
     /// Service settings (scene, limits, snap distance; prefix with `--service`).
@@ -47,8 +47,8 @@ pub struct Args {
     /// `box:cx,cy,cz,hx,hy,hz[,qx,qy,qz,qw]` or `sphere:cx,cy,cz,r`.
     #[arg(long = "obstacle", value_name = "SPEC", allow_hyphen_values = true)]
     pub obstacles: Vec<String>,
-    /// Deadline (µs).
-    #[arg(long, default_value_t = 100_000)]
+    /// Deadline: the service's time budget for this plan (µs).
+    #[arg(long, default_value_t = sonnplan_ipc::DEFAULT_DEADLINE_US)]
     pub deadline_us: u32,
     /// Print one JSON object (`status`, `detail`, `waypoints`, ...).
     #[arg(long, conflicts_with = "csv")]
@@ -58,7 +58,7 @@ pub struct Args {
     pub csv: bool,
 }
 
-fn parse_q(s: &str, what: &str) -> anyhow::Result<Vec<f32>> {
+pub(super) fn parse_q(s: &str, what: &str) -> anyhow::Result<Vec<f32>> {
     let q: Result<Vec<f32>, _> = s.split(',').map(|x| x.trim().parse::<f32>()).collect();
     let q = q.with_context(|| format!("--{what} `{s}`: give comma-separated numbers (radians)"))?;
     if q.is_empty() || q.len() > sonnplan_ipc::MAX_DOF {
@@ -71,14 +71,47 @@ fn parse_q(s: &str, what: &str) -> anyhow::Result<Vec<f32>> {
     Ok(q)
 }
 
-/// Runs `sonnplan plan`.
-pub fn run(args: Args) -> anyhow::Result<()> {
-    let start = parse_q(&args.start, "start")?;
-    let goal = parse_q(&args.goal, "goal")?;
+/// The request for `--start`, `--goal` and `--obstacle` texts (flags 0).
+pub(super) fn request(
+    start: &str,
+    goal: &str,
+    obstacles: &[String],
+    deadline_us: u32,
+) -> anyhow::Result<PlanRequest> {
+    let start = parse_q(start, "start")?;
+    let goal = parse_q(goal, "goal")?;
     if start.len() != goal.len() {
         bail!("--start has {} joints, --goal {}", start.len(), goal.len());
     }
-    let mut req = PlanRequest::new(1, &start, &goal, args.deadline_us);
+    let mut req = PlanRequest::new(1, &start, &goal, deadline_us);
+    if !obstacles.is_empty() {
+        let list = obstacles
+            .iter()
+            .map(|s| sonnplan::scene::obstacle_spec::parse_obstacle(s))
+            .collect::<Result<Vec<_>, _>>()?;
+        req = req.with_obstacles(&list);
+    }
+    Ok(req)
+}
+
+/// Plans `req` in this process on `path` with the service's planner.
+pub(super) fn plan_in_process(
+    path: &std::path::Path,
+    cfg: &ServiceConfig,
+    req: &PlanRequest,
+    out: &mut PlanResponse,
+) -> anyhow::Result<()> {
+    let mut o = sonnplan::service::open_planner(path, cfg)
+        .with_context(|| format!("opening {}", path.display()))?;
+    let t0 = Instant::now();
+    o.planner.plan(req, t0, out);
+    out.compute_ns = t0.elapsed().as_nanos().min(u32::MAX as u128) as u32;
+    Ok(())
+}
+
+/// Runs `sonnplan plan`.
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let mut req = request(&args.start, &args.goal, &args.obstacles, args.deadline_us)?;
     for (on, flag) in [
         (args.length, FLAG_LENGTH_METRIC),
         (args.smooth, FLAG_SMOOTH),
@@ -87,14 +120,6 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         if on {
             req.flags |= flag;
         }
-    }
-    if !args.obstacles.is_empty() {
-        let list = args
-            .obstacles
-            .iter()
-            .map(|s| sonnplan::scene::obstacle_spec::parse_obstacle(s))
-            .collect::<Result<Vec<_>, _>>()?;
-        req = req.with_obstacles(&list);
     }
     let mut out = Box::<PlanResponse>::default();
     if args.service {
@@ -108,11 +133,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     } else {
         let cfg = ServiceConfig::load(args.config.as_deref())?;
         let path = args.graph.expect("clap requires --graph without --service");
-        let mut o = sonnplan::service::open_planner(&path, &cfg)
-            .with_context(|| format!("opening {}", path.display()))?;
-        let t0 = Instant::now();
-        o.planner.plan(&req, t0, &mut out);
-        out.compute_ns = t0.elapsed().as_nanos().min(u32::MAX as u128) as u32;
+        plan_in_process(&path, &cfg, &req, &mut out)?;
     }
     print_response(&out, args.json, args.csv);
     Ok(())
@@ -150,6 +171,14 @@ fn print_response(r: &PlanResponse, json: bool, csv: bool) {
             let q: Vec<String> = w.iter().map(|x| format!("{x}")).collect();
             println!("0,{k},{}", q.join(","));
         }
+    } else if status != Status::Ok {
+        // A refusal has no path: say why and what it cost, nothing else.
+        println!(
+            "{} (detail {detail}, index {}; {:.1} µs)",
+            status.name(),
+            r.detail_index,
+            r.compute_ns as f64 / 1e3
+        );
     } else {
         let mut extra = String::new();
         if r.raw_waypoints != r.n_waypoints || smoothed {
@@ -163,16 +192,23 @@ fn print_response(r: &PlanResponse, json: bool, csv: bool) {
         if times.is_some() {
             extra += &format!(", {:.3} s", r.duration_s);
         }
+        let plural = |n: u32, one: &str| format!("{n} {one}{}", if n == 1 { "" } else { "s" });
         println!(
-            "{} (detail {detail} {}, {} waypoints, {:.3} rad, {} searches, {} edges excluded, {:.1} µs{extra})",
+            "{}: {}, {:.3} rad, {}, {} excluded, {:.1} µs{extra}",
             status.name(),
-            r.detail_index,
-            rows.len(),
+            plural(rows.len() as u32, "waypoint"),
             r.path_length,
-            r.searches,
-            r.excluded_edges,
+            plural(r.searches, "search"),
+            plural(r.excluded_edges, "edge"),
             r.compute_ns as f64 / 1e3
         );
+        let head = if times.is_some() {
+            format!("{:>10}    ", "t (s)")
+        } else {
+            "  ".into()
+        };
+        let q: Vec<String> = (0..dof).map(|j| format!("q{j}")).collect();
+        println!("{head}{} (rad)", q.join(", "));
         for (k, w) in rows.iter().enumerate() {
             let q: Vec<String> = w.iter().map(|x| format!("{x:.4}")).collect();
             match times {

@@ -1,4 +1,4 @@
-//! `sonnplan plot data|network|path`.
+//! `sonnplan plot data|network|path|arm`.
 
 use anyhow::{bail, Context};
 use sonnplan::data::read_csv;
@@ -13,6 +13,9 @@ pub enum Command {
     Network(super::plot_network::NetworkArgs),
     /// The tool's Cartesian path for one planned query, with table and barrier.
     Path(super::plot_network::PathArgs),
+    /// The arm itself along the served trajectory for a start and goal: raw
+    /// and smoothed, perspective, top and side views; optional HTML animation.
+    Arm(super::plot_arm::ArmArgs),
 }
 
 /// Arguments of `sonnplan plot data`.
@@ -41,6 +44,7 @@ pub fn run(cmd: Command) -> anyhow::Result<()> {
         Command::Data(a) => data(a),
         Command::Network(a) => super::plot_network::network(a),
         Command::Path(a) => super::plot_network::path(a),
+        Command::Arm(a) => super::plot_arm::arm(a),
     }
 }
 

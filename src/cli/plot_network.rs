@@ -13,7 +13,7 @@ use sonnplan::plan::reduction::{reduce, DEFAULT_THRESHOLD};
 use sonnplan::plan::smooth::smooth;
 use sonnplan::plan::timing::{time_path, Limits};
 use sonnplan::plan::{IndexedGraph, Wavefront, WavefrontPlanner};
-use sonnplan::plot::{chart3d, Camera};
+use sonnplan::plot::{chart3d, obstacle_outline, Camera};
 use sonnplan::sonn::checkpoint::Checkpoint;
 use sonnplan_ipc::trajectory::{path_length, Trajectory};
 use sonnplan_ipc::{MAX_DOF, MAX_WAYPOINTS};
@@ -27,12 +27,18 @@ pub struct NetworkArgs {
     /// Training samples to draw in blue (CSV).
     #[arg(long)]
     pub data: Option<PathBuf>,
-    /// Three joint indices for the axes.
-    #[arg(long, default_value = "0,1,2", value_delimiter = ',')]
-    pub joints: Vec<usize>,
-    /// Draw the graph after connection reduction.
+    /// `tool`: each neuron at its tool position from above and the side,
+    /// coloured by degree (6-joint graphs); `joints`: three joints in 3-D.
+    #[arg(long, default_value = "tool")]
+    pub view: String,
+    /// Three joint indices for the axes of `--view joints` (given alone, it
+    /// chooses that view).
+    #[arg(long, value_delimiter = ',')]
+    pub joints: Option<Vec<usize>>,
+    /// Draw the graph before connection reduction (default: the reduced
+    /// graph, the one `export --reduce` writes and the service serves).
     #[arg(long)]
-    pub reduced: bool,
+    pub unreduced: bool,
     /// Output PNG.
     #[arg(long)]
     pub out: PathBuf,
@@ -70,56 +76,6 @@ pub struct PathArgs {
     pub out: PathBuf,
 }
 
-/// Corners of a request obstacle's outline: a box's 12 edges or a sphere's three
-/// great circles, as polylines in the world frame.
-fn obstacle_outline(o: &sonnplan_ipc::Obstacle) -> Vec<Vec<[f64; 3]>> {
-    let c = o.center.map(|v| v as f64);
-    if o.kind == sonnplan_ipc::OBSTACLE_SPHERE {
-        let r = o.half_extents[0] as f64;
-        return (0..3)
-            .map(|axis| {
-                (0..=48)
-                    .map(|i| {
-                        let t = i as f64 / 48.0 * std::f64::consts::TAU;
-                        let (u, v) = (r * t.cos(), r * t.sin());
-                        let mut p = c;
-                        p[(axis + 1) % 3] += u;
-                        p[(axis + 2) % 3] += v;
-                        p
-                    })
-                    .collect()
-            })
-            .collect();
-    }
-    let q = o.rotation.map(|v| v as f64);
-    let n = q.iter().map(|v| v * v).sum::<f64>().sqrt();
-    let [x, y, z, w] = if n > 0.0 {
-        q.map(|v| v / n)
-    } else {
-        [0.0, 0.0, 0.0, 1.0]
-    };
-    let rot = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(w, x, y, z));
-    let h = o.half_extents.map(|v| v as f64);
-    let corner = |sx: f64, sy: f64, sz: f64| {
-        let p = rot * nalgebra::Vector3::new(sx * h[0], sy * h[1], sz * h[2]);
-        [c[0] + p.x, c[1] + p.y, c[2] + p.z]
-    };
-    let mut lines = Vec::new();
-    for s in [-1.0, 1.0] {
-        lines.push(vec![
-            corner(-1.0, -1.0, s),
-            corner(1.0, -1.0, s),
-            corner(1.0, 1.0, s),
-            corner(-1.0, 1.0, s),
-            corner(-1.0, -1.0, s),
-        ]);
-    }
-    for (sx, sy) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
-        lines.push(vec![corner(sx, sy, -1.0), corner(sx, sy, 1.0)]);
-    }
-    lines
-}
-
 fn bounds(points: impl Iterator<Item = [f64; 3]>) -> [(f64, f64); 3] {
     let mut b = [(f64::INFINITY, f64::NEG_INFINITY); 3];
     for p in points {
@@ -138,15 +94,43 @@ fn bounds(points: impl Iterator<Item = [f64; 3]>) -> [(f64, f64); 3] {
 
 /// Draws neurons (red), edges (grey) and samples (blue) over three joints.
 pub fn network(a: NetworkArgs) -> anyhow::Result<()> {
-    if a.joints.len() != 3 {
-        bail!("--joints needs three indices, e.g. 0,1,2");
-    }
     let ck = Checkpoint::load(&a.model_file, None)?;
     let mut g: Graph = ck.model.model().graph();
-    if a.reduced {
+    if !a.unreduced {
         g = reduce(&g, DEFAULT_THRESHOLD).0;
     }
-    let j = [a.joints[0], a.joints[1], a.joints[2]];
+    let which = if a.unreduced {
+        "unreduced"
+    } else {
+        "reduced, as served"
+    };
+    let robot = sonnplan::robot::Robot::ur3();
+    let tool_view = match a.view.as_str() {
+        "tool" => a.joints.is_none() && g.dof() == robot.dof(),
+        "joints" => false,
+        v => bail!("--view {v}: use tool or joints"),
+    };
+    if tool_view {
+        let title = format!(
+            "{} — {} neurons, {} edges ({which})",
+            ck.kind,
+            g.n_neurons(),
+            g.n_edges()
+        );
+        let scene = sonnplan::scene::Scene::table_and_barrier();
+        sonnplan::plot::network::plot_network_tool(&a.out, &g, &robot, &scene, &title)?;
+        println!(
+            "wrote {}: {} neurons of the {which} graph at their tool positions, coloured by edges per neuron",
+            a.out.display(),
+            g.n_neurons()
+        );
+        return Ok(());
+    }
+    let joints = a.joints.unwrap_or_else(|| vec![0, 1, 2]);
+    if joints.len() != 3 {
+        bail!("--joints needs three indices, e.g. 0,1,2");
+    }
+    let j = [joints[0], joints[1], joints[2]];
     if j.iter().any(|&k| k >= g.dof()) {
         bail!("joint index out of range: the model has {} joints", g.dof());
     }
@@ -163,11 +147,10 @@ pub fn network(a: NetworkArgs) -> anyhow::Result<()> {
     let root = BitMapBackend::new(&a.out, (1400, 1200)).into_drawing_area();
     root.fill(&WHITE)?;
     let title = format!(
-        "{} — {} neurons, {} edges{}",
+        "{} — {} neurons, {} edges ({which})",
         ck.kind,
         g.n_neurons(),
-        g.n_edges(),
-        if a.reduced { " (reduced)" } else { "" }
+        g.n_edges()
     );
     let camera = Camera {
         pitch: 0.45,

@@ -10,6 +10,11 @@ use sonnplan::client::publish;
 use sonnplan::client::retrain::{self, RetrainOptions};
 use sonnplan::sonn::ModelKind;
 
+/// What `--graph-dir` means for `retrain` (the shared [`Target`] says it in
+/// `publish`'s words).
+pub const RETRAIN_GRAPH_DIR_HELP: &str = "Graph directory the retrained graph is written into as \
+graph-v<version>.sonn, the one the service watches (default: `[swap] graph_dir` of --config)";
+
 /// Where to publish and which service to tell (`sonnplan publish` and `retrain`).
 #[derive(Debug, Clone, clap::Args)]
 pub struct Target {
@@ -20,7 +25,7 @@ pub struct Target {
     /// Service settings (prefix, iceoryx2 config, graph directory).
     #[arg(long)]
     pub config: Option<PathBuf>,
-    /// Override the service-name prefix.
+    /// Override the service-name prefix (default: `prefix` of --config, else `sonnplan/`).
     #[arg(long)]
     pub prefix: Option<String>,
 }

@@ -15,7 +15,7 @@ pub struct Args {
     /// Service settings (TOML); defaults as in configs/service.toml.
     #[arg(long)]
     pub config: Option<PathBuf>,
-    /// Override the service-name prefix.
+    /// Override the service-name prefix (default: `prefix` of --config, else `sonnplan/`).
     #[arg(long)]
     pub prefix: Option<String>,
     /// Override the wait mode: busy, event or spin.

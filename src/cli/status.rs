@@ -16,7 +16,7 @@ pub struct Args {
     /// Service settings (for prefix and iceoryx2 config).
     #[arg(long)]
     pub config: Option<PathBuf>,
-    /// Override the service-name prefix.
+    /// Override the service-name prefix (default: `prefix` of --config, else `sonnplan/`).
     #[arg(long)]
     pub prefix: Option<String>,
     /// How long to wait for the service (ms).
@@ -24,13 +24,16 @@ pub struct Args {
     pub timeout_ms: u64,
 }
 
-/// Logs to stderr, filtered by `RUST_LOG` (default `info`).
+/// Logs to stderr, filtered by `RUST_LOG` (default `info`); colours only
+/// on a terminal, so a log file holds plain text.
 pub fn init_tracing() {
+    use std::io::IsTerminal;
     let filter = tracing_subscriber::EnvFilter::try_from_default_env()
         .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info"));
     let _ = tracing_subscriber::fmt()
         .with_env_filter(filter)
         .with_writer(std::io::stderr)
+        .with_ansi(std::io::stderr().is_terminal())
         .try_init();
 }
 
@@ -125,7 +128,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         );
         if s.ready != 0 {
             println!(
-                "graph {} (version {:#x}): dof {}, {} neurons, {} edges",
+                "graph {} (version {}): dof {}, {} neurons, {} edges",
                 s.graph_path(),
                 s.graph_version,
                 s.dof,

@@ -154,11 +154,14 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         total
     );
     println!(
-        "neurons {} (deleted {}), edges {}, qe~{:.4}, time {:.2} s ({:.2} µs/step){}",
+        "neurons {} (deleted {}), edges {}, QE estimate {} rad (last run; `eval` gives the exact QE), time {:.2} s ({:.2} µs/step){}",
         m.n_neurons(),
         m.deleted_neurons(),
         m.n_edges(),
-        report.qe_estimate.unwrap_or(f64::NAN),
+        report
+            .qe_estimate
+            .map(super::eval::fmt_qe)
+            .unwrap_or_else(|| "-".into()),
         secs,
         secs * 1e6 / (m.steps() - start_steps).max(1) as f64,
         if report.finished {

@@ -3,10 +3,14 @@
 //! Shared helpers live here so every picture looks alike: [`register_fonts`]
 //! (an embedded DejaVu Sans, so text renders on machines without fonts),
 //! [`trajectory_color`], [`chart3d`] (the one 3-D chart setup), [`scatter3d`]
-//! (a 3-D scatter with labelled axes, the paper's coverage view) and
-//! [`PlotError`]. [`data`] draws training data.
+//! (a 3-D scatter with labelled axes, the paper's coverage view),
+//! [`obstacle_outline`] and [`PlotError`]. [`data`] draws training data,
+//! [`arm`] the arm along planned paths (pictures and an HTML animation),
+//! [`network`] a graph at its tool positions.
 
+pub mod arm;
 pub mod data;
+pub mod network;
 pub mod trajectory;
 
 use plotters::coord::cartesian::Cartesian3d;
@@ -187,4 +191,54 @@ pub fn scatter3d<DB: DrawingBackend>(
         )
         .map_err(|e| format!("{e:?}"))?;
     Ok(())
+}
+
+/// Corners of a request obstacle's outline: a box's 12 edges or a sphere's three
+/// great circles, as polylines in the world frame.
+pub fn obstacle_outline(o: &sonnplan_ipc::Obstacle) -> Vec<Vec<[f64; 3]>> {
+    let c = o.center.map(|v| v as f64);
+    if o.kind == sonnplan_ipc::OBSTACLE_SPHERE {
+        let r = o.half_extents[0] as f64;
+        return (0..3)
+            .map(|axis| {
+                (0..=48)
+                    .map(|i| {
+                        let t = i as f64 / 48.0 * std::f64::consts::TAU;
+                        let (u, v) = (r * t.cos(), r * t.sin());
+                        let mut p = c;
+                        p[(axis + 1) % 3] += u;
+                        p[(axis + 2) % 3] += v;
+                        p
+                    })
+                    .collect()
+            })
+            .collect();
+    }
+    let q = o.rotation.map(|v| v as f64);
+    let n = q.iter().map(|v| v * v).sum::<f64>().sqrt();
+    let [x, y, z, w] = if n > 0.0 {
+        q.map(|v| v / n)
+    } else {
+        [0.0, 0.0, 0.0, 1.0]
+    };
+    let rot = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(w, x, y, z));
+    let h = o.half_extents.map(|v| v as f64);
+    let corner = |sx: f64, sy: f64, sz: f64| {
+        let p = rot * nalgebra::Vector3::new(sx * h[0], sy * h[1], sz * h[2]);
+        [c[0] + p.x, c[1] + p.y, c[2] + p.z]
+    };
+    let mut lines = Vec::new();
+    for s in [-1.0, 1.0] {
+        lines.push(vec![
+            corner(-1.0, -1.0, s),
+            corner(1.0, -1.0, s),
+            corner(1.0, 1.0, s),
+            corner(-1.0, 1.0, s),
+            corner(-1.0, -1.0, s),
+        ]);
+    }
+    for (sx, sy) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
+        lines.push(vec![corner(sx, sy, -1.0), corner(sx, sy, 1.0)]);
+    }
+    lines
 }

@@ -93,12 +93,18 @@ impl Server {
             .config(&config)
             .create::<ipc::Service>()
             .map_err(ipc_err("node creation"))?;
+        // Leftovers of processes that ended without closing their iceoryx2
+        // nodes; the ones this process may not remove (another process still
+        // holds them, or another user's) stay for their owner and do not
+        // affect serving, so this is news, not a warning.
         let cleaned = node.try_cleanup_dead_nodes();
-        info!(
-            cleaned = cleaned.cleanups,
-            failed = cleaned.failed_cleanups,
-            "cleaned up dead iceoryx2 nodes"
-        );
+        if cleaned.cleanups + cleaned.failed_cleanups > 0 {
+            info!(
+                removed = cleaned.cleanups,
+                left_to_their_owners = cleaned.failed_cleanups,
+                "tidied iceoryx2 nodes of ended processes"
+            );
+        }
         let names = ServiceNames::new(&cfg.prefix);
         let plan_svc = node
             .service_builder(&service_name(&names.plan())?)

@@ -137,7 +137,7 @@ pub fn train(
             if t.is_multiple_of(1024) || t == end {
                 b.set_position(t - start);
                 b.set_message(format!(
-                    "run {}/{runs} neurons {} edges {} qe~{:.4}",
+                    "run {}/{runs} neurons {} edges {} QE estimate {:.4} rad",
                     (t - 1) / n as u64 + 1,
                     model.n_neurons(),
                     model.n_edges(),

@@ -238,6 +238,10 @@ fn python_client_plans_against_a_real_server() {
     let first = text.lines().next().unwrap();
     assert!(first.starts_with("OK 53 0x"), "{first}");
     assert_eq!(text.lines().nth(1).unwrap(), "0.0010 0.0000");
+    // A negative joint is a value, not an option, for the example too.
+    let (rc, text) = py_run(&[EXAMPLE, &prefix, "0.001,-0.001", "0.5,0"]);
+    assert_eq!(rc, 0, "{text}");
+    assert_eq!(text.lines().nth(1).unwrap(), "0.0010 -0.0010");
 
     // The result's fields, the numpy view (no copy), statuses as IntEnums,
     // obstacles and flags reaching the service.
@@ -299,11 +303,23 @@ print(s.ready, s.dof, s.requests >= 6)
         "0.5,0",
     ]);
     assert_eq!(rc, 0, "{text}");
-    assert!(text.starts_with("OK NONE 0 53 0x"), "{text}");
+    assert!(
+        text.starts_with("status OK  detail NONE (index 0)  waypoints 53  graph version "),
+        "{text}"
+    );
+    assert_eq!(
+        text.lines()
+            .nth(1)
+            .unwrap()
+            .split_whitespace()
+            .collect::<Vec<_>>(),
+        ["q0", "(rad)", "q1", "(rad)"],
+        "a header names the columns: {text}"
+    );
     let (rc, text) = cli(&["plan", "0.001,0", "0.5,0", "--flags", "0x80"]);
     assert_eq!(rc, 1);
     assert!(
-        text.starts_with("INVALID_REQUEST UNKNOWN_FLAGS 0 0 "),
+        text.starts_with("status INVALID_REQUEST  detail UNKNOWN_FLAGS (index 0)  waypoints 0  "),
         "{text}"
     );
     let (rc, text) = cli(&["bench", "--requests", "50", "0.001,0", "0.5,0"]);
@@ -412,4 +428,95 @@ print(c.plan({bs}, {bg}, deadline_us=1_000_000).status.name)
         ],
         "{got}"
     );
+}
+
+#[test]
+fn python_client_without_a_service_raises_its_own_error_in_time() {
+    let prefix = unique_prefix("pynoservice");
+    let got = py(&format!(
+        r#"import time, sonnplan_ipc as s
+t0 = time.monotonic()
+try:
+    s.Client(prefix={prefix:?}, connect_timeout_s=0.5)
+    print("connected")
+except s.NoService as e:
+    print(round(time.monotonic() - t0, 1))
+    print(e)
+"#
+    ));
+    let mut l = got.lines();
+    let waited: f64 = l
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap_or_else(|_| panic!("{got}"));
+    assert!(
+        (0.5..5.0).contains(&waited),
+        "waited {waited} s for a 0.5 s timeout: {got}"
+    );
+    let msg = l.next().unwrap();
+    assert!(msg.contains(&prefix), "names the prefix: {msg}");
+    assert!(msg.contains("sonnplan serve"), "says what to do: {msg}");
+
+    // The command line says the same on stderr and exits with 2, and neither
+    // prints iceoryx2's config-file notice.
+    let out = Command::new(venv_python())
+        .args([
+            "-m",
+            "sonnplan_ipc",
+            "plan",
+            "0,0",
+            "0,0",
+            "--prefix",
+            &prefix,
+        ])
+        .current_dir(env!("CARGO_TARGET_TMPDIR"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.starts_with("error: no planning service on prefix"),
+        "{err}"
+    );
+    assert!(!err.contains("Traceback"), "{err}");
+    assert!(!err.contains("No config file"), "{err}");
+}
+
+/// Every distribution the machine's `python3` sees, as `name==version` lines.
+fn system_python_packages() -> String {
+    let out = Command::new("python3")
+        .args([
+            "-c",
+            "import importlib.metadata as m\n\
+for d in sorted(f\"{x.metadata['Name']}=={x.version}\" for x in m.distributions()): print(d)",
+        ])
+        .output()
+        .expect("python3 on PATH");
+    assert!(out.status.success());
+    String::from_utf8(out.stdout).unwrap()
+}
+
+#[test]
+fn python_packages_go_only_into_the_venv_under_target() {
+    use crate::support::python::{ensure_package, install_prefix, python, run, target_dir};
+    let before = system_python_packages();
+    ensure_package("networkx", "3.5");
+    assert_eq!(
+        run("import networkx; print(networkx.__version__)", None).trim(),
+        "3.5"
+    );
+    assert_eq!(
+        before,
+        system_python_packages(),
+        "installing for the tests changed the machine's Python"
+    );
+    let prefix = install_prefix(python()).unwrap();
+    assert!(
+        prefix.starts_with(target_dir().canonicalize().unwrap()),
+        "{}",
+        prefix.display()
+    );
+    let refused = install_prefix(std::path::Path::new("python3")).unwrap_err();
+    assert!(refused.contains("refusing to pip install"), "{refused}");
 }

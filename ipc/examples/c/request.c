@@ -12,7 +12,7 @@ static void make_request(SonnplanPlanRequest *r, uint64_t id, const float *start
     memset(r, 0, sizeof *r); /* padding, unused joints and obstacles must be 0 */
     r->id = id;
     r->dof = dof;
-    r->deadline_us = 10000;
+    r->deadline_us = SONNPLAN_DEFAULT_DEADLINE_US;
     for (uint32_t j = 0; j < dof; ++j) {
         r->start[j] = start[j];
         r->goal[j] = goal[j];

@@ -73,7 +73,7 @@ int main(int argc, char **argv) try {
         return 2;
     }
     std::array<SonnplanObstacle, SONNPLAN_MAX_OBSTACLES> obs{};  // zeroed: unused fields must be 0
-    uint32_t n_obs = 0, flags = 0, deadline_us = 10000;
+    uint32_t n_obs = 0, flags = 0, deadline_us = SONNPLAN_DEFAULT_DEADLINE_US;
     long bench = 0;
     SonnplanClientOptions opts;
     sonnplan_client_options_default(&opts);

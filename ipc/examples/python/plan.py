@@ -19,6 +19,7 @@ import tomllib
 import xml.etree.ElementTree as ET
 
 from sonnplan_ipc import FLAG_SMOOTH, FLAG_TIMED, Box, Client, Status
+from sonnplan_ipc.__main__ import joint_list_args
 
 ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "..")
 RATE_HZ = 500.0
@@ -66,7 +67,7 @@ def main() -> int:
     p.add_argument("--box", action="append", default=[], help="cx,cy,cz,hx,hy,hz (m)")
     p.add_argument("--urdf", default=os.path.join(ROOT, "configs", "ur3.urdf"))
     p.add_argument("--robot", default=os.path.join(ROOT, "configs", "robot.toml"))
-    a = p.parse_args()
+    a = p.parse_args(joint_list_args(sys.argv[1:]))
 
     boxes = []
     for b in a.box:

@@ -13,7 +13,8 @@ client on the official ``iceoryx2`` Python package 0.10::
         r.array            # numpy view (n_waypoints, dof) of the waypoints, no copy
         r.sample(0.5)      # (q, qd, qdd) at t = 0.5 s when FLAG_TIMED was done
 
-Install: ``pip install ./ipc/python`` (``[numpy]`` for the array views).
+Install: ``pip install ./ipc/python``; ``pip install './ipc/python[numpy]'``
+for the array views (``array``, ``times_array``).
 """
 
 from __future__ import annotations
@@ -46,6 +47,11 @@ OBSTACLE_NONE = 0
 OBSTACLE_BOX = 1  # center, half_extents, rotation (x, y, z, w)
 OBSTACLE_SPHERE = 2  # center, radius in half_extents[0]
 DEFAULT_PREFIX = "sonnplan/"
+# The service's time budget per request when the caller gives none; the same
+# in `sonnplan plan`, the Rust, C and Python clients. 100 ms leaves room for
+# request obstacles, smoothing and timing on a loaded machine; a plan returns
+# as soon as it is done, so a larger budget costs nothing when it is not used.
+DEFAULT_DEADLINE_US = 100_000
 
 
 class Status(enum.IntEnum):
@@ -325,7 +331,7 @@ def build_request(
     id: int,
     start: Sequence[float],
     goal: Sequence[float],
-    deadline_us: int = 10_000,
+    deadline_us: int = DEFAULT_DEADLINE_US,
     flags: int = 0,
     obstacles: Iterable[ObstacleLike] = (),
     reply_token: int = 0,
@@ -449,6 +455,11 @@ class Timeout(Exception):
     """No response within the timeout (server busy, dead or restarting)."""
 
 
+class NoService(Exception):
+    """No planning service answered on the prefix within the connect timeout
+    (none started, another prefix, or another user's runtime directory)."""
+
+
 def runtime_dir() -> str:
     """Where the service's iceoryx2 root lives, resolved as the Rust
     ``sonnplan_ipc::runtime::runtime_dir``: ``$SONNPLAN_RUNTIME_DIR``, else
@@ -473,14 +484,23 @@ class Client:
 
     prefix: service-name prefix; iceoryx2_config: config file path, None =
     iceoryx2's built-in defaults (never ./config/iceoryx2.toml by accident).
-    The client polls its pending response and notifies the request event, so
-    it works with every server wait mode. Like the iceoryx2 ports under it,
+    connect_timeout_s: how long to wait for the service before raising
+    NoService. The client polls its pending response and notifies the
+    request event, so it works with every server wait mode. Like the iceoryx2 ports under it,
     use a Client from one thread.
     """
 
-    def __init__(self, prefix: str = DEFAULT_PREFIX, iceoryx2_config: Optional[str] = None) -> None:
+    def __init__(
+        self,
+        prefix: str = DEFAULT_PREFIX,
+        iceoryx2_config: Optional[str] = None,
+        connect_timeout_s: float = 2.0,
+    ) -> None:
         import iceoryx2 as iox2
 
+        # iceoryx2 warns on stderr that it found no config file, which is how
+        # this client means it (IOX2_LOG_LEVEL overrides).
+        iox2.set_log_level_from_env_or(iox2.LogLevel.Error)
         self._iox2 = iox2
         if iceoryx2_config:
             cfg = iox2.config.from_file(iox2.FilePath.new(iceoryx2_config))
@@ -491,17 +511,35 @@ class Client:
             cfg.global_cfg.prefix = iox2.FileName.new(f"sonnplan{os.geteuid()}_")
         self.names = ServiceNames(prefix)
         self._node = iox2.NodeBuilder.new().config(cfg).create(iox2.ServiceType.Ipc)
-        svc = (
-            self._node.service_builder(iox2.ServiceName.new(self.names.plan()))
-            .request_response(PlanRequest, PlanResponse)
-            .open()
+        # Wait for the service as the Rust and C clients do: a controller
+        # started just before the service still connects.
+        open_errors = tuple(
+            getattr(iox2, n) for n in ("RequestResponseOpenError", "EventOpenError") if hasattr(iox2, n)
         )
+        t_end = time.monotonic() + connect_timeout_s
+        while True:
+            try:
+                svc = (
+                    self._node.service_builder(iox2.ServiceName.new(self.names.plan()))
+                    .request_response(PlanRequest, PlanResponse)
+                    .open()
+                )
+                ev = (
+                    self._node.service_builder(iox2.ServiceName.new(self.names.request_event()))
+                    .event()
+                    .open()
+                )
+                break
+            except open_errors as e:
+                if time.monotonic() >= t_end:
+                    raise NoService(
+                        f"no planning service on prefix {self.names.prefix!r} within "
+                        f"{connect_timeout_s} s ({type(e).__name__}: {e}); start one with "
+                        f"`sonnplan serve --graph FILE.sonn --prefix {self.names.prefix}` "
+                        f"(runtime directory {runtime_dir()})"
+                    ) from None
+                time.sleep(0.05)
         self._client = svc.client_builder().create()
-        ev = (
-            self._node.service_builder(iox2.ServiceName.new(self.names.request_event()))
-            .event()
-            .open()
-        )
         self._notifier = ev.notifier_builder().create()
         self._svc = svc
         self._ev = ev
@@ -513,7 +551,7 @@ class Client:
         start: Sequence[float],
         goal: Sequence[float],
         timeout_s: float = 1.0,
-        deadline_us: int = 10_000,
+        deadline_us: int = DEFAULT_DEADLINE_US,
         flags: int = 0,
         *,
         obstacles: Iterable[ObstacleLike] = (),

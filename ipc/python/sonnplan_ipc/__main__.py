@@ -4,9 +4,9 @@
                                 [--box cx,cy,cz,hx,hy,hz] [--sphere cx,cy,cz,r] [--json]
     python -m sonnplan_ipc bench [START_CSV GOAL_CSV] [--prefix P] [--requests N]
 
-plan prints "STATUS DETAIL detail_index n_waypoints graph_version done_flags",
-then one line per waypoint (and "times ..." when timed); exit 0 if OK, 1 if
-refused. bench sends N identical requests (default: zeros of the served dof)
+plan prints a labelled summary line (status, detail, waypoints, graph version,
+flags done, path length) and a table of the waypoints with a header (q0.. in
+rad, and t in s when timed); exit 0 if OK, 1 if refused, 2 if no service. bench sends N identical requests (default: zeros of the served dof)
 and prints round-trip and server-compute percentiles (µs).
 """
 
@@ -24,7 +24,9 @@ from . import (
     FLAG_SMOOTH,
     FLAG_TIMED,
     Box,
+    DEFAULT_DEADLINE_US,
     Client,
+    NoService,
     ObstacleLike,
     Sphere,
     Status,
@@ -112,11 +114,20 @@ def cmd_plan(a: argparse.Namespace) -> int:
             )
         )
     else:
-        print(status, detail, r.detail_index, r.n_waypoints, f"{r.graph_version:#x}", r.done_flags)
-        for q in r.waypoints:
-            print(" ".join(f"{x:.6f}" for x in q))
-        if r.times is not None:
-            print("times " + " ".join(f"{t:.6f}" for t in r.times))
+        done = ",".join(n for n, f in FLAG_NAMES.items() if r.done_flags & f) or "-"
+        print(
+            f"status {status}  detail {detail} (index {r.detail_index})  waypoints {r.n_waypoints}  "
+            f"graph version {r.graph_version}  done {done}  length {r.path_length:.3f} rad"
+            + (f"  duration {r.duration_s:.3f} s" if r.times is not None else "")
+        )
+        if r.n_waypoints:
+            head = ([f"{'t (s)':>9}"] if r.times is not None else []) + [
+                f"{f'q{j} (rad)':>9}" for j in range(r.dof)
+            ]
+            print(" ".join(head))
+            for k, q in enumerate(r.waypoints):
+                t = [f"{r.times[k]:9.4f}"] if r.times is not None else []
+                print(" ".join(t + [f"{x:9.4f}" for x in q]))
     return 0 if r.status == Status.OK else 1
 
 
@@ -149,6 +160,12 @@ def cmd_bench(a: argparse.Namespace) -> int:
     return 0
 
 
+def joint_list_args(argv: Sequence[str]) -> list[str]:
+    """argv with joint lists such as "-0.5,1" marked as values, not options:
+    a leading space keeps argparse from reading them as one (float() ignores it)."""
+    return [" " + x if len(x) > 1 and x[0] == "-" and (x[1].isdigit() or x[1] == ".") else x for x in argv]
+
+
 def main(argv: Optional[Sequence[str]] = None) -> int:
     p = argparse.ArgumentParser(prog="python -m sonnplan_ipc", description=__doc__.split("\n\n")[0])
     sub = p.add_subparsers(dest="cmd", required=True)
@@ -158,20 +175,21 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         s.add_argument("goal", nargs=None if name == "plan" else "?", help="goal joints, comma separated (rad)")
         s.add_argument("--prefix", default="sonnplan/", help="service-name prefix")
         s.add_argument("--flags", type=_flags, default=0, help="smooth,timed,length,obstacles or a number")
-        s.add_argument("--deadline-us", type=int, default=10_000, help="the service's time budget")
+        s.add_argument(
+            "--deadline-us", type=int, default=DEFAULT_DEADLINE_US, help="the service's time budget (µs)"
+        )
         s.add_argument("--timeout", type=float, default=2.0, help="seconds to wait for an answer")
     sub.choices["plan"].add_argument("--box", action="append", help="cx,cy,cz,hx,hy,hz[,qx,qy,qz,qw] (m)")
     sub.choices["plan"].add_argument("--sphere", action="append", help="cx,cy,cz,r (m)")
     sub.choices["plan"].add_argument("--json", action="store_true", help="one JSON object")
     sub.choices["bench"].add_argument("--requests", type=int, default=1000)
-    # A joint list such as "-0.5,1" is not an option: a leading space keeps
-    # argparse from reading it as one (float() ignores the space).
-    args = [
-        " " + x if len(x) > 1 and x[0] == "-" and (x[1].isdigit() or x[1] == ".") else x
-        for x in (sys.argv[1:] if argv is None else argv)
-    ]
+    args = joint_list_args(sys.argv[1:] if argv is None else argv)
     a = p.parse_args(args)
-    return cmd_plan(a) if a.cmd == "plan" else cmd_bench(a)
+    try:
+        return cmd_plan(a) if a.cmd == "plan" else cmd_bench(a)
+    except NoService as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":

@@ -12,7 +12,8 @@
 //! usage: example-controller [PREFIX] [START,CSV] [GOAL,CSV] [MAX_STEP_RAD] [MAX_VEL,CSV] [MAX_ACC,CSV] [box]
 //!
 //! The limits default to the UR3's (URDF velocities, `configs/robot.toml`
-//! accelerations) for 6 joints; one value stands for every joint.
+//! accelerations) for 6 joints; one value stands for every joint. Start and
+//! goal default to [`DEFAULT_START`] and [`DEFAULT_GOAL`].
 
 use std::time::Duration;
 
@@ -20,12 +21,26 @@ use anyhow::{bail, Context};
 use sonnplan_ipc::trajectory::Trajectory;
 use sonnplan_ipc::{
     client::outcome_of, Client, ClientOptions, ClientWait, Detail, Obstacle, PlanOutcome,
-    PlanRequest, PlanResponse, Status, FLAG_SMOOTH, FLAG_TIMED,
+    PlanRequest, PlanResponse, Status, DEFAULT_DEADLINE_US, FLAG_SMOOTH, FLAG_TIMED,
 };
 /// UR3 joint velocity limits (rad/s), from its URDF.
 const UR3_VELOCITY: [f32; 6] = [2.16, 2.16, 3.15, 3.2, 3.2, 3.2];
 /// UR3 joint acceleration limits (rad/s²), from `configs/robot.toml` `[dynamics]`.
 const UR3_ACCELERATION: [f32; 6] = [5.0; 6];
+/// The default start and goal (rad): free UR3 poses on either side of the
+/// barrier that the demo's graph connects (`sonnplan demo` prints them too).
+const DEFAULT_START: &str = "START_PLACEHOLDER";
+const DEFAULT_GOAL: &str = "GOAL_PLACEHOLDER";
+/// What `--help` prints.
+const USAGE: &str = "usage: example-controller [PREFIX] [START,CSV] [GOAL,CSV] [MAX_STEP_RAD] [MAX_VEL,CSV] [MAX_ACC,CSV] [box]
+
+Connects to `sonnplan serve` on PREFIX (default sonnplan/), plans START -> GOAL
+(comma-separated radians), validates the path (no step above MAX_STEP_RAD,
+default 0.5), then asks for it smoothed and timed and executes it at 500 Hz
+against the joint limits MAX_VEL (rad/s) and MAX_ACC (rad/s^2), UR3's by
+default. `box` puts a 3 cm box where the tool would be halfway and plans
+around it. Run with e.g.
+  cargo run --release -p sonnplan-example-controller -- sonnplan/";
 /// Control rate of the execution loop.
 const RATE_HZ: f64 = 500.0;
 
@@ -73,15 +88,18 @@ fn parse(s: &str) -> anyhow::Result<Vec<f32>> {
 
 fn main() -> anyhow::Result<()> {
     let all: Vec<String> = std::env::args().skip(1).collect();
+    if all.iter().any(|s| s == "-h" || s == "--help") {
+        println!("{USAGE}");
+        return Ok(());
+    }
+    if let Some(opt) = all.iter().find(|s| s.starts_with("--")) {
+        bail!("unknown option {opt}\n\n{USAGE}");
+    }
     let with_box = all.iter().any(|s| s == "box");
     let a: Vec<String> = all.into_iter().filter(|s| s != "box").collect();
     let prefix = a.first().cloned().unwrap_or_else(|| "sonnplan/".into());
-    let start = parse(a.get(1).map(String::as_str).unwrap_or("0,0,0,0,0,0"))?;
-    let goal = parse(
-        a.get(2)
-            .map(String::as_str)
-            .unwrap_or("0.1,0.1,0.1,0.1,0.1,0.1"),
-    )?;
+    let start = parse(a.get(1).map(String::as_str).unwrap_or(DEFAULT_START))?;
+    let goal = parse(a.get(2).map(String::as_str).unwrap_or(DEFAULT_GOAL))?;
     let max_step: f32 = a.get(3).map(|s| s.parse()).transpose()?.unwrap_or(0.5);
     if with_box && start.len() != 6 {
         bail!("`box` needs a 6-joint UR3 start and goal");
@@ -105,13 +123,14 @@ fn main() -> anyhow::Result<()> {
         println!("box at ({}, {}, {}), half extents 0.03 m", c[0], c[1], c[2]);
         obstacles.push(Obstacle::new_box(c, [0.03; 3], [0.0; 4]));
     }
-    let req = PlanRequest::new(client.next_id(), &start, &goal, 50_000).with_obstacles(&obstacles);
+    let req = PlanRequest::new(client.next_id(), &start, &goal, DEFAULT_DEADLINE_US)
+        .with_obstacles(&obstacles);
     let (r, searches, excluded): (PlanOutcome, u32, u32) =
         client.request_with(&req, Duration::from_secs(2), |r| {
             (outcome_of(r), r.searches, r.excluded_edges)
         })?;
     println!(
-        "status {} ({} waypoints, graph {:#x}, {} ns, {} searches, {} edges excluded)",
+        "status {} ({} waypoints, graph version {}, {} ns, {} searches, {} edges excluded)",
         r.status,
         r.waypoints.len(),
         r.graph_version,
@@ -183,7 +202,8 @@ fn execute_timed(
     obstacles: &[Obstacle],
     limits: Option<&(Vec<f32>, Vec<f32>)>,
 ) -> anyhow::Result<()> {
-    let mut req = PlanRequest::new(client.next_id(), start, goal, 50_000).with_obstacles(obstacles);
+    let mut req = PlanRequest::new(client.next_id(), start, goal, DEFAULT_DEADLINE_US)
+        .with_obstacles(obstacles);
     req.flags |= FLAG_SMOOTH | FLAG_TIMED;
     let r: Box<PlanResponse> =
         client.request_with(&req, Duration::from_secs(2), |r| Box::new(*r))?;

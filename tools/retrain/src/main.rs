@@ -12,6 +12,7 @@ mod retrain;
 /// Retrain on new trajectories and hot-swap the graph into the running service.
 #[derive(Parser)]
 #[command(name = "sonnplan-retrain", version, about)]
+#[command(mut_arg("graph_dir", |a| a.help(retrain::RETRAIN_GRAPH_DIR_HELP)))]
 struct Cli {
     #[command(flatten)]
     args: retrain::Args,
@@ -23,6 +24,7 @@ fn main() -> anyhow::Result<()> {
     let _ = tracing_subscriber::fmt()
         .with_env_filter(filter)
         .with_writer(std::io::stderr)
+        .with_ansi(std::io::IsTerminal::is_terminal(&std::io::stderr()))
         .try_init();
     retrain::run(Cli::parse().args)
 }
