@@ -235,10 +235,12 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         step("11", "plan requests over iceoryx2 shared memory", &bench)?,
     ));
     println!(
-        "   (round trip: from sending a request to reading its answer, across processes; server \
-compute: the planner's own time in the service. Pairs are drawn from the training data, so \
-some need the search repeated around edges the whole-arm check excludes: those make the \
-p90/p99. README's figures are cross-barrier pairs on a nearly idle machine.)"
+        "   (round trip: from sending a request to reading its answer, across processes, µs; \
+server compute: the planner's own time in the service. Lower is better. The demo's service \
+runs in spin-then-block mode and the client waits on an event, so the round trip includes \
+waking the service when it went to sleep; a busy-polling server on a nearly idle machine \
+answers these cross-barrier pairs in about 7 µs (README, \"What we measured\"). On a \
+loaded machine the tail is mostly the scheduler.)"
     );
     let status = vec!["status".into(), "--prefix".into(), prefix.clone()];
     step("12", "the service's counters", &status)?;

@@ -17,7 +17,7 @@ const ROOT: &str = env!("CARGO_MANIFEST_DIR");
 
 /// The directory with `libsonnplan_capi.{so,a}`: Cargo builds the
 /// dev-dependency's library beside the test binaries.
-fn lib_dir() -> PathBuf {
+pub(crate) fn lib_dir() -> PathBuf {
     let exe = std::env::current_exe().unwrap();
     let deps = exe.parent().unwrap();
     for d in [deps, deps.parent().unwrap()] {

@@ -319,7 +319,7 @@ print(s.ready, s.dof, s.requests >= 6)
     let (rc, text) = cli(&["plan", "0.001,0", "0.5,0", "--flags", "0x80"]);
     assert_eq!(rc, 1);
     assert!(
-        text.starts_with("status INVALID_REQUEST  detail UNKNOWN_FLAGS (index 0)  waypoints 0  "),
+        text.starts_with("status INVALID_REQUEST  detail UNKNOWN_FLAGS (index 0)  graph version "),
         "{text}"
     );
     let (rc, text) = cli(&["bench", "--requests", "50", "0.001,0", "0.5,0"]);

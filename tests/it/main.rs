@@ -6,6 +6,7 @@
 mod support;
 
 mod cli_output;
+mod docs_commands;
 mod foundation_cli;
 mod foundation_generate;
 mod foundation_robot;

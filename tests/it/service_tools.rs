@@ -9,7 +9,7 @@ use crate::support::*;
 /// A workspace tool binary beside `sonnplan`, built (with the cargo that builds
 /// these tests) every time: `cargo test` does not build other packages'
 /// binaries, so one left from an earlier build may be stale.
-fn tool(name: &str, package: &str) -> PathBuf {
+pub(crate) fn tool(name: &str, package: &str) -> PathBuf {
     let dir = PathBuf::from(env!("CARGO_BIN_EXE_sonnplan"))
         .parent()
         .unwrap()

@@ -510,13 +510,29 @@ class Client:
             cfg.global_cfg.root_path = iox2.Path.new(os.path.join(runtime_dir(), "iceoryx2") + "/")
             cfg.global_cfg.prefix = iox2.FileName.new(f"sonnplan{os.geteuid()}_")
         self.names = ServiceNames(prefix)
-        self._node = iox2.NodeBuilder.new().config(cfg).create(iox2.ServiceType.Ipc)
         # Wait for the service as the Rust and C clients do: a controller
         # started just before the service still connects.
+        t_end = time.monotonic() + connect_timeout_s
+
+        def no_service(why: str) -> NoService:
+            return NoService(
+                f"no planning service on prefix {self.names.prefix!r} within "
+                f"{connect_timeout_s} s ({why}); start one with "
+                f"`sonnplan serve --graph FILE.sonn --prefix {self.names.prefix}` "
+                f"(runtime directory {runtime_dir()})"
+            )
+
+        # The service creates its runtime directory (mode 0700); iceoryx2
+        # would create a looser one that the service then refuses.
+        if not iceoryx2_config:
+            while not os.path.isdir(runtime_dir()):
+                if time.monotonic() >= t_end:
+                    raise no_service("no runtime directory") from None
+                time.sleep(0.05)
+        self._node = iox2.NodeBuilder.new().config(cfg).create(iox2.ServiceType.Ipc)
         open_errors = tuple(
             getattr(iox2, n) for n in ("RequestResponseOpenError", "EventOpenError") if hasattr(iox2, n)
         )
-        t_end = time.monotonic() + connect_timeout_s
         while True:
             try:
                 svc = (
@@ -532,12 +548,7 @@ class Client:
                 break
             except open_errors as e:
                 if time.monotonic() >= t_end:
-                    raise NoService(
-                        f"no planning service on prefix {self.names.prefix!r} within "
-                        f"{connect_timeout_s} s ({type(e).__name__}: {e}); start one with "
-                        f"`sonnplan serve --graph FILE.sonn --prefix {self.names.prefix}` "
-                        f"(runtime directory {runtime_dir()})"
-                    ) from None
+                    raise no_service(f"{type(e).__name__}: {e}") from None
                 time.sleep(0.05)
         self._client = svc.client_builder().create()
         self._notifier = ev.notifier_builder().create()

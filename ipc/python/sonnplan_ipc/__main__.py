@@ -113,6 +113,8 @@ def cmd_plan(a: argparse.Namespace) -> int:
                 }
             )
         )
+    elif r.status != Status.OK:
+        print(f"status {status}  detail {detail} (index {r.detail_index})  graph version {r.graph_version}")
     else:
         done = ",".join(n for n, f in FLAG_NAMES.items() if r.done_flags & f) or "-"
         print(

@@ -29,8 +29,8 @@ const UR3_VELOCITY: [f32; 6] = [2.16, 2.16, 3.15, 3.2, 3.2, 3.2];
 const UR3_ACCELERATION: [f32; 6] = [5.0; 6];
 /// The default start and goal (rad): free UR3 poses on either side of the
 /// barrier that the demo's graph connects (`sonnplan demo` prints them too).
-const DEFAULT_START: &str = "START_PLACEHOLDER";
-const DEFAULT_GOAL: &str = "GOAL_PLACEHOLDER";
+const DEFAULT_START: &str = "-1.902,-1.380,2.756,-2.947,-1.571,-2.147";
+const DEFAULT_GOAL: &str = "-0.041,-1.106,2.183,-2.648,-1.571,-1.934";
 /// What `--help` prints.
 const USAGE: &str = "usage: example-controller [PREFIX] [START,CSV] [GOAL,CSV] [MAX_STEP_RAD] [MAX_VEL,CSV] [MAX_ACC,CSV] [box]
 
