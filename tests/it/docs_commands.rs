@@ -90,7 +90,8 @@ fn documented_commands_run_as_written() {
     let bin = d.join("bin");
     std::fs::create_dir(&bin).unwrap();
     let sonnplan = env!("CARGO_BIN_EXE_sonnplan");
-    let controller = crate::service_tools::tool("example-controller", "sonnplan-example-controller");
+    let controller =
+        crate::service_tools::tool("example-controller", "sonnplan-example-controller");
     write_exe(
         &bin.join("cargo"),
         &format!(
@@ -110,7 +111,11 @@ esac\n",
         ("python3", py.to_path_buf()),
         ("pip", py.with_file_name("pip")),
     ] {
-        std::os::unix::fs::symlink(target, bin.join(name)).unwrap();
+        // A script, not a link: Python finds its venv from the path it runs as.
+        write_exe(
+            &bin.join(name),
+            &format!("#!/bin/sh\nexec {} \"$@\"\n", target.display()),
+        );
     }
     let path = format!("{}:{}", bin.display(), std::env::var("PATH").unwrap());
     let shell = |line: &str| {
@@ -154,7 +159,10 @@ esac\n",
                 .status
                 .success()
             {
-                assert!(t0.elapsed() < Duration::from_secs(30), "`{cmd}` did not start serving");
+                assert!(
+                    t0.elapsed() < Duration::from_secs(30),
+                    "`{cmd}` did not start serving"
+                );
                 std::thread::sleep(Duration::from_millis(200));
             }
             continue;
