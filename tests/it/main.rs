@@ -7,6 +7,7 @@ mod support;
 
 mod checks_simd;
 mod cli_output;
+mod docs_commands;
 mod foundation_cli;
 mod foundation_generate;
 mod foundation_robot;
