@@ -12,9 +12,13 @@
 //! Request-time obstacles (boxes and spheres a controller sends with a plan
 //! request) are validated in [`obstacles`]; [`ObstacleSet`] lets one state check
 //! ([`state_hit`]) and one whole-arm segment check ([`sweep`]) run against
-//! either set. [`recheck`] is the independent dense re-check the tests use, and
+//! either set. [`recheck`] is a dense re-check by sampling and parry over the
+//! robot's own capsules (any robot); [`independent`] is the UR3 re-check that
+//! shares none of the product's kinematics, capsules, distances or motion
+//! bound, which tests use on served paths; and
 //! [`obstacle_spec`] parses `--obstacle box:…` / `sphere:…` arguments.
 
+pub mod independent;
 pub mod obstacle_spec;
 pub mod obstacles;
 pub mod recheck;

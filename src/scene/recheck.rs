@@ -1,9 +1,12 @@
-//! An independent dense re-check of a joint-space path for tests and tools:
-//! the arm's capsules ([`Robot::capsules`]) at finely spaced states along every
-//! segment, parry distances to the request's obstacles (shapes built here from
-//! the wire fields, not by [`super::obstacles`]) and to the static scene. A
-//! different code path from the planner's bound ([`super::sweep`]): sampling,
-//! no inflation, no bounding boxes.
+//! A dense re-check of a joint-space path for any robot (tools such as
+//! `plot network`, and the sweep's own tests): the arm's capsules
+//! ([`Robot::capsules`]) at finely spaced states along every segment, parry
+//! distances to the request's obstacles (shapes built here from the wire
+//! fields, not by [`super::obstacles`]) and to the static scene. It shares the
+//! product's FK, capsules and motion bound (the sample spacing), so it cannot
+//! catch a fault in those: served UR3 paths are verified by
+//! [`super::independent`], which shares nothing. This one stays for robots
+//! other than the UR3, whose DH table the independent one hard-codes.
 
 use parry3d::math::{Pose, Rotation, Vector};
 use parry3d::shape::{Ball, Cuboid, Shape};
@@ -25,6 +28,11 @@ pub struct Clearance {
     pub link: String,
     /// `obstacle k` for request obstacle `k`, else the scene obstacle's name.
     pub obstacle: String,
+    /// States sampled.
+    pub samples: usize,
+    /// Bound on how much closer than `distance` the arm can come between
+    /// samples (m): half the largest motion between two samples.
+    pub slack_m: f64,
 }
 
 fn wire_shape(o: &Obstacle) -> (Pose, Box<dyn Shape>) {
@@ -84,11 +92,15 @@ pub fn path_clearance(
         fraction: 0.0,
         link: String::new(),
         obstacle: String::new(),
+        samples: 0,
+        slack_m: 0.0,
     };
     let step = if step_m > 0.0 { step_m } else { 1e-3 };
     for (k, w) in path.windows(2).enumerate() {
         let n = ((robot.max_point_displacement(&w[0], &w[1]) / step).ceil() as usize).max(1);
+        best.slack_m = best.slack_m.max(0.5 * step);
         for i in 0..=n {
+            best.samples += 1;
             let s = i as f64 / n as f64;
             let q: Vec<f64> = w[0]
                 .iter()
@@ -102,13 +114,11 @@ pub fn path_clearance(
                     }
                     let d = capsule_distance(c.a, c.b, c.radius, pose, shape.as_ref());
                     if d < best.distance {
-                        best = Clearance {
-                            distance: d,
-                            segment: k,
-                            fraction: s,
-                            link: c.link.clone(),
-                            obstacle: name.clone(),
-                        };
+                        best.distance = d;
+                        best.segment = k;
+                        best.fraction = s;
+                        best.link = c.link.clone();
+                        best.obstacle = name.clone();
                     }
                 }
             }

@@ -342,3 +342,95 @@ fn c_api_errors_are_codes_with_messages() {
         assert!(last_error().contains("sonnplan serve"), "{}", last_error());
     }
 }
+
+/// A joint vector as the examples' CSV argument.
+fn csv(q: &[f32]) -> String {
+    q.iter()
+        .map(|x| format!("{x:?}"))
+        .collect::<Vec<_>>()
+        .join(",")
+}
+
+#[test]
+fn c_api_plans_around_a_box_and_times_the_path_on_the_ur3() {
+    use crate::support::recheck::{clearance, executed_states};
+    use sonnplan::robot::Robot;
+    use sonnplan::scene::Scene;
+    use sonnplan_ipc::{FLAG_SMOOTH, MAX_DOF};
+
+    let dir = tempfile::tempdir().unwrap();
+    let c_exe = build_example(dir.path(), false);
+    let mut s = serve_trajectories("capi-ur3");
+    let (robot, scene) = (Robot::ur3(), Scene::table_and_barrier());
+    // An axis-aligned 3 cm box around the tool at the middle of the direct path.
+    let mid = |p: &[Vec<f64>]| tool_tip(&robot, &p[p.len() / 2]);
+    let found = find_detours(&mut s, 1, |_, _, p| {
+        Obstacle::new_box(mid(p), [0.03; 3], [0.0; 4])
+    });
+    let d = found.first().expect("a detour around a box");
+    let c = d.obstacle.center;
+    let boxed = format!("{},{},{},0.03,0.03,0.03", c[0], c[1], c[2]);
+    let (start, goal) = (csv(&d.start), csv(&d.goal));
+    let (rc, l) = run(
+        &c_exe,
+        &[
+            &s.prefix,
+            &start,
+            &goal,
+            "--box",
+            &boxed,
+            "--deadline-us",
+            "1000000",
+        ],
+    );
+    assert_eq!(rc, 0, "{l:?}");
+    assert!(l[0].starts_with("OK NONE 0 "), "{l:?}");
+    let path: Vec<Vec<f64>> = parse_rows(&l[1..])
+        .iter()
+        .map(|r| r.iter().map(|&x| x as f64).collect())
+        .collect();
+    assert_eq!(path, d.detour, "C and Rust got different detours");
+    assert_ne!(path, d.plain);
+    assert_free(&robot, &scene, &d.obstacle, &path);
+
+    // Smoothed and timed around the same box: times from 0 rising, and the
+    // executed curve free of the box and the scene.
+    let flags = (FLAG_SMOOTH | FLAG_TIMED).to_string();
+    let (rc, l) = run(
+        &c_exe,
+        &[
+            &s.prefix,
+            &start,
+            &goal,
+            "--box",
+            &boxed,
+            "--deadline-us",
+            "1000000",
+            "--flags",
+            &flags,
+        ],
+    );
+    assert_eq!(rc, 0, "{l:?}");
+    let done: u32 = l[0].split(' ').nth(5).unwrap().parse().unwrap();
+    assert_ne!(done & FLAG_TIMED, 0, "{l:?}");
+    let rows = parse_rows(&l[1..]);
+    let times: Vec<f32> = l.iter().find(|x| x.starts_with("times")).unwrap()[6..]
+        .split(' ')
+        .map(|x| x.parse().unwrap())
+        .collect();
+    assert_eq!(times.len(), rows.len());
+    assert_eq!(times[0], 0.0);
+    assert!(times.windows(2).all(|w| w[1] > w[0]), "{times:?}");
+    let mut r = Box::<PlanResponse>::default();
+    r.dof = 6;
+    r.n_waypoints = rows.len() as u32;
+    r.done_flags = done;
+    for (k, row) in rows.iter().enumerate() {
+        r.waypoints[k][..6].copy_from_slice(row);
+        r.times[k] = times[k];
+    }
+    assert_eq!(rows[0].len(), 6);
+    assert!(rows.len() <= sonnplan_ipc::MAX_WAYPOINTS && MAX_DOF >= 6);
+    let c = clearance(&[d.obstacle], Some(&scene), &executed_states(&r));
+    assert!(c.distance > 0.0, "the executed timed path touches: {c:?}");
+}

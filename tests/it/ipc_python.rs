@@ -396,7 +396,7 @@ print(c.plan({bs}, {bg}, deadline_us=1_000_000).status.name)
         assert_ne!(p, d.plain);
         let through = obstacle_clearance(&robot, &d.obstacle, &d.plain);
         assert!(
-            through == 0.0,
+            through <= 0.0,
             "case {k}: the direct path misses it by {through} m"
         );
         assert_free(&robot, &scene, &d.obstacle, &p);

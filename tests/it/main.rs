@@ -37,6 +37,7 @@ mod oracle_som;
 mod plan_reduction_wavefront;
 mod plan_search_exact;
 mod planner_safety;
+mod planner_scene_edges;
 mod service_bench;
 mod service_faults;
 mod service_obstacles;

@@ -1,8 +1,8 @@
 //! Every motion of an `OK` answer is free: starts and goals drawn away from
 //! a graph of real training trajectories (they cross the barrier), planned
 //! with the production checks, and every returned segment re-checked densely
-//! by another code path (FK + parry distance at ≤ 1 mm of motion per step),
-//! not by the planner's bounds. The same for smoothed paths (`FLAG_SMOOTH`):
+//! by the independent re-check (`scene::independent`: DH kinematics, its own
+//! capsules and distances, 1 mrad joint steps), not by the planner's bounds. The same for smoothed paths (`FLAG_SMOOTH`):
 //! never longer, never colliding, deterministic.
 
 use std::time::{Duration, Instant};
@@ -14,7 +14,6 @@ use sonnplan::plan::check::SceneCheck;
 use sonnplan::plan::smooth::smooth;
 use sonnplan::plan::timing::Limits;
 use sonnplan::robot::{ik::tool_down_pose, Robot};
-use sonnplan::scene::recheck::path_clearance;
 use sonnplan::scene::Scene;
 use sonnplan::service::{open_planner, ServiceConfig};
 use sonnplan_ipc::trajectory::path_length;
@@ -24,10 +23,9 @@ use sonnplan_ipc::{
 
 use crate::support::{scene_planner, tally, trajectory_graph};
 
-/// The library's dense re-check (sampling, parry distances; not the planner's bound).
-fn dense_collides(robot: &Robot, scene: &Scene, a: &[f64], b: &[f64]) -> bool {
-    let path = [a.to_vec(), b.to_vec()];
-    path_clearance(robot, &[], Some(scene), &path, 0.001).distance <= 0.0
+/// The independent re-check (the UR3's; `_robot` is the UR3).
+fn dense_collides(_robot: &Robot, scene: &Scene, a: &[f64], b: &[f64]) -> bool {
+    crate::support::recheck::segment_collides(scene, a, b)
 }
 
 #[test]

@@ -2,17 +2,18 @@
 //! trajectories (they cross the barrier), served by a real `sonnplan serve`
 //! and asked over iceoryx2 with the Rust client; in process with the
 //! production checks for the random-box sweep. Every `OK` path is re-checked
-//! densely for the whole arm by the library's independent re-check
-//! (`scene::recheck`: sampling and parry distances, no bounds).
+//! densely for the whole arm by the independent re-check
+//! (`scene::independent`: its own kinematics, capsules and distances, 1 mrad
+//! joint steps; nothing shared with the planner).
 
 use std::time::Instant;
 
+use crate::support::recheck::clearance;
 use crate::support::{ask, q32, rows, serve_trajectories, tool_tip};
 use crate::support::{scene_planner, tally, trajectory_graph};
 use sonnplan::client::bench::barrier_region;
 use sonnplan::robot::Robot;
 use sonnplan::scene::obstacle_spec::random_boxes;
-use sonnplan::scene::recheck::path_clearance;
 use sonnplan::scene::Scene;
 use sonnplan_ipc::{
     Detail, Obstacle, PlanRequest, PlanResponse, Status, FLAG_OBSTACLES, MAX_OBSTACLES,
@@ -134,7 +135,7 @@ fn a_box_across_the_path_forces_a_detour_free_for_the_whole_arm() {
                 assert_ne!(q, p, "the path through the box came back");
                 assert!(out.excluded_edges >= 1 && out.searches >= 2);
                 assert!(out.excluded_edges + 1 >= out.searches);
-                let c = path_clearance(&robot, &[boxed], Some(&scene), &q, 0.001);
+                let c = clearance(&[boxed], Some(&scene), &q);
                 assert!(c.distance > 0.0, "detour touches {c:?}");
                 detours += 1;
             }
@@ -177,7 +178,7 @@ fn random_boxes_near_the_barrier_never_give_a_colliding_path() {
         }
         oks += 1;
         detours += (out.excluded_edges > 0) as usize;
-        let c = path_clearance(&robot, &boxes, Some(&scene), &rows(&out), 0.001);
+        let c = clearance(&boxes, Some(&scene), &rows(&out));
         assert!(c.distance > 0.0, "request {k}: {c:?}");
     }
     assert!(

@@ -158,7 +158,7 @@ fn example_controller_plans_around_the_box_it_places() {
     assert_ne!(path, d.plain);
     let through = obstacle_clearance(&robot, &boxed, &d.plain);
     assert!(
-        through == 0.0,
+        through <= 0.0,
         "the direct path misses the box by {through} m"
     );
     assert_free(&robot, &scene, &boxed, &path);

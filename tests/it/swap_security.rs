@@ -17,8 +17,12 @@ use sonnplan_ipc::ClientWait;
 
 const T: Duration = Duration::from_secs(30);
 
-fn is_root() -> bool {
-    unsafe { libc::geteuid() == 0 }
+/// The tests marked `needs root` fail, not pass, when run without it.
+fn needs_root() {
+    assert!(
+        unsafe { libc::geteuid() == 0 },
+        "this test acts as another user and needs root: run it as root (`.ci/run` does)"
+    );
 }
 
 #[test]
@@ -263,10 +267,14 @@ fn a_squatted_runtime_directory_is_refused() {
     let (_, _) = serve_in(&fresh, &prefix, Duration::from_millis(1500));
     let mode = std::fs::metadata(&fresh).unwrap().permissions().mode() & 0o777;
     assert_eq!(mode, 0o700);
-    if !is_root() {
-        println!("skipped the other-user case: starting a process as another user needs root");
-        return;
-    }
+}
+
+#[test]
+#[ignore = "needs root: starts a service as another user (.ci/run runs these as root)"]
+fn a_runtime_directory_another_user_made_is_refused() {
+    needs_root();
+    let t = tempfile::tempdir().unwrap();
+    let prefix = unique_prefix("squat-other");
     // Another user (nobody, 65534) starts a service first and so creates the
     // runtime directory (0700, theirs), as after a reboot in a shared folder.
     let home = t.path().join("home");
@@ -305,11 +313,9 @@ fn a_squatted_runtime_directory_is_refused() {
 const NOBODY: u32 = 65534;
 
 #[test]
+#[ignore = "needs root: runs a command as another user (.ci/run runs these as root)"]
 fn a_second_user_gets_permission_denied_ask_the_owner() {
-    if !is_root() {
-        println!("skipped: running a command as another user needs root");
-        return;
-    }
+    needs_root();
     let t = tempfile::tempdir().unwrap();
     // The other user must be able to reach the runtime directory's name.
     std::fs::set_permissions(t.path(), std::fs::Permissions::from_mode(0o755)).unwrap();
@@ -336,18 +342,8 @@ fn a_second_user_gets_permission_denied_ask_the_owner() {
         .uid(NOBODY)
         .gid(NOBODY)
         .output();
-    let out = match out {
-        Ok(o) => o,
-        Err(e) => {
-            println!("skipped: cannot run the binary as uid 65534 ({e})");
-            return;
-        }
-    };
+    let out = out.expect("running the binary as uid 65534");
     let err = String::from_utf8_lossy(&out.stderr);
-    if err.contains("Permission denied (os error 13)") && !err.contains("belongs to") {
-        println!("skipped: uid 65534 cannot execute the test binary here: {err}");
-        return;
-    }
     assert!(!out.status.success());
     assert!(
         err.contains("permission denied") && err.contains("ask its owner"),
@@ -356,12 +352,10 @@ fn a_second_user_gets_permission_denied_ask_the_owner() {
 }
 
 #[test]
+#[ignore = "needs root: plants a file as another user (.ci/run runs these as root)"]
 fn shared_memory_another_user_planted_is_refused() {
     use iceoryx2::prelude::SemanticString as _;
-    if !is_root() {
-        println!("skipped: planting a file as another user needs root");
-        return;
-    }
+    needs_root();
     let s = setup();
     // An iceoryx2 config of our own (root in the test's private directory,
     // a prefix of its own), so the planted file bothers no other service.

@@ -80,6 +80,32 @@ pub fn trajectory_graph(
     (Graph::new(6, w, e).unwrap(), ranges)
 }
 
+/// [`trajectory_graph`] plus long edges that cut across the scene: each
+/// trajectory's first sample joined straight to its own last sample and to
+/// the next trajectory's last sample (start on one side of the barrier,
+/// target on the other). Most of them pass through the barrier or the table;
+/// a planner that trusted them would serve colliding paths. With the added
+/// edges' endpoints.
+pub fn scene_crossing_graph(
+    robot: &Robot,
+    scene: &Scene,
+    trajectories: usize,
+) -> (Graph, Vec<std::ops::Range<usize>>, Vec<[u32; 2]>) {
+    let (g, ranges) = trajectory_graph(robot, scene, trajectories);
+    let mut added = Vec::new();
+    for (k, r) in ranges.iter().enumerate() {
+        let next = &ranges[(k + 1) % ranges.len()];
+        added.push([r.start as u32, (r.end - 1) as u32]);
+        added.push([r.start as u32, (next.end - 1) as u32]);
+    }
+    let mut edges = g.edges().to_vec();
+    edges.extend(added.iter().copied());
+    let w: Vec<f64> = (0..g.n_neurons())
+        .flat_map(|i| g.weight(i).to_vec())
+        .collect();
+    (Graph::new(6, w, edges).unwrap(), ranges, added)
+}
+
 /// The production planner (whole-arm checks against `scene`, joint limits of
 /// `robot`, 64 searches) on `g` written as a `.sonn` image; with the image.
 pub fn scene_planner(

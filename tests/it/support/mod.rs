@@ -9,6 +9,7 @@ pub mod numeric;
 pub mod prefix;
 pub mod process;
 pub mod python;
+pub mod recheck;
 pub mod service;
 
 pub use client::*;

@@ -7,7 +7,6 @@ use sonnplan::graph::file::GraphMeta;
 use sonnplan::graph::Graph;
 use sonnplan::plan::export::{write_graph, WriteOptions};
 use sonnplan::robot::Robot;
-use sonnplan::scene::recheck::path_clearance;
 use sonnplan::scene::Scene;
 use sonnplan_ipc::{Client, ClientWait, Obstacle, PlanRequest, Status};
 
@@ -181,9 +180,14 @@ pub fn serve_trajectories(name: &str) -> ServedTrajectories {
 }
 
 /// Asserts that `path` is free for the whole arm of `o` and the static scene
-/// (`scene::recheck`, sampled at 1 mm of motion).
+/// (the independent re-check, [`super::recheck`]; `robot` must be the UR3).
 pub fn assert_free(robot: &Robot, scene: &Scene, o: &Obstacle, path: &[Vec<f64>]) {
-    let c = path_clearance(robot, &[*o], Some(scene), path, 0.001);
+    assert_eq!(
+        robot.name(),
+        Robot::ur3().name(),
+        "the re-check is the UR3's"
+    );
+    let c = super::recheck::clearance(&[*o], Some(scene), path);
     assert!(
         c.distance > 0.0,
         "the path touches {o:?} or the scene: {c:?}"
@@ -192,7 +196,12 @@ pub fn assert_free(robot: &Robot, scene: &Scene, o: &Obstacle, path: &[Vec<f64>]
 
 /// The whole arm's clearance (m; 0 = touching) to `o` along `path`.
 pub fn obstacle_clearance(robot: &Robot, o: &Obstacle, path: &[Vec<f64>]) -> f64 {
-    path_clearance(robot, &[*o], None, path, 0.001).distance
+    assert_eq!(
+        robot.name(),
+        Robot::ur3().name(),
+        "the re-check is the UR3's"
+    );
+    super::recheck::clearance(&[*o], None, path).distance
 }
 
 /// A request whose unobstructed path runs through an obstacle that the
