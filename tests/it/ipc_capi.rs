@@ -158,8 +158,8 @@ fn c_api_carries_flags_and_obstacles_to_the_service() {
     let prefix = unique_prefix("capi-flags");
     let _srv = serve(&prefix, Some(&gp), Some(&cp), "event");
     drop(connect(&prefix, ClientWait::Spin));
-    // FLAG_TIMED: either refused as a flag combination, or done with
-    // times[0] = 0 rising to the duration.
+    // FLAG_TIMED on this graph without a robot: refused as a flag combination
+    // (the UR3 case, where it is done: c_api_plans_around_a_box_and_times_the_path_on_the_ur3).
     let (rc, l) = run(
         &c_exe,
         &[
@@ -170,33 +170,22 @@ fn c_api_carries_flags_and_obstacles_to_the_service() {
             &FLAG_TIMED.to_string(),
         ],
     );
-    if rc == 1 {
-        assert_eq!(
-            status_detail(&l),
-            "INVALID_REQUEST FLAG_COMBINATION",
-            "{l:?}"
-        );
-    } else {
-        assert_eq!(rc, 0, "{l:?}");
-        let done: u32 = l[0].split(' ').nth(5).unwrap().parse().unwrap();
-        assert_ne!(done & FLAG_TIMED, 0, "{l:?}");
-        let times: Vec<f32> = l.iter().find(|x| x.starts_with("times")).unwrap()[6..]
-            .split(' ')
-            .map(|x| x.parse().unwrap())
-            .collect();
-        assert_eq!(times[0], 0.0);
-        assert!(times.windows(2).all(|w| w[1] > w[0]), "{times:?}");
-    }
-    // An obstacle of negative size: refused, whether or not the service plans
-    // around obstacles yet (FLAG_OBSTACLES is set by the API).
+    assert_eq!(rc, 1, "{l:?}");
+    assert_eq!(
+        status_detail(&l),
+        "INVALID_REQUEST FLAG_COMBINATION",
+        "{l:?}"
+    );
+    // An obstacle of negative size: validated before the robot-less service
+    // refuses obstacles (FLAG_OBSTACLES is set by the API).
     let (rc, l) = run(
         &c_exe,
         &[&prefix, "0.001,0", "0.5,0", "--sphere", "0.2,0,0.3,-0.1"],
     );
     assert_eq!(rc, 1);
-    let sd = status_detail(&l);
-    assert!(
-        sd == "INVALID_REQUEST OBSTACLES_UNSUPPORTED" || sd == "INVALID_REQUEST OBSTACLE_BAD_SIZE",
+    assert_eq!(
+        status_detail(&l),
+        "INVALID_REQUEST OBSTACLE_BAD_SIZE",
         "{l:?}"
     );
 }

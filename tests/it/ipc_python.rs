@@ -269,20 +269,12 @@ print(s.ready, s.dof, s.requests >= 6)
     let want_rows: Vec<f32> = want.waypoints.concat();
     assert_eq!(rows, want_rows, "Python and Rust got different paths");
     assert_eq!(l[3], "NO_PATH INVALID_REQUEST DOF_MISMATCH");
-    // Obstacles: the second one has a negative radius; a service that plans
-    // around obstacles names it, one that does not yet refuses them all.
-    assert!(
-        l[4] == "INVALID_REQUEST OBSTACLES_UNSUPPORTED 0 0"
-            || l[4] == "INVALID_REQUEST OBSTACLE_BAD_SIZE 1 0",
-        "{}",
-        l[4]
-    );
-    // FLAG_TIMED: refused as a flag combination, or done with times from 0 rising.
-    assert!(
-        l[5] == "INVALID_REQUEST FLAG_COMBINATION False False" || l[5] == "OK NONE True True",
-        "{}",
-        l[5]
-    );
+    // This graph has no robot: obstacles are validated (the second one has a
+    // negative radius) and then refused, timing is refused. The UR3 cases,
+    // where both succeed, are python_client_plans_around_a_box_and_a_sphere_it_sends
+    // and python_client_gets_a_smoothed_timed_trajectory.
+    assert_eq!(l[4], "INVALID_REQUEST OBSTACLE_BAD_SIZE 1 0");
+    assert_eq!(l[5], "INVALID_REQUEST FLAG_COMBINATION False False");
     assert_eq!(l[6], "1 2 True");
 
     // The command line: plan and bench.
@@ -319,16 +311,29 @@ print(s.ready, s.dof, s.requests >= 6)
         "zeros of the served dof: {text}"
     );
 
-    // The example with --timed: it samples and checks limits, or reports the refusal.
+    // The example with --timed on this robot-less graph reports the refusal.
     let (rc, text) = py_run(&[EXAMPLE, &prefix, "0.001,0", "0.5,0", "--timed"]);
-    if rc == 1 {
-        assert!(
-            text.contains("refused: INVALID_REQUEST, detail FLAG_COMBINATION"),
-            "{text}"
-        );
-    } else {
-        assert!(text.contains("trajectory: "), "{text}");
-    }
+    assert_eq!(rc, 1, "{text}");
+    assert!(
+        text.contains("refused: INVALID_REQUEST, detail FLAG_COMBINATION"),
+        "{text}"
+    );
+}
+
+#[test]
+fn python_example_executes_a_timed_ur3_trajectory() {
+    let sv = serve_sonn("pyexample-timed", 400);
+    let csv = |i: usize| {
+        sv.graph
+            .weight(i)
+            .iter()
+            .map(|x| format!("{x}"))
+            .collect::<Vec<_>>()
+            .join(",")
+    };
+    let (rc, text) = py_run(&[EXAMPLE, &sv.prefix, &csv(2), &csv(397), "--timed"]);
+    assert_eq!(rc, 0, "{text}");
+    assert!(text.contains("trajectory: "), "{text}");
 }
 
 #[test]

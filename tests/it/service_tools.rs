@@ -53,12 +53,10 @@ fn example_controller_and_latency_client() {
     let text = run_ok(&controller, &[&prefix, "0.001,0", "0.5,0.001", "0.05"]);
     assert!(text.contains("status OK (53 waypoints"), "{text}");
     assert!(text.contains("\npath valid\n"), "{text}");
-    // The smoothed, timed request on this 2-joint test graph: answered and
-    // executed, or refused as a flag combination (no timing limits for it).
-    assert!(
-        text.contains("at 500 Hz") || text.contains("does not time paths"),
-        "{text}"
-    );
+    // The smoothed, timed request on this 2-joint graph without a robot:
+    // refused as a flag combination (no timing limits). On the UR3 it is
+    // executed: example_controller_plans_around_the_box_it_places below.
+    assert!(text.contains("does not time paths"), "{text}");
 
     // A goal in another component: the controller reports NO_PATH and fails.
     let out = Command::new(&controller)
