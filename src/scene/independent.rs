@@ -252,7 +252,7 @@ impl Solid {
         if q == [0.0; 4] {
             q = [0.0, 0.0, 0.0, 1.0];
         }
-        let n = (q.iter().map(|v| v * v).sum::<f64>()).sqrt();
+        let n = q.iter().map(|v| v * v).sum::<f64>().sqrt();
         let [x, y, z, w] = q.map(|v| v / n);
         // Rotation box → world, rows; its transpose maps world → box.
         let r = [

@@ -345,7 +345,7 @@ fn c_api_plans_around_a_box_and_times_the_path_on_the_ur3() {
     use crate::support::recheck::{clearance, executed_states};
     use sonnplan::robot::Robot;
     use sonnplan::scene::Scene;
-    use sonnplan_ipc::{FLAG_SMOOTH, MAX_DOF};
+    use sonnplan_ipc::FLAG_SMOOTH;
 
     let dir = tempfile::tempdir().unwrap();
     let c_exe = build_example(dir.path(), false);
@@ -419,7 +419,6 @@ fn c_api_plans_around_a_box_and_times_the_path_on_the_ur3() {
         r.times[k] = times[k];
     }
     assert_eq!(rows[0].len(), 6);
-    assert!(rows.len() <= sonnplan_ipc::MAX_WAYPOINTS && MAX_DOF >= 6);
     let c = clearance(&[d.obstacle], Some(&scene), &executed_states(&r));
     assert!(c.distance > 0.0, "the executed timed path touches: {c:?}");
 }

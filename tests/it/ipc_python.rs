@@ -331,7 +331,8 @@ fn python_example_executes_a_timed_ur3_trajectory() {
             .collect::<Vec<_>>()
             .join(",")
     };
-    let (rc, text) = py_run(&[EXAMPLE, &sv.prefix, &csv(2), &csv(397), "--timed"]);
+    // `--` so that argparse does not take a negative first joint for an option.
+    let (rc, text) = py_run(&[EXAMPLE, &sv.prefix, "--timed", "--", &csv(2), &csv(397)]);
     assert_eq!(rc, 0, "{text}");
     assert!(text.contains("trajectory: "), "{text}");
 }

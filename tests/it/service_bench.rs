@@ -26,10 +26,16 @@ fn check_report(j: &serde_json::Value, n: u64) {
         .sum();
     assert_eq!(sum, n);
     for k in ["round_trip_us", "server_compute_us"] {
-        for q in ["p50", "p90", "p99", "p999", "max"] {
-            assert!(j[k][q].as_f64().unwrap() >= 0.0, "{k}.{q}");
+        let v: Vec<f64> = ["p50", "p90", "p99", "p999", "max"]
+            .iter()
+            .map(|q| j[k][q].as_f64().unwrap())
+            .collect();
+        // Quantiles in order; a round trip over shared memory takes time.
+        assert!(v.windows(2).all(|w| w[0] <= w[1]), "{k}: {v:?}");
+        assert!(v.iter().all(|x| x.is_finite() && *x >= 0.0), "{k}: {v:?}");
+        if k == "round_trip_us" {
+            assert!(v[0] > 0.0, "{k}: {v:?}");
         }
-        assert!(j[k]["p50"].as_f64() <= j[k]["max"].as_f64());
     }
 }
 

@@ -38,8 +38,24 @@ fn serves_a_sonn_file() {
             assert_eq!(out.graph_version, 42);
             assert_eq!(out.waypoints[0], a);
             assert_eq!(*out.waypoints.last().unwrap(), b);
-            // Consecutive path neurons are graph edges.
-            assert!(out.waypoints.len() >= 3);
+            // Every waypoint is a neuron here (the ends are neurons), and
+            // consecutive distinct ones are graph edges.
+            let index = |w: &[f32]| {
+                (0..g.n_neurons())
+                    .find(|&i| q(i) == w)
+                    .unwrap_or_else(|| panic!("waypoint {w:?} is no neuron"))
+            };
+            let ids: Vec<usize> = out.waypoints.iter().map(|w| index(w)).collect();
+            assert!(ids.len() >= 3);
+            for w in ids.windows(2).filter(|w| w[0] != w[1]) {
+                let e = [w[0].min(w[1]) as u32, w[0].max(w[1]) as u32];
+                assert!(
+                    g.edges()
+                        .iter()
+                        .any(|x| [x[0].min(x[1]), x[0].max(x[1])] == e),
+                    "{e:?} is no edge"
+                );
+            }
         }
     }
     assert!(oks > 0, "no path at all near the upright pose");
