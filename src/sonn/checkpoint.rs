@@ -4,9 +4,8 @@
 //! 1. Derive `Debug, Clone, PartialEq, Serialize, Deserialize` on the model struct and its
 //!    params (keep the RNG `ChaCha8Rng` inside the struct; `#[serde(skip)]` scratch buffers
 //!    only, so a resumed model continues bit-identically).
-//! 2. Add one row at the end of this file's `any_model!` table (variant named like the
-//!    [`ModelKind`], model type, params type, where it stores its params, how they are
-//!    checked): [`AnyModel`] and its matches are generated from it. Add one line in
+//! 2. Add a variant at the end of [`AnyModel`] (named like the [`ModelKind`]) and an arm
+//!    in each of its `match`es (where it stores its params, how they are checked). Add one line in
 //!    `super::preset::default_preset_text` naming your `configs/presets/<kind>-paper.toml`.
 //!
 //! Nothing else changes: trainer, CLI, metrics and planning go through [`Model`].
@@ -38,103 +37,122 @@ use super::{Init, Model, ModelKind, ParamError};
 pub const FORMAT_VERSION: u32 = 3;
 const MAGIC: &[u8; 8] = b"SONNCKPT";
 
-/// Declares [`AnyModel`] from one table: per kind its variant (named like its
-/// [`ModelKind`]), model type and preset parameter type, how to reach the parameters it
-/// stores (`params: |m| ..`) and how to check a parsed parameter set (`check: |p| ..`).
-/// Every `match` over the kinds below is generated from it.
-macro_rules! any_model {
-    ($(
-        $(#[$doc:meta])*
-        $kind:ident($ty:ty, $params:ty),
-            params: |$m:ident| $stored:expr,
-            check: |$p:ident| $check:expr;
-    )*) => {
-        /// One trained (or partly trained) network of any of the nine kinds.
-        #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-        pub enum AnyModel {
-            $($(#[$doc])* $kind($ty),)*
-        }
-
-        impl AnyModel {
-            /// The model behind the common interface.
-            pub fn model(&self) -> &dyn Model {
-                match self {
-                    $(AnyModel::$kind(m) => m,)*
-                }
-            }
-
-            /// The model behind the common interface, mutable.
-            pub fn model_mut(&mut self) -> &mut dyn Model {
-                match self {
-                    $(AnyModel::$kind(m) => m,)*
-                }
-            }
-
-            /// The model's parameters as JSON (provenance in graph files and reports).
-            pub fn params_json(&self) -> serde_json::Value {
-                let v = match self {
-                    $(AnyModel::$kind($m) => serde_json::to_value($stored),)*
-                };
-                // Parameter structs are plain numbers, enums and strings: serialising cannot fail.
-                v.unwrap_or(serde_json::Value::Null)
-            }
-
-            /// Checks a `[params]` table for `kind` without building (unknown keys, ranges).
-            pub fn check_params(kind: ModelKind, params: &toml::Table) -> Result<(), BuildError> {
-                match kind {
-                    $(ModelKind::$kind => {
-                        let $p = parse::<$params>(params)?;
-                        Ok($check?)
-                    })*
-                }
-            }
-
-            /// Builds a fresh model of `kind` from a preset's `[params]` table.
-            /// Unknown keys and out-of-range values are errors naming the key.
-            pub fn build(
-                kind: ModelKind,
-                params: &toml::Table,
-                init: &Init,
-            ) -> Result<AnyModel, BuildError> {
-                if init.data.is_empty() {
-                    return Err(BuildError::Model(ParamError::Data(
-                        "the data set is empty: give a CSV with at least one trajectory".into(),
-                    )));
-                }
-                match kind {
-                    $(ModelKind::$kind => Ok(AnyModel::$kind(<$ty>::new(
-                        &parse::<$params>(params)?,
-                        init,
-                    )?)),)*
-                }
-            }
-        }
-    };
-}
-
-// The variant order is the bincode variant index of checkpoints: append, never reorder.
-any_model! {
+/// One trained (or partly trained) network of any of the nine kinds.
+///
+/// The variant order is the bincode variant index of checkpoints: append, never reorder.
+/// A new kind adds a variant here and an arm in each `match` below.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum AnyModel {
     /// Growing Neural Gas (§4).
-    Gng(Gng, GngParams), params: |m| m.params(), check: |p| p.validate();
+    Gng(Gng),
     /// Merge Growing Neural Gas (§5).
-    Mgng(Mgng, MgngParams), params: |m| m.params(), check: |p| p.validate();
+    Mgng(Mgng),
     /// γ-GNG (§6).
-    GammaGng(GammaGng, GammaGngParams), params: |m| m.params(), check: |p| p.validate();
+    GammaGng(GammaGng),
     /// Segment Growing Neural Gas (§7, reconstructed).
-    Sgng(Sgng, SgngParams), params: |m| m.params(), check: |p| p.validate();
+    Sgng(Sgng),
     /// Kohonen SOM (§1).
-    Som(Som, SomParams), params: |m| &m.params, check: |p| p.validate().map(drop);
+    Som(Som),
     /// Neural Gas (§2).
-    Ng(Ng, NgParams), params: |m| &m.params, check: |p| p.validate();
+    Ng(Ng),
     /// Merge Neural Gas (§3).
-    Mng(Mng, MngParams), params: |m| &m.params, check: |p| p.validate();
+    Mng(Mng),
     /// Merge SOM (§8). It is the K = 1 γ-SOM: it stores (and reports) the γ-SOM form.
-    Msom(Msom, MsomParams), params: |m| &m.0.params, check: |p| p.to_gamma().validate().map(drop);
+    Msom(Msom),
     /// γ-SOM (§9).
-    GammaSom(GammaSom, GammaSomParams), params: |m| &m.0.params, check: |p| p.validate().map(drop);
+    GammaSom(GammaSom),
 }
 
 impl AnyModel {
+    /// The model behind the common interface.
+    pub fn model(&self) -> &dyn Model {
+        match self {
+            AnyModel::Gng(m) => m,
+            AnyModel::Mgng(m) => m,
+            AnyModel::GammaGng(m) => m,
+            AnyModel::Sgng(m) => m,
+            AnyModel::Som(m) => m,
+            AnyModel::Ng(m) => m,
+            AnyModel::Mng(m) => m,
+            AnyModel::Msom(m) => m,
+            AnyModel::GammaSom(m) => m,
+        }
+    }
+
+    /// The model behind the common interface, mutable.
+    pub fn model_mut(&mut self) -> &mut dyn Model {
+        match self {
+            AnyModel::Gng(m) => m,
+            AnyModel::Mgng(m) => m,
+            AnyModel::GammaGng(m) => m,
+            AnyModel::Sgng(m) => m,
+            AnyModel::Som(m) => m,
+            AnyModel::Ng(m) => m,
+            AnyModel::Mng(m) => m,
+            AnyModel::Msom(m) => m,
+            AnyModel::GammaSom(m) => m,
+        }
+    }
+
+    /// The model's parameters as JSON (provenance in graph files and reports); the SOMs
+    /// with a context report the γ-SOM form they store.
+    pub fn params_json(&self) -> serde_json::Value {
+        let v = match self {
+            AnyModel::Gng(m) => serde_json::to_value(m.params()),
+            AnyModel::Mgng(m) => serde_json::to_value(m.params()),
+            AnyModel::GammaGng(m) => serde_json::to_value(m.params()),
+            AnyModel::Sgng(m) => serde_json::to_value(m.params()),
+            AnyModel::Som(m) => serde_json::to_value(&m.params),
+            AnyModel::Ng(m) => serde_json::to_value(&m.params),
+            AnyModel::Mng(m) => serde_json::to_value(&m.params),
+            AnyModel::Msom(m) => serde_json::to_value(&m.0.params),
+            AnyModel::GammaSom(m) => serde_json::to_value(&m.0.params),
+        };
+        // Parameter structs are plain numbers, enums and strings: serialising cannot fail.
+        v.unwrap_or(serde_json::Value::Null)
+    }
+
+    /// Checks a `[params]` table for `kind` without building (unknown keys, ranges).
+    pub fn check_params(kind: ModelKind, params: &toml::Table) -> Result<(), BuildError> {
+        let checked = match kind {
+            ModelKind::Gng => parse::<GngParams>(params)?.validate(),
+            ModelKind::Mgng => parse::<MgngParams>(params)?.validate(),
+            ModelKind::GammaGng => parse::<GammaGngParams>(params)?.validate(),
+            ModelKind::Sgng => parse::<SgngParams>(params)?.validate(),
+            ModelKind::Som => parse::<SomParams>(params)?.validate().map(drop),
+            ModelKind::Ng => parse::<NgParams>(params)?.validate(),
+            ModelKind::Mng => parse::<MngParams>(params)?.validate(),
+            ModelKind::Msom => parse::<MsomParams>(params)?.to_gamma().validate().map(drop),
+            ModelKind::GammaSom => parse::<GammaSomParams>(params)?.validate().map(drop),
+        };
+        Ok(checked?)
+    }
+
+    /// Builds a fresh model of `kind` from a preset's `[params]` table.
+    /// Unknown keys and out-of-range values are errors naming the key.
+    pub fn build(
+        kind: ModelKind,
+        params: &toml::Table,
+        init: &Init,
+    ) -> Result<AnyModel, BuildError> {
+        if init.data.is_empty() {
+            return Err(BuildError::Model(ParamError::Data(
+                "the data set is empty: give a CSV with at least one trajectory".into(),
+            )));
+        }
+        Ok(match kind {
+            ModelKind::Gng => AnyModel::Gng(Gng::new(&parse(params)?, init)?),
+            ModelKind::Mgng => AnyModel::Mgng(Mgng::new(&parse(params)?, init)?),
+            ModelKind::GammaGng => AnyModel::GammaGng(GammaGng::new(&parse(params)?, init)?),
+            ModelKind::Sgng => AnyModel::Sgng(Sgng::new(&parse(params)?, init)?),
+            ModelKind::Som => AnyModel::Som(Som::new(&parse(params)?, init)?),
+            ModelKind::Ng => AnyModel::Ng(Ng::new(&parse(params)?, init)?),
+            ModelKind::Mng => AnyModel::Mng(Mng::new(&parse(params)?, init)?),
+            ModelKind::Msom => AnyModel::Msom(Msom::new(&parse(params)?, init)?),
+            ModelKind::GammaSom => AnyModel::GammaSom(GammaSom::new(&parse(params)?, init)?),
+        })
+    }
+
     /// Which kind this is.
     pub fn kind(&self) -> ModelKind {
         self.model().kind()

@@ -1,7 +1,7 @@
 //! γ-GNG (SPEC §6; Estévez & Vergara 2013): the growth of [`super::growing::ContextGng`]
 //! with a γ-context of depth K. Insertion defaults to Fritzke errors (`gng-error`); with
 //! `insertion = "win-counter"` and K = 1 it runs MGNG's code path. MGNG's parameter keys
-//! are γ-GNG's without `depth` and `insertion`, so both sets are declared here, once.
+//! are γ-GNG's without `depth` and `insertion` (`MgngParams`, in `mgng.rs`).
 
 use super::context::ContextReset;
 use super::distance::Norm;
@@ -10,62 +10,61 @@ use super::growing::{
     ContextGngModel, ContextInit, GrowthConfig, GrowthParams, Insertion, MergedDistance,
     SecondWinner,
 };
-use super::params;
 use super::ModelKind;
+use serde::{Deserialize, Serialize};
 
-params::params_pair! {
-    /// γ-GNG parameters. `Default` is the paper run with depth K = 3 [D] and Fritzke error
-    /// insertion (changed from SPEC §13.17's win counters by the study's evidence).
-    pub struct GammaGngParams;
-    /// MGNG parameters: γ-GNG's without `depth` (K = 1) and `insertion` (win counters).
-    /// `Default` is the paper run (SPEC §5 "Paper run").
-    pub struct MgngParams;
-
+/// γ-GNG parameters (preset `[params]` keys). `Default` is the paper run with depth K = 3
+/// [D] and Fritzke error insertion (changed from SPEC §13.17's win counters by the study's
+/// evidence): MGNG's defaults plus `depth` and `insertion` (written in `mgng.rs`, with
+/// MGNG's).
+///
+/// The field order is the order of the bincode encoding in checkpoints and of the JSON:
+/// append, never reorder. [`MgngParams`](super::mgng::MgngParams) has these keys but
+/// `depth` and `insertion`, in this order (a test in `params.rs` checks it).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct GammaGngParams {
     /// Winner learning rate ε_w (weights and contexts).
-    eta_bmu: f64 = 0.06,
+    pub eta_bmu: f64,
     /// Neighbour learning rate ε_n.
-    eta_n: f64 = 0.005,
+    pub eta_n: f64,
     /// Insertion every λ steps.
-    lambda: u64 = 20,
+    pub lambda: u64,
     /// Counter (or error) decay η per step.
-    counter_decay: f64 = 0.995,
+    pub counter_decay: f64,
     /// δ with the insertion rule's semantics: with win counters the fraction of e_q + e_f
     /// given to a new neuron (q and f keep (1−δ)); with GNG errors the multiplier of q and f.
-    delta: f64 = 0.3,
+    pub delta: f64,
     /// Edges older than this are removed (the listing's γ).
-    max_edge_age: u32 = 100,
+    pub max_edge_age: u32,
     /// Size cap θ; absent = unlimited (the paper's 10149 MGNG neurons contradict θ = 100).
-    max_nodes: Option<usize> = None,
+    pub max_nodes: Option<usize>,
     /// Start size n0.
-    start_size: usize = 4,
+    pub start_size: usize,
     /// Weight-term norm.
-    norm: Norm = Norm::EuclidCos,
+    pub norm: Norm,
     /// Total context weight α in the distance (split α_k = α(K−k+1)/Σj over K contexts).
-    alpha: f64 = 0.3,
+    pub alpha: f64,
     /// Context memory β (the γ-memory; MGNG's merge weight).
-    beta: f64 = 0.7,
-    @wide_only {
-        /// Memory depth K.
-        depth: usize = 3,
-    }
+    pub beta: f64,
+    /// Memory depth K (not an MGNG key: 1 there).
+    pub depth: usize,
     /// Global contexts at trajectory starts.
-    context_reset: ContextReset = ContextReset::First,
+    pub context_reset: ContextReset,
     /// Number of blocked winners #B.
-    blocked: usize = 0,
-    @wide_only {
-        /// `gng-error` (Fritzke errors, the default since the study: docs/models-grow.md) or
-        /// `win-counter` (MGNG's rule, SPEC §13.17 as written).
-        insertion: Insertion = Insertion::GngError,
-    }
+    pub blocked: usize,
+    /// `gng-error` (Fritzke errors, the default since the study: docs/models-grow.md) or
+    /// `win-counter` (MGNG's rule, SPEC §13.17 as written; not an MGNG key).
+    pub insertion: Insertion,
     /// Second winner from the merged distance (`merged`, the listing) or by weight only (`weight`).
-    second: SecondWinner = SecondWinner::Merged,
+    pub second: SecondWinner,
     /// `squared` (SPEC) or `plain` (non-squared) merged distance.
-    merged_distance: MergedDistance = MergedDistance::Squared,
+    pub merged_distance: MergedDistance,
     /// Start neurons' contexts: `weight` (c = w) or `random` (in the data's bounding box).
-    context_init: ContextInit = ContextInit::Weight,
+    pub context_init: ContextInit,
     /// Entropy-controlled α (off by default; MGNG's "entropy" is its insertion rule).
     #[serde(with = "entropy::setting")]
-    entropy_alpha: Option<EntropyAlphaParams> = None,
+    pub entropy_alpha: Option<EntropyAlphaParams>,
 }
 
 impl GrowthParams for GammaGngParams {

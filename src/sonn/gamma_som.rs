@@ -4,49 +4,49 @@
 //! shared [`GammaContext`] recursion; MSOM is exactly its `K = 1` case (see
 //! `msom.rs`), so "γ-SOM with K = 1 equals MSOM" holds by construction and is
 //! checked step by step in the tests. MSOM's parameter keys are γ-SOM's without
-//! `depth`, so both sets are declared here, once.
+//! `depth` (`MsomParams`, in `msom.rs`).
 
 use super::context::{ContextReset, GammaContext};
 use super::distance::{dist2, Norm};
 use super::entropy::{self, EntropyAlpha, EntropyAlphaParams};
 use super::lattice::{self, Lattice, LatticeCore, MapStart};
 use super::params::{self, ParamError};
-use super::{impl_model, Init, ModelKind};
+use super::{Init, Model, ModelCore, ModelKind};
 use crate::graph::Graph;
 use rand_chacha::ChaCha8Rng;
 
-params::params_pair! {
-    /// γ-SOM parameters (preset `[model]` keys). `Default` = the paper's SOM values, K = 3.
-    pub struct GammaSomParams;
-    /// MSOM parameters (preset `[model]` keys): γ-SOM's without `depth` (K = 1).
-    /// `Default` = the paper's values.
-    pub struct MsomParams;
-
+/// γ-SOM parameters (preset `[params]` keys). `Default` = the paper's SOM values, K = 3:
+/// MSOM's defaults plus `depth` (written in `msom.rs`, with MSOM's).
+///
+/// The field order is the order of the bincode encoding in checkpoints and of the JSON:
+/// append, never reorder. [`MsomParams`](super::msom::MsomParams) has these keys but
+/// `depth`, in this order (a test in `params.rs` checks it).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct GammaSomParams {
     /// Grid rows (paper: 100).
-    rows: usize = 100,
+    pub rows: usize,
     /// Grid columns (paper: 100).
-    cols: usize = 100,
+    pub cols: usize,
     /// Initial neighbourhood radius σ0 (paper: 5.0).
-    sigma0: f64 = 5.0,
+    pub sigma0: f64,
     /// Initial learning rate η0, for weights and contexts alike (paper: 0.2; §13.26).
-    eta0: f64 = 0.2,
+    pub eta0: f64,
     /// Context weight α in the distance (paper: 0.3).
-    alpha: f64 = 0.3,
+    pub alpha: f64,
     /// Memory weight β of the context recursion, MSOM's merge weight (paper: 0.7).
-    beta: f64 = 0.7,
-    @wide_only {
-        /// Context depth K (default 3, §13.16; 1 = MSOM).
-        depth: usize = 3,
-    }
+    pub beta: f64,
+    /// Context depth K (default 3, §13.16; 1 = MSOM, where it is not a key).
+    pub depth: usize,
     /// Global-context reset at trajectory starts: `first` (default), `zero`, `carry-over`.
-    reset: ContextReset = ContextReset::First,
+    pub reset: ContextReset,
     /// Weight distance `Dw`: `euclid` (default) or `euclid+cos`.
-    norm: Norm = Norm::Euclid,
+    pub norm: Norm,
     /// Skip neurons whose neighbourhood `h` is below this (0 = exact, default).
-    neighbourhood_cutoff: f64 = 0.0,
+    pub neighbourhood_cutoff: f64,
     /// Entropy-controlled α (§3; off by default). When on, α starts at 0.
     #[serde(with = "entropy::setting")]
-    entropy_alpha: Option<EntropyAlphaParams> = None,
+    pub entropy_alpha: Option<EntropyAlphaParams>,
 }
 
 impl GammaSomParams {
@@ -197,5 +197,17 @@ impl GammaSom {
     }
 }
 
-impl_model!(GammaSom, ModelKind::GammaSom, 0.core,
-    |m, x, start| m.0.step(x, start), last_bmu_distance: |m| m.0.last_distance());
+impl Model for GammaSom {
+    fn kind(&self) -> ModelKind {
+        ModelKind::GammaSom
+    }
+    fn present(&mut self, x: &[f64], trajectory_start: bool) {
+        self.0.step(x, trajectory_start)
+    }
+    fn core(&self) -> &dyn ModelCore {
+        &self.0.core
+    }
+    fn last_bmu_distance(&self) -> Option<f64> {
+        self.0.last_distance()
+    }
+}

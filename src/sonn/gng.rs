@@ -13,10 +13,10 @@ use serde::{Deserialize, Serialize};
 
 use super::distance::{norm, Norm};
 use super::growing::insertion::{self, Split};
-use super::growing::search;
+use super::growing::winners;
 use super::growing::{Net, Neurons};
 use super::params::{self, ParamError};
-use super::{impl_model, Init, ModelKind};
+use super::{Init, Model, ModelCore, ModelKind};
 
 /// Which GNG step to run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -103,9 +103,7 @@ impl GngParams {
             self.max_edge_age >= 1,
             ">= 1",
         )?;
-        if let Some(m) = self.max_nodes {
-            params::check("max_nodes", m, m >= self.start_size, ">= start_size")?;
-        }
+        params::max_nodes(self.max_nodes, self.start_size)?;
         params::check(
             "blocked",
             self.blocked,
@@ -253,13 +251,13 @@ impl Gng {
         let exact = |i| neurons.dw(i, norm, x, nx);
         // Slack for rounding between `sqrt(d2)` and `d2 ≤ U²`.
         let threshold = |u: f64| u * u * (1.0 + 1e-9) + 1e-300;
-        let found = search::pruned(&lb, &[], &blocked, exact, threshold);
+        let found = winners::pruned(&lb, &[], &blocked, exact, threshold);
         let n = lb.len();
         self.scratch = lb;
         match found {
             Some(((s1, d1), (s2, _))) => (s1, s2, d1),
             None => {
-                let (s1, s2) = search::full_scan(n, &blocked, exact);
+                let (s1, s2) = winners::full_scan(n, &blocked, exact);
                 (s1, s2, exact(s1))
             }
         }
@@ -277,10 +275,7 @@ impl Gng {
     /// Insertion at `t mod λ = 0` below the size cap, then the global error decay.
     fn insert_and_decay(&mut self, rule: Split) {
         let can = self.net.t.is_multiple_of(self.params.lambda)
-            && self
-                .params
-                .max_nodes
-                .is_none_or(|m| self.net.neurons.len() < m);
+            && params::room_for(self.params.max_nodes, self.net.neurons.len(), 1);
         if let Some((q, f)) = can
             .then(|| insertion::insertion_pair(&self.net.neurons.e, &self.net.edges))
             .flatten()
@@ -348,7 +343,17 @@ impl Gng {
     }
 }
 
-impl_model!(Gng, ModelKind::Gng, net, |m, x, _start| m.step(x));
+impl Model for Gng {
+    fn kind(&self) -> ModelKind {
+        ModelKind::Gng
+    }
+    fn present(&mut self, x: &[f64], _trajectory_start: bool) {
+        self.step(x)
+    }
+    fn core(&self) -> &dyn ModelCore {
+        &self.net
+    }
+}
 
 #[cfg(test)]
 mod tests {

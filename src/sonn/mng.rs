@@ -2,18 +2,89 @@
 //! `ng.rs`) on the merge distance of the shared [`GammaContext`] (K = 1), with the
 //! shared entropy-controlled α option (`entropy.rs`).
 
-use super::context::GammaContext;
+use super::context::{ContextReset, GammaContext};
 use super::distance::{dist2, Norm};
 use super::entropy::{self, EntropyAlpha, EntropyAlphaParams};
 use super::lattice;
-use super::ng::{whole_vectors, GasCore};
+use super::ng::{whole_vectors, GasCore, NgParams};
 use super::params::{self, ParamError};
-use super::{impl_model, Init, ModelKind};
+use super::{Init, Model, ModelCore, ModelKind};
 use rand_chacha::ChaCha8Rng;
 
-pub use super::ng::MngParams;
+/// MNG parameters (preset `[params]` keys): [`NgParams`]' keys, in their order and
+/// documented there, then the merge context. `Default` = the literature values, NG's
+/// included (NG's `Default` is these narrowed). The field order is the order of the
+/// bincode encoding in checkpoints: append, never reorder.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MngParams {
+    pub n_neurons: usize,
+    pub eps_i: f64,
+    pub eps_f: f64,
+    pub lambda_i: f64,
+    pub lambda_f: f64,
+    pub rank_cutoff: f64,
+    pub chl: bool,
+    pub age_i: f64,
+    pub age_f: f64,
+    pub norm: Norm,
+    /// Context weight α (0.3, §13.6).
+    pub alpha: f64,
+    /// Merge weight β (0.7).
+    pub beta: f64,
+    /// Global-context reset at trajectory starts: `first` (default), `zero`, `carry-over`.
+    pub reset: ContextReset,
+    /// Entropy-controlled α (off by default). When on, α starts at 0.
+    #[serde(with = "entropy::setting")]
+    pub entropy_alpha: Option<EntropyAlphaParams>,
+}
+
+impl Default for MngParams {
+    fn default() -> Self {
+        MngParams {
+            n_neurons: 10_000,
+            eps_i: 0.5,
+            eps_f: 0.005,
+            lambda_i: 10.0,
+            lambda_f: 0.01,
+            rank_cutoff: 0.0,
+            chl: false,
+            age_i: 20.0,
+            age_f: 200.0,
+            norm: Norm::Euclid,
+            alpha: 0.3,
+            beta: 0.7,
+            reset: ContextReset::First,
+            entropy_alpha: None,
+        }
+    }
+}
+
+/// NG's defaults: MNG's NG keys (here, so that the values are written once and `ng.rs`
+/// does not depend on this file).
+impl Default for NgParams {
+    fn default() -> Self {
+        MngParams::default().narrow()
+    }
+}
 
 impl MngParams {
+    /// The NG keys of these parameters.
+    pub fn narrow(&self) -> NgParams {
+        NgParams {
+            n_neurons: self.n_neurons,
+            eps_i: self.eps_i,
+            eps_f: self.eps_f,
+            lambda_i: self.lambda_i,
+            lambda_f: self.lambda_f,
+            rank_cutoff: self.rank_cutoff,
+            chl: self.chl,
+            age_i: self.age_i,
+            age_f: self.age_f,
+            norm: self.norm,
+        }
+    }
+
     /// Range checks; the error names the offending key.
     pub fn validate(&self) -> Result<(), ParamError> {
         self.narrow().validate()?;
@@ -146,8 +217,17 @@ impl Mng {
     }
 }
 
-impl_model!(Mng, ModelKind::Mng, core, |m, x, start| m
-    .merge_step(x, start));
+impl Model for Mng {
+    fn kind(&self) -> ModelKind {
+        ModelKind::Mng
+    }
+    fn present(&mut self, x: &[f64], trajectory_start: bool) {
+        self.merge_step(x, trajectory_start)
+    }
+    fn core(&self) -> &dyn ModelCore {
+        &self.core
+    }
+}
 
 #[cfg(test)]
 mod tests {

@@ -104,36 +104,48 @@ impl std::str::FromStr for ModelKind {
 /// The trainer presents samples one at a time in data-set order (SPEC §0.1);
 /// `trajectory_start` is true for the first sample of each trajectory, where
 /// context models reset their global context (§0.3) and SGNG restarts its portion.
+/// A kind implements `kind`, `present` and `core`; the rest is answered by its
+/// [`ModelCore`] unless the kind overrides it.
 pub trait Model {
     /// Which of the nine models this is.
     fn kind(&self) -> ModelKind;
     /// One adaptation step with sample `x` (`dof` values, radians).
     fn present(&mut self, x: &[f64], trajectory_start: bool);
+    /// The shared state that answers the counting and graph questions below.
+    fn core(&self) -> &dyn ModelCore;
     /// Current number of neurons.
-    fn n_neurons(&self) -> usize;
+    fn n_neurons(&self) -> usize {
+        self.core().n_neurons()
+    }
     /// Current number of undirected edges of the planning graph.
-    fn n_edges(&self) -> usize;
+    fn n_edges(&self) -> usize {
+        self.core().n_edges()
+    }
     /// The planning graph: neuron weights and undirected edges (for SGNG, §7's graph).
-    fn graph(&self) -> Graph;
+    fn graph(&self) -> Graph {
+        self.core().graph()
+    }
     /// Global 1-based step counter `t` of the last presented sample (0 before training).
-    fn steps(&self) -> u64;
-    /// Joints per neuron (override: the default builds the whole graph).
+    fn steps(&self) -> u64 {
+        self.core().steps()
+    }
+    /// Joints per neuron.
     fn dof(&self) -> usize {
-        self.graph().dof()
+        self.core().dof()
     }
     /// Euclidean distance of the last sample to its winner's (pre-update) weight, if known;
     /// the trainer averages it into the progress bar's running QE estimate.
     fn last_bmu_distance(&self) -> Option<f64> {
-        None
+        self.core().last_bmu_distance()
     }
     /// Neurons removed during training so far (growing models; 0 otherwise).
     fn deleted_neurons(&self) -> u64 {
-        0
+        self.core().deleted_neurons()
     }
     /// Why this model has no planning graph by design (e.g. NG/MNG without CHL edges),
     /// so that a planner can say why there is no path; `None` for models with edges.
     fn no_edges_reason(&self) -> Option<&'static str> {
-        None
+        self.core().no_edges_reason()
     }
 }
 
@@ -155,7 +167,7 @@ pub struct Init<'a> {
 
 /// The part of [`Model`] that a shared implementation answers for the kinds built on
 /// it (`Net` for GNG, MGNG and γ-GNG, `LatticeCore` for SOM, MSOM and γ-SOM, `GasCore`
-/// for NG and MNG); [`impl_model!`] forwards to it, so the kinds need no copies.
+/// for NG and MNG; SGNG answers for itself); [`Model::core`] returns it.
 pub trait ModelCore {
     /// Current number of neurons.
     fn n_neurons(&self) -> usize;
@@ -180,59 +192,3 @@ pub trait ModelCore {
         None
     }
 }
-
-/// `impl Model for $ty` with kind `$kind`: `present` runs the closure-like body, every
-/// other method forwards to the [`ModelCore`] at field path `$core` (e.g. `core.net`),
-/// but `last_bmu_distance` when a trailing `last_bmu_distance: |m| ..` reads it from the
-/// model itself. A leading `impl<P: Bound>` makes it a generic impl.
-macro_rules! impl_model {
-    (impl<$g:ident: $bound:path> $ty:ty, $kind:expr, $($core:tt).+, |$m:ident, $x:ident, $start:ident| $present:expr $(, last_bmu_distance: |$lm:ident| $last:expr)?) => {
-        $crate::sonn::impl_model!(@impl [$g: $bound] $ty, $kind, $($core).+, |$m, $x, $start| $present $(, |$lm| $last)?);
-    };
-    ($ty:ty, $kind:expr, $($core:tt).+, |$m:ident, $x:ident, $start:ident| $present:expr $(, last_bmu_distance: |$lm:ident| $last:expr)?) => {
-        $crate::sonn::impl_model!(@impl [] $ty, $kind, $($core).+, |$m, $x, $start| $present $(, |$lm| $last)?);
-    };
-    (@last $s:ident, $($core:tt).+) => {
-        $crate::sonn::ModelCore::last_bmu_distance(&$s.$($core).+)
-    };
-    (@last $s:ident, $($core:tt).+, |$lm:ident| $last:expr) => {{
-        let $lm = $s;
-        $last
-    }};
-    (@impl [$($gen:tt)*] $ty:ty, $kind:expr, $($core:tt).+, |$m:ident, $x:ident, $start:ident| $present:expr $(, |$lm:ident| $last:expr)?) => {
-        impl<$($gen)*> $crate::sonn::Model for $ty {
-            fn kind(&self) -> $crate::sonn::ModelKind {
-                $kind
-            }
-            fn present(&mut self, $x: &[f64], $start: bool) {
-                let $m = self;
-                $present
-            }
-            fn n_neurons(&self) -> usize {
-                $crate::sonn::ModelCore::n_neurons(&self.$($core).+)
-            }
-            fn n_edges(&self) -> usize {
-                $crate::sonn::ModelCore::n_edges(&self.$($core).+)
-            }
-            fn graph(&self) -> $crate::graph::Graph {
-                $crate::sonn::ModelCore::graph(&self.$($core).+)
-            }
-            fn steps(&self) -> u64 {
-                $crate::sonn::ModelCore::steps(&self.$($core).+)
-            }
-            fn dof(&self) -> usize {
-                $crate::sonn::ModelCore::dof(&self.$($core).+)
-            }
-            fn last_bmu_distance(&self) -> Option<f64> {
-                $crate::sonn::impl_model!(@last self, $($core).+ $(, |$lm| $last)?)
-            }
-            fn deleted_neurons(&self) -> u64 {
-                $crate::sonn::ModelCore::deleted_neurons(&self.$($core).+)
-            }
-            fn no_edges_reason(&self) -> Option<&'static str> {
-                $crate::sonn::ModelCore::no_edges_reason(&self.$($core).+)
-            }
-        }
-    };
-}
-pub(crate) use impl_model;

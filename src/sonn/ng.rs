@@ -1,6 +1,6 @@
 //! Neural Gas (SPEC §2) and the gas machinery MNG shares: exact ranking,
 //! the exponential schedules and optional competitive Hebbian edges. MNG's parameter
-//! keys are NG's plus the merge context, so both sets are declared here, once.
+//! keys are NG's plus the merge context (`MngParams`, in `mng.rs`).
 //!
 //! Exact ranking without a full sort: a rank-k neuron moves by
 //! `ε·exp(−k/λ)·(x − w)`. Once `exp(−k/λ)` is exactly 0.0 in f64 (k/λ ≳ 745),
@@ -9,12 +9,10 @@
 //! identical to ranking all M neurons. The option `rank_cutoff` stops earlier
 //! (at `exp(−k/λ) < rank_cutoff`), which is an approximation.
 
-use super::context::ContextReset;
 use super::distance::{dist2, Norm};
-use super::entropy::{self, EntropyAlphaParams};
 use super::lattice;
 use super::params::{self, ParamError};
-use super::{impl_model, Init, ModelCore, ModelKind};
+use super::{Init, Model, ModelCore, ModelKind};
 use crate::graph::Graph;
 use rand_chacha::ChaCha8Rng;
 
@@ -24,43 +22,35 @@ pub fn exp_schedule(initial: f64, last: f64, t: u64, total_steps: u64) -> f64 {
     initial * (last / initial).powf(t as f64 / total_steps as f64)
 }
 
-params::params_pair! {
-    /// MNG parameters (preset `[model]` keys): NG's, plus the merge context.
-    pub struct MngParams;
-    /// NG parameters (preset `[model]` keys). `Default` = literature values (§2, §13.27).
-    pub struct NgParams;
-
+/// NG parameters (preset `[params]` keys). `Default` = literature values (§2, §13.27),
+/// written with MNG's in `mng.rs`, whose keys are these plus the merge context.
+///
+/// The field order is the order of the bincode encoding in checkpoints and of the JSON:
+/// append, never reorder; [`MngParams`](super::mng::MngParams) starts with these keys, in
+/// this order (a test in `params.rs` checks it).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct NgParams {
     /// Number of neurons M (10000, for comparability with the SOMs).
-    n_neurons: usize = 10_000,
+    pub n_neurons: usize,
     /// Initial learning rate ε_i (0.5).
-    eps_i: f64 = 0.5,
+    pub eps_i: f64,
     /// Final learning rate ε_f (0.005).
-    eps_f: f64 = 0.005,
+    pub eps_f: f64,
     /// Initial neighbourhood range λ_i (10).
-    lambda_i: f64 = 10.0,
+    pub lambda_i: f64,
     /// Final neighbourhood range λ_f (0.01).
-    lambda_f: f64 = 0.01,
+    pub lambda_f: f64,
     /// Stop updating at the rank where `exp(−k/λ) < rank_cutoff` (0 = exact, default; e.g. 1e-9).
-    rank_cutoff: f64 = 0.0,
+    pub rank_cutoff: f64,
     /// Competitive Hebbian edges between the two best neurons (off: no edges, §2).
-    chl: bool = false,
+    pub chl: bool,
     /// Initial maximum edge age T_i of CHL (20).
-    age_i: f64 = 20.0,
+    pub age_i: f64,
     /// Final maximum edge age T_f of CHL (200).
-    age_f: f64 = 200.0,
+    pub age_f: f64,
     /// Weight distance `Dw` (ranked by `Dw²`): `euclid` (default) or `euclid+cos`.
-    norm: Norm = Norm::Euclid,
-    @wide_only {
-        /// Context weight α (0.3, §13.6).
-        alpha: f64 = 0.3,
-        /// Merge weight β (0.7).
-        beta: f64 = 0.7,
-        /// Global-context reset at trajectory starts: `first` (default), `zero`, `carry-over`.
-        reset: ContextReset = ContextReset::First,
-        /// Entropy-controlled α (off by default). When on, α starts at 0.
-        #[serde(with = "entropy::setting")]
-        entropy_alpha: Option<EntropyAlphaParams> = None,
-    }
+    pub norm: Norm,
 }
 
 impl NgParams {
@@ -435,7 +425,17 @@ impl Ng {
     }
 }
 
-impl_model!(Ng, ModelKind::Ng, core, |m, x, _start| m.rank_step(x));
+impl Model for Ng {
+    fn kind(&self) -> ModelKind {
+        ModelKind::Ng
+    }
+    fn present(&mut self, x: &[f64], _trajectory_start: bool) {
+        self.rank_step(x)
+    }
+    fn core(&self) -> &dyn ModelCore {
+        &self.core
+    }
+}
 
 impl ModelCore for GasCore {
     fn n_neurons(&self) -> usize {

@@ -120,101 +120,25 @@ pub(crate) fn refuse_renamed(
     Ok(())
 }
 
-/// Declares the preset parameters of two models where one (`$narrow`, e.g. MSOM) has
-/// the keys of the other (`$wide`, e.g. γ-SOM) but those in `@wide_only { .. }` blocks,
-/// which it fixes. Each field is written once, with its doc and default; both structs get
-/// `#[serde(deny_unknown_fields, default)]`, the listed field order (the order of their
-/// bincode encoding in checkpoints and of their JSON), and `Default` from the listed
-/// values. `$wide::narrow` keeps the shared keys; `$narrow::widen(rest)` is `rest` with
-/// the shared keys taken from `self`. At most two `@wide_only` blocks; the shared runs
-/// around them are `$s1`, `$s2`, `$s3`, the wide-only ones `$w1`, `$w2`.
-///
-/// Not `#[serde(flatten)]` of a shared struct: bincode cannot decode flattened fields
-/// and `deny_unknown_fields` does not work with them.
-macro_rules! params_pair {
-    (
-        $(#[$wide_meta:meta])*
-        pub struct $wide:ident;
-        $(#[$narrow_meta:meta])*
-        pub struct $narrow:ident;
-        $($(#[$s1_meta:meta])* $s1:ident: $s1_ty:ty = $s1_default:expr,)*
-        $(@wide_only {
-            $($(#[$w1_meta:meta])* $w1:ident: $w1_ty:ty = $w1_default:expr,)*
-        }
-        $($(#[$s2_meta:meta])* $s2:ident: $s2_ty:ty = $s2_default:expr,)*
-        $(@wide_only {
-            $($(#[$w2_meta:meta])* $w2:ident: $w2_ty:ty = $w2_default:expr,)*
-        }
-        $($(#[$s3_meta:meta])* $s3:ident: $s3_ty:ty = $s3_default:expr,)*)?)?
-    ) => {
-        $(#[$wide_meta])*
-        #[derive(Debug, Clone, PartialEq, ::serde::Serialize, ::serde::Deserialize)]
-        #[serde(deny_unknown_fields, default)]
-        pub struct $wide {
-            $($(#[$s1_meta])* pub $s1: $s1_ty,)*
-            $(
-                $($(#[$w1_meta])* pub $w1: $w1_ty,)*
-                $($(#[$s2_meta])* pub $s2: $s2_ty,)*
-                $(
-                    $($(#[$w2_meta])* pub $w2: $w2_ty,)*
-                    $($(#[$s3_meta])* pub $s3: $s3_ty,)*
-                )?
-            )?
-        }
-
-        $(#[$narrow_meta])*
-        #[derive(Debug, Clone, PartialEq, ::serde::Serialize, ::serde::Deserialize)]
-        #[serde(deny_unknown_fields, default)]
-        pub struct $narrow {
-            $($(#[$s1_meta])* pub $s1: $s1_ty,)*
-            $(
-                $($(#[$s2_meta])* pub $s2: $s2_ty,)*
-                $($($(#[$s3_meta])* pub $s3: $s3_ty,)*)?
-            )?
-        }
-
-        impl Default for $wide {
-            fn default() -> Self {
-                $wide {
-                    $($s1: $s1_default,)*
-                    $(
-                        $($w1: $w1_default,)*
-                        $($s2: $s2_default,)*
-                        $($($w2: $w2_default,)* $($s3: $s3_default,)*)?
-                    )?
-                }
-            }
-        }
-
-        impl Default for $narrow {
-            fn default() -> Self {
-                $wide::default().narrow()
-            }
-        }
-
-        impl $wide {
-            #[doc = concat!("The keys [`", stringify!($narrow), "`] shares with these.")]
-            pub fn narrow(&self) -> $narrow {
-                $narrow {
-                    $($s1: self.$s1.clone(),)*
-                    $($($s2: self.$s2.clone(),)* $($($s3: self.$s3.clone(),)*)?)?
-                }
-            }
-        }
-
-        impl $narrow {
-            #[doc = concat!("`rest` with the keys shared with [`", stringify!($wide), "`] taken from `self`.")]
-            pub fn widen(&self, rest: $wide) -> $wide {
-                $wide {
-                    $($s1: self.$s1.clone(),)*
-                    $($($s2: self.$s2.clone(),)* $($($s3: self.$s3.clone(),)*)?)?
-                    ..rest
-                }
-            }
-        }
-    };
+/// The size cap θ (`max_nodes`, absent = none) of the growing models against their
+/// start size: the one check of the value.
+pub(crate) fn max_nodes(cap: Option<usize>, start_size: usize) -> Result<(), ParamError> {
+    match cap {
+        Some(m) => check(
+            "max_nodes",
+            m,
+            m >= start_size,
+            ">= start_size, or absent for no cap",
+        ),
+        None => Ok(()),
+    }
 }
-pub(crate) use params_pair;
+
+/// Whether a network of `now` neurons may grow by `adding` under the cap θ: the one rule
+/// that enforces `max_nodes` (GNG and the context GNGs add one neuron, SGNG two).
+pub(crate) fn room_for(cap: Option<usize>, now: usize, adding: usize) -> bool {
+    cap.is_none_or(|m| now + adding <= m)
+}
 
 #[cfg(test)]
 mod tests {
@@ -247,5 +171,115 @@ mod tests {
         );
         let ok: toml::Table = toml::from_str("alpha = 0.3").unwrap();
         assert!(refuse_renamed(&ok, &[("alpha_max", "entropy_alpha.alpha_max")]).is_ok());
+    }
+
+    /// The top-level keys of a serialised struct, in field order.
+    fn keys<T: serde::Serialize>(v: &T) -> Vec<String> {
+        struct Keys(Vec<String>);
+        impl<'de> serde::Deserialize<'de> for Keys {
+            fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+                struct V;
+                impl<'de> serde::de::Visitor<'de> for V {
+                    type Value = Keys;
+                    fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                        f.write_str("a map")
+                    }
+                    fn visit_map<A: serde::de::MapAccess<'de>>(
+                        self,
+                        mut a: A,
+                    ) -> Result<Keys, A::Error> {
+                        let mut k = Vec::new();
+                        while let Some(key) = a.next_key::<String>()? {
+                            a.next_value::<serde::de::IgnoredAny>()?;
+                            k.push(key);
+                        }
+                        Ok(Keys(k))
+                    }
+                }
+                d.deserialize_map(V)
+            }
+        }
+        let text = serde_json::to_string(v).unwrap();
+        serde_json::from_str::<Keys>(&text).unwrap().0
+    }
+
+    /// `T::default()` with every number moved and every flag flipped, so that a
+    /// conversion that drops or mixes up a key shows.
+    fn moved<T: serde::Serialize + serde::de::DeserializeOwned + Default>() -> T {
+        let mut v = serde_json::to_value(T::default()).unwrap();
+        for (i, x) in v.as_object_mut().unwrap().values_mut().enumerate() {
+            *x = match x.take() {
+                serde_json::Value::Bool(b) => (!b).into(),
+                serde_json::Value::Number(n) if n.is_u64() => {
+                    (n.as_u64().unwrap() + 1 + i as u64).into()
+                }
+                serde_json::Value::Number(n) => {
+                    (n.as_f64().unwrap() * 0.5 + 0.001 * i as f64).into()
+                }
+                other => other,
+            };
+        }
+        serde_json::from_value(v).unwrap()
+    }
+
+    /// The narrow set's keys are the wide set's without `wide_only`, in the same order,
+    /// and `narrow` (the narrow set with the keys of `wide`) holds the same values.
+    fn assert_narrow<W: serde::Serialize, N: serde::Serialize>(
+        wide: &W,
+        narrow: &N,
+        wide_only: &[&str],
+    ) {
+        let mut want = keys(wide);
+        want.retain(|k| !wide_only.contains(&k.as_str()));
+        assert_eq!(
+            keys(narrow),
+            want,
+            "narrow keys: the wide ones but {wide_only:?}"
+        );
+        let (w, n) = (
+            serde_json::to_value(wide).unwrap(),
+            serde_json::to_value(narrow).unwrap(),
+        );
+        for k in &want {
+            assert_eq!(w[k], n[k], "key `{k}`");
+        }
+    }
+
+    #[test]
+    fn narrow_parameter_sets_are_the_wide_ones_without_their_extra_keys() {
+        use super::super::gamma_gng::GammaGngParams;
+        use super::super::gamma_som::GammaSomParams;
+        use super::super::growing::Insertion;
+        use super::super::mgng::MgngParams;
+        use super::super::mng::MngParams;
+        use super::super::msom::MsomParams;
+        use super::super::ng::NgParams;
+
+        assert_narrow(
+            &GammaGngParams::default(),
+            &MgngParams::default(),
+            &["depth", "insertion"],
+        );
+        let m: MgngParams = moved();
+        assert_ne!(m, MgngParams::default());
+        let g = m.widen(5, Insertion::WinCounter);
+        assert_narrow(&g, &m, &["depth", "insertion"]);
+        assert_eq!((g.depth, g.insertion), (5, Insertion::WinCounter));
+
+        assert_narrow(
+            &GammaSomParams::default(),
+            &MsomParams::default(),
+            &["depth"],
+        );
+        let m: MsomParams = moved();
+        assert_ne!(m, MsomParams::default());
+        assert_narrow(&m.with_depth(4), &m, &["depth"]);
+        assert_eq!(m.to_gamma().depth, 1);
+
+        let context = ["alpha", "beta", "reset", "entropy_alpha"];
+        assert_narrow(&MngParams::default(), &NgParams::default(), &context);
+        let w: MngParams = moved();
+        assert_ne!(w.narrow(), NgParams::default());
+        assert_narrow(&w, &w.narrow(), &context);
     }
 }

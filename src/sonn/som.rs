@@ -3,7 +3,7 @@
 
 use super::distance::{dist2, Norm};
 use super::lattice::{self, Lattice, LatticeCore, MapStart};
-use super::{impl_model, Init, ModelKind, ParamError};
+use super::{Init, Model, ModelCore, ModelKind, ParamError};
 use rand_chacha::ChaCha8Rng;
 
 /// SOM parameters (preset `[model]` keys). `Default` = the paper's values.
@@ -112,5 +112,17 @@ impl Som {
     }
 }
 
-impl_model!(Som, ModelKind::Som, core,
-    |m, x, _start| m.step(x), last_bmu_distance: |m| m.last_distance);
+impl Model for Som {
+    fn kind(&self) -> ModelKind {
+        ModelKind::Som
+    }
+    fn present(&mut self, x: &[f64], _trajectory_start: bool) {
+        self.step(x)
+    }
+    fn core(&self) -> &dyn ModelCore {
+        &self.core
+    }
+    fn last_bmu_distance(&self) -> Option<f64> {
+        self.last_distance
+    }
+}

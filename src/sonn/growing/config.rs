@@ -117,12 +117,7 @@ impl GrowthConfig {
             self.start_size >= 2,
             "an integer >= 2 (BMU and second BMU)",
         )?;
-        params::check(
-            "max_nodes",
-            self.max_nodes,
-            self.max_nodes >= self.start_size,
-            ">= start_size, or absent for no cap",
-        )?;
+        params::max_nodes(self.cap(), self.start_size)?;
         params::check(
             "blocked",
             self.blocked,
@@ -133,6 +128,11 @@ impl GrowthConfig {
         params::unit("alpha", self.alpha)?;
         params::unit("beta", self.beta)?;
         EntropyAlphaParams::validate_option(&self.entropy_alpha)
+    }
+
+    /// The size cap θ as the preset writes it (`None`: no cap).
+    pub fn cap(&self) -> Option<usize> {
+        Some(self.max_nodes).filter(|&m| m != usize::MAX)
     }
 
     /// How insertion splits the counters or errors.

@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::super::{Init, ModelKind, ParamError};
+use super::super::{Init, Model, ModelCore, ModelKind, ParamError};
 use super::config::GrowthConfig;
 use super::model::ContextGng;
 
@@ -63,9 +63,14 @@ impl<P: GrowthParams> ContextGngModel<P> {
     }
 }
 
-super::super::impl_model!(
-    impl<P: GrowthParams> ContextGngModel<P>,
-    P::KIND,
-    core.net,
-    |m, x, start| m.core.present(x, start)
-);
+impl<P: GrowthParams> Model for ContextGngModel<P> {
+    fn kind(&self) -> ModelKind {
+        P::KIND
+    }
+    fn present(&mut self, x: &[f64], trajectory_start: bool) {
+        self.core.present(x, trajectory_start)
+    }
+    fn core(&self) -> &dyn ModelCore {
+        &self.core.net
+    }
+}

@@ -4,7 +4,7 @@
 //!   and directed arcs (SGNG's temporal links);
 //! * [`neurons`]: the structure-of-arrays neuron store and its exact distances;
 //! * [`net`]: neurons, edges and counters together, kept consistent on removal;
-//! * [`search`]: the one two-best loop, BMU blocking and the exact pruned winner search
+//! * [`winners`]: the one two-best loop, BMU blocking and the exact pruned winner search
 //!   that GNG, MGNG/γ-GNG and SGNG share;
 //! * [`insertion`]: where a new unit goes, the error split, the rewiring;
 //! * [`config`]: the growth settings of MGNG and γ-GNG and their checks;
@@ -25,7 +25,7 @@ pub mod kind;
 pub mod model;
 pub mod net;
 pub mod neurons;
-pub mod search;
+pub mod winners;
 
 pub use config::{ContextInit, GrowthConfig, Insertion, MergedDistance, SecondWinner};
 pub use edges::{Arcs, Edges};
@@ -34,4 +34,4 @@ pub use kind::{ContextGngModel, GrowthParams};
 pub use model::ContextGng;
 pub use net::Net;
 pub use neurons::{inv_norm, DistanceQuery, Neurons};
-pub use search::two_best;
+pub use winners::two_best;

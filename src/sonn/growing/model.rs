@@ -8,13 +8,13 @@ use serde::{Deserialize, Serialize};
 use super::super::context::GammaContext;
 use super::super::distance::dist2;
 use super::super::entropy::{self, EntropyAlpha};
-use super::super::{Init, ParamError};
+use super::super::{params, Init, ParamError};
 use super::config::{ContextInit, GrowthConfig, Insertion, MergedDistance, SecondWinner};
 use super::edges::Edges;
 use super::insertion;
 use super::net::Net;
 use super::neurons::{DistanceQuery, Neurons};
-use super::search::{self, SearchState};
+use super::winners::{self, SearchState};
 
 /// A growing network with γ-context (K = 1: merge context): MGNG's 18-step listing
 /// (SPEC §5) generalised to depth K (§6).
@@ -191,7 +191,7 @@ impl ContextGng {
             None
         } else {
             self.net.neurons.weight_d2(x, &mut buf);
-            let hints = search::hints(self.search.last, &self.net.edges);
+            let hints = winners::hints(self.search.last, &self.net.edges);
             // Squared form: d ≥ a0‖x−w‖²; plain form: d ≥ a0‖x−w‖, i.e. ‖x−w‖² ≤ (U/a0)².
             // The factor is slack for rounding between the bound and the exact formula.
             let threshold = |u: f64| {
@@ -202,7 +202,7 @@ impl ContextGng {
                 }
             };
             let exact = |i| self.net.neurons.distance_one(i, &q);
-            search::pruned(&buf, &hints, &blocked, exact, threshold)
+            winners::pruned(&buf, &hints, &blocked, exact, threshold)
         };
         let (r, mut s, d) = match found {
             Some(((r, d), (s, _))) => (r, s, d),
@@ -217,7 +217,7 @@ impl ContextGng {
                         .neurons
                         .distances(self.cfg.norm, x, &self.ctx.global, &a, &mut buf);
                 }
-                let (r, s) = search::full_scan(buf.len(), &blocked, |i| buf[i]);
+                let (r, s) = winners::full_scan(buf.len(), &blocked, |i| buf[i]);
                 (r, s, buf[r])
             }
         };
@@ -281,7 +281,8 @@ impl ContextGng {
             self.remove_neuron(i);
         }
         // (15) insertion.
-        if self.net.t.is_multiple_of(self.cfg.lambda) && self.net.neurons.len() < self.cfg.max_nodes
+        if self.net.t.is_multiple_of(self.cfg.lambda)
+            && params::room_for(self.cfg.cap(), self.net.neurons.len(), 1)
         {
             self.insert();
         }
@@ -327,7 +328,7 @@ impl ContextGng {
 mod tests {
     use super::super::super::context::ContextReset;
     use super::super::super::distance::Norm;
-    use super::super::search::two_best;
+    use super::super::winners::two_best;
     use super::*;
 
     fn cfg(depth: usize, norm: Norm, lambda: u64, max_edge_age: u32) -> GrowthConfig {

@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 use super::super::ModelCore;
 use super::edges::Edges;
 use super::neurons::Neurons;
-use super::search::Blocked;
+use super::winners::Blocked;
 use crate::graph::Graph;
 
 /// Neurons, edges and counters of a growing network.

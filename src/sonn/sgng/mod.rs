@@ -17,12 +17,17 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use super::distance::{dist2, norm};
+mod geometry;
+
+use geometry::Portion;
+pub use geometry::{planning_edges, portion_tau};
+
+use super::distance::dist2;
 use super::growing::insertion::{self, Split};
-use super::growing::search::{self, Blocked, SearchState};
+use super::growing::winners::{self, Blocked, SearchState};
 use super::growing::{Arcs, Edges};
 use super::params::{self, ParamError};
-use super::{Init, Model, ModelKind};
+use super::{Init, Model, ModelCore, ModelKind};
 use crate::graph::Graph;
 
 /// When the temporal edges at the BMLS age.
@@ -128,106 +133,8 @@ impl SgngParams {
                 ">= 0, or absent for ½‖u‖",
             )?;
         }
-        if let Some(m) = self.max_nodes {
-            params::check("max_nodes", m, m >= self.start_size, ">= start_size")?;
-        }
+        params::max_nodes(self.max_nodes, self.start_size)?;
         Ok(())
-    }
-}
-
-/// The portion length τ for the last sample of `hist` (oldest first, current last):
-/// grow τ = 1, 2, … while `‖x_t − x_{t−τ}‖ ≥ ρ·Σ‖x_{j+1} − x_j‖`, up to `tau_max` and the
-/// history length; τ = 1 always passes. Needs `hist.len() >= 2`.
-pub fn portion_tau(hist: &[&[f64]], rho: f64, tau_max: usize) -> usize {
-    let m = hist.len() - 1;
-    let x = hist[m];
-    let mut arc = dist2(hist[m], hist[m - 1]).sqrt();
-    let mut tau = 1;
-    while tau < tau_max.min(m) {
-        let next = tau + 1;
-        arc += dist2(hist[m - tau], hist[m - next]).sqrt();
-        let chord = dist2(x, hist[m - next]).sqrt();
-        if chord < rho * arc {
-            break;
-        }
-        tau = next;
-    }
-    tau
-}
-
-/// Planning-graph edges of §7 over nodes `2i` (a_i), `2i+1` (b_i): each segment,
-/// the closest endpoint pair of each topological edge (ties in the order aa, ab, ba, bb),
-/// and `(b_i, a_j)` for each temporal arc `i → j`. Duplicates are merged by [`Graph`].
-pub fn planning_edges(
-    a: &[Vec<f64>],
-    b: &[Vec<f64>],
-    topo: &[[u32; 2]],
-    temporal: &[(u32, u32)],
-) -> Vec<[u32; 2]> {
-    let mut out = Vec::with_capacity(a.len() + topo.len() + temporal.len());
-    for i in 0..a.len() as u32 {
-        out.push([2 * i, 2 * i + 1]);
-    }
-    for &[i, j] in topo {
-        let (iu, ju) = (i as usize, j as usize);
-        let cands = [
-            (dist2(&a[iu], &a[ju]), [2 * i, 2 * j]),
-            (dist2(&a[iu], &b[ju]), [2 * i, 2 * j + 1]),
-            (dist2(&b[iu], &a[ju]), [2 * i + 1, 2 * j]),
-            (dist2(&b[iu], &b[ju]), [2 * i + 1, 2 * j + 1]),
-        ];
-        let mut best = cands[0];
-        for c in &cands[1..] {
-            if c.0 < best.0 {
-                best = *c;
-            }
-        }
-        out.push(best.1);
-    }
-    for &(i, j) in temporal {
-        out.push([2 * i + 1, 2 * j]);
-    }
-    out
-}
-
-/// A portion `P = (p−, p+)` prepared for segment distances: its midpoint, its direction
-/// `u = p+ − p−` with length, and the weight of the parallel term.
-struct Portion {
-    mp: Vec<f64>,
-    u: Vec<f64>,
-    nu: f64,
-    scale: f64,
-}
-
-impl Portion {
-    fn new(p_minus: &[f64], p_plus: &[f64], parallel_scale: Option<f64>) -> Self {
-        let u: Vec<f64> = p_plus.iter().zip(p_minus).map(|(p, m)| p - m).collect();
-        let mp: Vec<f64> = p_plus
-            .iter()
-            .zip(p_minus)
-            .map(|(p, m)| 0.5 * (p + m))
-            .collect();
-        let nu = norm(&u);
-        let scale = parallel_scale.unwrap_or(0.5 * nu);
-        Portion { mp, u, nu, scale }
-    }
-
-    /// `d(S, P)` of a segment with `v = b − a` from `close2 = ‖m_S − m_P‖²`, `dot = v·u`
-    /// and `v2 = ‖v‖²`.
-    #[inline]
-    fn distance(&self, close2: f64, dot: f64, v2: f64, directed: bool) -> f64 {
-        let nv = v2.sqrt();
-        let par = if nv < 1e-12 || self.nu < 1e-12 {
-            0.0
-        } else {
-            let cos = dot / (nv * self.nu);
-            if directed {
-                1.0 - cos
-            } else {
-                1.0 - cos.abs()
-            }
-        };
-        close2.sqrt() + self.scale * par
     }
 }
 
@@ -479,18 +386,18 @@ impl Sgng {
                     *l += diff * diff;
                 }
             }
-            let hints = search::hints(self.search.last, &self.topo);
+            let hints = winners::hints(self.search.last, &self.topo);
             // Slack: the parallel term may round a hair below 0.
             let threshold = |u2: f64| {
                 let lim = u2 * (1.0 + 1e-9) + q.scale * 1e-12 + 1e-300;
                 lim * lim
             };
-            search::pruned(&lb, &hints, &none, exact, threshold)
+            winners::pruned(&lb, &hints, &none, exact, threshold)
         };
         let picked = match found {
             Some(((s1, d1), (s2, _))) => (s1, s2, d1),
             None => {
-                let (s1, s2) = search::full_scan(n, &none, exact);
+                let (s1, s2) = winners::full_scan(n, &none, exact);
                 (s1, s2, exact(s1))
             }
         };
@@ -619,8 +526,9 @@ impl Model for Sgng {
             self.last_dist = None;
         }
         // 6. insertion (two new nodes).
-        let cap = self.params.max_nodes.unwrap_or(usize::MAX);
-        if self.t.is_multiple_of(self.params.lambda) && 2 * self.n_segments() + 2 <= cap {
+        if self.t.is_multiple_of(self.params.lambda)
+            && params::room_for(self.params.max_nodes, 2 * self.n_segments(), 2)
+        {
             self.insert();
         }
         // 7. decay.
@@ -628,6 +536,12 @@ impl Model for Sgng {
         self.err.iter_mut().for_each(|e| *e *= z);
     }
 
+    fn core(&self) -> &dyn ModelCore {
+        self
+    }
+}
+
+impl ModelCore for Sgng {
     fn n_neurons(&self) -> usize {
         2 * self.n_segments()
     }
