@@ -239,9 +239,59 @@ pub fn notice_event(
         .map_err(ipc_err("notice event"))
 }
 
+/// File name of graph version `v` in a graph directory: what the trainer and
+/// `publish` write and the service scans for.
+pub fn version_file_name(v: u64) -> String {
+    format!("graph-v{v:06}.sonn")
+}
+
+/// The version in a `graph-v<digits>.sonn` name (`None` for other names,
+/// including the writer's `.graph-v….tmp.…` temporaries, and for versions above
+/// [`MAX_GRAPH_VERSION`]).
+pub fn parse_version_name(name: &str) -> Option<u64> {
+    let d = name.strip_prefix("graph-v")?.strip_suffix(".sonn")?;
+    if d.is_empty() || !d.bytes().all(|b| b.is_ascii_digit()) {
+        return None;
+    }
+    d.parse().ok().filter(|&v| v <= MAX_GRAPH_VERSION)
+}
+
+/// The `graph-v*.sonn` files of `dir`, newest version first.
+pub fn list_versions(dir: &std::path::Path) -> std::io::Result<Vec<(u64, std::path::PathBuf)>> {
+    let mut v: Vec<(u64, std::path::PathBuf)> = std::fs::read_dir(dir)?
+        .flatten()
+        .filter_map(|e| {
+            let name = e.file_name();
+            parse_version_name(name.to_str()?).map(|ver| (ver, e.path()))
+        })
+        .collect();
+    v.sort_by_key(|e| std::cmp::Reverse(e.0));
+    Ok(v)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn version_names_round_trip_and_refuse_others() {
+        assert_eq!(version_file_name(42), "graph-v000042.sonn");
+        assert_eq!(parse_version_name("graph-v000042.sonn"), Some(42));
+        assert_eq!(
+            parse_version_name(&version_file_name(1234567)),
+            Some(1234567)
+        );
+        for bad in [
+            "graph-v.sonn",
+            "graph-v12a.sonn",
+            ".graph-v000001.sonn.tmp.1.2",
+            "graph-v1.json",
+        ] {
+            assert_eq!(parse_version_name(bad), None, "{bad}");
+        }
+        let over = format!("graph-v{}.sonn", MAX_GRAPH_VERSION + 1);
+        assert_eq!(parse_version_name(&over), None);
+    }
 
     #[test]
     fn strings_are_cut_at_char_boundaries() {

@@ -29,8 +29,7 @@ use crate::graph::file::{
     publish_with, GraphFile, OpenError, OpenPolicy, PublishOptions, ReadOptions, WriteError,
 };
 use crate::service::config::{ConfigError, ServiceConfig};
-use crate::service::swap::{list_versions, parse_version_name, version_file_name, SwapError};
-use sonnplan_ipc::swap::MAX_GRAPH_VERSION;
+use sonnplan_ipc::swap::{list_versions, parse_version_name, version_file_name, MAX_GRAPH_VERSION};
 use std::io::Write as _;
 
 /// Why publishing failed.
@@ -53,8 +52,13 @@ pub enum PublishError {
         source: OpenError,
     },
     /// The graph directory cannot be listed.
-    #[error(transparent)]
-    Dir(#[from] SwapError),
+    #[error("graph directory {path}: {source}; create it or name another graph directory")]
+    Dir {
+        /// The directory.
+        path: PathBuf,
+        /// The OS error.
+        source: std::io::Error,
+    },
     /// A file of this version already exists (published files are never replaced).
     #[error(
         "{0} already exists: published versions are never overwritten; publish a higher version"
@@ -127,8 +131,12 @@ pub struct Placed {
 }
 
 /// The highest version named in `dir` (0 if none).
-pub fn max_version(dir: &Path) -> Result<u64, SwapError> {
-    Ok(list_versions(dir)?.first().map_or(0, |(v, _)| *v))
+pub fn max_version(dir: &Path) -> Result<u64, PublishError> {
+    let versions = list_versions(dir).map_err(|source| PublishError::Dir {
+        path: dir.into(),
+        source,
+    })?;
+    Ok(versions.first().map_or(0, |(v, _)| *v))
 }
 
 /// Removes writer temporaries (`.<name>.tmp.<pid>.<n>`) of processes that no

@@ -88,12 +88,9 @@ pub enum RetrainError {
     /// The graph file cannot be written.
     #[error(transparent)]
     Write(#[from] WriteError),
-    /// Announcing failed.
+    /// The graph directory cannot be listed, or announcing failed.
     #[error(transparent)]
     Publish(#[from] PublishError),
-    /// The graph directory cannot be listed.
-    #[error(transparent)]
-    Dir(#[from] crate::service::swap::SwapError),
 }
 
 /// What a retraining run did (`--json` prints exactly this).

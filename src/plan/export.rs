@@ -22,8 +22,7 @@ use crate::scene::Scene;
 /// Landmarks stored for the length metric's A* bound.
 pub const LANDMARKS: usize = 16;
 
-/// Margin added to every sweep radius for rounding the capsule ends to f32 (metres).
-pub const F32_MARGIN_M: f64 = 1e-5;
+pub use super::check::F32_MARGIN_M;
 
 /// The forward kinematics the exporter needs to bound the tool's sweep along
 /// each edge. Implemented for the robot model; tests use simple closed-form arms.

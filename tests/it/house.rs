@@ -1,19 +1,39 @@
 //! House rules of `src/`, checked on the source text:
-//! - no two top-level modules refer to each other (`crate::a` in `b` and
-//!   `crate::b` in `a`): the modules form layers, and a cycle means a type or
-//!   an algorithm sits in the wrong one;
+//! - the top-level modules form the layers of [`LAYERS`], and code refers only to
+//!   modules of lower layers: a reference up or sideways (to a module of the same
+//!   layer) fails, named by file and line, so no cycle of any length can form;
+//! - inside every module, its child modules refer to each other without a cycle
+//!   (`graph::file::open` → `validate` → `open` fails);
 //! - no file has more than [`MAX_LINES`] lines before its test module: a
 //!   longer file holds more than one capability.
 //!
-//! References are `crate::<module>` paths (also in `use crate::{a, b}`
-//! groups, and `super::` chains that climb to the crate root) outside
-//! comments, string literals and `#[cfg(test)]` items.
+//! References are `crate::` paths (also in `use crate::{a, b}` groups) and
+//! `super::` paths, outside comments, string literals and `#[cfg(test)]` items. A
+//! path that names an item re-exported by a parent (`super::Graph`) is not traced to
+//! the child that defines it. `sonnplan_ipc`, the wire contract, is a crate of its
+//! own below all of these: `graph` and `service` may use its constants.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
 /// Most lines a file of `src/` may have before its `#[cfg(test)]` module.
-const MAX_LINES: usize = 700;
+const MAX_LINES: usize = 600;
+
+/// The top-level modules of `src/`, lowest layer first. A module may refer to the
+/// modules of the layers before its own, never to its own layer's or a later one's.
+/// `progress` (the progress bar) and `testing` (the counting allocator of tests) are
+/// leaves that `data`, `sonn` and tests use.
+const LAYERS: &[&[&str]] = &[
+    &["robot", "graph", "progress", "testing"],
+    &["scene"],
+    &["data"],
+    &["sonn"],
+    &["plan"],
+    &["metrics", "plot"],
+    &["service"],
+    &["client", "study"],
+    &["cli"],
+];
 
 /// A source file with comments and string/char literals blanked (newlines
 /// kept, so positions map to lines).
@@ -179,49 +199,77 @@ fn ident_at(code: &[u8], mut i: usize) -> (String, usize) {
     (String::from_utf8_lossy(&code[s..i]).into_owned(), i)
 }
 
-/// The crate-root names a file's code refers to, with the line of each use.
-/// `depth`: how many modules deep the file is (`src/plan/mod.rs` 1,
-/// `src/plan/labels.rs` 2), so that `super::` chains reaching the root count.
-fn root_refs(code: &[u8], depth: usize) -> Vec<(String, usize)> {
+/// Reads the path segments from `i` on (`a::b::c`), stopping before a `{`;
+/// returns them and where they end.
+fn segments_at(code: &[u8], mut i: usize) -> (Vec<String>, usize) {
+    let mut segs = Vec::new();
+    loop {
+        let (name, end) = ident_at(code, i);
+        if name.is_empty() {
+            return (segs, i);
+        }
+        segs.push(name);
+        i = end;
+        if code[i..].starts_with(b"::") {
+            i += 2;
+            if code.get(i) == Some(&b'{') {
+                return (segs, i);
+            }
+        } else {
+            return (segs, i);
+        }
+    }
+}
+
+/// The module paths a file's code refers to, made absolute from the crate root, with
+/// the line of each: `crate::a::b` is `[a, b]`, `super::x` in module `[p, q]` is
+/// `[p, x]`; a `{..}` group gives one path per element (its leading segments).
+fn paths(code: &[u8], module: &[String]) -> Vec<(Vec<String>, usize)> {
     let ident = |c: u8| c.is_ascii_alphanumeric() || c == b'_';
-    let mut refs = Vec::new();
+    let mut out = Vec::new();
     let mut i = 0;
     while i < code.len() {
         let at_word = i == 0 || !ident(code[i - 1]);
         let mut j = i;
-        let mut supers = 0;
-        if at_word && code[i..].starts_with(b"crate::") {
+        let base: Vec<String> = if at_word && code[i..].starts_with(b"crate::") {
             j += b"crate::".len();
+            Vec::new()
         } else if at_word && code[i..].starts_with(b"super::") {
+            let mut up = 0;
             while code[j..].starts_with(b"super::") {
-                supers += 1;
+                up += 1;
                 j += b"super::".len();
             }
-            if supers < depth {
+            if up > module.len() {
                 i = j;
                 continue;
             }
+            module[..module.len() - up].to_vec()
         } else {
             i += 1;
             continue;
-        }
+        };
         let line = line_of(code, i);
-        if code.get(j) == Some(&b'{') {
-            // `crate::{a::x, b}`: the first name of each top-level element.
-            let mut k = j + 1;
+        let (mut prefix, end) = segments_at(code, j);
+        prefix.splice(0..0, base);
+        if code.get(end) == Some(&b'{') {
+            // One path per top-level element of the group.
+            let mut k = end + 1;
             let mut nest = 0;
-            let mut expect_name = true;
+            let mut expect = true;
             while k < code.len() {
                 match code[k] {
                     b'{' => nest += 1,
                     b'}' if nest == 0 => break,
                     b'}' => nest -= 1,
-                    b',' if nest == 0 => expect_name = true,
-                    c if expect_name && ident(c) => {
-                        let (name, end) = ident_at(code, k);
-                        refs.push((name, line));
-                        expect_name = false;
-                        k = end;
+                    b',' if nest == 0 => expect = true,
+                    c if expect && nest == 0 && ident(c) => {
+                        let (segs, e) = segments_at(code, k);
+                        let mut p = prefix.clone();
+                        p.extend(segs.into_iter().filter(|s| s != "self"));
+                        out.push((p, line));
+                        expect = false;
+                        k = e;
                         continue;
                     }
                     _ => {}
@@ -230,12 +278,11 @@ fn root_refs(code: &[u8], depth: usize) -> Vec<(String, usize)> {
             }
             i = k;
         } else {
-            let (name, end) = ident_at(code, j);
-            refs.push((name, line));
+            out.push((prefix, line));
             i = end;
         }
     }
-    refs
+    out
 }
 
 fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
@@ -253,38 +300,30 @@ fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
     }
 }
 
-/// How many modules deep `rel` (relative to `src/`) is: `plan/mod.rs` 1,
-/// `plan/labels.rs` 2, `graph/file/write.rs` 3.
-fn module_depth(rel: &Path) -> usize {
-    let parts = rel.components().count();
-    if rel.file_name().is_some_and(|n| n == "mod.rs") {
-        parts - 1
-    } else {
-        parts
+/// The module path of a file relative to `src/`: `plan/mod.rs` is `[plan]`,
+/// `graph/file/open.rs` `[graph, file, open]`.
+fn module_path(rel: &Path) -> Vec<String> {
+    let mut m: Vec<String> = rel
+        .components()
+        .map(|c| c.as_os_str().to_string_lossy().into_owned())
+        .collect();
+    let last = m.pop().unwrap();
+    if last != "mod.rs" {
+        m.push(last.trim_end_matches(".rs").to_string());
     }
+    m
 }
 
-#[test]
-fn house_no_module_cycles_and_no_overlong_files() {
-    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+/// What is wrong with the tree of sources under `src`, one line a finding.
+fn house_findings(src: &Path) -> Vec<String> {
     let mut files = Vec::new();
-    rust_files(&src, &mut files);
-    // The top-level modules: directories and files of `src/` beside the crate roots.
-    let mut top: Vec<String> = std::fs::read_dir(&src)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.is_dir() || p.extension().is_some_and(|x| x == "rs"))
-        .map(|p| p.file_stem().unwrap().to_string_lossy().into_owned())
-        .filter(|n| n != "lib" && n != "main")
-        .collect();
-    top.sort();
-    assert!(top.len() > 5, "found only {top:?} in {}", src.display());
-
-    // (from, to) → the places `from` refers to `to`.
-    let mut deps: BTreeMap<(String, String), Vec<String>> = BTreeMap::new();
-    let mut long = Vec::new();
+    rust_files(src, &mut files);
+    let layer_of = |m: &str| LAYERS.iter().position(|l| l.contains(&m));
+    let mut modules: BTreeSet<Vec<String>> = BTreeSet::new();
+    let mut refs = Vec::new();
+    let mut findings = Vec::new();
     for f in &files {
-        let rel = f.strip_prefix(&src).unwrap();
+        let rel = f.strip_prefix(src).unwrap();
         let text = std::fs::read_to_string(f).unwrap();
         let mut code = code_only(&text);
         let test_mod = strip_test_items(&mut code);
@@ -293,53 +332,190 @@ fn house_no_module_cycles_and_no_overlong_files() {
             None => text.lines().count(),
         };
         if lines > MAX_LINES {
-            long.push(format!("src/{}: {lines} lines", rel.display()));
+            findings.push(format!(
+                "src/{}: {lines} lines before its tests (at most {MAX_LINES})",
+                rel.display()
+            ));
         }
-        let first = rel
-            .components()
-            .next()
-            .unwrap()
-            .as_os_str()
-            .to_string_lossy();
-        let module = first.trim_end_matches(".rs").to_string();
-        if module == "lib" || module == "main" {
+        let module = module_path(rel);
+        if module.len() == 1 && (module[0] == "lib" || module[0] == "main") {
             continue;
         }
-        for (name, line) in root_refs(&code, module_depth(rel)) {
-            if name != module && top.contains(&name) {
-                deps.entry((module.clone(), name))
-                    .or_default()
-                    .push(format!("src/{}:{line}", rel.display()));
+        if layer_of(&module[0]).is_none() {
+            findings.push(format!(
+                "src/{}: module `{}` is in no layer of LAYERS",
+                rel.display(),
+                module[0]
+            ));
+        }
+        for (p, line) in paths(&code, &module) {
+            refs.push((module.clone(), p, format!("src/{}:{line}", rel.display())));
+        }
+        modules.insert(module);
+    }
+    // (parent, from child, to child) → where.
+    let mut edges: BTreeMap<(Vec<String>, String, String), Vec<String>> = BTreeMap::new();
+    for (from, to, at) in refs {
+        let common = from.iter().zip(&to).take_while(|(a, b)| a == b).count();
+        if common >= from.len() || common >= to.len() {
+            continue; // a module's own items, an ancestor's or a descendant's
+        }
+        let parent = from[..common].to_vec();
+        let mut target = parent.clone();
+        target.push(to[common].clone());
+        if !modules.contains(&target) {
+            continue; // an item, not a module
+        }
+        if parent.is_empty() {
+            let (a, b) = (&from[0], &to[0]);
+            if let (Some(la), Some(lb)) = (layer_of(a), layer_of(b)) {
+                if lb >= la {
+                    let way = if lb == la { "sideways" } else { "up" };
+                    findings.push(format!("{at}: `{a}` refers {way} to `{b}`"));
+                }
             }
         }
+        edges
+            .entry((parent, from[common].clone(), to[common].clone()))
+            .or_default()
+            .push(at);
     }
+    findings.extend(cycles(&edges));
+    findings
+}
 
-    let mut cycles = Vec::new();
-    for ((a, b), here) in &deps {
-        if a < b {
-            if let Some(back) = deps.get(&(b.clone(), a.clone())) {
-                cycles.push(format!(
-                    "{a} <-> {b}\n  {a} -> {b}: {}\n  {b} -> {a}: {}",
-                    here.join(", "),
-                    back.join(", ")
-                ));
+/// Cycles among the children of each module, one finding a cycle with the places
+/// of its references.
+fn cycles(edges: &BTreeMap<(Vec<String>, String, String), Vec<String>>) -> Vec<String> {
+    let mut by_parent: BTreeMap<&Vec<String>, BTreeMap<&str, Vec<&str>>> = BTreeMap::new();
+    for (p, a, b) in edges.keys() {
+        by_parent
+            .entry(p)
+            .or_default()
+            .entry(a.as_str())
+            .or_default()
+            .push(b.as_str());
+    }
+    let mut found = Vec::new();
+    for (parent, graph) in &by_parent {
+        // Depth-first search; a back edge closes a cycle, reported once per start node.
+        let mut done: BTreeSet<&str> = BTreeSet::new();
+        for &start in graph.keys() {
+            if done.contains(start) {
+                continue;
+            }
+            let mut stack: Vec<(&str, usize)> = vec![(start, 0)];
+            let mut on_path: Vec<&str> = vec![start];
+            while let Some((node, next)) = stack.pop() {
+                let succ = graph.get(node).map(Vec::as_slice).unwrap_or(&[]);
+                if next == succ.len() {
+                    on_path.pop();
+                    done.insert(node);
+                    continue;
+                }
+                stack.push((node, next + 1));
+                let to = succ[next];
+                if let Some(k) = on_path.iter().position(|&n| n == to) {
+                    let cyc: Vec<&str> = on_path[k..].to_vec();
+                    let places: Vec<String> = cyc
+                        .iter()
+                        .zip(cyc.iter().cycle().skip(1))
+                        .map(|(a, b)| {
+                            let at = &edges[&((*parent).clone(), a.to_string(), b.to_string())];
+                            format!("{a} -> {b}: {}", at.join(", "))
+                        })
+                        .collect();
+                    let name = if parent.is_empty() {
+                        "crate".to_string()
+                    } else {
+                        parent.join("::")
+                    };
+                    found.push(format!(
+                        "cycle in `{name}`: {} -> {}\n  {}",
+                        cyc.join(" -> "),
+                        to,
+                        places.join("\n  ")
+                    ));
+                } else if !done.contains(to) {
+                    on_path.push(to);
+                    stack.push((to, 0));
+                }
             }
         }
     }
-    let mut report = String::new();
-    if !cycles.is_empty() {
-        report += &format!(
-            "top-level modules that refer to each other:\n{}\n",
-            cycles.join("\n")
-        );
+    found.sort();
+    found.dedup();
+    found
+}
+
+#[test]
+fn house_layers_hold_no_cycles_and_no_overlong_files() {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let findings = house_findings(&src);
+    assert!(findings.is_empty(), "{}", findings.join("\n"));
+}
+
+/// A tree written under the test's scratch directory.
+fn tree(name: &str, files: &[(&str, &str)]) -> PathBuf {
+    let root = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&root);
+    for (p, text) in files {
+        let f = root.join(p);
+        std::fs::create_dir_all(f.parent().unwrap()).unwrap();
+        std::fs::write(f, text).unwrap();
     }
-    if !long.is_empty() {
-        report += &format!(
-            "files over {MAX_LINES} lines before their tests:\n  {}\n",
-            long.join("\n  ")
-        );
-    }
-    assert!(report.is_empty(), "{report}");
+    root
+}
+
+#[test]
+fn house_checker_fails_on_a_planted_upward_reference_and_a_cycle() {
+    let src = tree(
+        "house-planted",
+        &[
+            ("lib.rs", "pub mod robot;\npub mod scene;\npub mod plan;\n"),
+            ("robot/mod.rs", "mod a;\nmod b;\n"),
+            // Line 2 points up: robot is below plan.
+            (
+                "robot/a.rs",
+                "use super::b::X;\nuse crate::plan::Planner;\n",
+            ),
+            ("robot/b.rs", "pub struct X;\nuse super::a;\n"),
+            (
+                "scene/mod.rs",
+                "use crate::robot::X;\nuse crate::scene::Y;\n",
+            ),
+            (
+                "plan/mod.rs",
+                "use crate::{robot, scene::Y};\npub struct Planner;\n",
+            ),
+        ],
+    );
+    let f = house_findings(&src);
+    assert!(
+        f.contains(&"src/robot/a.rs:2: `robot` refers up to `plan`".to_string()),
+        "{f:#?}"
+    );
+    assert!(
+        f.iter()
+            .any(|l| l.starts_with("cycle in `robot`: a -> b -> a")
+                && l.contains("a -> b: src/robot/a.rs:1")
+                && l.contains("b -> a: src/robot/b.rs:2")),
+        "{f:#?}"
+    );
+    // scene -> robot and plan -> robot, scene point down; nothing else is found.
+    assert_eq!(f.len(), 2, "{f:#?}");
+
+    let sideways = tree(
+        "house-sideways",
+        &[
+            ("robot/mod.rs", "use crate::graph::Csr;\n"),
+            ("graph/mod.rs", "pub struct Csr;\n"),
+        ],
+    );
+    assert_eq!(
+        house_findings(&sideways),
+        ["src/robot/mod.rs:1: `robot` refers sideways to `graph`"]
+    );
 }
 
 #[test]
@@ -360,9 +536,17 @@ mod tests {
     let mut code = code_only(text);
     let test_line = strip_test_items(&mut code);
     assert_eq!(test_line, Some(9));
-    let names: Vec<String> = root_refs(&code, 2).into_iter().map(|r| r.0).collect();
-    assert_eq!(names, ["b", "c", "d", "h"]);
+    let module: Vec<String> = ["p", "q"].map(String::from).to_vec();
+    let firsts: Vec<String> = paths(&code, &module)
+        .into_iter()
+        .map(|(p, _)| p.join("::"))
+        .collect();
+    assert_eq!(firsts, ["b::X", "c", "d::Y", "h::f"]);
     // Three modules deep, `super::super` stays below the crate root.
-    let names: Vec<String> = root_refs(&code, 3).into_iter().map(|r| r.0).collect();
-    assert_eq!(names, ["b", "c", "h"]);
+    let module: Vec<String> = ["p", "q", "r"].map(String::from).to_vec();
+    let firsts: Vec<String> = paths(&code, &module)
+        .into_iter()
+        .map(|(p, _)| p.join("::"))
+        .collect();
+    assert_eq!(firsts, ["b::X", "c", "p::d::Y", "h::f"]);
 }

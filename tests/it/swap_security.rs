@@ -61,7 +61,7 @@ fn a_fifo_as_start_up_graph_fails_fast_with_a_clear_message() {
 /// and checksums all of it (the payload CRC is then wrong).
 fn big_graph(s: &Setup, v: u64, len: u64) -> std::path::PathBuf {
     let good = write_version(s.dir.path(), &chain_graph(100, v as usize), v);
-    let big = s.graphs.join(sonnplan::service::swap::version_file_name(v));
+    let big = s.graphs.join(sonnplan_ipc::swap::version_file_name(v));
     let mut b = std::fs::read(&good).unwrap();
     let mut h: Header = bytemuck::pod_read_unaligned(&b[..HEADER_LEN]);
     h.file_len = len;

@@ -5,7 +5,7 @@
 //! - [`assemble`]: lay out an image from its sections, [`publish_bytes`]: publish
 //!   it (temp file, fsync, rename, fsync dir); the sections are computed by
 //!   `crate::plan::export`
-//! - [`GraphFile`]: open and read (`open.rs`), validated once (`validate.rs`),
+//! - [`GraphFile`]: open and read (`open.rs`), header checked first (`header.rs`), validated once (`validate.rs`),
 //!   refused with one [`OpenError`] variant per defect class (`error.rs`)
 //! - [`FileView`]: typed slices for planning and nearest-neighbour lookups (`view.rs`)
 //! - [`Labels`], [`Landmarks`]: the hub-label and landmark sections as read (`labels.rs`)
@@ -13,6 +13,7 @@
 
 mod error;
 pub mod format;
+mod header;
 pub mod kdtree;
 mod labels;
 mod open;

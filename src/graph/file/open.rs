@@ -13,8 +13,8 @@ use super::error::OpenError;
 use super::format::{
     model_kind_str, Aabb, ArmInfo, EdgeSweep, Header, LabelInfo, ToolBall, FLAG_REDUCED, HEADER_LEN,
 };
+use super::header::check_header;
 use super::labels::{Labels, Landmarks};
-use super::validate::check_header;
 
 /// What to check beyond the file itself.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]

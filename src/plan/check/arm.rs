@@ -7,10 +7,11 @@
 use rayon::prelude::*;
 
 use crate::graph::file::Aabb;
-use crate::plan::export::F32_MARGIN_M;
 use crate::robot::Robot;
 use crate::scene::Scene;
 
+/// Margin added to every stored sweep radius and box for rounding them to f32 (metres).
+pub const F32_MARGIN_M: f64 = 1e-5;
 /// Margin of the exact whole-arm check stored per edge at export (metres).
 pub const ARM_MARGIN_M: f64 = 0.002;
 /// Target tool/arm motion between the samples of an edge's swept boxes (metres).

@@ -56,7 +56,7 @@ mod arm;
 mod joint;
 mod scene;
 
-pub use arm::{arm_digest, arm_sections, ARM_MARGIN_M};
+pub use arm::{arm_digest, arm_sections, ARM_MARGIN_M, F32_MARGIN_M};
 pub use joint::{JointBox, JointBoxes};
 pub use scene::{SceneCheck, MIN_INFLATE_M};
 

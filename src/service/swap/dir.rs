@@ -1,55 +1,31 @@
-//! The graph directory: version names (`graph-v000042.sonn`), listing the
-//! versions, resolving a path inside the directory, and the start-up scan
+//! The graph directory as the service reads it: listing the versions (their
+//! names, `graph-v000042.sonn`, are the wire contract's, `sonnplan_ipc::swap`), resolving a path inside the directory, and the start-up scan
 //! for the newest valid graph.
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 
-use sonnplan_ipc::swap::MAX_GRAPH_VERSION;
 use sonnplan_ipc::RefusalCode;
 
 use super::load::{load_bounded, Expect, Loaded};
-use super::{Refusal, SwapError};
+use super::{GraphRefusal, SwapError};
 use crate::service::config::ServiceConfig;
 
-/// File name of graph version `v` in a graph directory.
-pub fn version_file_name(v: u64) -> String {
-    format!("graph-v{v:06}.sonn")
-}
-
-/// The version in a `graph-v<digits>.sonn` name (`None` for other names,
-/// including the writer's `.graph-v….tmp.…` temporaries).
-pub fn parse_version_name(name: &str) -> Option<u64> {
-    let d = name.strip_prefix("graph-v")?.strip_suffix(".sonn")?;
-    if d.is_empty() || !d.bytes().all(|b| b.is_ascii_digit()) {
-        return None;
-    }
-    d.parse().ok().filter(|&v| v <= MAX_GRAPH_VERSION)
-}
-
-/// The `graph-v*.sonn` files of `dir`, newest version first.
+/// The `graph-v*.sonn` files of `dir`, newest version first
+/// ([`sonnplan_ipc::swap::list_versions`], the directory named in the error).
 pub fn list_versions(dir: &Path) -> Result<Vec<(u64, PathBuf)>, SwapError> {
-    let rd = std::fs::read_dir(dir).map_err(|source| SwapError::Dir {
+    sonnplan_ipc::swap::list_versions(dir).map_err(|source| SwapError::Dir {
         path: dir.into(),
         source,
-    })?;
-    let mut v: Vec<(u64, PathBuf)> = rd
-        .flatten()
-        .filter_map(|e| {
-            let name = e.file_name();
-            parse_version_name(name.to_str()?).map(|ver| (ver, e.path()))
-        })
-        .collect();
-    v.sort_by_key(|e| std::cmp::Reverse(e.0));
-    Ok(v)
+    })
 }
 
 /// `path` resolved (symbolic links followed), refused unless it names a file
 /// directly inside `dir` (already canonical): a notice or a directory entry
 /// cannot make the service open anything outside its graph directory.
-pub fn resolve_in_dir(path: &Path, dir: &Path) -> Result<PathBuf, Refusal> {
+pub fn resolve_in_dir(path: &Path, dir: &Path) -> Result<PathBuf, GraphRefusal> {
     let outside = || {
-        Refusal::new(
+        GraphRefusal::new(
             RefusalCode::BadPath,
             format!(
                 "{} is not a file of the graph directory {} (symbolic links resolved); publish into the graph directory",
@@ -59,7 +35,7 @@ pub fn resolve_in_dir(path: &Path, dir: &Path) -> Result<PathBuf, Refusal> {
         )
     };
     let abs = std::fs::canonicalize(path).map_err(|e| {
-        Refusal::new(
+        GraphRefusal::new(
             RefusalCode::Invalid,
             format!("{}: cannot open: {e}", path.display()),
         )
@@ -75,7 +51,7 @@ pub struct Scan {
     /// The newest valid graph, if any.
     pub loaded: Option<Loaded>,
     /// Newer files skipped, with the reason.
-    pub skipped: Vec<(PathBuf, Refusal)>,
+    pub skipped: Vec<(PathBuf, GraphRefusal)>,
 }
 
 /// Finds the newest valid `graph-v*.sonn` in `dir`, skipping invalid or
@@ -100,7 +76,7 @@ pub fn scan_graph_dir(dir: &Path, expect: &Expect, cfg: &ServiceConfig) -> Resul
             }
             Ok(l) => skipped.push((
                 p,
-                Refusal::new(
+                GraphRefusal::new(
                     RefusalCode::NoticeMismatch,
                     format!(
                         "name says version {ver}, header says {}; republish it with `sonnplan publish`",
@@ -115,20 +91,4 @@ pub fn scan_graph_dir(dir: &Path, expect: &Expect, cfg: &ServiceConfig) -> Resul
         loaded: None,
         skipped,
     })
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn version_names() {
-        assert_eq!(version_file_name(42), "graph-v000042.sonn");
-        assert_eq!(parse_version_name("graph-v000042.sonn"), Some(42));
-        assert_eq!(parse_version_name("graph-v1234567.sonn"), Some(1234567));
-        assert_eq!(parse_version_name(".graph-v000042.sonn.tmp.1.2"), None);
-        assert_eq!(parse_version_name("graph-v.sonn"), None);
-        assert_eq!(parse_version_name("graph-v12a.sonn"), None);
-        assert_eq!(parse_version_name("graph-v12.json"), None);
-    }
 }

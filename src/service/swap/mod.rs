@@ -39,7 +39,7 @@ use std::path::PathBuf;
 use sonnplan_ipc::{IpcError, RefusalCode};
 use thiserror::Error;
 
-pub use dir::{list_versions, parse_version_name, version_file_name};
+pub use dir::list_versions;
 pub use loader::start;
 pub use slot::SwapHandle;
 pub use startup::{startup, Initial, StartupError};
@@ -50,14 +50,14 @@ pub use status::SwapStatus;
 /// so it is text, not an error chain.
 #[derive(Debug, Clone, PartialEq, Eq, Error)]
 #[error("{reason}")]
-pub struct Refusal {
+pub struct GraphRefusal {
     /// The class.
     pub code: RefusalCode,
     /// What was wrong and what to do.
     pub reason: String,
 }
 
-impl Refusal {
+impl GraphRefusal {
     fn new(code: RefusalCode, reason: impl Into<String>) -> Self {
         Self {
             code,

@@ -15,7 +15,7 @@ use sonnplan::plan::export::{build_image, write_graph, ToolFk, WriteOptions};
 use sonnplan::plan::Planner;
 use sonnplan::robot::Robot;
 use sonnplan::scene::Scene;
-use sonnplan::service::swap::version_file_name;
+use sonnplan_ipc::swap::version_file_name;
 
 use super::graph_file::{synth_graph, TestArm};
 
