@@ -6,7 +6,7 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use sonnplan::graph::Graph;
-use sonnplan::plan::{IndexedGraph, Wavefront, WavefrontPlanner};
+use sonnplan::plan::{IndexedGraph, Wavefront};
 use sonnplan::sonn::distance::Norm;
 use sonnplan::sonn::gng::{Gng, GngParams};
 use sonnplan::sonn::Model;
@@ -102,11 +102,6 @@ fn bench(c: &mut Criterion) {
     c.bench_function("wavefront 10k far pair (neurons given)", |b| {
         b.iter(|| wf.plan_neurons(&g, far[0], far[1], &[], &mut out).unwrap())
     });
-    let mut bi = sonnplan::plan::BiWavefront::new(10_000).with_max_snap(f64::INFINITY);
-    c.bench_function(
-        "bidirectional wavefront 10k far pair (neurons given)",
-        |b| b.iter(|| bi.plan_neurons(&g, far[0], far[1], &[], &mut out).unwrap()),
-    );
     let (s, t) = (g.graph.weight(10).to_vec(), g.graph.weight(9_990).to_vec());
     c.bench_function("wavefront 10k far pair (with NN snap)", |b| {
         b.iter(|| wf.plan(&g, &s, &t, &[], &mut out).unwrap())

@@ -15,7 +15,7 @@ use graph_file_common::{synth_graph, Lcg, TestArm};
 use sonnplan::graph::file::{GraphFile, GraphMeta};
 use sonnplan::graph::Graph;
 use sonnplan::plan::export::{write_graph, WriteOptions};
-use sonnplan::plan::wavefront::{Wavefront, WavefrontPlanner};
+use sonnplan::plan::wavefront::Wavefront;
 use sonnplan::plan::{GraphView, IndexedGraph};
 
 const N: usize = 10_000;

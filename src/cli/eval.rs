@@ -35,8 +35,8 @@ pub struct Measures {
     /// Seed of the query set.
     #[arg(long, default_value_t = 7)]
     pub query_seed: u64,
-    /// Snap limit for start/goal (radians).
-    #[arg(long, default_value_t = sonnplan::plan::wavefront::DEFAULT_MAX_SNAP)]
+    /// Snap distance for start/goal (radians; default: the service's).
+    #[arg(long, default_value_t = sonnplan::plan::planner::SNAP_DISTANCE as f64)]
     pub max_snap: f64,
     /// Skip the C-measure (it costs one BFS per neuron of every graph).
     #[arg(long)]
@@ -84,7 +84,6 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         "unreachable_pairs": e.unreachable_pairs,
         "paths": e.paths,
         "paths_unreduced": e.paths_unreduced,
-        "bidirectional": e.bidirectional,
         "eval_seconds": t0.elapsed().as_secs_f64(),
     });
     if a.json {

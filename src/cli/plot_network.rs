@@ -12,7 +12,7 @@ use sonnplan::plan::check::SceneCheck;
 use sonnplan::plan::reduction::{reduce, DEFAULT_THRESHOLD};
 use sonnplan::plan::smooth::smooth;
 use sonnplan::plan::timing::{time_path, Limits};
-use sonnplan::plan::{IndexedGraph, Wavefront, WavefrontPlanner};
+use sonnplan::plan::{IndexedGraph, Wavefront};
 use sonnplan::plot::{chart3d, Camera};
 use sonnplan::sonn::checkpoint::Checkpoint;
 use sonnplan_ipc::trajectory::{path_length, Trajectory};

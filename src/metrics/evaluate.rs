@@ -11,7 +11,7 @@ use super::{sequence_preservation, PathStats, Query, SequenceStats};
 use crate::data::Dataset;
 use crate::graph::Graph;
 use crate::plan::reduction::{reduce, DEFAULT_THRESHOLD};
-use crate::plan::{BiWavefront, IndexedGraph, Wavefront, WavefrontPlanner};
+use crate::plan::IndexedGraph;
 use crate::sonn::{Model, ModelKind};
 
 /// How to evaluate (the defaults are `eval`'s).
@@ -21,7 +21,7 @@ pub struct EvalOptions {
     pub queries: usize,
     /// Seed of the query set.
     pub query_seed: u64,
-    /// Snap limit for start/goal (radians).
+    /// Snap distance for start/goal (radians; the service's by default).
     pub max_snap: f64,
     /// Compute the C-measure (one BFS per neuron, the costly part), before and after reduction.
     pub cm: bool,
@@ -32,7 +32,7 @@ impl Default for EvalOptions {
         EvalOptions {
             queries: 200,
             query_seed: 7,
-            max_snap: crate::plan::wavefront::DEFAULT_MAX_SNAP,
+            max_snap: crate::plan::planner::SNAP_DISTANCE as f64,
             cm: true,
         }
     }
@@ -51,19 +51,6 @@ pub struct ReductionSummary {
     pub remaining_long: usize,
     /// Whether every remaining long edge is a bridge.
     pub remaining_are_bridges: bool,
-}
-
-/// The bidirectional planner checked against the reference wavefront on the reduced graph.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct BidirSummary {
-    /// Queries for which both planners agree (same success, same path).
-    pub same_paths: usize,
-    /// Queries planned.
-    pub queries: usize,
-    /// Median time of the goal-rooted wavefront per query (µs).
-    pub reference_us_median: f64,
-    /// Median time of the bidirectional planner per query (µs).
-    pub bidirectional_us_median: f64,
 }
 
 /// Quality and path measures of one graph (SPEC §10–§12).
@@ -90,24 +77,14 @@ pub struct Evaluation {
     pub components: usize,
     /// Ordered neuron pairs in different components (unreduced; `None` without `cm`).
     pub unreachable_pairs: Option<u64>,
-    /// Path measures on the reduced graph.
+    /// Path measures on the reduced graph, as the service plans them.
     pub paths: PathStats,
-    /// Path measures on the unreduced graph.
+    /// Path measures on the unreduced graph, as the service plans them.
     pub paths_unreduced: PathStats,
-    /// Bidirectional planner vs reference.
-    pub bidirectional: BidirSummary,
     /// Path preservation along the training trajectories (unreduced graph).
     pub sequence: SequenceStats,
     /// Wall time of this evaluation (s).
     pub seconds: f64,
-}
-
-fn median_sorted(v: &[f64]) -> f64 {
-    if v.is_empty() {
-        f64::NAN
-    } else {
-        v[v.len() / 2]
-    }
 }
 
 /// Evaluates `model`'s planning graph on `data`, reporting no reduced edge
@@ -135,34 +112,8 @@ pub fn evaluate(g: &Graph, data: &Dataset, opts: &EvalOptions) -> Evaluation {
     let queries = Query::from_trajectories(data, opts.queries, opts.query_seed);
     let ig_red = IndexedGraph::new(red.clone());
     let ig = IndexedGraph::new(g.clone());
-    let mut wf = Wavefront::new(g.n_neurons()).with_max_snap(opts.max_snap);
-    let paths = path_metrics(&ig_red, &queries, &mut wf);
-    let paths_unreduced = path_metrics(&ig, &queries, &mut wf);
-    // The bidirectional planner on the reduced graph: same paths, timed.
-    let bidirectional = {
-        let mut bi = BiWavefront::new(g.n_neurons()).with_max_snap(opts.max_snap);
-        let (mut p1, mut p2) = (Vec::new(), Vec::new());
-        let mut same = 0usize;
-        let mut t_ref = Vec::new();
-        let mut t_bi = Vec::new();
-        for q in &queries {
-            let t = Instant::now();
-            let r1 = wf.plan(&ig_red, &q.start, &q.goal, &[], &mut p1).is_ok();
-            t_ref.push(t.elapsed().as_secs_f64() * 1e6);
-            let t = Instant::now();
-            let r2 = bi.plan(&ig_red, &q.start, &q.goal, &[], &mut p2).is_ok();
-            t_bi.push(t.elapsed().as_secs_f64() * 1e6);
-            same += usize::from(r1 == r2 && (!r1 || p1 == p2));
-        }
-        t_bi.sort_by(f64::total_cmp);
-        t_ref.sort_by(f64::total_cmp);
-        BidirSummary {
-            same_paths: same,
-            queries: queries.len(),
-            reference_us_median: median_sorted(&t_ref),
-            bidirectional_us_median: median_sorted(&t_bi),
-        }
-    };
+    let paths = path_metrics(&ig_red, &queries, opts.max_snap);
+    let paths_unreduced = path_metrics(&ig, &queries, opts.max_snap);
     Evaluation {
         neurons: g.n_neurons(),
         edges: g.n_edges(),
@@ -182,7 +133,6 @@ pub fn evaluate(g: &Graph, data: &Dataset, opts: &EvalOptions) -> Evaluation {
         unreachable_pairs: cm.map(|c| c.unreachable_pairs),
         paths,
         paths_unreduced,
-        bidirectional,
         sequence: sequence_preservation(g, data),
         seconds: t0.elapsed().as_secs_f64(),
     }

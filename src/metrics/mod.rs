@@ -11,10 +11,8 @@ mod paths;
 mod quality;
 mod sequence;
 
-pub use evaluate::{
-    evaluate, evaluate_model, BidirSummary, EvalOptions, Evaluation, ReductionSummary,
-};
-pub use paths::{path_metrics, PathMetrics, PathStats, Query};
+pub use evaluate::{evaluate, evaluate_model, EvalOptions, Evaluation, ReductionSummary};
+pub use paths::{path_metrics, PathMetrics, PathPlanner, PathStats, Query};
 pub use quality::{
     c_measure, components, quantization_error, topographic_error, CmReport, Nearest,
 };

@@ -1,10 +1,17 @@
-//! Path measures (SPEC §10.4) over a seeded set of start/goal queries.
+//! Path measures (SPEC §10.4) over a seeded set of start/goal queries, planned
+//! by the service's request planner ([`PathPlanner`]), so that they describe
+//! the paths the service serves.
+
+use std::time::Instant;
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use sonnplan_ipc::{PlanRequest, PlanResponse, Status};
 
 use crate::data::Dataset;
-use crate::plan::{IndexedGraph, Wavefront, WavefrontPlanner};
+use crate::plan::check::NoChecks;
+use crate::plan::planner::{PlannerError, MAX_SEARCHES};
+use crate::plan::{labelled_graph_image, IndexedGraph, Planner};
 use crate::sonn::distance::{chebyshev, dist2};
 
 /// Steps longer than this (Chebyshev) count as joint-angle jumps: 10°.
@@ -109,7 +116,8 @@ pub struct PathStats {
     pub queries: usize,
     /// Fraction with a path.
     pub success_rate: f64,
-    /// Failures by reason (`no-path`, `start-too-far`, `goal-too-far`, other).
+    /// Failures by reason (`no-path`, `start-too-far`, `goal-too-far`,
+    /// `path-too-long`, `unplannable` when the graph cannot be planned on, other).
     pub failures: std::collections::BTreeMap<String, usize>,
     /// Median neurons per path.
     pub resolution_median: f64,
@@ -125,7 +133,8 @@ pub struct PathStats {
     pub detour_median: f64,
     /// Median of [`PathMetrics::detour_best`] (path length over the graph's shortest).
     pub detour_best_median: f64,
-    /// Median planning time per query (µs; snap + wave + descent).
+    /// Median planning time per query (µs; the whole request: validation, snap,
+    /// search, waypoints).
     pub plan_us_median: f64,
 }
 
@@ -142,27 +151,64 @@ fn median(mut v: Vec<f64>) -> f64 {
     }
 }
 
-/// Plans every query with `wf` on `g` and summarises.
-pub fn path_metrics(g: &IndexedGraph, queries: &[Query], wf: &mut Wavefront) -> PathStats {
-    let mut out = Vec::with_capacity(g.graph.n_neurons());
+/// The planner paths are measured with: the service's request planner
+/// ([`Planner`]) on the graph's in-memory `.sonn` image with hub labels, with
+/// its default search (labels; breadth-first where labels cannot answer), snap
+/// distance and fallback to the next neurons, without collision checks (the
+/// service with `scene = "none"`): the path of a query is the one served for it.
+pub struct PathPlanner {
+    planner: Planner<NoChecks>,
+    out: Box<PlanResponse>,
+}
+
+impl PathPlanner {
+    /// A planner on `g` that snaps start and goal within `snap` (rad).
+    pub fn new(g: &IndexedGraph, snap: f64) -> Result<Self, PlannerError> {
+        let file = labelled_graph_image(&g.graph, 1).map_err(PlannerError::Image)?;
+        // The queries come from the data, which the joint limits admit: no limit here.
+        let limits = vec![[-f32::MAX, f32::MAX]; g.graph.dof()];
+        let planner = Planner::new(file, NoChecks, &limits, snap as f32, MAX_SEARCHES)?;
+        Ok(PathPlanner {
+            planner,
+            out: Box::default(),
+        })
+    }
+
+    /// Plans `q` as a request; the neuron path (`b_s … b_g`), or the failure's name.
+    pub fn plan(&mut self, q: &Query) -> Result<&[u32], &'static str> {
+        let start: Vec<f32> = q.start.iter().map(|&v| v as f32).collect();
+        let goal: Vec<f32> = q.goal.iter().map(|&v| v as f32).collect();
+        let req = PlanRequest::new(1, &start, &goal, u32::MAX);
+        *self.out = PlanResponse::default();
+        self.planner.plan(&req, Instant::now(), &mut self.out);
+        match self.out.status() {
+            Status::Ok => Ok(self.planner.last_path()),
+            Status::NoPath => Err("no-path"),
+            Status::StartUnreachable => Err("start-too-far"),
+            Status::GoalUnreachable => Err("goal-too-far"),
+            Status::PathTooLong => Err("path-too-long"),
+            _ => Err("other"),
+        }
+    }
+}
+
+/// Plans every query on `g` with [`PathPlanner`] (snap distance `snap`) and summarises.
+pub fn path_metrics(g: &IndexedGraph, queries: &[Query], snap: f64) -> PathStats {
+    let mut planner = PathPlanner::new(g, snap).ok();
     let mut ok = Vec::new();
     let mut times = Vec::new();
     let mut failures = std::collections::BTreeMap::new();
     for q in queries {
-        let t0 = std::time::Instant::now();
-        let r = wf.plan(g, &q.start, &q.goal, &[], &mut out);
+        let Some(p) = planner.as_mut() else {
+            *failures.entry("unplannable".to_string()).or_insert(0) += 1;
+            continue;
+        };
+        let t0 = Instant::now();
+        let r = p.plan(q);
         times.push(t0.elapsed().as_secs_f64() * 1e6);
         match r {
-            Ok(_) => ok.push(PathMetrics::of(g, &out)),
-            Err(e) => {
-                let key = match e {
-                    crate::plan::PlanError::NoPath { .. } => "no-path",
-                    crate::plan::PlanError::StartTooFar { .. } => "start-too-far",
-                    crate::plan::PlanError::GoalTooFar { .. } => "goal-too-far",
-                    _ => "other",
-                };
-                *failures.entry(key.to_string()).or_insert(0) += 1;
-            }
+            Ok(path) => ok.push(PathMetrics::of(g, path)),
+            Err(key) => *failures.entry(key.to_string()).or_insert(0) += 1,
         }
     }
     let col = |f: fn(&PathMetrics) -> f64| ok.iter().map(f).collect::<Vec<f64>>();

@@ -30,6 +30,16 @@ pub enum ImageError {
 /// An in-memory `.sonn` image of `graph` with header version `version`
 /// (no kinematics: joint-space checks only).
 pub fn graph_image(graph: &Graph, version: u64) -> Result<GraphFile, ImageError> {
+    image(graph, version, false)
+}
+
+/// [`graph_image`] with the hub labels an export stores, so that a planner
+/// searches it as it searches an exported file (labels by default).
+pub fn labelled_graph_image(graph: &Graph, version: u64) -> Result<GraphFile, ImageError> {
+    image(graph, version, true)
+}
+
+fn image(graph: &Graph, version: u64, labels: bool) -> Result<GraphFile, ImageError> {
     let meta = GraphMeta {
         model_kind: "json".into(),
         graph_version: version,
@@ -37,7 +47,7 @@ pub fn graph_image(graph: &Graph, version: u64) -> Result<GraphFile, ImageError>
     };
     let opts = WriteOptions {
         scene: None,
-        labels: false,
+        labels,
         ..WriteOptions::default()
     };
     let (img, _) = build_image(graph, &meta, &NoArm(graph.dof()), &opts)?;

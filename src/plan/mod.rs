@@ -11,7 +11,6 @@
 //! in-memory graph during evaluation and on the memory-mapped `.sonn` file in
 //! the service (where it must not allocate per request).
 
-pub mod bidir;
 pub mod check;
 pub mod export;
 pub mod finish;
@@ -25,13 +24,12 @@ pub mod smooth;
 pub mod timing;
 pub mod wavefront;
 
-pub use bidir::BiWavefront;
 pub use check::MotionCheck;
-pub use image::{graph_image, ImageError};
+pub use image::{graph_image, labelled_graph_image, ImageError};
 pub use planner::Planner;
 pub use reduction::{reduce, ReductionReport};
 pub use search::{Exclusion, Scratch};
-pub use wavefront::{PlanError, PlanInfo, Wavefront, WavefrontPlanner};
+pub use wavefront::{PlanError, PlanInfo, Wavefront};
 
 use crate::graph::file::FileView;
 use crate::graph::{Csr, Graph};

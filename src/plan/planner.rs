@@ -37,6 +37,11 @@ use crate::graph::GraphFile;
 pub const EXACT_SUSPECTS: usize = 512;
 /// Neurons tried per end when the nearest one's connecting segment collides.
 pub const SNAP_CANDIDATES: usize = 8;
+/// Default snap distance (Euclidean, rad): how far start and goal may be from
+/// the neuron they connect to (the service's `snap_distance`).
+pub const SNAP_DISTANCE: f32 = 0.6;
+/// Default searches per request (the service's `max_searches`).
+pub const MAX_SEARCHES: u32 = 64;
 
 /// Why a [`Planner`] could not be built.
 #[derive(Debug, thiserror::Error)]

@@ -164,27 +164,25 @@ pub fn wavefront(
     Ok((l0, visited))
 }
 
-/// The two wavefront planners ([`Wavefront`], [`super::BiWavefront`]) differ only
-/// in the search between the snapped neurons; the front end is this trait's.
-pub trait WavefrontPlanner {
-    /// Snap limit (radians), see [`DEFAULT_MAX_SNAP`].
-    fn max_snap(&self) -> f64;
-
+impl Wavefront {
     /// The search between two neurons, skipping the undirected edges in
     /// `excluded`: writes `b_s … b_g` to `out`, returns `(hops, labelled neurons)`.
-    fn plan_neurons(
+    pub fn plan_neurons(
         &mut self,
         g: &impl GraphView,
         bs: u32,
         bg: u32,
         excluded: &[[u32; 2]],
         out: &mut Vec<u32>,
-    ) -> Result<(u32, u32), PlanError>;
+    ) -> Result<(u32, u32), PlanError> {
+        self.exclude(g, excluded);
+        wavefront(g, &mut self.sc, &self.ex, bs, bg, out)
+    }
 
     /// Plans from `start` to `goal` ([`snap`], then [`Self::plan_neurons`]). Writes the
     /// neuron sequence `b_s … b_g` into `out` (cleared first); no heap allocation
     /// when `out` has capacity and the graph fits the buffers.
-    fn plan(
+    pub fn plan(
         &mut self,
         g: &impl GraphView,
         start: &[f64],
@@ -196,7 +194,7 @@ pub trait WavefrontPlanner {
         if g.n_neurons() == 0 {
             return Err(PlanError::EmptyGraph);
         }
-        let (bs, ds, bg, dg) = snap(g, start, goal, self.max_snap())?;
+        let (bs, ds, bg, dg) = snap(g, start, goal, self.max_snap)?;
         let (hops, visited) = self.plan_neurons(g, bs as u32, bg as u32, excluded, out)?;
         Ok(PlanInfo {
             start: bs as u32,
@@ -209,28 +207,10 @@ pub trait WavefrontPlanner {
     }
 }
 
-impl WavefrontPlanner for Wavefront {
-    fn max_snap(&self) -> f64 {
-        self.max_snap
-    }
-
-    fn plan_neurons(
-        &mut self,
-        g: &impl GraphView,
-        bs: u32,
-        bg: u32,
-        excluded: &[[u32; 2]],
-        out: &mut Vec<u32>,
-    ) -> Result<(u32, u32), PlanError> {
-        self.exclude(g, excluded);
-        wavefront(g, &mut self.sc, &self.ex, bs, bg, out)
-    }
-}
-
 /// Maps start and goal to their nearest neurons (SPEC §12 step 1), refusing a
 /// wrong joint count or a configuration farther than `max_snap` from every
 /// neuron. Returns `(start neuron, its distance, goal neuron, its distance)`.
-/// Shared by both planners and the service, so they refuse alike.
+/// The spec planner's rule; the service snaps with its own distance (`plan::planner`).
 pub fn snap(
     g: &impl GraphView,
     start: &[f64],

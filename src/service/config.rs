@@ -84,8 +84,8 @@ impl Default for ServiceConfig {
             spin_us: 200,
             iceoryx2_config: String::new(),
             max_clients: 64,
-            snap_distance: 0.6,
-            max_searches: 64,
+            snap_distance: crate::plan::planner::SNAP_DISTANCE,
+            max_searches: crate::plan::planner::MAX_SEARCHES,
             // The URDF is the one source of the limits; the config may narrow them.
             joint_limits: crate::robot::Robot::ur3()
                 .limits()

@@ -94,14 +94,10 @@ pub enum ServeError {
         /// Why.
         source: PlannerError,
     },
-    /// The `.sonn` file failed validation (or could not be mapped).
-    #[error("graph {path} refused: {source}")]
-    GraphFile {
-        /// The file.
-        path: String,
-        /// Why.
-        source: crate::graph::OpenError,
-    },
+    /// The `.sonn` file is refused as hot swap refuses it (invalid, not a
+    /// trusted regular file, too large, another dof or robot).
+    #[error("graph refused: {0}")]
+    GraphFile(#[from] swap::GraphRefusal),
     /// The scene file could not be loaded.
     #[error("scene {path}: {source}")]
     Scene {
@@ -142,17 +138,16 @@ pub struct Opened {
     pub weights: Vec<f32>,
 }
 
-/// Opens `path` for serving: a `.sonn` file is mapped and validated
-/// ([`crate::graph::GraphFile`]) and planned with the scene ([`sonn_planner`]);
+/// Opens `path` for serving: a `.sonn` file passes the checks of hot swap
+/// ([`swap::load::open_checked`]: owner, size, dof, robot, validation) and is
+/// planned with the scene ([`sonn_planner`]);
 /// a `.json` graph (tests, synthetic benchmarks) becomes an in-memory `.sonn`
 /// image planned with `cfg.joint_boxes` ([`build_planner`]).
 pub fn open_planner(path: &Path, cfg: &ServiceConfig) -> Result<Opened, ServeError> {
     let p = path.display().to_string();
     if path.extension().and_then(|e| e.to_str()) == Some("sonn") {
-        let file = crate::graph::GraphFile::open(path).map_err(|source| ServeError::GraphFile {
-            path: p.clone(),
-            source,
-        })?;
+        let expect = swap::load::Expect::from_config(cfg);
+        let (file, _) = swap::load::open_checked(path, &expect, cfg)?;
         let dof = file.dof();
         let weights = file.weights().to_vec();
         let planner = sonn_planner(file, cfg, &p)?;

@@ -9,7 +9,7 @@ use crate::support::graph_file::{queries, synth_graph};
 use sonnplan::graph::file::{GraphFile, GraphMeta, ReadOptions};
 use sonnplan::graph::Graph;
 use sonnplan::plan::export::{point_segment_distance, write_graph, WriteOptions};
-use sonnplan::plan::wavefront::{Wavefront, WavefrontPlanner};
+use sonnplan::plan::wavefront::Wavefront;
 use sonnplan::plan::IndexedGraph;
 use sonnplan::robot::Robot;
 

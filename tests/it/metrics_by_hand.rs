@@ -72,3 +72,29 @@ fn queries_are_seeded_and_cross_trajectories() {
         assert_ne!(q.start[0] + 1.0, q.goal[0]);
     }
 }
+
+#[test]
+fn path_statistics_are_planned_as_the_service_plans() {
+    use sonnplan::metrics::{path_metrics, EvalOptions, PathPlanner};
+    // eval and study snap like the service.
+    let served = sonnplan::service::ServiceConfig::default().snap_distance;
+    assert_eq!(EvalOptions::default().max_snap, served as f64);
+    let ig = IndexedGraph::new(line());
+    let q = |s: f64, g: f64| Query {
+        start: vec![s],
+        goal: vec![g],
+    };
+    // Start 0.5 before neuron 0: within the service's 0.6 rad (the spec wavefront's π/9
+    // would refuse it); 0.7 before it: too far; the isolated neuron 3: no path.
+    let queries = [q(-0.5, 3.0), q(-0.7, 3.0), q(0.0, 10.2), q(1.1, 0.2)];
+    let s = path_metrics(&ig, &queries, served as f64);
+    assert_eq!(s.queries, 4);
+    assert_eq!(s.success_rate, 0.5);
+    assert_eq!(s.failures.get("start-too-far"), Some(&1));
+    assert_eq!(s.failures.get("no-path"), Some(&1));
+    let mut p = PathPlanner::new(&ig, served as f64).unwrap();
+    assert_eq!(p.plan(&queries[0]), Ok(&[0u32, 1, 2][..]));
+    assert_eq!(p.plan(&queries[3]), Ok(&[1u32, 0][..]));
+    // Median of the two paths' neuron counts (3 and 2).
+    assert_eq!(s.resolution_median, 2.5);
+}

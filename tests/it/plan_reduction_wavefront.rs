@@ -3,7 +3,7 @@
 use proptest::prelude::*;
 use sonnplan::graph::Graph;
 use sonnplan::plan::reduction::{reduce, DEFAULT_THRESHOLD};
-use sonnplan::plan::wavefront::{PlanError, Wavefront, WavefrontPlanner};
+use sonnplan::plan::wavefront::{PlanError, Wavefront};
 use sonnplan::plan::{GraphView, IndexedGraph};
 use std::collections::VecDeque;
 
@@ -177,11 +177,6 @@ proptest! {
             wf.plan_neurons(&ig, s as u32, t as u32, &excluded, &mut out).ok().map(|_| out.clone())
         };
         prop_assert_eq!(&got, &want);
-        // The bidirectional planner returns the same path.
-        let mut bi = sonnplan::plan::BiWavefront::new(1).with_max_snap(f64::INFINITY);
-        let mut out2 = Vec::new();
-        let got2 = bi.plan_neurons(&ig, s as u32, t as u32, &excluded, &mut out2).ok().map(|_| out2.clone());
-        prop_assert_eq!(got2, want);
     }
 }
 

@@ -8,7 +8,7 @@ use std::time::{Duration, Instant};
 
 use sonnplan_ipc::RefusalCode;
 
-use super::Refusal;
+use super::GraphRefusal;
 use crate::graph::file::{GraphFile, OpenError, OpenPolicy, ReadOptions};
 use crate::service::config::ServiceConfig;
 use crate::service::planner::Planner;
@@ -53,12 +53,19 @@ fn robot_of(meta: Option<&str>) -> Option<String> {
 
 /// Opens and validates `path` ([`GraphFile::open_guarded`]: no blocking,
 /// regular files of a trusted owner only, header first, size bound, private
-/// copy), checks dof and robot, builds the planner. Symbolic links are
-/// resolved first and the resolved path is opened without following links.
-pub fn load_sonn(path: &Path, expect: &Expect, cfg: &ServiceConfig) -> Result<Loaded, Refusal> {
+/// copy) and checks dof and robot: the checks every graph passes before it is
+/// served, hot-swapped or opened by [`crate::service::open_planner`]. Symbolic
+/// links are resolved first and the resolved path is opened without following
+/// links; returns the file and that path.
+pub fn open_checked(
+    path: &Path,
+    expect: &Expect,
+    cfg: &ServiceConfig,
+) -> Result<(GraphFile, std::path::PathBuf), GraphRefusal> {
     let shown = path.display().to_string();
-    let abs = std::fs::canonicalize(path)
-        .map_err(|e| Refusal::new(RefusalCode::Invalid, format!("{shown}: cannot open: {e}")))?;
+    let abs = std::fs::canonicalize(path).map_err(|e| {
+        GraphRefusal::new(RefusalCode::Invalid, format!("{shown}: cannot open: {e}"))
+    })?;
     let file = GraphFile::open_guarded(
         &abs,
         ReadOptions {
@@ -71,16 +78,16 @@ pub fn load_sonn(path: &Path, expect: &Expect, cfg: &ServiceConfig) -> Result<Lo
         },
     )
     .map_err(|e| match e {
-        OpenError::DofMismatch { .. } => Refusal::new(
+        OpenError::DofMismatch { .. } => GraphRefusal::new(
             RefusalCode::DofMismatch,
             format!("{shown}: {e}; the service plans for dof {}", expect.dof),
         ),
-        e => Refusal::new(RefusalCode::Invalid, format!("{shown}: {e}")),
+        e => GraphRefusal::new(RefusalCode::Invalid, format!("{shown}: {e}")),
     })?;
     if !expect.robot.is_empty() {
         if let Some(r) = robot_of(file.meta_json()) {
             if r != expect.robot {
-                return Err(Refusal::new(
+                return Err(GraphRefusal::new(
                     RefusalCode::RobotMismatch,
                     format!(
                         "{shown} was built for robot `{r}`, the service plans for `{}`; train on this robot's data",
@@ -90,13 +97,24 @@ pub fn load_sonn(path: &Path, expect: &Expect, cfg: &ServiceConfig) -> Result<Lo
             }
         }
     }
+    Ok((file, abs))
+}
+
+/// [`open_checked`], then builds the planner.
+pub fn load_sonn(
+    path: &Path,
+    expect: &Expect,
+    cfg: &ServiceConfig,
+) -> Result<Loaded, GraphRefusal> {
+    let shown = path.display().to_string();
+    let (file, abs) = open_checked(path, expect, cfg)?;
     let checksum = file.header().payload_crc32 as u64;
     let size = file.file_len() as u64;
     let version = file.graph_version();
     // The planner owns the mapping: it is unmapped when the planner is
     // dropped, which hot swap does on the loader thread.
     let planner = crate::service::sonn_planner(file, cfg, &shown).map_err(|e| {
-        Refusal::new(
+        GraphRefusal::new(
             RefusalCode::Unservable,
             format!("{shown} cannot be served: {e}"),
         )
@@ -119,7 +137,7 @@ pub fn load_bounded(
     expect: &Expect,
     cfg: &ServiceConfig,
     stop: &AtomicBool,
-) -> Result<Loaded, Refusal> {
+) -> Result<Loaded, GraphRefusal> {
     let (tx, rx) = std::sync::mpsc::sync_channel(1);
     let (p, e, c) = (path.to_path_buf(), expect.clone(), cfg.clone());
     std::thread::Builder::new()
@@ -128,7 +146,7 @@ pub fn load_bounded(
             let _ = tx.send(load_sonn(&p, &e, &c));
         })
         .map_err(|e| {
-            Refusal::new(
+            GraphRefusal::new(
                 RefusalCode::Unservable,
                 format!(
                     "cannot start a loader worker: {e}; the machine is out of threads or memory"
@@ -141,7 +159,7 @@ pub fn load_bounded(
         match rx.recv_timeout(Duration::from_millis(20)) {
             Ok(r) => return r,
             Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => {
-                return Err(Refusal::new(
+                return Err(GraphRefusal::new(
                     RefusalCode::Unservable,
                     format!(
                         "{}: the loader worker failed (a bug); publish again",
@@ -152,13 +170,13 @@ pub fn load_bounded(
             Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {}
         }
         if stop.load(Ordering::Acquire) {
-            return Err(Refusal::new(
+            return Err(GraphRefusal::new(
                 RefusalCode::Unservable,
                 "the service is stopping",
             ));
         }
         if t0.elapsed() >= limit {
-            return Err(Refusal::new(
+            return Err(GraphRefusal::new(
                 RefusalCode::Invalid,
                 format!(
                     "{}: not loaded within {} ms (`[swap] load_timeout_ms`): a stalled or very slow file system? Put graphs on local storage",

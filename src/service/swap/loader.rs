@@ -23,7 +23,7 @@ use super::dir::resolve_in_dir;
 use super::load::{load_bounded, Expect};
 use super::slot::{overlay, Ready, Shared, SwapHandle};
 use super::startup::Initial;
-use super::{Refusal, SwapError};
+use super::{GraphRefusal, SwapError};
 use crate::service::config::ServiceConfig;
 
 /// Starts the loader thread for a service under `cfg`; returns the request
@@ -211,7 +211,7 @@ impl Loader {
         }
     }
 
-    fn refuse(&mut self, n: &GraphNotice, r: Refusal) {
+    fn refuse(&mut self, n: &GraphNotice, r: GraphRefusal) {
         warn!(version = n.version, code = r.code.name(), reason = %r.reason, "graph refused");
         self.view.refusals += 1;
         self.view.last_refusal_version = n.version;
@@ -226,7 +226,7 @@ impl Loader {
         let Some(path) = n.path().filter(|p| p.starts_with('/')) else {
             return self.refuse(
                 n,
-                Refusal::new(
+                GraphRefusal::new(
                     RefusalCode::BadPath,
                     "the notice's path is empty, not UTF-8 or not absolute; publish an absolute path",
                 ),
@@ -235,7 +235,7 @@ impl Loader {
         if n.version > MAX_GRAPH_VERSION {
             return self.refuse(
                 n,
-                Refusal::new(
+                GraphRefusal::new(
                     RefusalCode::NoticeMismatch,
                     format!(
                         "version {} is above the largest accepted, {MAX_GRAPH_VERSION} (2^53 - 1); publish a smaller version",
@@ -258,7 +258,7 @@ impl Loader {
             }
             return self.refuse(
                 n,
-                Refusal::new(
+                GraphRefusal::new(
                     RefusalCode::NotNewer,
                     format!(
                         "version {} is not newer than {} (active {active}); publish a higher version",
@@ -270,7 +270,7 @@ impl Loader {
         let Some(dir) = self.dir.clone() else {
             return self.refuse(
                 n,
-                Refusal::new(
+                GraphRefusal::new(
                     RefusalCode::BadPath,
                     "this service has no graph directory, so it takes no notices; start it with `--graph-dir` (or `[swap] graph_dir`)",
                 ),
@@ -315,7 +315,7 @@ impl Loader {
         if let Some(m) = mismatch {
             return self.refuse(
                 n,
-                Refusal::new(
+                GraphRefusal::new(
                     RefusalCode::NoticeMismatch,
                     format!("{path}: {m}; the file changed after the notice or the notice is wrong: publish again"),
                 ),

@@ -10,7 +10,7 @@ use tracing::{info, warn};
 
 use super::dir::scan_graph_dir;
 use super::load::{load_bounded, Expect, Loaded};
-use super::{Refusal, SwapError};
+use super::{GraphRefusal, SwapError};
 use crate::service::config::ServiceConfig;
 use crate::service::planner::Planner;
 use crate::service::{self as service, ServeError};
@@ -28,7 +28,7 @@ pub enum StartupError {
         path: PathBuf,
         /// Why.
         #[source]
-        refusal: Refusal,
+        refusal: GraphRefusal,
     },
     /// The graph directory could not be scanned.
     #[error(transparent)]
