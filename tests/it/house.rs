@@ -502,8 +502,14 @@ fn house_checker_fails_on_a_planted_upward_reference_and_a_cycle() {
                 && l.contains("b -> a: src/robot/b.rs:2")),
         "{f:#?}"
     );
-    // scene -> robot and plan -> robot, scene point down; nothing else is found.
-    assert_eq!(f.len(), 2, "{f:#?}");
+    // With plan's own (downward) use of robot, the upward reference closes a cycle.
+    assert!(
+        f.iter()
+            .any(|l| l.starts_with("cycle in `crate`: plan -> robot -> plan")),
+        "{f:#?}"
+    );
+    // scene -> robot and plan -> scene point down: nothing else is found.
+    assert_eq!(f.len(), 3, "{f:#?}");
 
     let sideways = tree(
         "house-sideways",
