@@ -1,12 +1,14 @@
 //! `sonnplan publish FILE.sonn`: place an existing graph file in the graph
-//! directory under a new version name (atomically), announce it to the
-//! running service and report whether it took it or refused it.
+//! directory under a new version name (atomically; above the directory's
+//! versions and the running service's active one), announce it to the
+//! running service and report whether it serves that file (version, path
+//! and checksum in its status). Exits non-zero unless it does.
 
 use std::path::PathBuf;
 use std::time::Duration;
 
 use anyhow::Context;
-use sonnplan::client::publish::{self, place_file, Announcer, Outcome};
+use sonnplan::client::publish::{self, place_file, Announcer};
 use sonnplan::graph::file::PublishOptions;
 
 /// Arguments of `sonnplan publish`.
@@ -43,17 +45,21 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             .map(PathBuf::from)
             .unwrap_or_else(|| PathBuf::from("."))
     });
+    // Ask the running service first: a chosen version must be above its
+    // active one too, which need not be a file of this directory.
+    let mut ann = Announcer::new(target.prefix(&cfg), cfg.iceoryx2_config_path())?;
+    let floor = ann.active_version().unwrap_or(0);
     let placed = place_file(
         &a.file,
         &dir,
         a.version,
+        floor,
         a.unchecked,
         &PublishOptions::default(),
     )
     .with_context(|| format!("placing {} in {}", a.file.display(), dir.display()))?;
-    let mut ann = Announcer::new(target.prefix(&cfg), cfg.iceoryx2_config_path())?;
     let sent = ann.announce(&placed)?;
-    let outcome = ann.wait_outcome(placed.version, sent, Duration::from_millis(a.wait_ms));
+    let outcome = ann.wait_outcome(&placed, sent, Duration::from_millis(a.wait_ms));
     if a.json {
         println!(
             "{}",
@@ -67,16 +73,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             placed.size,
             if placed.copied { ", copied" } else { "" }
         );
-        match &outcome {
-            Outcome::Active {
-                active_version,
-                observed_ms,
-                ..
-            } => println!("the service serves version {active_version} ({observed_ms:.1} ms after the notice)"),
-            Outcome::Refused { code, reason } => println!("the service REFUSED it ({code}): {reason}"),
-            Outcome::NoService => println!("no service answered; a starting service finds the file in {}", dir.display()),
-            Outcome::Timeout { active_version } => println!("the service still serves version {active_version}"),
-        }
+        println!("{}", outcome.sentence(&dir));
     }
     Ok(outcome.verdict(placed.version)?)
 }

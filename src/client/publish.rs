@@ -20,7 +20,7 @@ use sonnplan_ipc::error::{ipc_err, service_name};
 use sonnplan_ipc::swap::{notice_event, notice_service};
 use sonnplan_ipc::{
     Client, ClientError, ClientOptions, ClientWait, GraphNotice, IpcError, RefusalCode,
-    ServiceNames,
+    ServiceNames, SwapState,
 };
 use thiserror::Error;
 
@@ -166,7 +166,8 @@ pub fn check_version(v: u64) -> Result<u64, PublishError> {
 }
 
 /// The version a new graph gets in `dir`: above every version named there and
-/// at least `at_least`; never above [`MAX_GRAPH_VERSION`] (no wrap-around).
+/// at least `at_least` (callers pass the running service's active version
+/// + 1); never above [`MAX_GRAPH_VERSION`] (no wrap-around).
 pub fn next_version(dir: &Path, at_least: u64) -> Result<u64, PublishError> {
     // Names above the maximum are not listed, so `+ 1` cannot overflow.
     check_version((max_version(dir)? + 1).max(at_least))
@@ -178,11 +179,15 @@ pub fn next_version(dir: &Path, at_least: u64) -> Result<u64, PublishError> {
 /// The source is validated where it lies (mapped, not read into memory) and
 /// written out once from that mapping; a file already in `dir` under its
 /// version name is not copied at all.
+/// `floor`: a chosen version is above it (the running service's active
+/// version, [`Announcer::active_version`]; 0 if none answers), so the
+/// service never refuses a chosen version as not newer.
 /// `unchecked`: see [`place_unchecked`].
 pub fn place_file(
     src: &Path,
     dir: &Path,
     version: Option<u64>,
+    floor: u64,
     unchecked: bool,
     opts: &PublishOptions,
 ) -> Result<Placed, PublishError> {
@@ -196,7 +201,7 @@ pub fn place_file(
     };
     let dir_abs = std::fs::canonicalize(dir).unwrap_or_else(|_| dir.to_path_buf());
     if unchecked {
-        return place_unchecked(src, &dir_abs, version, opts);
+        return place_unchecked(src, &dir_abs, version, floor, opts);
     }
     let src_abs = std::fs::canonicalize(src).map_err(read_err)?;
     // A trainer's file already in the directory under its version name.
@@ -219,7 +224,7 @@ pub fn place_file(
     let version = match (version, named) {
         (Some(v), _) => v,
         (None, Some(v)) if h.graph_version == v => v,
-        (None, _) => next_version(dir, h.graph_version)?,
+        (None, _) => next_version(dir, h.graph_version.max(floor.saturating_add(1)))?,
     };
     let target = dir_abs.join(version_file_name(version));
     let in_place = src_abs == target && h.graph_version == version;
@@ -257,6 +262,7 @@ fn place_unchecked(
     src: &Path,
     dir_abs: &Path,
     version: Option<u64>,
+    floor: u64,
     opts: &PublishOptions,
 ) -> Result<Placed, PublishError> {
     use std::os::unix::fs::OpenOptionsExt as _;
@@ -279,7 +285,7 @@ fn place_unchecked(
     let version = match (version, named) {
         (Some(v), _) => v,
         (None, Some(v)) => v,
-        (None, None) => next_version(dir_abs, 1)?,
+        (None, None) => next_version(dir_abs, floor.saturating_add(1))?,
     };
     let target = dir_abs.join(version_file_name(version));
     let in_place = src_abs == target;
@@ -365,10 +371,15 @@ pub fn describe(path: &Path) -> Result<Placed, PublishError> {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(tag = "outcome", rename_all = "snake_case")]
 pub enum Outcome {
-    /// The service serves this version.
+    /// The service serves the announced file: its status shows this
+    /// version, this path and this payload checksum.
     Active {
         /// The service's active version.
         active_version: u64,
+        /// The file it serves (the announced one).
+        active_path: String,
+        /// Its payload CRC-32, 8 hex digits (the announced one).
+        active_checksum: String,
         /// Send → status showed it, measured by the publisher (ms).
         observed_ms: f64,
         /// Send → swapped in, measured by the service (µs; 0 if loaded at start-up).
@@ -386,14 +397,19 @@ pub enum Outcome {
     /// No service answered within the wait; the file stays in the graph
     /// directory, where a starting service finds it.
     NoService,
-    /// The service answered but neither took nor refused the version in time.
+    /// The service answered but neither took nor refused the announced file
+    /// in time; what it serves instead.
     Timeout {
         /// The service's active version at the end.
         active_version: u64,
+        /// The file it serves.
+        active_path: String,
+        /// Its payload CRC-32, 8 hex digits.
+        active_checksum: String,
     },
 }
 
-/// The service did not take an announced graph.
+/// The service does not serve an announced graph.
 #[derive(Debug, Clone, PartialEq, Eq, Error)]
 pub enum NotTaken {
     /// The service refused it.
@@ -405,23 +421,66 @@ pub enum NotTaken {
         reason: String,
     },
     /// The service neither took nor refused it in time.
-    #[error("the service did not take version {0} in time")]
-    Timeout(u64),
+    #[error("the service did not take version {version} in time: it serves version {active_version} from {active_path}; see `sonnplan status --json`")]
+    Timeout {
+        /// The announced version.
+        version: u64,
+        /// What the service serves.
+        active_version: u64,
+        /// From which file.
+        active_path: String,
+    },
+    /// No service answered: nothing serves the file yet.
+    #[error("no service answered, so nothing serves version {0} yet; a starting service loads the newest valid file of the graph directory")]
+    NoService(u64),
 }
 
 impl Outcome {
-    /// `Ok` unless the service refused `version` or did not take it in time
-    /// (no service at all is fine: a starting service finds the file).
+    /// `Ok` only when the service serves the announced file; otherwise what
+    /// happened instead (refused, not taken in time, no service).
     pub fn verdict(&self, version: u64) -> Result<(), NotTaken> {
         match self {
+            Outcome::Active { .. } => Ok(()),
             Outcome::Refused { code, reason } => Err(NotTaken::Refused {
                 code: code.clone(),
                 reason: reason.clone(),
             }),
-            Outcome::Timeout { .. } => Err(NotTaken::Timeout(version)),
-            _ => Ok(()),
+            Outcome::Timeout {
+                active_version,
+                active_path,
+                ..
+            } => Err(NotTaken::Timeout {
+                version,
+                active_version: *active_version,
+                active_path: active_path.clone(),
+            }),
+            Outcome::NoService => Err(NotTaken::NoService(version)),
         }
     }
+
+    /// One line for a reader.
+    pub fn sentence(&self, dir: &Path) -> String {
+        match self {
+            Outcome::Active {
+                active_version,
+                active_path,
+                observed_ms,
+                ..
+            } => format!("the service serves version {active_version} from {active_path} ({observed_ms:.1} ms after the notice)"),
+            Outcome::Refused { code, reason } => format!("the service REFUSED it ({code}): {reason}"),
+            Outcome::NoService => format!("no service answered; a starting service loads the newest valid file of {}", dir.display()),
+            Outcome::Timeout { active_version, active_path, .. } => format!("the service did not take it in time and still serves version {active_version} from {active_path}"),
+        }
+    }
+}
+
+/// Whether the status `sw` shows the announced file `p` served: its version,
+/// its path and its payload checksum (a version number alone can belong to
+/// another file, e.g. a start-up graph given outside the graph directory).
+pub fn serves(sw: &SwapState, p: &Placed) -> bool {
+    sw.active_version == p.version
+        && Path::new(sw.active_path()) == p.path
+        && sw.active_checksum == p.checksum
 }
 
 /// Announces graphs and waits for the service's verdict. Not `Send`.
@@ -432,6 +491,10 @@ pub struct Announcer {
     publisher: iceoryx2::port::publisher::Publisher<ipc::Service, GraphNotice, ()>,
     notifier: iceoryx2::port::notifier::Notifier<ipc::Service>,
     client: Option<Client>,
+    /// The service's refusal count just before the last notice (`None`: no
+    /// service answered), so an older refusal of the same version number is
+    /// not taken for this one's.
+    refusals_before: Option<u64>,
 }
 
 impl Announcer {
@@ -469,6 +532,7 @@ impl Announcer {
             publisher,
             notifier,
             client: None,
+            refusals_before: None,
         })
     }
 
@@ -477,22 +541,31 @@ impl Announcer {
         &self.names.prefix
     }
 
-    /// The running service's active version (`None` if no service answers).
-    pub fn active_version(&mut self) -> Option<u64> {
+    /// The running service's swap state (`None` if no service answers).
+    pub fn swap_state(&mut self) -> Option<SwapState> {
         if self.client.is_none() {
             self.client = Client::connect(self.client_opts.clone()).ok();
         }
-        let s = self.client.as_mut()?.status(Duration::from_secs(1)).ok()?;
-        Some(s.swap.active_version)
+        match self.client.as_mut()?.status(Duration::from_secs(1)) {
+            Ok(s) => Some(s.swap),
+            Err(_) => {
+                // Dead or restarting service: reconnect next time.
+                self.client = None;
+                None
+            }
+        }
+    }
+
+    /// The running service's active version (`None` if no service answers).
+    pub fn active_version(&mut self) -> Option<u64> {
+        self.swap_state().map(|s| s.active_version)
     }
 
     /// Sends the notice of `p` and notifies listeners. Returns the send time.
     pub fn announce(&mut self, p: &Placed) -> Result<Instant, PublishError> {
-        // Connect the status client first, so waiting measures the service,
+        // Connects the status client first, so waiting measures the service,
         // not our own node set-up (best effort: no service is fine).
-        if self.client.is_none() {
-            self.client = Client::connect(self.client_opts.clone()).ok();
-        }
+        self.refusals_before = self.swap_state().map(|s| s.refusals);
         let mut n = GraphNotice {
             version: p.version,
             size: p.size,
@@ -518,55 +591,49 @@ impl Announcer {
         Ok(t0)
     }
 
-    /// Waits up to `timeout` for the service's status to show `version`
-    /// active or refused. Keeps the publisher alive and connected meanwhile,
-    /// so a service (re)started during the wait still receives the notice.
-    pub fn wait_outcome(&mut self, version: u64, sent: Instant, timeout: Duration) -> Outcome {
-        let mut last_active = 0;
-        let mut answered = false;
+    /// Waits up to `timeout` for the service's status to show the announced
+    /// file `p` served ([`serves`]: version, path and checksum) or its version
+    /// refused after the notice. Keeps the publisher alive and connected
+    /// meanwhile, so a service (re)started during the wait still receives
+    /// the notice.
+    pub fn wait_outcome(&mut self, p: &Placed, sent: Instant, timeout: Duration) -> Outcome {
+        let mut last: Option<SwapState> = None;
         while sent.elapsed() < timeout {
             let _ = self.publisher.update_connections();
-            if self.client.is_none() {
-                self.client = Client::connect(self.client_opts.clone()).ok();
-            }
-            if let Some(c) = self.client.as_mut() {
-                match c.status(Duration::from_millis(500)) {
-                    Ok(s) => {
-                        answered = true;
-                        let sw = s.swap;
-                        last_active = sw.active_version;
-                        // Exact match only: a newer active version means ours
-                        // comes too late, and the service refuses it (NotNewer).
-                        if sw.active_version == version {
-                            return Outcome::Active {
-                                active_version: sw.active_version,
-                                observed_ms: sent.elapsed().as_secs_f64() * 1e3,
-                                service_publish_to_active_us: sw.last_publish_to_active_ns as f64
-                                    / 1e3,
-                                swap_pause_us: sw.last_swap_pause_ns as f64 / 1e3,
-                            };
-                        }
-                        if sw.refusal_code != 0 && sw.last_refusal_version == version {
-                            return Outcome::Refused {
-                                code: RefusalCode::from_u32(sw.refusal_code).name().into(),
-                                reason: sw.reason().into(),
-                            };
-                        }
-                    }
-                    Err(ClientError::Timeout(_)) | Err(_) => {
-                        // Dead or restarting service: reconnect next round.
-                        self.client = None;
-                    }
+            if let Some(sw) = self.swap_state() {
+                // Exact match only: a newer active version means ours comes
+                // too late, and the service refuses it (NotNewer).
+                if serves(&sw, p) {
+                    return Outcome::Active {
+                        active_version: sw.active_version,
+                        active_path: sw.active_path().into(),
+                        active_checksum: format!("{:08x}", sw.active_checksum),
+                        observed_ms: sent.elapsed().as_secs_f64() * 1e3,
+                        service_publish_to_active_us: sw.last_publish_to_active_ns as f64 / 1e3,
+                        swap_pause_us: sw.last_swap_pause_ns as f64 / 1e3,
+                    };
                 }
+                // A restarted service counts from 0: any refusal is new.
+                let fresh = self
+                    .refusals_before
+                    .is_none_or(|b| sw.refusals > b || sw.refusals < b);
+                if fresh && sw.refusal_code != 0 && sw.last_refusal_version == p.version {
+                    return Outcome::Refused {
+                        code: RefusalCode::from_u32(sw.refusal_code).name().into(),
+                        reason: sw.reason().into(),
+                    };
+                }
+                last = Some(sw);
             }
             std::thread::sleep(Duration::from_millis(2));
         }
-        if answered {
-            Outcome::Timeout {
-                active_version: last_active,
-            }
-        } else {
-            Outcome::NoService
+        match last {
+            Some(sw) => Outcome::Timeout {
+                active_version: sw.active_version,
+                active_path: sw.active_path().into(),
+                active_checksum: format!("{:08x}", sw.active_checksum),
+            },
+            None => Outcome::NoService,
         }
     }
 }

@@ -4,7 +4,7 @@
 //! to take or refuse it, and report. The command-line arguments are
 //! `src/cli/retrain.rs`.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use serde::Serialize;
@@ -132,20 +132,9 @@ pub struct RetrainReport {
 impl RetrainReport {
     /// A readable summary.
     pub fn summary(&self) -> String {
-        let verdict = match &self.result {
-            Outcome::Active { observed_ms, .. } => {
-                format!("the service serves it ({observed_ms:.1} ms after the notice)")
-            }
-            Outcome::Refused { code, reason } => {
-                format!("the service REFUSED it ({code}): {reason}")
-            }
-            Outcome::NoService => {
-                "no service answered; a starting service loads it from the graph directory".into()
-            }
-            Outcome::Timeout { active_version } => {
-                format!("the service still serves version {active_version}")
-            }
-        };
+        let verdict = self
+            .result
+            .sentence(Path::new(&self.path).parent().unwrap_or(Path::new(".")));
         format!(
             "trained {} on {} trajectories ({} samples){} in {:.2} s: {} neurons, {} → {} edges\npublished version {} as {} ({:.1} ms to reduce and export)\n{verdict}",
             self.model,
@@ -255,7 +244,7 @@ pub fn run(a: &RetrainOptions) -> Result<RetrainReport, RetrainError> {
     let export_ms = t_export.elapsed().as_secs_f64() * 1e3;
     let placed = describe(&path)?;
     let sent = ann.announce(&placed)?;
-    let result = ann.wait_outcome(version, sent, a.wait);
+    let result = ann.wait_outcome(&placed, sent, a.wait);
     Ok(RetrainReport {
         trajectories: data.n_trajectories(),
         samples: data.n_samples(),

@@ -58,7 +58,15 @@ fn swap_pause_and_publish_to_active() {
         "graphs: {n} neurons, 6 dof, {size} bytes each (built in {:.1} s)",
         t0.elapsed().as_secs_f64()
     );
-    place_file(&src[0], &graphs, Some(1), false, &PublishOptions::default()).unwrap();
+    place_file(
+        &src[0],
+        &graphs,
+        Some(1),
+        0,
+        false,
+        &PublishOptions::default(),
+    )
+    .unwrap();
     let cfg = dir.path().join("service.toml");
     std::fs::write(&cfg, "scene = \"none\"\n").unwrap();
     let prefix = unique_prefix("swapbench");
@@ -101,12 +109,13 @@ fn swap_pause_and_publish_to_active() {
             &src[(v % 2) as usize],
             &graphs,
             Some(v),
+            0,
             false,
             &PublishOptions::default(),
         )
         .unwrap();
         let sent = ann.announce(&placed).unwrap();
-        match ann.wait_outcome(v, sent, Duration::from_secs(30)) {
+        match ann.wait_outcome(&placed, sent, Duration::from_secs(30)) {
             Outcome::Active {
                 observed_ms,
                 swap_pause_us,

@@ -113,7 +113,10 @@ fn service_killed_and_restarted_mid_load_comes_back_on_newest_valid_graph() {
                  // and a half-written v4 appears (as if copied by a non-atomic tool).
     let v3 = write_version(&s.graphs, &chain_graph(100, 3), 3);
     let (ok, out, _) = publish(&prefix, &gd, &v3, &["--wait-ms", "300"], T);
-    assert!(ok, "{out}");
+    assert!(
+        !ok,
+        "nothing serves it yet, so publish must not succeed: {out}"
+    );
     let j: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
     assert_eq!(j["result"]["outcome"], "no_service", "{j}");
     let v4 = write_version(s.dir.path(), &chain_graph(100, 4), 4);

@@ -505,7 +505,7 @@ fn versions_above_the_maximum_never_reach_the_service_and_unchecked_takes_no_hea
             copied: false,
         };
         let sent = ann.announce(&placed).unwrap();
-        match ann.wait_outcome(version, sent, T) {
+        match ann.wait_outcome(&placed, sent, T) {
             Outcome::Refused { code, reason } => {
                 assert_eq!(code, "notice_mismatch", "{reason}");
                 assert!(reason.contains("above the largest accepted"), "{reason}");

@@ -44,9 +44,11 @@ pub fn list_versions(dir: &Path) -> Result<Vec<(u64, PathBuf)>, SwapError> {
     Ok(v)
 }
 
-/// `path` resolved (symbolic links followed), refused unless it names a file
-/// directly inside `dir` (already canonical): a notice or a directory entry
-/// cannot make the service open anything outside its graph directory.
+/// `path` resolved (symbolic links followed), refused (`bad_path`) unless it
+/// names a file directly inside `dir` (already canonical): a notice or a
+/// directory entry cannot make the service open anything outside its graph
+/// directory. A name that resolves to nothing is returned as it lies in `dir`
+/// (its open fails later), so a missing file is never taken for a path error.
 pub fn resolve_in_dir(path: &Path, dir: &Path) -> Result<PathBuf, Refusal> {
     let outside = || {
         Refusal::new(
@@ -58,12 +60,15 @@ pub fn resolve_in_dir(path: &Path, dir: &Path) -> Result<PathBuf, Refusal> {
             ),
         )
     };
-    let abs = std::fs::canonicalize(path).map_err(|e| {
-        Refusal::new(
-            RefusalCode::Invalid,
-            format!("{}: cannot open: {e}", path.display()),
-        )
-    })?;
+    let abs = match std::fs::canonicalize(path) {
+        Ok(a) => a,
+        // A missing file (or dangling link) is judged by where its name
+        // lies; opening it fails later, as `invalid_file`.
+        Err(_) => match (path.parent().map(std::fs::canonicalize), path.file_name()) {
+            (Some(Ok(parent)), Some(name)) => parent.join(name),
+            _ => return Err(outside()),
+        },
+    };
     if abs.parent() != Some(dir) {
         return Err(outside());
     }

@@ -221,6 +221,21 @@ impl Loader {
         self.publish_state();
     }
 
+    /// Decides on one notice. The refusal reasons are decided in this fixed
+    /// order (docs/hot-swap.md lists it); the first that applies is the one
+    /// reported, so a notice's version never hides a bad path:
+    ///
+    /// 1. `bad_path`: the notice's path is empty, not UTF-8 or not absolute;
+    /// 2. `bad_path`: this service has no graph directory;
+    /// 3. `bad_path`: the path (symbolic links resolved) is not a file
+    ///    directly inside the graph directory;
+    /// 4. `notice_mismatch`: the version is above [`MAX_GRAPH_VERSION`];
+    /// 5. `not_newer`: the version is not above the active or handed-over one
+    ///    (an exact repeat of the active file is ignored, not refused);
+    /// 6. the file itself ([`load_bounded`]): `invalid_file`, `dof_mismatch`,
+    ///    `robot_mismatch`, then `unservable`;
+    /// 7. `notice_mismatch`: header version, dof, size or checksum differ
+    ///    from the notice's.
     fn consider(&mut self, n: &GraphNotice) {
         self.view.notices += 1;
         let Some(path) = n.path().filter(|p| p.starts_with('/')) else {
@@ -231,6 +246,20 @@ impl Loader {
                     "the notice's path is empty, not UTF-8 or not absolute; publish an absolute path",
                 ),
             );
+        };
+        let path = path.to_string();
+        let Some(dir) = self.dir.clone() else {
+            return self.refuse(
+                n,
+                Refusal::new(
+                    RefusalCode::BadPath,
+                    "this service has no graph directory, so it takes no notices; start it with `--graph-dir` (or `[swap] graph_dir`)",
+                ),
+            );
+        };
+        let abs = match resolve_in_dir(Path::new(&path), &dir) {
+            Ok(a) => a,
+            Err(r) => return self.refuse(n, r),
         };
         if n.version > MAX_GRAPH_VERSION {
             return self.refuse(
@@ -244,7 +273,6 @@ impl Loader {
                 ),
             );
         }
-        let path = path.to_string();
         if n.version <= self.floor {
             let active = self.shared.active_version.load(Ordering::Acquire);
             let same = self
@@ -267,19 +295,6 @@ impl Loader {
                 ),
             );
         }
-        let Some(dir) = self.dir.clone() else {
-            return self.refuse(
-                n,
-                Refusal::new(
-                    RefusalCode::BadPath,
-                    "this service has no graph directory, so it takes no notices; start it with `--graph-dir` (or `[swap] graph_dir`)",
-                ),
-            );
-        };
-        let abs = match resolve_in_dir(Path::new(&path), &dir) {
-            Ok(a) => a,
-            Err(r) => return self.refuse(n, r),
-        };
         self.view.loading_version = n.version;
         if let Ok(mut g) = self.shared.loader_view.lock() {
             *g = self.view;

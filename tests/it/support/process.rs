@@ -51,6 +51,13 @@ pub fn serve(prefix: &str, graph: Option<&Path>, config: Option<&Path>, mode: &s
     Proc(c.spawn().expect("spawn sonnplan serve"))
 }
 
+/// Spawns `sonnplan serve --prefix P --mode M <args>` (any other options).
+pub fn serve_args(prefix: &str, mode: &str, args: &[&std::ffi::OsStr]) -> Proc {
+    let mut c = serve_command(prefix, mode);
+    c.args(args);
+    Proc(c.spawn().expect("spawn sonnplan serve"))
+}
+
 /// Spawns `sonnplan serve --graph-dir` with the hot-swap test config.
 pub fn serve_dir(prefix: &str, s: &Setup, mode: &str) -> Proc {
     serve_dir_logging(prefix, s, mode, Stdio::inherit())
