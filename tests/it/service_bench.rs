@@ -26,10 +26,14 @@ fn check_report(j: &serde_json::Value, n: u64) {
         .sum();
     assert_eq!(sum, n);
     for k in ["round_trip_us", "server_compute_us"] {
-        for q in ["p50", "p90", "p99", "p999", "max"] {
-            assert!(j[k][q].as_f64().unwrap() >= 0.0, "{k}.{q}");
-        }
-        assert!(j[k]["p50"].as_f64() <= j[k]["max"].as_f64());
+        let qs = ["p50", "p90", "p99", "p999", "p9999", "max"];
+        let v: Vec<f64> = qs.iter().map(|q| j[k][q].as_f64().unwrap()).collect();
+        assert!(v[0] >= 0.0, "{k}: {}", j[k]);
+        assert!(
+            v.windows(2).all(|w| w[0] <= w[1]),
+            "{k} not ordered: {}",
+            j[k]
+        );
     }
 }
 

@@ -23,6 +23,8 @@ pub struct Percentiles {
     pub p99: f64,
     /// 99.9th.
     pub p999: f64,
+    /// 99.99th (the worst case but one in 10⁴: read it with ≥ 10⁶ samples).
+    pub p9999: f64,
     /// Maximum.
     pub max: f64,
 }
@@ -40,15 +42,16 @@ impl Percentiles {
             p90: q(0.9),
             p99: q(0.99),
             p999: q(0.999),
+            p9999: q(0.9999),
             max: *v.last().expect("non-empty") as f64 / 1e3,
         }
     }
 
-    /// One line: `p50 … p90 … p99 … p99.9 … max … µs`.
+    /// One line: `p50 … p90 … p99 … p99.9 … p99.99 … max … µs`.
     pub fn summary(&self) -> String {
         format!(
-            "p50 {:.1}  p90 {:.1}  p99 {:.1}  p99.9 {:.1}  max {:.1} µs",
-            self.p50, self.p90, self.p99, self.p999, self.max
+            "p50 {:.1}  p90 {:.1}  p99 {:.1}  p99.9 {:.1}  p99.99 {:.1}  max {:.1} µs",
+            self.p50, self.p90, self.p99, self.p999, self.p9999, self.max
         )
     }
 }
@@ -184,5 +187,18 @@ impl BenchReport {
                 x.ok_without_free_path
             )
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn p9999_is_the_worst_but_one_in_ten_thousand() {
+        let mut v: Vec<u64> = (1..=10_000).rev().collect();
+        let p = Percentiles::from_ns(&mut v);
+        assert_eq!((p.p999, p.p9999, p.max), (9.99, 9.999, 10.0));
+        assert!(p.summary().contains("p99.99 10.0  max 10.0"));
     }
 }
