@@ -28,6 +28,18 @@ pub struct Args {
     /// its newest valid `graph-v*.sonn`.
     #[arg(long)]
     pub graph_dir: Option<PathBuf>,
+    /// Pin the serving thread to this CPU; the loader and every other thread
+    /// run on the remaining ones (overrides `[realtime] cpu`).
+    #[arg(long)]
+    pub cpu: Option<u32>,
+    /// Lock all memory (`mlockall`) and fault it in before the first request
+    /// (overrides `[realtime] mlock`).
+    #[arg(long)]
+    pub mlock: bool,
+    /// Run the serving thread at this SCHED_FIFO priority, 1..=99 (overrides
+    /// `[realtime] rt_priority`); refused where not permitted.
+    #[arg(long)]
+    pub rt_priority: Option<u32>,
 }
 
 /// Runs `sonnplan serve`.
@@ -45,6 +57,16 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(d) = &args.graph_dir {
         cfg.swap.graph_dir = d.display().to_string();
     }
+    if let Some(c) = args.cpu {
+        cfg.realtime.cpu = c.into();
+    }
+    cfg.realtime.mlock |= args.mlock;
+    if let Some(p) = args.rt_priority {
+        cfg.realtime.rt_priority = p;
+    }
+    // Before any thread starts: they inherit the mask that keeps them off
+    // the serving CPU, and a refused priority fails before anything loads.
+    let rt = service::realtime::Realtime::prepare(&cfg.realtime)?;
     // First: one server per prefix (fails fast, before any graph is read).
     let _lock = service::claim_prefix(&cfg)?;
     // Start-up graph from --graph or the graph directory.
@@ -57,6 +79,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut server = Server::new(cfg, planner, &path)?;
     // After the server: the loader wakes it through its request event.
     server.set_swap(service::swap::start(&swap_cfg, initial)?);
+    // Last: every thread started, every mapping made.
+    rt.enter()?;
+    tracing::info!("{}", rt.describe());
     server.run(args.max_requests)?;
     let st = server.stats();
     eprintln!("served {} requests", st.requests);

@@ -74,6 +74,8 @@ pub struct ServiceConfig {
     pub search: Search,
     /// Hot-swap settings (`[swap]`: graph directory, robot name).
     pub swap: SwapSettings,
+    /// Real-time settings of the serving thread (`[realtime]`, `super::realtime`).
+    pub realtime: RealtimeSettings,
 }
 
 impl Default for ServiceConfig {
@@ -96,6 +98,7 @@ impl Default for ServiceConfig {
             scene: String::new(),
             search: Search::Labels,
             swap: Default::default(),
+            realtime: Default::default(),
         }
     }
 }
@@ -130,6 +133,30 @@ impl Default for SwapSettings {
             loader_poll_ms: 10,
             max_graph_bytes: 1 << 30,
             load_timeout_ms: 10_000,
+        }
+    }
+}
+
+/// `[realtime]` settings (all off by default).
+#[derive(Debug, Clone, PartialEq, Eq, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RealtimeSettings {
+    /// CPU of the serving thread; -1 = not pinned.
+    pub cpu: i64,
+    /// `mlockall(MCL_CURRENT | MCL_FUTURE)` before serving: the graph copy,
+    /// the iceoryx2 segments holding requests and responses, the planner's
+    /// buffers and the stack are faulted in and never paged out.
+    pub mlock: bool,
+    /// `SCHED_FIFO` priority of the serving thread (1–99); 0 = normal scheduling.
+    pub rt_priority: u32,
+}
+
+impl Default for RealtimeSettings {
+    fn default() -> Self {
+        Self {
+            cpu: -1,
+            mlock: false,
+            rt_priority: 0,
         }
     }
 }
@@ -220,6 +247,7 @@ mod tests {
         assert_eq!(c.prefix, d.prefix);
         assert_eq!(c.wait_mode, d.wait_mode);
         assert_eq!(c.max_clients, d.max_clients);
+        assert_eq!(c.realtime, d.realtime);
         for (a, b) in c.joint_limits.iter().zip(&d.joint_limits) {
             assert!((a[0] - b[0]).abs() < 1e-3 && (a[1] - b[1]).abs() < 1e-3);
         }

@@ -7,6 +7,8 @@
 //! - [`planner`]: the object-safe [`planner::Planner`] trait the server holds,
 //!   its implementation for [`crate::plan::Planner`] (built here by
 //!   [`sonn_planner`] / [`build_planner`]), and [`NotReady`].
+//! - [`realtime`]: the serving thread's CPU, locked memory and `SCHED_FIFO`
+//!   priority (`[realtime]`, docs/service.md "Real-time deployment").
 //! - [`server`]: the iceoryx2 [`server::Server`] and its wait modes.
 //! - [`swap`]: hot swap, service side: the lock-free graph slot swapped
 //!   between requests, the loader thread, the graph directory and start-up.
@@ -18,6 +20,7 @@
 
 pub mod config;
 pub mod planner;
+pub mod realtime;
 pub mod server;
 pub mod swap;
 

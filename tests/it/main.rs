@@ -40,6 +40,7 @@ mod planner_safety;
 mod service_bench;
 mod service_faults;
 mod service_obstacles;
+mod service_realtime;
 mod service_sonn;
 mod service_statuses;
 mod service_tools;
