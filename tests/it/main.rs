@@ -53,5 +53,6 @@ mod swap_load;
 mod swap_mirrors;
 mod swap_retrain;
 mod swap_security;
+mod swap_soak;
 mod swap_truth;
 mod traj_smooth_timing;
