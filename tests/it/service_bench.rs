@@ -26,16 +26,17 @@ fn check_report(j: &serde_json::Value, n: u64) {
         .sum();
     assert_eq!(sum, n);
     for k in ["round_trip_us", "server_compute_us"] {
-        let v: Vec<f64> = ["p50", "p90", "p99", "p999", "max"]
-            .iter()
-            .map(|q| j[k][q].as_f64().unwrap())
-            .collect();
-        // Quantiles in order; a round trip over shared memory takes time.
-        assert!(v.windows(2).all(|w| w[0] <= w[1]), "{k}: {v:?}");
-        assert!(v.iter().all(|x| x.is_finite() && *x >= 0.0), "{k}: {v:?}");
+        let qs = ["p50", "p90", "p99", "p999", "p9999", "max"];
+        let v: Vec<f64> = qs.iter().map(|q| j[k][q].as_f64().unwrap()).collect();
+        assert!(v.iter().all(|x| x.is_finite() && *x >= 0.0), "{k}: {}", j[k]);
         if k == "round_trip_us" {
-            assert!(v[0] > 0.0, "{k}: {v:?}");
+            assert!(v[0] > 0.0, "{k}: {}", j[k]);
         }
+        assert!(
+            v.windows(2).all(|w| w[0] <= w[1]),
+            "{k} not ordered: {}",
+            j[k]
+        );
     }
 }
 
