@@ -94,7 +94,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let rep = write_graph(&args.out, &graph, &meta, &robot, &opts)
         .with_context(|| format!("writing {}", args.out.display()))?;
     println!(
-        "wrote {} ({} bytes, mode {:o}): {} {} neurons, {} edges, graph version {}, max sweep radius {:.4} m, in {:.1} ms",
+        "wrote {} ({} bytes, mode {:o}): {} {} neurons, {} edges, graph version {}, max sweep radius {:.4} m, in {:.1} ms (labels {:.1} ms)",
         rep.path.display(),
         rep.bytes,
         args.mode,
@@ -103,7 +103,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         rep.n_edges,
         args.version,
         rep.max_sweep_radius,
-        rep.elapsed.as_secs_f64() * 1e3
+        rep.elapsed.as_secs_f64() * 1e3,
+        rep.labels_elapsed.as_secs_f64() * 1e3
     );
     Ok(())
 }

@@ -147,6 +147,8 @@ pub struct WriteReport {
     pub max_sweep_deviation: f64,
     /// Time to build and publish.
     pub elapsed: Duration,
+    /// Of that, building the hub labels and landmark rows.
+    pub labels_elapsed: Duration,
 }
 
 /// Builds the complete file image of `graph` (no I/O). [`write_graph`] publishes it.
@@ -227,6 +229,7 @@ pub fn build_image(
     stats.arm_blocked = arm.as_ref().map(|a| a.0.n_blocked as usize);
     // Hub labels on the graph the service searches: the f32 weights, without
     // the edges whose whole arm collides.
+    let t_labels = Instant::now();
     let labels = options.labels.then(|| {
         let g32 = Graph::new(dof, w32.clone(), edges.to_vec()).expect("the graph's own edges");
         let ig = IndexedGraph::new(g32);
@@ -246,6 +249,7 @@ pub fn build_image(
         };
         (info, hops, lm)
     });
+    stats.labels_elapsed = t_labels.elapsed();
     let img = assemble(
         &ImageSections {
             graph,
@@ -277,6 +281,8 @@ pub struct SweepStats {
     pub max_deviation: f64,
     /// Edges whose whole arm collides with the scene (`None`: no whole-arm sections).
     pub arm_blocked: Option<usize>,
+    /// Time spent building the hub labels and landmark rows.
+    pub labels_elapsed: Duration,
 }
 
 /// The swept-volume bound of the straight joint segment `qa → qb`.
@@ -357,5 +363,6 @@ pub fn write_graph(
         max_sweep_radius: stats.max_radius,
         max_sweep_deviation: stats.max_deviation,
         elapsed: t0.elapsed(),
+        labels_elapsed: stats.labels_elapsed,
     })
 }

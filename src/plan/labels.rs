@@ -49,6 +49,8 @@ pub struct BuiltLabels {
     pub entries: Vec<LabelEntry>,
     /// Rank → node.
     pub order: Vec<u32>,
+    /// Per entry `[parent's entry for the same hub, parent]` ([`Labels::walk`]).
+    pub walk: Vec<[u32; 2]>,
 }
 
 impl BuiltLabels {
@@ -58,6 +60,7 @@ impl BuiltLabels {
             offsets: &self.offsets,
             entries: &self.entries,
             order: &self.order,
+            walk: &self.walk,
         }
     }
 }
@@ -180,11 +183,40 @@ pub fn build(g: &impl GraphView, ex: &Exclusion) -> Option<BuiltLabels> {
         entries.extend_from_slice(l);
         offsets.push(entries.len() as u32);
     }
+    let walk = walk_steps(g, &offsets, &entries, &order);
     Some(BuiltLabels {
         offsets,
         entries,
         order,
+        walk,
     })
+}
+
+/// Each entry's step toward its hub: the parent its slot names and the
+/// parent's entry for the same hub (present: the parent was expanded with
+/// that hub, see [`build`]). A hub's own entry steps to itself.
+fn walk_steps(
+    g: &impl GraphView,
+    offsets: &[u32],
+    entries: &[LabelEntry],
+    order: &[u32],
+) -> Vec<[u32; 2]> {
+    let label = |v: u32| &entries[offsets[v as usize] as usize..offsets[v as usize + 1] as usize];
+    let mut walk = Vec::with_capacity(entries.len());
+    for v in 0..order.len() as u32 {
+        for (k, e) in label(v).iter().enumerate() {
+            if e.slot == SELF_SLOT {
+                walk.push([offsets[v as usize] + k as u32, v]);
+                continue;
+            }
+            let u = g.neighbors(v as usize)[e.slot as usize];
+            let j = label(u)
+                .binary_search_by_key(&e.hub, |x| x.hub)
+                .expect("a parent carries its child's hub");
+            walk.push([offsets[u as usize] + j as u32, u]);
+        }
+    }
+    walk
 }
 
 /// `count` landmarks (farthest-point selection in the length metric) and
@@ -274,6 +306,9 @@ impl<'a> Labels<'a> {
     /// path); false if not connected or if the labels do not describe `g`.
     pub fn path(&self, g: &impl GraphView, s: u32, t: u32, out: &mut Vec<u32>) -> bool {
         out.clear();
+        if !self.walk.is_empty() {
+            return self.walk_path(g, s, t, out);
+        }
         let Some((es, et)) = self.meet(s, t) else {
             return false;
         };
@@ -311,6 +346,37 @@ impl<'a> Labels<'a> {
         // Both halves filled their positions only if the hub's own entry is
         // at distance 0 (a crafted label set could say otherwise).
         ea.dist == 0 && eb.dist == 0
+    }
+
+    /// [`Self::path`] over the walk steps: one load per hop and half, the two
+    /// halves' chains interleaved so their memory latencies overlap. The
+    /// steps were validated at open (each lowers the distance by one along an
+    /// edge, ending at the hub), so the walk needs no checks of its own.
+    fn walk_path(&self, g: &impl GraphView, s: u32, t: u32, out: &mut Vec<u32>) -> bool {
+        let Some((mut a, mut b)) = self.meet_at(s, t) else {
+            return false;
+        };
+        let (da, db) = (self.entries[a].dist as usize, self.entries[b].dist as usize);
+        let last = da + db;
+        if last >= g.n_neurons() {
+            return false;
+        }
+        out.resize(last + 1, 0);
+        out[0] = s;
+        out[last] = t;
+        for k in 1..=da.max(db) {
+            if k <= da {
+                let [next, u] = self.walk[a];
+                out[k] = u;
+                a = next as usize;
+            }
+            if k <= db {
+                let [next, u] = self.walk[b];
+                out[last - k] = u;
+                b = next as usize;
+            }
+        }
+        true
     }
 }
 
@@ -433,6 +499,8 @@ mod tests {
         let e: Vec<[u32; 2]> = (1..n).map(|i| [i - 1, i]).collect();
         let g = IndexedGraph::new(Graph::new(1, w, e).unwrap());
         let mut built = build(&g, &Exclusion::new(g.n_edges(), 0)).expect("labels of a chain");
+        // The scan walk (a file without the walk section): the one that reads distances.
+        built.walk.clear();
         for en in built.entries.iter_mut().filter(|en| en.hub == 0) {
             en.dist += 1;
         }

@@ -272,13 +272,28 @@ impl<C: MotionCheck> Planner<C> {
         match metric {
             Metric::Hops if usable => {
                 let l = self.file.labels().expect("label_use checked it");
-                if use_ == LabelUse::Exact && ex.is_empty() {
-                    return l.path(&v, bs, bg, path).then_some(()).ok_or(no_path);
+                // The labels' graph holds every searched edge (`label_use`):
+                // no path there, none here; and its shortest path is one here
+                // too when none of its edges is excluded (the distance cannot
+                // shrink by removing edges). Checking that is O(hops), where a
+                // search grows with the graph: on larger graphs the checker
+                // excludes a few edges the file's flags let through (its tool
+                // sweep test), so the labels only bound the search there.
+                if !l.path(&v, bs, bg, path) {
+                    return Err(no_path);
                 }
-                // With edges excluded the labels bound an A* search, but it
-                // queries a label per node it reaches; the bidirectional BFS
-                // below is exact as well and cheaper after a detour (demo
-                // graph, a box on the path: request p50 0.9 against 1.2 ms).
+                if use_ == LabelUse::Exact && ex.is_empty() {
+                    return Ok(());
+                }
+                let free = |p: &[u32]| v.edge_id(p[0], p[1]).is_some_and(|e| !ex.contains(e));
+                if path.windows(2).all(free) {
+                    return Ok(());
+                }
+                // An edge of it is excluded: the labels would bound an A*
+                // search, but it queries a label per node it reaches; the
+                // bidirectional BFS below is exact as well and cheaper after
+                // a detour (demo graph, a box on the path: request p50 0.9
+                // against 1.2 ms).
             }
             Metric::Length if usable => {
                 let l = self.file.landmarks().expect("label_use checked it");

@@ -454,3 +454,55 @@ fn missing_file_is_an_io_error() {
     let e = GraphFile::open("/nonexistent/dir/x.sonn").unwrap_err();
     assert!(matches!(e, OpenError::Io { op: "open", .. }));
 }
+
+/// A label-hop-walk step that does not go one hop closer to the same hub, or
+/// a hub's own entry that walks elsewhere, is refused; without the section
+/// (an older file) the labels still open.
+#[test]
+fn label_walk_defects() {
+    let img = good_image();
+    let (_, w) = entry_pos(&img, SectionKind::LabelHopWalk);
+    let (_, ent) = entry_pos(&img, SectionKind::LabelHopEntries);
+    let entry = |img: &[u8], i: usize| {
+        let at = ent.offset as usize + 8 * i;
+        (
+            get_u32(img, at),
+            u16::from_le_bytes([img[at + 4], img[at + 5]]),
+        )
+    };
+    // First entries of each kind: a hub's own (distance 0) and another.
+    let own = (0..ent.count as usize)
+        .find(|&i| entry(&img, i).1 == 0)
+        .unwrap();
+    let other = (0..ent.count as usize)
+        .find(|&i| entry(&img, i).1 > 0)
+        .unwrap();
+    for (i, field, v) in [
+        (own, 0, own as u32 + 1),
+        (other, 0, other as u32),
+        (other, 1, 0),
+    ] {
+        let mut bad = img.clone();
+        let at = w.offset as usize + 8 * i + 4 * field;
+        let v = if field == 1 && get_u32(&bad, at) == v {
+            1
+        } else {
+            v
+        };
+        put_u32(&mut bad, at, v);
+        reseal(&mut bad);
+        let err = open_err(&bad);
+        assert!(
+            matches!(err, OpenError::Labels { reason } if reason.contains("walk")),
+            "entry {i} field {field}: {err}"
+        );
+    }
+    // Without the section (its kind renamed to one this build does not know).
+    let mut old = img.clone();
+    let (pos, mut e) = entry_pos(&old, SectionKind::LabelHopWalk);
+    e.kind = 9_999;
+    set_entry(&mut old, pos, &e);
+    reseal(&mut old);
+    let f = open_img(&old, ReadOptions::default()).expect("a file without the walk opens");
+    assert!(f.labels().expect("hop labels").walk.is_empty());
+}

@@ -117,16 +117,23 @@ fn check_graph(g: Graph, rng: &mut rand::rngs::StdRng, pairs: usize) {
             let (s, t) = (rng.random_range(0..n as u32), rng.random_range(0..n as u32));
             let want = reference(&g, metric, &HashSet::new(), s, t);
             if metric == Metric::Hops {
-                // Without exclusions: the labels' own path and distance.
-                let found = labels.path(&ig, s, t, &mut p);
-                assert_eq!(found, want.is_some(), "{s}->{t}");
-                if let Some(w) = want {
-                    assert_eq!((p[0], *p.last().unwrap()), (s, t));
-                    for x in p.windows(2) {
-                        assert!(ig.neighbors(x[0] as usize).contains(&x[1]), "not an edge");
+                // Without exclusions: the labels' own path and distance, by
+                // the stored walk steps and by the scan (files without them).
+                let scan = sonnplan::graph::file::Labels {
+                    walk: &[],
+                    ..labels
+                };
+                for l in [labels, scan] {
+                    let found = l.path(&ig, s, t, &mut p);
+                    assert_eq!(found, want.is_some(), "{s}->{t}");
+                    if let Some(w) = want {
+                        assert_eq!((p[0], *p.last().unwrap()), (s, t));
+                        for x in p.windows(2) {
+                            assert!(ig.neighbors(x[0] as usize).contains(&x[1]), "not an edge");
+                        }
+                        assert_eq!(cost(&g, metric, &p), w, "{s}->{t}");
+                        assert_eq!(l.query(s, t).unwrap().0 as f64, w);
                     }
-                    assert_eq!(cost(&g, metric, &p), w, "{s}->{t}");
-                    assert_eq!(labels.query(s, t).unwrap().0 as f64, w);
                 }
             } else {
                 let h = |v: u32| lm.bound(v, t);

@@ -78,6 +78,8 @@ pub struct BenchReport {
     pub searches: Counts,
     /// Edges excluded per answered request (by checks and the obstacle broad phase).
     pub excluded_edges: Counts,
+    /// Waypoints per `OK` answer (start, path neurons, goal; after smoothing if asked).
+    pub waypoints: Counts,
     /// With `--exhaustive`: the answers against an unbounded search.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub exhaustive: Option<Exhaustive>,

@@ -34,6 +34,7 @@ struct Acc {
     compute: Vec<u64>,
     searches: Vec<u64>,
     excluded: Vec<u64>,
+    waypoints: Vec<u64>,
     statuses: BTreeMap<String, u64>,
     errors: u64,
     versions: Vec<u64>,
@@ -49,6 +50,7 @@ impl Acc {
             compute: Vec::with_capacity(n as usize),
             searches: Vec::with_capacity(n as usize),
             excluded: Vec::with_capacity(n as usize),
+            waypoints: Vec::with_capacity(n as usize),
             statuses: BTreeMap::new(),
             errors: 0,
             versions: Vec::new(),
@@ -65,7 +67,11 @@ impl Acc {
             version,
             searches,
             excluded,
+            waypoints,
         } = a;
+        if status == Status::Ok {
+            self.waypoints.push(waypoints as u64);
+        }
         self.searches.push(searches as u64);
         self.excluded.push(excluded as u64);
         if self.last_version != Some(version) {
@@ -97,6 +103,7 @@ impl Acc {
             max_round_trip_at_swap_us: self.swap_rt_max as f64 / 1e3,
             searches: Counts::of(&mut self.searches),
             excluded_edges: Counts::of(&mut self.excluded),
+            waypoints: Counts::of(&mut self.waypoints),
             exhaustive: None,
         }
     }
@@ -110,6 +117,7 @@ struct Answer {
     version: u64,
     searches: u32,
     excluded: u32,
+    waypoints: u32,
 }
 
 impl Answer {
@@ -120,6 +128,7 @@ impl Answer {
             version: r.graph_version,
             searches: r.searches,
             excluded: r.excluded_edges,
+            waypoints: r.n_waypoints,
         }
     }
 }

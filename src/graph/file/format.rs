@@ -230,11 +230,17 @@ pub enum SectionKind {
     /// `f32 × n·L` (L = `LabelInfo::landmarks`): joint-space length from each
     /// landmark to each neuron, row per neuron (`+inf`: unreachable).
     Landmarks,
+    /// `[u32; 2] × count` (count = the hop entries'): for hop entry `i` of
+    /// neuron `v`, `[j, u]`: `u` is the neighbour one hop closer to the hub
+    /// (the entry's parent slot) and `j` the index of `u`'s entry for the same
+    /// hub; `[i, v]` for a hub's own entry. A path unpacks with one load per
+    /// hop (optional; without it the reader finds each parent entry by a scan).
+    LabelHopWalk,
 }
 
 impl SectionKind {
     /// Every kind this build knows.
-    pub const ALL: [SectionKind; 20] = [
+    pub const ALL: [SectionKind; 21] = [
         SectionKind::Weights,
         SectionKind::CsrOffsets,
         SectionKind::CsrNeighbors,
@@ -255,6 +261,7 @@ impl SectionKind {
         SectionKind::LabelHopOffsets,
         SectionKind::LabelHopEntries,
         SectionKind::Landmarks,
+        SectionKind::LabelHopWalk,
     ];
 
     /// The stable on-disk code.
@@ -280,6 +287,7 @@ impl SectionKind {
             SectionKind::LabelHopOffsets => 17,
             SectionKind::LabelHopEntries => 18,
             SectionKind::Landmarks => 19,
+            SectionKind::LabelHopWalk => 20,
         }
     }
 
@@ -305,7 +313,7 @@ impl SectionKind {
             SectionKind::ArmInfo | SectionKind::LabelInfo => 64,
             SectionKind::EdgeArmBox => 24,
             SectionKind::HubOrder | SectionKind::LabelHopOffsets | SectionKind::Landmarks => 4,
-            SectionKind::LabelHopEntries => 8,
+            SectionKind::LabelHopEntries | SectionKind::LabelHopWalk => 8,
         }
     }
 
@@ -322,6 +330,7 @@ impl SectionKind {
                 | SectionKind::LabelHopOffsets
                 | SectionKind::LabelHopEntries
                 | SectionKind::Landmarks
+                | SectionKind::LabelHopWalk
         )
     }
 
@@ -348,6 +357,7 @@ impl SectionKind {
             SectionKind::LabelHopOffsets => "label-hop-offsets",
             SectionKind::LabelHopEntries => "label-hop-entries",
             SectionKind::Landmarks => "landmarks",
+            SectionKind::LabelHopWalk => "label-hop-walk",
         }
     }
 }

@@ -14,6 +14,9 @@ pub struct Labels<'a> {
     pub entries: &'a [LabelEntry],
     /// Rank → node.
     pub order: &'a [u32],
+    /// Per entry `[parent's entry for the same hub, parent]` (the
+    /// `label-hop-walk` section, validated at open; empty: the file has none).
+    pub walk: &'a [[u32; 2]],
 }
 
 /// Landmark distance rows for A* in the length metric: `dist[v * count + l]`
@@ -63,15 +66,22 @@ impl<'a> Labels<'a> {
     /// [`Self::query`]); `None` if not connected.
     #[inline]
     pub fn meet(&self, s: u32, t: u32) -> Option<(&'a LabelEntry, &'a LabelEntry)> {
+        self.meet_at(s, t)
+            .map(|(i, j)| (&self.entries[i], &self.entries[j]))
+    }
+
+    /// Like [`Self::meet`], as indices into `entries`.
+    #[inline]
+    pub fn meet_at(&self, s: u32, t: u32) -> Option<(usize, usize)> {
         let (a, b) = (self.of(s), self.of(t));
         let (mut i, mut j) = (0, 0);
-        let mut best: Option<(u32, &'a LabelEntry, &'a LabelEntry)> = None;
+        let mut best: Option<(u32, usize, usize)> = None;
         while i < a.len() && j < b.len() {
             let (ha, hb) = (a[i].hub, b[j].hub);
             if ha == hb {
                 let d = a[i].dist as u32 + b[j].dist as u32;
                 if best.is_none_or(|(bd, _, _)| d < bd) {
-                    best = Some((d, &a[i], &b[j]));
+                    best = Some((d, i, j));
                 }
                 i += 1;
                 j += 1;
@@ -81,7 +91,8 @@ impl<'a> Labels<'a> {
                 j += 1;
             }
         }
-        best.map(|(_, es, et)| (es, et))
+        let (s0, t0) = (self.offsets[s as usize], self.offsets[t as usize]);
+        best.map(|(_, i, j)| (s0 as usize + i, t0 as usize + j))
     }
 
     /// The entry of hub rank `hub` in `v`'s label. A scan from the front: the

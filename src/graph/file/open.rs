@@ -60,6 +60,7 @@ pub(super) struct Sections {
     pub(super) label_offsets: Option<Range<usize>>,
     pub(super) label_entries: Option<Range<usize>>,
     pub(super) landmarks: Option<Range<usize>>,
+    pub(super) label_walk: Option<Range<usize>>,
 }
 
 /// A validated, memory-mapped `.sonn` graph. Cheap to query; `Send + Sync`.
@@ -274,6 +275,7 @@ impl GraphFile {
             offsets: self.slice(self.sec.label_offsets.as_ref()?),
             entries: self.slice(self.sec.label_entries.as_ref()?),
             order: self.slice(self.sec.hub_order.as_ref()?),
+            walk: self.sec.label_walk.as_ref().map_or(&[], |r| self.slice(r)),
         })
     }
 

@@ -215,6 +215,7 @@ impl GraphFile {
                 SectionKind::MetaJson
                 | SectionKind::EdgeArmBox
                 | SectionKind::LabelHopEntries
+                | SectionKind::LabelHopWalk
                 | SectionKind::Landmarks => e.count,
                 SectionKind::ArmInfo | SectionKind::LabelInfo => 1,
                 SectionKind::HubOrder => n,
@@ -259,6 +260,7 @@ impl GraphFile {
             label_offsets: get(SectionKind::LabelHopOffsets).ok(),
             label_entries: get(SectionKind::LabelHopEntries).ok(),
             landmarks: get(SectionKind::Landmarks).ok(),
+            label_walk: get(SectionKind::LabelHopWalk).ok(),
         };
 
         let gf = GraphFile {
@@ -487,8 +489,14 @@ impl GraphFile {
                         prev = Some(x.hub);
                     }
                 }
+                if let Some(w) = &s.label_walk {
+                    self.check_walk(order, off, ent, self.slice(w))?;
+                }
             }
             _ => return Err(bad("label-info and the hop-label sections disagree")),
+        }
+        if s.label_walk.is_some() && !hops {
+            return Err(bad("label-hop-walk without hop labels"));
         }
         let lm = info.metrics & 2 == 2;
         match (lm, &s.landmarks) {
@@ -503,6 +511,57 @@ impl GraphFile {
                 }
             }
             _ => return Err(bad("label-info and the landmarks section disagree")),
+        }
+        Ok(())
+    }
+
+    /// The walk of the hop labels: one `[next entry, parent]` per entry. A
+    /// hub's own entry (and only it) is at distance 0 and walks to itself;
+    /// every other entry's parent is the neighbour its slot names and `next`
+    /// is that neighbour's entry for the same hub, one hop closer. So a walk
+    /// from any entry reaches the hub in exactly its distance in steps, along
+    /// edges of the graph, and the planner reads it without checks.
+    fn check_walk(
+        &self,
+        order: &[u32],
+        off: &[u32],
+        ent: &[LabelEntry],
+        walk: &[[u32; 2]],
+    ) -> Result<(), OpenError> {
+        let bad = |reason: &'static str| OpenError::Labels { reason };
+        if walk.len() != ent.len() {
+            return Err(bad("label-hop-walk does not hold one step per label entry"));
+        }
+        let nb = self.all_neighbors();
+        let nbo = self.offsets();
+        for v in 0..self.n {
+            for i in off[v] as usize..off[v + 1] as usize {
+                let (x, [j, u]) = (ent[i], walk[i]);
+                let own = order[x.hub as usize] as usize == v;
+                if own != (x.slot == SELF_SLOT) || own != (x.dist == 0) {
+                    return Err(bad("a label entry at distance 0 is not its hub's own"));
+                }
+                if own {
+                    if (j as usize, u as usize) != (i, v) {
+                        return Err(bad("a hub's own label entry does not walk to itself"));
+                    }
+                    continue;
+                }
+                let parent = nb[nbo[v] as usize + x.slot as usize];
+                // `parent` is a neuron (CSR checked), so `u` is one once equal.
+                let in_label = |u: u32| {
+                    (off[u as usize] as usize..off[u as usize + 1] as usize).contains(&(j as usize))
+                };
+                if u != parent
+                    || !in_label(u)
+                    || ent[j as usize].hub != x.hub
+                    || ent[j as usize].dist + 1 != x.dist
+                {
+                    return Err(bad(
+                        "a label-hop-walk step is not the entry's parent one hop closer",
+                    ));
+                }
+            }
         }
         Ok(())
     }

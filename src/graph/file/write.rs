@@ -287,6 +287,14 @@ pub fn assemble(parts: &ImageSections<'_>, meta: &GraphMeta) -> Result<Vec<u8>, 
                 bytemuck::cast_slice(h.entries),
                 h.entries.len() as u64,
             ));
+            if !h.walk.is_empty() {
+                assert_eq!(h.walk.len(), h.entries.len(), "one walk step per entry");
+                sections.push((
+                    SectionKind::LabelHopWalk,
+                    bytemuck::cast_slice(h.walk),
+                    h.walk.len() as u64,
+                ));
+            }
         }
         sections.push((
             SectionKind::Landmarks,
