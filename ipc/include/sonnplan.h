@@ -144,7 +144,9 @@ typedef struct SonnplanPlanResponse {
     float path_length;       /* joint-space length of the returned path (rad) */
     float duration_s;        /* timed trajectory's duration (s), 0 unless TIMED done */
     float waypoints[SONNPLAN_MAX_WAYPOINTS][SONNPLAN_MAX_DOF];
-    float times[SONNPLAN_MAX_WAYPOINTS]; /* s from start per waypoint (TIMED done), times[0] = 0 */
+    float times[SONNPLAN_MAX_WAYPOINTS];  /* TIMED done: centre of waypoint i's blend (s), times[0] = blends[0]/2 */
+    float blends[SONNPLAN_MAX_WAYPOINTS]; /* TIMED done: duration of waypoint i's parabolic blend (s);
+                                           * sample with sonnplan_trajectory_sample */
 } SonnplanPlanResponse;
 
 typedef struct SonnplanStatusRequest {
@@ -203,7 +205,7 @@ typedef struct SonnplanGraphNotice {
 #if defined(__STDC_VERSION__) && __STDC_VERSION__ >= 201112L
 _Static_assert(sizeof(SonnplanObstacle) == 48, "Obstacle layout");
 _Static_assert(sizeof(SonnplanPlanRequest) == 480, "PlanRequest layout");
-_Static_assert(sizeof(SonnplanPlanResponse) == 9280, "PlanResponse layout");
+_Static_assert(sizeof(SonnplanPlanResponse) == 10304, "PlanResponse layout");
 _Static_assert(sizeof(SonnplanGraphNotice) == 304, "GraphNotice layout");
 _Static_assert(sizeof(SonnplanSwapState) == 608, "SwapState layout");
 #endif

@@ -6,7 +6,7 @@
  *
  *   SonnplanClient *c = sonnplan_client_open("sonnplan/", NULL);
  *   if (!c) { fprintf(stderr, "%s\n", sonnplan_last_error()); return 1; }
- *   static SonnplanPlanResponse r;   (9280 bytes: keep it off small stacks)
+ *   static SonnplanPlanResponse r;   (10304 bytes: keep it off small stacks)
  *   if (sonnplan_plan(c, start, goal, 6, NULL, 0, 0, 10000, 1000000, &r) == SONNPLAN_E_OK
  *       && r.status == SONNPLAN_OK) { ... r.waypoints[0 .. r.n_waypoints) ... }
  *   sonnplan_client_close(c);
@@ -74,13 +74,25 @@ SonnplanClient *sonnplan_client_open(const char *prefix, const SonnplanClientOpt
  * (FLAG_OBSTACLES is added when n_obstacles > 0), with SONNPLAN_FLAG_* flags,
  * the service's budget deadline_us, waiting up to timeout_us (> 0).
  * On SONNPLAN_E_OK *out_response holds the answer: every field before
- * waypoints, waypoints[0..n_waypoints) and times[0..n_waypoints) (one copy
+ * waypoints, waypoints, times and blends [0..n_waypoints) (one copy
  * out of shared memory); later rows are left untouched.
  * Only on the client's thread. */
 int32_t sonnplan_plan(SonnplanClient *client, const float *start, const float *goal, uint32_t dof,
                       const SonnplanObstacle *obstacles, uint32_t n_obstacles, uint32_t flags,
                       uint32_t deadline_us, uint64_t timeout_us,
                       SonnplanPlanResponse *out_response);
+
+/* The timed trajectory (FLAG_TIMED done) of a response from sonnplan_plan at
+ * t s from the start: dof positions (rad) into q and, unless NULL, velocities
+ * (rad/s) into qd and accelerations (rad/s^2) into qdd. Linear segments with
+ * parabolic blends (sonnplan.h, blends[]); before 0 the start, from the end
+ * on the goal, at rest. SONNPLAN_E_BAD_ARGUMENT if not OK or not timed.
+ * Any thread; allocates nothing. */
+int32_t sonnplan_trajectory_sample(const SonnplanPlanResponse *response, double t, double *q,
+                                   double *qd, double *qdd);
+
+/* *out = when the timed trajectory of response ends (s). Any thread. */
+int32_t sonnplan_trajectory_duration(const SonnplanPlanResponse *response, double *out);
 
 /* The service's state and counters. Only on the client's thread. */
 int32_t sonnplan_status(SonnplanClient *client, uint64_t timeout_us, SonnplanStatusResponse *out);

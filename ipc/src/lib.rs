@@ -175,7 +175,7 @@ impl PlanRequest {
 /// weights (or, with [`FLAG_SMOOTH`], the shortcut path's corners) and goal,
 /// each `dof` long (rest of a row is 0). The motion between two rows is the
 /// straight joint-space segment, and every segment was checked. Rows from
-/// `n_waypoints` on are unspecified. 9280 bytes.
+/// `n_waypoints` on are unspecified. 10304 bytes.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, bytemuck::Pod, bytemuck::Zeroable)]
 #[type_name("sonnplan::PlanResponse")]
@@ -214,9 +214,14 @@ pub struct PlanResponse {
     pub duration_s: f32,
     /// Waypoints (rad), `MAX_DOF` wide.
     pub waypoints: [[f32; MAX_DOF]; MAX_WAYPOINTS],
-    /// With `FLAG_TIMED` done: `times[i]` is when waypoint `i` is reached
-    /// (s from the start, `times[0] = 0`); rows from `n_waypoints` on are unspecified.
+    /// With `FLAG_TIMED` done: `times[i]` is the centre of waypoint `i`'s
+    /// blend (s from the start; see [`trajectory`] for the model,
+    /// `times[0] = blends[0] / 2`); rows from `n_waypoints` on are unspecified.
     pub times: [f32; MAX_WAYPOINTS],
+    /// With `FLAG_TIMED` done: `blends[i]` is the duration (s) of the
+    /// constant-acceleration blend around waypoint `i` ([`trajectory`]); rows
+    /// from `n_waypoints` on are unspecified.
+    pub blends: [f32; MAX_WAYPOINTS],
 }
 
 impl Default for PlanResponse {

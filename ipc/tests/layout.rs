@@ -61,7 +61,8 @@ fn rust_layouts() -> Vec<(String, String, usize, usize)> {
             path_length,
             duration_s,
             waypoints,
-            times
+            times,
+            blends
         ]
     );
     layout!(v, StatusRequest, [reserved]);

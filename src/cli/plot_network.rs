@@ -449,10 +449,25 @@ pub fn path(a: PathArgs) -> anyhow::Result<()> {
     );
     if let Some(tp) = &a.timing {
         let limits = Limits::from_robot(&robot)?;
-        let timed = smoothed.as_deref().unwrap_or(&raw);
-        let mut times = vec![0f32; timed.len()];
-        let d = time_path(timed, &limits, &mut times);
-        let tr = Trajectory::new(timed, &times, dof)?;
+        // The served timing: blends checked against the same scene.
+        let mut timed = vec![[0f32; MAX_DOF]; MAX_WAYPOINTS];
+        let given = smoothed.as_deref().unwrap_or(&raw);
+        timed[..given.len()].copy_from_slice(given);
+        let (mut times, mut blends) = (vec![0f32; MAX_WAYPOINTS], vec![0f32; MAX_WAYPOINTS]);
+        let far = std::time::Instant::now() + std::time::Duration::from_secs(60);
+        let mut check = SceneCheck::new(robot.clone(), scene.clone());
+        let t = time_path(
+            &mut timed,
+            given.len(),
+            &limits,
+            &mut times,
+            &mut blends,
+            far,
+            &mut check,
+        )
+        .context("the path has too many rows to be timed")?;
+        let d = t.duration;
+        let tr = Trajectory::new(&timed[..t.n], &times, &blends, dof)?;
         let what = if smoothed.is_some() {
             "smoothed"
         } else {

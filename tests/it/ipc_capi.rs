@@ -58,6 +58,7 @@ fn build_example(dir: &Path, cpp: bool) -> PathBuf {
             .arg("-L")
             .arg(&lib)
             .arg("-lsonnplan_capi")
+            .arg("-lm")
             .arg(format!("-Wl,-rpath,{}", lib.display()));
         c
     };
@@ -145,6 +146,92 @@ fn c_and_cpp_examples_plan_the_same_path_as_rust() {
     assert!(l.iter().any(|x| x.contains("sonnplan serve")), "{l:?}");
 }
 
+#[test]
+fn c_api_samples_the_timed_trajectory_as_rust_does() {
+    let dir = tempfile::tempdir().unwrap();
+    let c_exe = build_example(dir.path(), false);
+    let mut sv = serve_sonn("capitimed", 400);
+    let q = |i: usize| -> Vec<f32> { sv.graph.weight(i).iter().map(|&x| x as f32).collect() };
+    let (s, t) = (q(2), q(397));
+    let flags = sonnplan_ipc::FLAG_SMOOTH | FLAG_TIMED;
+    let mut req = sonnplan_ipc::PlanRequest::new(1, &s, &t, 1_000_000);
+    req.flags = flags;
+    let want = ask(&mut sv.client, &req);
+    assert_eq!(want.status(), sonnplan_ipc::Status::Ok);
+    let tr = sonnplan_ipc::trajectory::Trajectory::from_response(&want).unwrap();
+    let csv = |v: &[f32]| {
+        v.iter()
+            .map(|x| format!("{x:?}"))
+            .collect::<Vec<_>>()
+            .join(",")
+    };
+    let (rc, l) = run(
+        &c_exe,
+        &[
+            &sv.prefix,
+            &csv(&s),
+            &csv(&t),
+            "--flags",
+            &flags.to_string(),
+            "--deadline-us",
+            "1000000",
+        ],
+    );
+    assert_eq!(rc, 0, "{l:?}");
+    let line = l
+        .iter()
+        .find(|x| x.starts_with("trajectory "))
+        .expect("a timed answer");
+    let v: Vec<f64> = line[11..].split(' ').map(|x| x.parse().unwrap()).collect();
+    // Peaks over 500 Hz samples: within the UR3's limits (3.2 rad/s, 5 rad/s²);
+    // the end: the goal.
+    assert!(v[1] <= 3.2 && v[2] <= 5.0, "{line}");
+    for (j, &g) in t.iter().enumerate() {
+        assert_eq!(v[3 + j] as f32, g, "joint {j}: {line}"); // printed with %.9g
+    }
+    let done: u32 = l[0].split(' ').nth(5).unwrap().parse().unwrap();
+    if done & want.done_flags & sonnplan_ipc::FLAG_SMOOTH != 0 {
+        // The same deterministic answer: the same duration, the same peaks.
+        assert!((v[0] - tr.duration()).abs() < 1e-8 * v[0], "{line}");
+        let (mut pv, mut pa) = (0.0f64, 0.0f64);
+        for k in 0..=(tr.duration() * 500.0) as usize + 1 {
+            let st = tr.sample((k as f64 / 500.0).min(tr.duration()));
+            pv = st.qd[..6].iter().fold(pv, |m, x| m.max(x.abs()));
+            pa = st.qdd[..6].iter().fold(pa, |m, x| m.max(x.abs()));
+        }
+        assert!(
+            (v[1] - pv).abs() < 1e-6 && (v[2] - pa).abs() < 1e-6,
+            "{line}: {pv} {pa}"
+        );
+    }
+    // Not a timed response: a clear refusal.
+    let mut r = PlanResponse::default();
+    let mut qq = [0f64; 6];
+    let e = unsafe {
+        sonnplan_trajectory_sample(
+            &r,
+            0.0,
+            qq.as_mut_ptr(),
+            std::ptr::null_mut(),
+            std::ptr::null_mut(),
+        )
+    };
+    assert_eq!(e, SONNPLAN_E_BAD_ARGUMENT);
+    assert!(last_error().contains("FLAG_TIMED"), "{}", last_error());
+    r = *want;
+    let e = unsafe {
+        sonnplan_trajectory_sample(
+            &r,
+            1e9,
+            qq.as_mut_ptr(),
+            std::ptr::null_mut(),
+            std::ptr::null_mut(),
+        )
+    };
+    assert_eq!(e, SONNPLAN_E_OK);
+    assert_eq!(qq, std::array::from_fn(|j| t[j] as f64));
+}
+
 /// The first line of a refusal, truncated after the detail.
 fn status_detail(l: &[String]) -> String {
     l[0].split(' ').take(2).collect::<Vec<_>>().join(" ")
@@ -159,7 +246,7 @@ fn c_api_carries_flags_and_obstacles_to_the_service() {
     let _srv = serve(&prefix, Some(&gp), Some(&cp), "event");
     drop(connect(&prefix, ClientWait::Spin));
     // FLAG_TIMED: either refused as a flag combination, or done with
-    // times[0] = 0 rising to the duration.
+    // times rising.
     let (rc, l) = run(
         &c_exe,
         &[
@@ -184,7 +271,6 @@ fn c_api_carries_flags_and_obstacles_to_the_service() {
             .split(' ')
             .map(|x| x.parse().unwrap())
             .collect();
-        assert_eq!(times[0], 0.0);
         assert!(times.windows(2).all(|w| w[1] > w[0]), "{times:?}");
     }
     // An obstacle of negative size: refused, whether or not the service plans

@@ -50,8 +50,8 @@ print(s.FLAG_OBSTACLES, s.FLAG_SMOOTH, s.FLAG_TIMED, s.FLAG_LENGTH_METRIC, s.KNO
             "id:0 reply_token:8 dof:16 flags:20 deadline_us:24 n_obstacles:28 start:32 goal:64 obstacles:{}",
             std::mem::offset_of!(PlanRequest, obstacles))),
         ("sonnplan::PlanResponse", size_of::<PlanResponse>(), align_of::<PlanResponse>(), format!(
-            "id:0 graph_version:8 status:16 dof:20 n_waypoints:24 compute_ns:28 detail:32 detail_index:36 searches:40 excluded_edges:44 done_flags:48 raw_waypoints:52 path_length:56 duration_s:60 waypoints:{} times:{}",
-            std::mem::offset_of!(PlanResponse, waypoints), std::mem::offset_of!(PlanResponse, times))),
+            "id:0 graph_version:8 status:16 dof:20 n_waypoints:24 compute_ns:28 detail:32 detail_index:36 searches:40 excluded_edges:44 done_flags:48 raw_waypoints:52 path_length:56 duration_s:60 waypoints:{} times:{} blends:{}",
+            std::mem::offset_of!(PlanResponse, waypoints), std::mem::offset_of!(PlanResponse, times), std::mem::offset_of!(PlanResponse, blends))),
     ];
     for (line, (name, size, align, fields)) in l.iter().zip(expect) {
         assert_eq!(*line, format!("{name} {size} {align} {fields}"));
@@ -122,48 +122,40 @@ for bad in [lambda: s.build_request(1, [0.0] * 2, [0.0] * 2, obstacles=[s.Sphere
 
 #[test]
 fn python_sample_follows_the_timing_model() {
-    // Two segments: (0,0) -> (1,-2) in 2 s, -> (1,0) in 1 s. Expected values
-    // from the quintic's closed form: s(1/2) = 1/2, s'(1/2) = 15/8, peak s'' =
-    // 10/sqrt(3) at tau = 1/2 -/+ sqrt(3)/6.
-    let got = py(r#"from sonnplan_ipc.trajectory import sample
-w, t = [[0.0, 0.0], [1.0, -2.0], [1.0, 0.0]], [0.0, 2.0, 3.0]
-for x in [-1.0, 0.0, 1.0, 2.0, 2.5, 3.0, 9.0]:
-    q, qd, qdd = sample(w, t, x)
-    print(' '.join(f'{v:.6f}' for v in q + qd + qdd))
-print(f"{max(abs(sample(w, t, k / 100000)[2][1]) for k in range(300001)):.5f}")
+    // A right-angle corner: (0,0) -> (1,0) -> (1,1), each segment at 1 rad/s,
+    // blends of 0.5 s at the ends and 0.4 s at the corner. Expected values
+    // from the model's closed form (constant acceleration in each blend).
+    let got = py(r#"from sonnplan_ipc.trajectory import sample, duration
+w, t, b = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]], [0.25, 1.25, 2.25], [0.5, 0.4, 0.5]
+print(duration(t, b))
+for x in [-1.0, 0.0, 0.25, 0.75, 1.25, 1.75, 2.25, 2.5, 9.0]:
+    q, qd, qdd = sample(w, t, b, x)
+    print(' '.join(f'{v:.12f}' for v in q + qd + qdd))
 "#);
-    let rows: Vec<Vec<f64>> = got
-        .lines()
-        .take(7)
+    let mut lines = got.lines();
+    assert_eq!(lines.next().unwrap(), "2.5");
+    let rows: Vec<Vec<f64>> = lines
         .map(|l| l.split(' ').map(|x| x.parse().unwrap()).collect())
         .collect();
-    let close = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-5);
-    let rest = |q: [f64; 2]| [q[0], q[1], 0.0, 0.0, 0.0, 0.0];
-    assert!(
-        close(&rows[0], &rest([0.0, 0.0])),
-        "before the start: at rest"
-    );
-    assert!(close(&rows[1], &rest([0.0, 0.0])));
-    // Mid first segment: half way, velocity 1.875·Δ/T, acceleration 0.
-    assert!(
-        close(&rows[2], &[0.5, -1.0, 1.875 / 2.0, -1.875, 0.0, 0.0]),
-        "{:?}",
-        rows[2]
-    );
-    assert!(close(&rows[3], &rest([1.0, -2.0])), "at rest at a waypoint");
-    assert!(
-        close(&rows[4], &[1.0, -1.0, 0.0, 2.0 * 1.875, 0.0, 0.0]),
-        "{:?}",
-        rows[4]
-    );
-    assert!(close(&rows[5], &rest([1.0, 0.0])));
-    assert!(
-        close(&rows[6], &rest([1.0, 0.0])),
-        "after the end: at the goal"
-    );
-    // Peak |q̈| = 5.7735·Δ/T²: joint 1 has Δ = 2 over T = 1 s (second segment).
-    let peak: f64 = got.lines().nth(7).unwrap().parse().unwrap();
-    assert!((peak - 2.0 * 10.0 / 3f64.sqrt()).abs() < 1e-3, "{peak}");
+    let rest = |q: [f64; 2]| vec![q[0], q[1], 0.0, 0.0, 0.0, 0.0];
+    let want = [
+        rest([0.0, 0.0]),                       // before the start: at rest
+        rest([0.0, 0.0]),                       // the start
+        vec![0.0625, 0.0, 0.5, 0.0, 2.0, 0.0],  // accelerating: ½·2·0.25²
+        vec![0.5, 0.0, 1.0, 0.0, 0.0, 0.0],     // cruising on the first segment
+        vec![0.95, 0.05, 0.5, 0.5, -2.5, 2.5],  // the corner cut, not stopped at
+        vec![1.0, 0.5, 0.0, 1.0, 0.0, 0.0],     // cruising on the second
+        vec![1.0, 0.9375, 0.0, 0.5, 0.0, -2.0], // braking
+        rest([1.0, 1.0]),                       // the end
+        rest([1.0, 1.0]),                       // after the end: at the goal
+    ];
+    for (k, (g, w)) in rows.iter().zip(&want).enumerate() {
+        assert!(
+            g.iter().zip(w).all(|(x, y)| (x - y).abs() < 1e-9),
+            "sample {k}: {g:?} vs {w:?}"
+        );
+    }
+    assert_eq!(rows.len(), want.len());
 }
 
 #[test]
@@ -189,8 +181,12 @@ c = Client(prefix={prefix:?})
 r = c.plan({s}, {t}, deadline_us=1_000_000, flags=FLAG_SMOOTH | FLAG_TIMED)
 print(r.status.name, r.done_flags & (FLAG_SMOOTH | FLAG_TIMED), r.n_waypoints, r.raw_waypoints)
 print(' '.join(repr(x) for x in r.times))
-q, qd, qdd = r.sample(r.duration_s)
+print(' '.join(repr(x) for x in r.blends))
+q, qd, qdd = r.sample(r.duration)
 print(' '.join(repr(x) for x in q), max(abs(x) for x in qd + qdd))
+for k in range(int(r.duration * 1000) + 1):
+    q, qd, qdd = r.sample(k / 1000)
+    print(k / 1000, ' '.join(repr(x) for x in q + qd + qdd))
 "#,
         prefix = sv.prefix,
         s = list(&s),
@@ -208,22 +204,43 @@ print(' '.join(repr(x) for x in q), max(abs(x) for x in qd + qdd))
     );
     assert!(want.done_flags & sonnplan_ipc::FLAG_TIMED != 0);
     let times: Vec<f32> = l[1].split(' ').map(|x| x.parse().unwrap()).collect();
+    let blends: Vec<f32> = l[2].split(' ').map(|x| x.parse().unwrap()).collect();
+    assert!(times.windows(2).all(|w| w[1] > w[0]), "{times:?}");
+    assert_eq!(times[0] * 2.0, blends[0]);
+    // At the end: at the goal, at rest.
+    let end: Vec<f64> = l[3].split(' ').map(|x| x.parse().unwrap()).collect();
+    for j in 0..6 {
+        assert!((end[j] - t[j] as f64).abs() < 1e-5, "joint {j}: {}", end[j]);
+    }
+    assert!(end[6] < 1e-9, "moving at the end: {}", end[6]);
     if want.done_flags & sonnplan_ipc::FLAG_SMOOTH != 0 {
-        // Both smoothings finished: the same deterministic answer.
+        // Both smoothings finished: the same deterministic answer, and the
+        // Python sampler gives what the Rust one gives at every millisecond.
         assert_eq!(
             times,
             want.times[..n],
             "Python and Rust got different times"
         );
+        assert_eq!(
+            blends,
+            want.blends[..n],
+            "Python and Rust got different blends"
+        );
+        let tr = sonnplan_ipc::trajectory::Trajectory::from_response(&want).unwrap();
+        for line in &l[4..] {
+            let v: Vec<f64> = line.split(' ').map(|x| x.parse().unwrap()).collect();
+            let s = tr.sample(v[0]);
+            let rust = s.q[..6].iter().chain(&s.qd[..6]).chain(&s.qdd[..6]);
+            for (k, (p, r)) in v[1..].iter().zip(rust).enumerate() {
+                assert!(
+                    (p - r).abs() <= 1e-9 * r.abs().max(1.0),
+                    "t {}: {k}: {p} vs {r}",
+                    v[0]
+                );
+            }
+        }
+        assert_eq!(l.len() - 4, (tr.duration() * 1000.0) as usize + 1);
     }
-    assert_eq!(times[0], 0.0);
-    assert!(times.windows(2).all(|w| w[1] > w[0]), "{times:?}");
-    // At the end: at the goal, at rest.
-    let end: Vec<f64> = l[2].split(' ').map(|x| x.parse().unwrap()).collect();
-    for j in 0..6 {
-        assert!((end[j] - t[j] as f64).abs() < 1e-5, "joint {j}: {}", end[j]);
-    }
-    assert!(end[6] < 1e-9, "moving at the end: {}", end[6]);
 }
 
 #[test]
@@ -254,7 +271,7 @@ print(c.plan([0.0, 0.0], [0.0, 2.0]).status.name, c.plan([float('nan'), 0.0], [0
 o = c.plan([0.001, 0.0], [0.5, 0.0], obstacles=[Box(center=(0, 0, 0.3), half_extents=(0.1, 0.1, 0.1)), Sphere(center=(0.2, 0, 0.3), radius=-0.1)])
 print(o.status.name, o.detail.name, o.detail_index, o.n_waypoints)
 t = c.plan([0.001, 0.0], [0.5, 0.0], flags=FLAG_TIMED)
-print(t.status.name, t.detail.name, bool(t.done_flags & FLAG_TIMED), t.times is not None and t.times[0] == 0.0 and all(b > a for a, b in zip(t.times, t.times[1:])))
+print(t.status.name, t.detail.name, bool(t.done_flags & FLAG_TIMED), t.times is not None and t.times[0] == t.blends[0] / 2 and all(b > a for a, b in zip(t.times, t.times[1:])))
 s = c.status()
 print(s.ready, s.dof, s.requests >= 6)
 "#
@@ -277,7 +294,7 @@ print(s.ready, s.dof, s.requests >= 6)
         "{}",
         l[4]
     );
-    // FLAG_TIMED: refused as a flag combination, or done with times from 0 rising.
+    // FLAG_TIMED: refused as a flag combination, or done with times rising from blends[0]/2.
     assert!(
         l[5] == "INVALID_REQUEST FLAG_COMBINATION False False" || l[5] == "OK NONE True True",
         "{}",

@@ -17,11 +17,12 @@ use sonnplan::robot::{ik::tool_down_pose, Robot};
 use sonnplan::scene::recheck::path_clearance;
 use sonnplan::scene::Scene;
 use sonnplan::service::{open_planner, ServiceConfig};
-use sonnplan_ipc::trajectory::path_length;
+use sonnplan_ipc::trajectory::{path_length, Trajectory};
 use sonnplan_ipc::{
     Detail, PlanRequest, PlanResponse, Status, FLAG_SMOOTH, FLAG_TIMED, MAX_DOF, MAX_WAYPOINTS,
 };
 
+use crate::support::trajectory::curve_clearance;
 use crate::support::{scene_planner, tally, trajectory_graph};
 
 /// The library's dense re-check (sampling, parry distances; not the planner's bound).
@@ -129,6 +130,13 @@ fn connecting_segments_through_the_barrier_never_come_back_ok() {
                 n - 1
             );
         }
+        // The curve the arm executes (blends included), re-checked densely.
+        let tr = Trajectory::from_response(&sm).unwrap();
+        let cl = curve_clearance(&robot, &scene, &tr);
+        assert!(
+            cl.distance > 0.0,
+            "the executed curve collides (start {s:?}): {cl:?}"
+        );
         if sm.done_flags & FLAG_SMOOTH != 0 {
             smoothed += 1;
             ratios.push(sm.path_length / raw.1);
@@ -138,6 +146,7 @@ fn connecting_segments_through_the_barrier_never_come_back_ok() {
                 assert_eq!(again.n_waypoints, sm.n_waypoints);
                 assert_eq!(again.waypoints[..n], sm.waypoints[..n]);
                 assert_eq!(again.times[..n], sm.times[..n]);
+                assert_eq!(again.blends[..n], sm.blends[..n]);
             }
         }
     }

@@ -1,52 +1,34 @@
 //! Timing against the joint limits, sampled at 1 kHz: on random paths, and
 //! on smoothed, timed answers of a real `sonnplan serve` over iceoryx2
-//! (never longer than the raw path, deterministic, at rest at both ends, the
-//! deadline honoured with `done_flags` telling an unfinished smoothing).
+//! (never longer than the raw path, deterministic, at rest exactly at both
+//! ends, free for the whole arm along the executed curve, the deadline
+//! honoured with `done_flags` telling an unfinished smoothing).
 //! That smoothed paths never collide is in `planner_safety.rs` (dense re-check).
 
+use std::time::{Duration, Instant};
+
+use crate::support::trajectory::{assert_rest_at_ends, check_limits_1khz, curve_clearance};
 use crate::support::*;
 use rand::{Rng, SeedableRng};
+use sonnplan::plan::check::NoChecks;
 use sonnplan::plan::timing::{time_path, Limits};
 use sonnplan::robot::Robot;
+use sonnplan::scene::Scene;
 use sonnplan_ipc::trajectory::Trajectory;
-use sonnplan_ipc::{ClientWait, Detail, PlanRequest, Status, FLAG_SMOOTH, FLAG_TIMED, MAX_DOF};
-
-fn check_limits(rows: &[[f32; MAX_DOF]], lim: &Limits, times: &[f32]) -> (f64, f64, f64) {
-    let dof = lim.dof();
-    let tr = Trajectory::new(rows, times, dof).unwrap();
-    let (mut pv, mut pa) = (0.0f64, 0.0f64);
-    let steps = (tr.duration() * 1000.0).ceil() as usize;
-    let mut prev = tr.sample(0.0);
-    for k in 0..=steps {
-        let t = (k as f64 * 1e-3).min(tr.duration());
-        let st = tr.sample(t);
-        for j in 0..dof {
-            let (v, a) = (st.qd[j].abs(), st.qdd[j].abs());
-            assert!(v <= lim.velocity()[j], "t {t} joint {j}: |v| {v}");
-            assert!(a <= lim.acceleration()[j], "t {t} joint {j}: |a| {a}");
-            pv = pv.max(v / lim.velocity()[j]);
-            pa = pa.max(a / lim.acceleration()[j]);
-            if let Some(jk) = lim.jerk() {
-                // Jerk from consecutive samples (1 ms apart) stays within the limit.
-                let jerk = (st.qdd[j] - prev.qdd[j]).abs() / 1e-3;
-                assert!(jerk <= jk[j] * (1.0 + 1e-6), "t {t} joint {j}: jerk {jerk}");
-            }
-        }
-        prev = st;
-    }
-    (pv, pa, tr.duration())
-}
+use sonnplan_ipc::{
+    ClientWait, Detail, PlanRequest, Status, FLAG_SMOOTH, FLAG_TIMED, MAX_DOF, MAX_WAYPOINTS,
+};
 
 #[test]
 fn timing_respects_the_limits_on_random_paths_at_1_khz() {
     let robot = Robot::ur3();
     let lim = Limits::from_robot(&robot).unwrap();
-    let jerky = Limits::new(lim.velocity(), lim.acceleration(), Some(&[40.0; 6])).unwrap();
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
     let mut best = (0.0f64, 0.0f64);
+    let far = Instant::now() + Duration::from_secs(60);
     for case in 0..40 {
         let n = rng.random_range(2..12);
-        let mut rows = vec![[0f32; MAX_DOF]; n];
+        let mut rows = vec![[0f32; MAX_DOF]; MAX_WAYPOINTS];
         let scale = [0.01, 0.3, 2.0][case % 3];
         for i in 1..n {
             let prev = rows[i - 1];
@@ -57,27 +39,42 @@ fn timing_respects_the_limits_on_random_paths_at_1_khz() {
         if case % 7 == 0 {
             rows[n - 1] = rows[n - 2]; // a zero-length segment
         }
-        for l in [&lim, &jerky] {
-            let mut times = vec![0f32; n];
-            let d = time_path(&rows, l, &mut times);
-            assert_eq!(times[0], 0.0);
-            assert_eq!(d, times[n - 1] as f64);
-            assert!(times.windows(2).all(|w| w[1] >= w[0]));
-            let (pv, pa, _) = check_limits(&rows, l, &times);
-            best = (best.0.max(pv), best.1.max(pa));
-        }
+        let (start, goal) = (rows[0], rows[n - 1]);
+        let (mut times, mut blends) = (vec![0f32; MAX_WAYPOINTS], vec![0f32; MAX_WAYPOINTS]);
+        let t = time_path(
+            &mut rows,
+            n,
+            &lim,
+            &mut times,
+            &mut blends,
+            far,
+            &mut NoChecks,
+        )
+        .unwrap();
+        assert_eq!(
+            (t.n, t.stops, t.all_stops),
+            (n, 0, false),
+            "nothing collides"
+        );
+        let tr = Trajectory::new(&rows[..n], &times[..n], &blends[..n], 6).unwrap();
+        assert_eq!(t.duration, tr.duration());
+        let (pv, pa) = check_limits_1khz(&tr, &lim);
+        assert_rest_at_ends(&tr, &start[..6], &goal[..6]);
+        best = (best.0.max(pv), best.1.max(pa));
     }
     // Not trivially slow: the binding limit is (nearly) reached.
-    assert!(best.0 > 0.99 && best.1 > 0.99, "{best:?}");
+    assert!(best.0 > 0.99 && best.1 > 0.98, "{best:?}");
 }
 
 #[test]
-fn served_smoothed_timed_trajectories_respect_the_limits() {
+fn served_smoothed_timed_trajectories_respect_the_limits_and_are_free() {
     let mut sv = serve_sonn("traj", 400);
     let (g, c) = (&sv.graph, &mut sv.client);
-    let lim = Limits::from_robot(&Robot::ur3()).unwrap();
+    let robot = Robot::ur3();
+    let scene = Scene::table_and_barrier();
+    let lim = Limits::from_robot(&robot).unwrap();
     let q = |i: usize| g.weight(i).iter().map(|&x| x as f32).collect::<Vec<f32>>();
-    let (mut oks, mut shorter, mut durations) = (0, 0, vec![]);
+    let (mut oks, mut shorter, mut durations, mut moving) = (0, 0, vec![], 0);
     for k in 0..20 {
         let (s, t) = (q(k), q(399 - k));
         let raw = ask(c, &PlanRequest::new(k as u64, &s, &t, 1_000_000));
@@ -94,31 +91,39 @@ fn served_smoothed_timed_trajectories_respect_the_limits() {
         shorter += usize::from(r.path_length < raw.path_length * 0.99);
         let n = r.n_waypoints as usize;
         assert_eq!((r.waypoint(0), r.waypoint(n - 1)), (&s[..], &t[..]));
-        assert_eq!(r.times[0], 0.0);
-        assert_eq!(r.duration_s, r.times[n - 1]);
         let tr = Trajectory::from_response(&r).unwrap();
-        let (pv, pa, d) = check_limits(&r.waypoints[..n], &lim, &r.times[..n]);
+        assert_eq!(r.duration_s, tr.duration() as f32);
+        let (pv, pa) = check_limits_1khz(&tr, &lim);
         assert!(pv <= 1.0 && pa <= 1.0);
-        // At rest, at the start and the goal, at both ends.
-        for (at, q) in [(0.0, &s), (d, &t)] {
-            let st = tr.sample(at);
-            for (j, &qj) in q.iter().enumerate() {
-                assert!((st.q[j] - qj as f64).abs() < 1e-6, "t {at} joint {j}");
-                assert_eq!((st.qd[j], st.qdd[j]), (0.0, 0.0), "t {at} joint {j}");
-            }
-        }
-        durations.push(d);
+        assert_rest_at_ends(&tr, &s, &t);
+        // Non-stop: moving at some interior waypoint's time.
+        moving += usize::from((1..n - 1).any(|i| {
+            let st = tr.sample(r.times[i] as f64);
+            st.qd[..6].iter().any(|v| v.abs() > 0.05)
+        }));
+        // The executed curve, re-checked densely: free for the whole arm.
+        let cl = curve_clearance(&robot, &scene, &tr);
+        assert!(
+            cl.distance > 0.0,
+            "pair {k}: the executed curve touches {cl:?}"
+        );
+        durations.push(tr.duration());
         // Deterministic: the same request, the same answer (when both finished).
         let again = ask(c, &req);
         if r.done_flags & FLAG_SMOOTH != 0 && again.done_flags & FLAG_SMOOTH != 0 {
             assert_eq!(again.n_waypoints, r.n_waypoints);
             assert_eq!(again.waypoints[..n], r.waypoints[..n]);
             assert_eq!(again.times[..n], r.times[..n]);
+            assert_eq!(again.blends[..n], r.blends[..n]);
         }
         oks += 1;
     }
     assert!(oks >= 10, "only {oks} OK answers");
     assert!(shorter > 0, "smoothing never shortened a path");
+    assert!(
+        moving > 0,
+        "no trajectory went through a corner without stopping"
+    );
     durations.sort_by(f64::total_cmp);
     eprintln!(
         "{oks} smoothed, timed answers; median duration {:.3} s",

@@ -261,8 +261,8 @@ pub unsafe extern "C" fn sonnplan_client_open(
 /// request-time obstacles (`FLAG_OBSTACLES` is added when `n_obstacles > 0`),
 /// `flags` (`SONNPLAN_FLAG_*`), the service's time budget `deadline_us`, and
 /// waits up to `timeout_us` for the answer. On `SONNPLAN_E_OK`, `*out_response`
-/// holds the response: its fields up to `duration_s`, `waypoints[..n_waypoints]`
-/// and `times[..n_waypoints]` are copied once from shared memory; rows from
+/// holds the response: its fields up to `duration_s`, `waypoints[..n_waypoints]`,
+/// `times[..n_waypoints]` and `blends[..n_waypoints]` are copied once from shared memory; rows from
 /// `n_waypoints` on are left as they were. Only on the client's thread.
 ///
 /// # Safety
@@ -355,7 +355,79 @@ unsafe fn copy_response(r: &PlanResponse, out: *mut PlanResponse) {
             addr_of_mut!((*out).times).cast::<f32>(),
             n,
         );
+        std::ptr::copy_nonoverlapping(
+            addr_of!(r.blends).cast::<f32>(),
+            addr_of_mut!((*out).blends).cast::<f32>(),
+            n,
+        );
     }
+}
+
+/// The timed trajectory of `response` (from [`sonnplan_plan`]), or the failure.
+///
+/// # Safety
+/// `response` is NULL or points to a readable `PlanResponse`.
+unsafe fn trajectory_of<'a>(
+    response: *const PlanResponse,
+) -> Result<sonnplan_ipc::trajectory::Trajectory<'a>, Failure> {
+    let Some(r) = (unsafe { response.as_ref() }) else {
+        return fail(SONNPLAN_E_NULL_ARGUMENT, "response is NULL");
+    };
+    sonnplan_ipc::trajectory::Trajectory::from_response(r)
+        .or_else(|e| fail(SONNPLAN_E_BAD_ARGUMENT, e.to_string()))
+}
+
+/// Samples the timed trajectory of `response` at `t` (s from the start):
+/// writes `dof` positions (rad) to `q` and, where not NULL, velocities
+/// (rad/s) to `qd` and accelerations (rad/s²) to `qdd`. Before 0 the start,
+/// from the end on the goal, at rest. `SONNPLAN_E_BAD_ARGUMENT` if the
+/// response is not OK or not timed. Any thread; allocates nothing.
+///
+/// # Safety
+/// `response` points to a `PlanResponse` filled by [`sonnplan_plan`]; `q`
+/// (and `qd`, `qdd` unless NULL) to `dof` writable doubles.
+#[no_mangle]
+pub unsafe extern "C" fn sonnplan_trajectory_sample(
+    response: *const PlanResponse,
+    t: f64,
+    q: *mut f64,
+    qd: *mut f64,
+    qdd: *mut f64,
+) -> i32 {
+    guard(|| {
+        if q.is_null() {
+            return fail(SONNPLAN_E_NULL_ARGUMENT, "q is NULL");
+        }
+        let tr = unsafe { trajectory_of(response) }?;
+        let s = tr.sample(t);
+        let dof = tr.dof();
+        for (out, v) in [(q, &s.q), (qd, &s.qd), (qdd, &s.qdd)] {
+            if !out.is_null() {
+                unsafe { std::ptr::copy_nonoverlapping(v.as_ptr(), out, dof) };
+            }
+        }
+        Ok(())
+    })
+}
+
+/// Writes the duration (s) of the timed trajectory of `response` to `*out`
+/// (in double precision from its times and blends). Any thread.
+///
+/// # Safety
+/// `response` as for [`sonnplan_trajectory_sample`]; `out` a writable double.
+#[no_mangle]
+pub unsafe extern "C" fn sonnplan_trajectory_duration(
+    response: *const PlanResponse,
+    out: *mut f64,
+) -> i32 {
+    guard(|| {
+        if out.is_null() {
+            return fail(SONNPLAN_E_NULL_ARGUMENT, "out is NULL");
+        }
+        let tr = unsafe { trajectory_of(response) }?;
+        unsafe { *out = tr.duration() };
+        Ok(())
+    })
 }
 
 /// Asks the service for its state and counters, waits up to `timeout_us`.

@@ -3,11 +3,14 @@
  * usage: plan PREFIX START_CSV GOAL_CSV [--flags N] [--deadline-us N]
  *             [--box cx,cy,cz,hx,hy,hz] [--sphere cx,cy,cz,r] [--spin] [--bench N]
  * prints: STATUS DETAIL detail_index n_waypoints graph_version done_flags,
- *         then one line per waypoint (and "times ..." when FLAG_TIMED was done);
+ *         then one line per waypoint (and "times ...", "blends ..." and
+ *         "trajectory <duration> <peak |qd|> <peak |qdd|> <end q...>" sampled at
+ *         500 Hz when FLAG_TIMED was done);
  *         with --bench N: N more identical requests and "bench N p50 p90 p99 max" (µs).
  * exit: 0 status OK, 1 refused (status says why), 2 API error (message on stderr).
  */
 #define _POSIX_C_SOURCE 199309L
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -106,6 +109,23 @@ int main(int argc, char **argv) {
     if (resp.done_flags & SONNPLAN_FLAG_TIMED) {
         printf("times");
         for (uint32_t i = 0; i < resp.n_waypoints; ++i) printf(" %.9g", resp.times[i]);
+        printf("\nblends");
+        for (uint32_t i = 0; i < resp.n_waypoints; ++i) printf(" %.9g", resp.blends[i]);
+        printf("\n");
+        /* Run it at 500 Hz as a controller would: peak |qd|, |qdd| and the end state. */
+        double end = 0.0, q[SONNPLAN_MAX_DOF], qd[SONNPLAN_MAX_DOF], qdd[SONNPLAN_MAX_DOF];
+        double peak_v = 0.0, peak_a = 0.0;
+        sonnplan_trajectory_duration(&resp, &end);
+        for (long k = 0; k <= (long)(end * 500.0) + 1; ++k) {
+            double t = k / 500.0 < end ? k / 500.0 : end;
+            sonnplan_trajectory_sample(&resp, t, q, qd, qdd);
+            for (uint32_t j = 0; j < resp.dof; ++j) {
+                if (fabs(qd[j]) > peak_v) peak_v = fabs(qd[j]);
+                if (fabs(qdd[j]) > peak_a) peak_a = fabs(qdd[j]);
+            }
+        }
+        printf("trajectory %.9g %.9g %.9g", end, peak_v, peak_a);
+        for (uint32_t j = 0; j < resp.dof; ++j) printf(" %.9g", q[j]);
         printf("\n");
     }
     int rc = resp.status == SONNPLAN_OK ? 0 : 1;

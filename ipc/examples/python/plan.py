@@ -41,15 +41,15 @@ def acceleration_limits(robot_toml: str) -> list[float] | None:
 
 def check_trajectory(r, vmax: list[float], amax: list[float] | None) -> bool:
     """Samples r at RATE_HZ from 0 to its duration; True if within limits."""
-    times = r.times
-    n = int(times[-1] * RATE_HZ) + 1
+    end = r.duration
+    n = int(end * RATE_HZ) + 1
     worst_v = worst_a = 0.0
     for k in range(n + 1):
-        _, qd, qdd = r.sample(min(k / RATE_HZ, times[-1]))
+        _, qd, qdd = r.sample(min(k / RATE_HZ, end))
         worst_v = max(worst_v, max(abs(v) / vmax[j] for j, v in enumerate(qd)))
         if amax:
             worst_a = max(worst_a, max(abs(a) / amax[j] for j, a in enumerate(qdd)))
-    print(f"trajectory: {times[-1]:.3f} s, {n + 1} samples at {RATE_HZ:.0f} Hz, "
+    print(f"trajectory: {end:.3f} s, {n + 1} samples at {RATE_HZ:.0f} Hz, "
           f"peak |qd|/limit {worst_v:.3f}" + (f", peak |qdd|/limit {worst_a:.3f}" if amax else ""))
     if not amax:
         print("configs/robot.toml has no [dynamics] max_acceleration: acceleration check skipped")

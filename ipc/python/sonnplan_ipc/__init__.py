@@ -25,6 +25,7 @@ import time
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Iterable, Optional, Sequence, Union
 
+from .trajectory import duration as _duration
 from .trajectory import sample as _sample
 
 if TYPE_CHECKING:  # numpy is optional
@@ -130,7 +131,7 @@ class PlanRequest(ctypes.Structure):
 
 
 class PlanResponse(ctypes.Structure):
-    """A plan response (9280 bytes); rows from n_waypoints on are unspecified."""
+    """A plan response (10304 bytes); rows from n_waypoints on are unspecified."""
 
     _fields_ = [
         ("id", ctypes.c_uint64),
@@ -149,6 +150,7 @@ class PlanResponse(ctypes.Structure):
         ("duration_s", ctypes.c_float),
         ("waypoints", (ctypes.c_float * MAX_DOF) * MAX_WAYPOINTS),
         ("times", ctypes.c_float * MAX_WAYPOINTS),
+        ("blends", ctypes.c_float * MAX_WAYPOINTS),
     ]
 
     @staticmethod
@@ -369,9 +371,10 @@ class PlanResult:
     """A plan's result: one copy of the response out of shared memory.
 
     waypoints: list of rows (dof joints each, rad); array: the same as a numpy
-    (n_waypoints, dof) view of the copied response (no further copy); times:
-    seconds from the start per waypoint (0 first) when FLAG_TIMED was done,
-    else None; sample(t): the trajectory at time t (see sonnplan_ipc.trajectory).
+    (n_waypoints, dof) view of the copied response (no further copy); times and
+    blends: each waypoint's blend centre and blend duration (s) when FLAG_TIMED
+    was done, else None; duration_s: when the motion ends; sample(t): the
+    trajectory at time t (see sonnplan_ipc.trajectory).
     """
 
     def __init__(self, response: PlanResponse) -> None:
@@ -410,6 +413,16 @@ class PlanResult:
         return list(self.response.times[: self.n_waypoints]) if self.timed else None
 
     @property
+    def blends(self) -> Optional[list[float]]:
+        return list(self.response.blends[: self.n_waypoints]) if self.timed else None
+
+    @property
+    def duration(self) -> Optional[float]:
+        """When the motion ends (s), in double precision from times and blends."""
+        t, b = self.times, self.blends
+        return None if t is None or b is None else _duration(t, b)
+
+    @property
     def array(self) -> "numpy.ndarray":
         """(n_waypoints, dof) float32 numpy view of the waypoints (needs numpy)."""
         np = _numpy()
@@ -423,12 +436,12 @@ class PlanResult:
         return _numpy().ctypeslib.as_array(self.response.times)[: self.n_waypoints]
 
     def sample(self, t: float) -> tuple[list[float], list[float], list[float]]:
-        """Position, velocity, acceleration at t s (the COMMON timing model:
-        quintic rest-to-rest per straight segment). Needs a timed result."""
-        times = self.times
-        if times is None:
+        """Position, velocity, acceleration at t s (linear segments with
+        parabolic blends, see sonnplan_ipc.trajectory). Needs a timed result."""
+        times, blends = self.times, self.blends
+        if times is None or blends is None:
             raise ValueError("not a timed result: ask with flags=FLAG_TIMED and check done_flags")
-        return _sample(self.waypoints, times, t)
+        return _sample(self.waypoints, times, blends, t)
 
     def __repr__(self) -> str:
         return (

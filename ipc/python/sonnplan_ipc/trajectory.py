@@ -1,10 +1,17 @@
-"""The timing model of a timed plan (FLAG_TIMED), from `times` alone.
+"""The timing model of a timed plan (FLAG_TIMED): linear segments with parabolic blends.
 
-Between waypoint i and i+1 the motion is the straight joint-space segment,
-rest to rest, with the minimum-jerk (quintic) time scaling
-s(tau) = 10 tau^3 - 15 tau^4 + 6 tau^5, tau = (t - times[i]) / (times[i+1] - times[i]),
-q(t) = q_i + s(tau) (q_{i+1} - q_i). Peaks per joint: |qd| = 1.875 |dq| / T,
-|qdd| = 5.7735 |dq| / T^2, jerk 60 |dq| / T^3. Mirrors sonnplan_ipc::trajectory (Rust).
+Waypoint i has a time t_i = times[i] and a blend duration b_i = blends[i].
+Segment i moves at the constant velocity v_i = (q_{i+1} - q_i) / (t_{i+1} - t_i)
+(0 when the times are equal); v_{-1} = v_{n-1} = 0 (at rest before and after).
+For |t - t_i| <= b_i / 2 every joint changes from v_{i-1} to v_i at constant
+acceleration (v_i - v_{i-1}) / b_i:
+
+    q(t) = q_i + v_{i-1} (t - t_i) + 0.5 (v_i - v_{i-1}) / b_i (t - t_i + b_i/2)^2
+
+and between blends q(t) = q_i + v_i (t - t_i). The motion starts at rest at
+q_0 at t = 0 (= t_0 - b_0/2) and ends at rest at q_{n-1} at the duration
+t_{n-1} + b_{n-1}/2. Mirrors sonnplan_ipc::trajectory (Rust), in the same
+double-precision arithmetic.
 """
 
 from __future__ import annotations
@@ -13,39 +20,58 @@ import bisect
 from typing import Sequence
 
 
-def scaling(tau: float) -> tuple[float, float, float]:
-    """s, ds/dtau, d2s/dtau2 of the quintic rest-to-rest scaling at tau in [0, 1]."""
-    t2 = tau * tau
-    t3 = t2 * tau
-    s = t3 * (10.0 - 15.0 * tau + 6.0 * t2)
-    ds = 30.0 * t2 * (1.0 - 2.0 * tau + t2)
-    dds = 60.0 * tau * (1.0 - 3.0 * tau + 2.0 * t2)
-    return s, ds, dds
+def duration(times: Sequence[float], blends: Sequence[float]) -> float:
+    """End of the last blend (s)."""
+    return times[-1] + blends[-1] / 2.0
+
+
+def _velocity(
+    waypoints: Sequence[Sequence[float]], times: Sequence[float], i: int, j: int
+) -> float:
+    if i < 0 or i + 1 >= len(waypoints):
+        return 0.0
+    dt = times[i + 1] - times[i]
+    if dt <= 0.0:
+        return 0.0
+    return (waypoints[i + 1][j] - waypoints[i][j]) / dt
 
 
 def sample(
-    waypoints: Sequence[Sequence[float]], times: Sequence[float], t: float
+    waypoints: Sequence[Sequence[float]],
+    times: Sequence[float],
+    blends: Sequence[float],
+    t: float,
 ) -> tuple[list[float], list[float], list[float]]:
     """Position, velocity and acceleration at t (s from the start).
 
-    Before the start: the start at rest; after the end: the goal at rest.
+    Before the start: the start at rest; from the end on: the goal at rest.
     """
-    if len(waypoints) == 0 or len(times) != len(waypoints):
-        raise ValueError(f"{len(waypoints)} waypoints but {len(times)} times")
+    n = len(waypoints)
+    if n == 0 or len(times) != n or len(blends) != n:
+        raise ValueError(f"{n} waypoints, {len(times)} times and {len(blends)} blends")
     dof = len(waypoints[0])
-    if t <= times[0] or len(waypoints) == 1:
-        return list(waypoints[0]), [0.0] * dof, [0.0] * dof
-    if t >= times[-1]:
-        return list(waypoints[-1]), [0.0] * dof, [0.0] * dof
-    i = bisect.bisect_right(times, t) - 1
-    a, b = waypoints[i], waypoints[i + 1]
-    T = times[i + 1] - times[i]
-    if T <= 0.0:  # a zero-length step: already at b
-        return list(b), [0.0] * dof, [0.0] * dof
-    s, ds, dds = scaling((t - times[i]) / T)
-    d = [b[j] - a[j] for j in range(dof)]
-    return (
-        [a[j] + s * d[j] for j in range(dof)],
-        [ds / T * d[j] for j in range(dof)],
-        [dds / (T * T) * d[j] for j in range(dof)],
-    )
+    zero = [0.0] * dof
+    if t <= 0.0:
+        return list(waypoints[0]), zero, list(zero)
+    if t >= duration(times, blends):
+        return list(waypoints[-1]), zero, list(zero)
+    i = max(bisect.bisect_right(times, t), 1) - 1
+    k = None
+    if t <= times[i] + blends[i] / 2.0:
+        k = i
+    elif i + 1 < n and t >= times[i + 1] - blends[i + 1] / 2.0:
+        k = i + 1
+    if k is None:
+        v = [_velocity(waypoints, times, i, j) for j in range(dof)]
+        return [waypoints[i][j] + v[j] * (t - times[i]) for j in range(dof)], v, list(zero)
+    tk, b = times[k], blends[k]
+    s = t - tk + b / 2.0
+    q, qd, qdd = [], [], []
+    for j in range(dof):
+        v0 = _velocity(waypoints, times, k - 1, j)
+        v1 = _velocity(waypoints, times, k, j)
+        a = (v1 - v0) / b if b > 0.0 else 0.0
+        q.append(waypoints[k][j] + v0 * (t - tk) + 0.5 * a * s * s)
+        qd.append(v0 + a * s)
+        qdd.append(a)
+    return q, qd, qdd

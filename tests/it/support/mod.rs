@@ -10,6 +10,7 @@ pub mod prefix;
 pub mod process;
 pub mod python;
 pub mod service;
+pub mod trajectory;
 
 pub use client::*;
 pub use graphs::*;

@@ -1,0 +1,180 @@
+//! The collision check of one blend of a timed trajectory: the curve the arm
+//! runs around a waypoint instead of its corner.
+//!
+//! # The bound
+//! A blend ([`sonnplan_ipc::trajectory`]) is, in joint space, the quadratic
+//! Bézier `P(u) = (1−u)²A + 2u(1−u)C + u²B` with `A = q_k − v_{k−1}b/2`,
+//! `C = q_k`, `B = q_k + v_k b/2` (`u` linear in time). Between two
+//! parameters `u₀ < u₁` the curve differs from the straight chord
+//! `P(u₀) → P(u₁)`, at the same parameter, by
+//! `s(1−s)(u₁−u₀)²·w` (`s ∈ [0,1]`), `w = 2C − A − B`: at most
+//! `|w_j|(u₁−u₀)²/4` on joint `j`. Every point of the arm then lies within
+//! `D = Σ_j |w_j| R_j (u₁−u₀)²/4` metres of where it is on the chord at the
+//! same instant (`R_j` as in [`crate::robot::Robot::max_point_displacement`]).
+//! The blend is cut into `m` equal chords, `m` the smallest with
+//! `D ≤` [`CHORD_BUDGET_M`], and each chord must pass
+//! [`MotionCheck::shortcut_free`] (free with the edges' clearance,
+//! [`ARM_MARGIN_M`]). So the executed curve keeps at least
+//! `ARM_MARGIN_M − CHORD_BUDGET_M − drift` (about 1 mm) from every obstacle,
+//! where the drift (under 10 µm) is how far a later refit may move a checked
+//! blend before it is checked again ([`DRIFT_RAD`] per control point).
+//! A blend needing more than [`MAX_CHORDS`] chords counts as colliding (it
+//! is made smaller, which is cheaper to check). Checkers without a
+//! clearance (joint-space boxes) get the same chords with `R_j` = 1 m/rad.
+
+use sonnplan_ipc::trajectory::Trajectory;
+use sonnplan_ipc::MAX_DOF;
+
+use super::check::{MotionCheck, ARM_MARGIN_M};
+
+/// Largest deviation (m) of the arm on a blend from the arm on its chord.
+pub const CHORD_BUDGET_M: f64 = ARM_MARGIN_M / 2.0;
+/// Most chords one blend is checked with.
+pub const MAX_CHORDS: usize = 32;
+/// A checked blend whose control points all moved by at most this (rad, per
+/// joint) since its check is not checked again.
+pub const DRIFT_RAD: f64 = 1e-6;
+
+/// One blend's control points (rad), `dof` long.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Blend {
+    a: [f64; MAX_DOF],
+    c: [f64; MAX_DOF],
+    b: [f64; MAX_DOF],
+    dof: usize,
+}
+
+impl Blend {
+    /// The blend around waypoint `k` of `tr`, or `None` where it runs along a
+    /// segment (no blend, or at rest on one side).
+    pub fn of(tr: &Trajectory, k: usize) -> Option<Self> {
+        let dof = tr.dof();
+        let half = tr.blends()[k] as f64 / 2.0;
+        let mut bl = Self {
+            a: [0.0; MAX_DOF],
+            c: [0.0; MAX_DOF],
+            b: [0.0; MAX_DOF],
+            dof,
+        };
+        let (mut in_moves, mut out_moves) = (false, false);
+        for j in 0..dof {
+            let (v0, v1) = (
+                tr.segment_velocity(k as isize - 1, j),
+                tr.segment_velocity(k as isize, j),
+            );
+            in_moves |= v0 != 0.0;
+            out_moves |= v1 != 0.0;
+            let q = tr.rows()[k][j] as f64;
+            bl.c[j] = q;
+            bl.a[j] = q - v0 * half;
+            bl.b[j] = q + v1 * half;
+        }
+        (half > 0.0 && in_moves && out_moves).then_some(bl)
+    }
+
+    /// The configuration at `u ∈ [0, 1]`.
+    pub fn at(&self, u: f64) -> [f64; MAX_DOF] {
+        let mut q = [0.0; MAX_DOF];
+        let (p, r) = ((1.0 - u) * (1.0 - u), 2.0 * u * (1.0 - u));
+        for j in 0..self.dof {
+            q[j] = p * self.a[j] + r * self.c[j] + u * u * self.b[j];
+        }
+        q
+    }
+
+    /// Whether every control point is within [`DRIFT_RAD`] of `other`'s.
+    pub fn near(&self, other: &Blend) -> bool {
+        self.dof == other.dof
+            && (0..self.dof).all(|j| {
+                (self.a[j] - other.a[j]).abs() <= DRIFT_RAD
+                    && (self.b[j] - other.b[j]).abs() <= DRIFT_RAD
+                    && (self.c[j] - other.c[j]).abs() <= DRIFT_RAD
+            })
+    }
+
+    /// `Σ_j |w_j| R_j / 4` (m): the bound on the whole blend against its one chord `A → B`.
+    pub fn deviation_m(&self, reach: &[f64]) -> f64 {
+        (0..self.dof)
+            .map(|j| (2.0 * self.c[j] - self.a[j] - self.b[j]).abs() * reach[j])
+            .sum::<f64>()
+            / 4.0
+    }
+
+    /// Chords the bound needs (0: more than [`MAX_CHORDS`]).
+    pub fn chords(&self, reach: &[f64]) -> usize {
+        let m = (self.deviation_m(reach) / CHORD_BUDGET_M)
+            .sqrt()
+            .ceil()
+            .max(1.0);
+        if m > MAX_CHORDS as f64 {
+            0
+        } else {
+            m as usize
+        }
+    }
+}
+
+/// Whether the blend is free by the module's bound; counts chord checks in `checks`.
+pub fn blend_free<C: MotionCheck + ?Sized>(
+    bl: &Blend,
+    reach: &[f64],
+    check: &mut C,
+    checks: &mut u32,
+) -> bool {
+    let m = bl.chords(reach);
+    if m == 0 {
+        return false;
+    }
+    let dof = bl.dof;
+    let mut p = bl.at(0.0);
+    for i in 1..=m {
+        let q = bl.at(i as f64 / m as f64);
+        *checks += 1;
+        if check.shortcut_free(&p[..dof], &q[..dof]).is_err() {
+            return false;
+        }
+        p = q;
+    }
+    true
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn chords_meet_the_budget_and_the_curve_stays_within_it() {
+        // A right-angle corner on two joints with reach 0.5 and 0.3 m/rad.
+        let mut bl = Blend {
+            a: [0.0; MAX_DOF],
+            c: [0.0; MAX_DOF],
+            b: [0.0; MAX_DOF],
+            dof: 2,
+        };
+        bl.a[..2].copy_from_slice(&[-0.2, 0.0]);
+        bl.b[..2].copy_from_slice(&[0.0, 0.3]);
+        let reach = [0.5, 0.3];
+        let m = bl.chords(&reach);
+        assert!(m >= 2, "{m}");
+        // Measured: the curve's largest distance from its chord, in metres by the reach.
+        let mut worst = 0.0f64;
+        for i in 0..m {
+            let (u0, u1) = (i as f64 / m as f64, (i + 1) as f64 / m as f64);
+            let (p, q) = (bl.at(u0), bl.at(u1));
+            for k in 0..=100 {
+                let s = k as f64 / 100.0;
+                let on = bl.at(u0 + s * (u1 - u0));
+                let d: f64 = (0..2)
+                    .map(|j| (on[j] - (p[j] + s * (q[j] - p[j]))).abs() * reach[j])
+                    .sum();
+                worst = worst.max(d);
+            }
+        }
+        assert!(worst <= CHORD_BUDGET_M * (1.0 + 1e-9), "{worst}");
+        // One chord fewer would not do.
+        assert!(bl.deviation_m(&reach) / ((m - 1) as f64).powi(2) > CHORD_BUDGET_M);
+        // The ends are A and B, the middle the corner's quarter point.
+        assert_eq!(bl.at(0.0)[..2], [-0.2, 0.0]);
+        assert_eq!(bl.at(1.0)[..2], [0.0, 0.3]);
+    }
+}
