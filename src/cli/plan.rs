@@ -141,6 +141,7 @@ fn print_response(r: &PlanResponse, json: bool, csv: bool) {
             "duration_s": r.duration_s,
             "waypoints": rows,
             "times": times,
+            "blends": times.map(|_| &r.blends[..rows.len()]),
         });
         println!("{v}");
     } else if csv {
