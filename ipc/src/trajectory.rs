@@ -232,13 +232,13 @@ impl<'a> Trajectory<'a> {
     /// trajectory, exactly as [`Trajectory::sample`] produces them.
     pub fn peaks(&self, j: usize) -> (f64, f64) {
         let (mut v, mut a) = (0.0f64, 0.0f64);
-        for i in 0..self.rows.len() {
+        for (i, &b) in self.blends.iter().enumerate() {
             let (v0, v1) = (
                 self.segment_velocity(i as isize - 1, j),
                 self.segment_velocity(i as isize, j),
             );
             v = v.max(v1.abs());
-            let b = self.blends[i] as f64;
+            let b = b as f64;
             if b > 0.0 {
                 a = a.max((v1 - v0).abs() / b);
             }

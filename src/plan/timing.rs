@@ -266,6 +266,7 @@ impl Schedule {
     }
 
     /// Lengthens segments until no two blend windows overlap (module doc).
+    #[allow(clippy::needless_range_loop)] // need() reads the schedule being written
     fn fit(&mut self, rows: &[[f32; MAX_DOF]], lim: &Limits) {
         let n = rows.len();
         if n < 2 {
@@ -400,6 +401,7 @@ fn settle(
 ///
 /// # Panics
 /// If `times` or `blends` is shorter than `rows`, or `rows` is longer than `MAX_WAYPOINTS`.
+#[allow(clippy::needless_range_loop)] // waypoint k indexes the trajectory and the checked blends
 pub fn time_path<C: MotionCheck + ?Sized>(
     rows: &mut [[f32; MAX_DOF]],
     n: usize,
