@@ -74,7 +74,8 @@ fn served_smoothed_timed_trajectories_respect_the_limits_and_are_free() {
     let scene = Scene::table_and_barrier();
     let lim = Limits::from_robot(&robot).unwrap();
     let q = |i: usize| g.weight(i).iter().map(|&x| x as f32).collect::<Vec<f32>>();
-    let (mut oks, mut shorter, mut durations, mut moving) = (0, 0, vec![], 0);
+    let (mut oks, mut shorter, mut durations) = (0, 0, vec![]);
+    let (mut corners, mut moving) = (0, 0);
     for k in 0..20 {
         let (s, t) = (q(k), q(399 - k));
         let raw = ask(c, &PlanRequest::new(k as u64, &s, &t, 1_000_000));
@@ -96,11 +97,16 @@ fn served_smoothed_timed_trajectories_respect_the_limits_and_are_free() {
         let (pv, pa) = check_limits_1khz(&tr, &lim);
         assert!(pv <= 1.0 && pa <= 1.0);
         assert_rest_at_ends(&tr, &s, &t);
-        // Non-stop: moving at some interior waypoint's time.
-        moving += usize::from((1..n - 1).any(|i| {
-            let st = tr.sample(r.times[i] as f64);
-            st.qd[..6].iter().any(|v| v.abs() > 0.05)
-        }));
+        // Non-stop: moving at some interior waypoint's time (where a corner
+        // is left and no row repeats, i.e. no stop).
+        let stops = r.waypoints[..n].windows(2).any(|w| w[0] == w[1]);
+        if n > 2 && !stops {
+            corners += 1;
+            moving += usize::from((1..n - 1).any(|i| {
+                let st = tr.sample(r.times[i] as f64);
+                st.qd[..6].iter().any(|v| v.abs() > 0.05)
+            }));
+        }
         // The executed curve, re-checked densely: free for the whole arm.
         let cl = curve_clearance(&robot, &scene, &tr);
         assert!(
@@ -126,7 +132,7 @@ fn served_smoothed_timed_trajectories_respect_the_limits_and_are_free() {
     );
     durations.sort_by(f64::total_cmp);
     eprintln!(
-        "{oks} smoothed, timed answers; median duration {:.3} s",
+        "{oks} smoothed, timed answers ({corners} with corners); median duration {:.3} s",
         durations[durations.len() / 2]
     );
 }
