@@ -11,6 +11,7 @@
 //! in-memory graph during evaluation and on the memory-mapped `.sonn` file in
 //! the service (where it must not allocate per request).
 
+pub mod blend;
 pub mod check;
 pub mod export;
 pub mod finish;

@@ -11,6 +11,7 @@ pub mod process;
 pub mod python;
 pub mod recheck;
 pub mod service;
+pub mod trajectory;
 
 pub use client::*;
 pub use graphs::*;
