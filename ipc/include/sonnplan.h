@@ -32,6 +32,9 @@
 #define SONNPLAN_FLAG_SMOOTH (1u << 1)        /* shortcut the path (deadline-bounded) */
 #define SONNPLAN_FLAG_TIMED (1u << 2)         /* fill times[] within velocity/acceleration limits */
 #define SONNPLAN_FLAG_LENGTH_METRIC (1u << 3) /* shortest joint-space length, not fewest edges */
+/* PlanResponse.done_flags report bits (not request flags) */
+#define SONNPLAN_DONE_BRIDGED_START (1u << 16) /* start joined to the roadmap by a checked bridge */
+#define SONNPLAN_DONE_BRIDGED_GOAL (1u << 17)  /* goal joined to the roadmap by a checked bridge */
 #define SONNPLAN_KNOWN_FLAGS \
     (SONNPLAN_FLAG_OBSTACLES | SONNPLAN_FLAG_SMOOTH | SONNPLAN_FLAG_TIMED | SONNPLAN_FLAG_LENGTH_METRIC)
 
@@ -101,7 +104,9 @@ typedef enum SonnplanDetail {
     SONNPLAN_DETAIL_OBSTACLE_UNKNOWN_KIND = 17,   /* detail_index = obstacle */
     SONNPLAN_DETAIL_TOO_MANY_OBSTACLES = 18,      /* n_obstacles > SONNPLAN_MAX_OBSTACLES */
     SONNPLAN_DETAIL_OBSTACLE_UNUSED_NOT_ZERO = 19,/* detail_index = obstacle */
-    SONNPLAN_DETAIL_FLAG_COMBINATION = 20         /* flags that cannot go together */
+    SONNPLAN_DETAIL_FLAG_COMBINATION = 20,        /* flags that cannot go together */
+    SONNPLAN_DETAIL_BRIDGE_EXHAUSTED = 21,        /* *_UNREACHABLE: bridge spent its node budget */
+    SONNPLAN_DETAIL_BRIDGE_DEADLINE = 22          /* *_UNREACHABLE: deadline passed while bridging */
 } SonnplanDetail;
 
 /* Request-time obstacle, robot base frame, metres. Unused fields of a kind and
@@ -186,6 +191,7 @@ typedef struct SonnplanStatusResponse {
     uint32_t _pad;
     uint8_t graph_path[SONNPLAN_PATH_BYTES];
     SonnplanSwapState swap;
+    uint64_t bridged;        /* OK answers with a bridged start or goal */
 } SonnplanStatusResponse;
 
 typedef struct SonnplanGraphNotice {

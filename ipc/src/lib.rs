@@ -49,6 +49,13 @@ pub const FLAG_TIMED: u32 = 1 << 2;
 /// Request flag: minimise joint-space length (radians, Euclidean per edge)
 /// instead of the number of edges (the paper's wavefront metric).
 pub const FLAG_LENGTH_METRIC: u32 = 1 << 3;
+/// [`PlanResponse::done_flags`] bit (not a request flag): the start was not
+/// reachable from the roadmap by a straight segment and was joined to it by
+/// a bridge (a bounded RRT-Connect whose segments are checked like every
+/// segment of the path). Report bits start at bit 16, request flags below.
+pub const DONE_BRIDGED_START: u32 = 1 << 16;
+/// [`PlanResponse::done_flags`] bit: the goal was joined by a bridge.
+pub const DONE_BRIDGED_GOAL: u32 = 1 << 17;
 /// Every flag bit this version knows; any other bit is refused.
 pub const KNOWN_FLAGS: u32 = FLAG_OBSTACLES | FLAG_SMOOTH | FLAG_TIMED | FLAG_LENGTH_METRIC;
 
@@ -368,11 +375,19 @@ pub enum Detail {
     /// The flag combination is not allowed (e.g. a flag that needs a path
     /// feature the served graph file lacks).
     FlagCombination = 20,
+    /// START_UNREACHABLE / GOAL_UNREACHABLE: no neuron within the reach
+    /// radius is joined to the end by a free straight segment, and the
+    /// bridge grew its whole node budget without reaching the roadmap
+    /// (the end is enclosed, or the way out is narrower than the budget finds).
+    BridgeExhausted = 21,
+    /// START_UNREACHABLE / GOAL_UNREACHABLE: as above, but the request's
+    /// deadline passed while the bridge grew (a longer deadline may succeed).
+    BridgeDeadline = 22,
 }
 
 impl Detail {
     /// Every detail with its upper-case name (as in the C and Python mirrors), in value order.
-    pub const ALL: [(Detail, &'static str); 21] = [
+    pub const ALL: [(Detail, &'static str); 23] = [
         (Detail::None, "NONE"),
         (Detail::DofMismatch, "DOF_MISMATCH"),
         (Detail::UnknownFlags, "UNKNOWN_FLAGS"),
@@ -394,6 +409,8 @@ impl Detail {
         (Detail::TooManyObstacles, "TOO_MANY_OBSTACLES"),
         (Detail::ObstacleUnusedNotZero, "OBSTACLE_UNUSED_NOT_ZERO"),
         (Detail::FlagCombination, "FLAG_COMBINATION"),
+        (Detail::BridgeExhausted, "BRIDGE_EXHAUSTED"),
+        (Detail::BridgeDeadline, "BRIDGE_DEADLINE"),
     ];
 
     /// Decodes a wire value (`None` for a value this version does not know).
@@ -466,6 +483,9 @@ pub struct StatusResponse {
     pub graph_path: [u8; PATH_BYTES],
     /// Hot-swap state: active version, swaps, last refusal (see [`swap`]).
     pub swap: SwapState,
+    /// Plan requests answered `OK` with a bridged start or goal
+    /// ([`DONE_BRIDGED_START`] / [`DONE_BRIDGED_GOAL`]).
+    pub bridged: u64,
 }
 
 impl StatusResponse {

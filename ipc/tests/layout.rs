@@ -83,7 +83,8 @@ fn rust_layouts() -> Vec<(String, String, usize, usize)> {
             graph_path_len,
             _pad,
             graph_path,
-            swap
+            swap,
+            bridged
         ]
     );
     layout!(
@@ -197,6 +198,16 @@ fn status_values_match_the_header() {
     ] {
         let line = format!(
             "#define SONNPLAN_FLAG_{name} (1u << {})",
+            v.trailing_zeros()
+        );
+        assert!(h.contains(&line), "header lacks `{line}`");
+    }
+    for (name, v) in [
+        ("BRIDGED_START", DONE_BRIDGED_START),
+        ("BRIDGED_GOAL", DONE_BRIDGED_GOAL),
+    ] {
+        let line = format!(
+            "#define SONNPLAN_DONE_{name} (1u << {})",
             v.trailing_zeros()
         );
         assert!(h.contains(&line), "header lacks `{line}`");

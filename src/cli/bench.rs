@@ -79,6 +79,16 @@ pub struct Args {
     /// answered `OK` (slow: an offline check).
     #[arg(long, requires = "in_process")]
     pub exhaustive: bool,
+    /// Off-data pairs: starts and goals drawn with σ = SIGMA rad per joint
+    /// around the samples of --data (the training CSV), inside the URDF
+    /// limits and free for the whole arm (the static scene), seeded by --seed.
+    #[arg(long, value_name = "SIGMA", requires = "data")]
+    pub off_data: Option<f64>,
+    /// With `--in-process`: give every pair not answered `OK` to an offline
+    /// RRT-Connect (20,000 nodes per tree, 3 s) over the same checks and
+    /// report the share of solvable pairs answered.
+    #[arg(long, requires = "in_process")]
+    pub rrt_reference: bool,
 }
 
 fn parse_wait(s: &str) -> Result<ClientWait, String> {
@@ -114,6 +124,8 @@ impl Args {
             obstacle_on_path: self.obstacle_on_path,
             obstacle: self.obstacle.clone(),
             exhaustive: self.exhaustive,
+            off_data: self.off_data,
+            rrt_reference: self.rrt_reference,
         }
     }
 }

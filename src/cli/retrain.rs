@@ -41,6 +41,10 @@ pub struct Args {
     /// New training trajectories (CSV, radians).
     #[arg(long)]
     pub data: PathBuf,
+    /// More trajectories to train on with --data (repeatable), e.g. the
+    /// service's bridged-path log `<graph dir>/bridged.csv` (`bridge_log`).
+    #[arg(long)]
+    pub also_data: Vec<PathBuf>,
     /// Model type to train from scratch (ignored with --resume).
     #[arg(long, default_value = "gng")]
     pub model: ModelKind,
@@ -89,6 +93,7 @@ pub struct Args {
 pub fn run(a: Args) -> anyhow::Result<()> {
     let opts = RetrainOptions {
         data: a.data,
+        also_data: a.also_data,
         model: a.model,
         preset: a.preset,
         resume: a.resume,

@@ -28,6 +28,9 @@ use crate::sonn::{Init, ModelKind};
 pub struct RetrainOptions {
     /// New training trajectories (CSV, radians).
     pub data: PathBuf,
+    /// More trajectories appended to `data` (e.g. the service's bridged-path
+    /// log, `bridged.csv` in the graph directory).
+    pub also_data: Vec<PathBuf>,
     /// Model type of a fresh model (not used when resuming).
     pub model: ModelKind,
     /// Preset TOML; `None` = the model's paper preset.
@@ -94,6 +97,24 @@ pub enum RetrainError {
     /// The graph directory cannot be listed.
     #[error(transparent)]
     Dir(#[from] crate::service::swap::SwapError),
+    /// An `--also-data` file has another joint count than `--data`.
+    #[error("{path}: {found} joints, but --data has {expected}; give trajectories of the same robot")]
+    AlsoDataDof {
+        /// The file.
+        path: PathBuf,
+        /// Joints in `--data`.
+        expected: usize,
+        /// Joints in the file.
+        found: usize,
+    },
+    /// An `--also-data` trajectory cannot be added.
+    #[error("{path}: {source}")]
+    AlsoData {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: crate::data::DatasetError,
+    },
 }
 
 /// What a retraining run did (`--json` prints exactly this).
@@ -174,7 +195,24 @@ pub fn run(a: &RetrainOptions) -> Result<RetrainReport, RetrainError> {
         Some(p) => Robot::from_urdf_file(p, &a.tip).map_err(RetrainError::Robot)?,
         None => Robot::ur3(),
     };
-    let data = read_csv(&a.data, Some(&robot))?;
+    let mut data = read_csv(&a.data, Some(&robot))?;
+    for p in &a.also_data {
+        let more = read_csv(p, Some(&robot))?;
+        if more.dof() != data.dof() {
+            return Err(RetrainError::AlsoDataDof {
+                path: p.clone(),
+                expected: data.dof(),
+                found: more.dof(),
+            });
+        }
+        for t in 0..more.n_trajectories() {
+            data.push_trajectory(more.trajectory(t))
+                .map_err(|source| RetrainError::AlsoData {
+                    path: p.clone(),
+                    source,
+                })?;
+        }
+    }
     let began = Instant::now();
     let (mut model, mut tcfg, resumed_from) = match &a.resume {
         Some(p) => {

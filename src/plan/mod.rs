@@ -12,6 +12,7 @@
 //! the service (where it must not allocate per request).
 
 pub mod bidir;
+pub mod bridge;
 pub mod check;
 pub mod export;
 pub mod finish;

@@ -2,9 +2,12 @@
 //! ([`GraphFile`]), generic over what checks motions ([`MotionCheck`]).
 //!
 //! Per request: validate; snap start and goal once each (kd-tree); check the
-//! connecting segments (on a collision, try the next-nearest neurons within
-//! the snap distance; a free segment implies a free end, so start and goal
-//! are checked on their own only when a connection fails); search with the
+//! connecting segments (a free segment implies a free end, so start and goal
+//! are checked on their own only when a connection fails). An end whose
+//! nearest neuron within the snap distance is not reachable tries the
+//! [`REACH_CANDIDATES`] nearest within [`REACH_RADIUS`] in order of distance,
+//! and then a bridge ([`super::bridge`]: a bounded RRT-Connect from the end
+//! to any neuron, seeded from the request, within its deadline). Then search with the
 //! request's [`Exclusion`] (edges always excluded by the checker stay
 //! excluded); check every path edge; exclude a failing edge and search again
 //! until a free path, no path, the search budget or the deadline. After the
@@ -17,10 +20,11 @@
 use std::time::{Duration, Instant};
 
 use sonnplan_ipc::{
-    Detail, PlanRequest, PlanResponse, Status, FLAG_LENGTH_METRIC, FLAG_TIMED, MAX_DOF,
-    MAX_WAYPOINTS,
+    Detail, PlanRequest, PlanResponse, Status, DONE_BRIDGED_GOAL, DONE_BRIDGED_START,
+    FLAG_LENGTH_METRIC, FLAG_TIMED, MAX_DOF, MAX_WAYPOINTS,
 };
 
+use super::bridge::{Bridge, BridgeFail, Region, NO_NEURON};
 use super::check::{CheckError, MotionCheck};
 use super::finish::finish;
 use super::labels::{self, Metric};
@@ -35,8 +39,18 @@ use crate::graph::GraphFile;
 /// are decided by the exact check at once (then one more search is final);
 /// more are learned path by path.
 pub const EXACT_SUSPECTS: usize = 512;
-/// Neurons tried per end when the nearest one's connecting segment collides.
-pub const SNAP_CANDIDATES: usize = 8;
+/// Neurons tried per end (nearest first) when the nearest one within the
+/// snap distance is missing or its connecting segment collides.
+pub const REACH_CANDIDATES: usize = 8;
+/// How far (Euclidean, rad) those neurons may be from the end: about twice
+/// the snap distance, so that an end a few tenths of a radian per joint off
+/// the training data still finds neurons to try before a bridge is grown.
+pub const REACH_RADIUS: f64 = 1.2;
+/// Of those, how many seed the bridge's second tree (the bridge's region
+/// step reaches any other neuron).
+pub const BRIDGE_ROOTS: usize = 4;
+/// Nodes per bridge tree unless [`Planner::with_bridge_nodes`] says otherwise.
+pub const BRIDGE_NODES: usize = 256;
 
 /// Why a [`Planner`] could not be built.
 #[derive(Debug, thiserror::Error)]
@@ -77,6 +91,12 @@ pub struct Planner<C: MotionCheck> {
     label_use: [LabelUse; 2],
     /// Joint limits for `FLAG_TIMED` (none: the flag is refused).
     timing: Option<Limits>,
+    /// Joins ends that no straight segment joins to the roadmap.
+    bridge: Bridge,
+    /// The start's bridge (start … neuron) while the goal's is grown.
+    start_bridge: Vec<[f32; MAX_DOF]>,
+    /// The k nearest neurons of an end (kd-tree), nearest first.
+    near: [(usize, f64); REACH_CANDIDATES],
 }
 
 /// How hub labels built at export relate to the edges this planner searches.
@@ -135,9 +155,20 @@ impl<C: MotionCheck> Planner<C> {
             ex,
             path: Vec::with_capacity(n),
             suspects: Vec::with_capacity(EXACT_SUSPECTS),
+            bridge: Bridge::new(&limits[..dof], BRIDGE_NODES),
+            start_bridge: Vec::with_capacity(2 * BRIDGE_NODES + 1),
+            near: [(0, 0.0); REACH_CANDIDATES],
             file,
             timing: None,
         })
+    }
+
+    /// With bridge trees of `nodes` nodes each (0: no bridge; an end no
+    /// straight segment joins is refused as before).
+    pub fn with_bridge_nodes(mut self, nodes: usize) -> Self {
+        self.bridge = Bridge::new(&self.limits, nodes);
+        self.start_bridge = Vec::with_capacity(2 * nodes + 1);
+        self
     }
 
     /// With time parameterisation (`FLAG_TIMED`) under `limits`; limits for
@@ -173,51 +204,53 @@ impl<C: MotionCheck> Planner<C> {
         &self.path
     }
 
-    /// The neuron `q` connects to: the nearest within the snap distance whose
-    /// connecting segment is free (`to_neuron`: q → neuron, else neuron → q).
-    fn connect(&mut self, q: &[f64], to_neuron: bool) -> Result<u32, ConnectError> {
-        let dof = q.len();
-        let (first, _) = self
-            .file
-            .view()
-            .nearest_within(q, self.snap)
-            .ok_or(ConnectError::TooFar)?;
-        if self.segment_to(q, first as u32, to_neuron) {
-            return Ok(first as u32);
+    /// How `q` joins the roadmap: the nearest neuron within the snap distance
+    /// if its segment is free, else the nearest of the [`REACH_CANDIDATES`]
+    /// within [`REACH_RADIUS`] whose segment is free, else a bridge grown
+    /// until `until` (its path in `self.bridge.path()`, `q` first).
+    fn connect(&mut self, q: &[f64], end: End, seed: u64, until: Instant) -> Result<Joined, ConnectError> {
+        let to_neuron = matches!(end, End::Start);
+        let first = self.file.view().nearest_within(q, self.snap).map(|(i, _)| i);
+        if let Some(i) = first {
+            if self.segment_to(q, i as u32, to_neuron) {
+                return Ok(Joined::Direct(i as u32));
+            }
         }
         if self.checker.config_free(q).is_err() {
             // `q` itself collides: no other neuron helps.
             return Err(ConnectError::Collides);
         }
-        // Rare path: the next-nearest neurons within the snap distance, by a
-        // scan into a fixed array (no allocation).
-        let mut cand = [(u32::MAX, f64::INFINITY); SNAP_CANDIDATES];
-        let r2 = self.snap * self.snap;
-        for (i, w) in self.file.weights().chunks_exact(dof).enumerate() {
-            if i == first {
-                continue;
-            }
-            let mut d2 = 0.0;
-            for j in 0..dof {
-                let t = w[j] as f64 - q[j];
-                d2 += t * t;
-            }
-            if d2 > r2 || d2 >= cand[SNAP_CANDIDATES - 1].1 {
-                continue;
-            }
-            let mut k = SNAP_CANDIDATES - 1;
-            while k > 0 && cand[k - 1].1 > d2 {
-                cand[k] = cand[k - 1];
-                k -= 1;
-            }
-            cand[k] = (i as u32, d2);
-        }
-        for &(i, _) in cand.iter().take_while(|c| c.0 != u32::MAX) {
-            if self.segment_to(q, i, to_neuron) {
-                return Ok(i);
+        let n = self.file.view().k_nearest_within(q, REACH_RADIUS, &mut self.near);
+        for k in 0..n {
+            let i = self.near[k].0;
+            if Some(i) != first && self.segment_to(q, i as u32, to_neuron) {
+                return Ok(Joined::Direct(i as u32));
             }
         }
-        Err(ConnectError::Collides)
+        if self.bridge.max_nodes() == 0 {
+            return Err(if n == 0 {
+                ConnectError::TooFar
+            } else {
+                ConnectError::SegmentsCollide
+            });
+        }
+        self.bridge.clear();
+        self.bridge.add_root(false, q, NO_NEURON);
+        let mut w = [0f64; MAX_DOF];
+        for &(i, _) in &self.near[..n.min(BRIDGE_ROOTS)] {
+            for (d, s) in w.iter_mut().zip(self.file.weight_f32(i)) {
+                *d = *s as f64;
+            }
+            self.bridge.add_root(true, &w[..q.len()], i as u32);
+        }
+        let region = Region {
+            view: self.file.view(),
+            radius: REACH_RADIUS,
+        };
+        match self.bridge.run(&mut self.checker, Some(region), seed, until) {
+            Ok(m) => Ok(Joined::Bridged(m.tag)),
+            Err(f) => Err(ConnectError::Bridge(f)),
+        }
     }
 
     fn segment_to(&mut self, q: &[f64], i: u32, to_neuron: bool) -> bool {
@@ -243,13 +276,23 @@ impl<C: MotionCheck> Planner<C> {
         if let Err(i) = self.checker.config_free(g) {
             return (Status::InCollision, Detail::GoalInCollision, i);
         }
+        let unreachable = match end {
+            End::Start => Status::StartUnreachable,
+            End::Goal => Status::GoalUnreachable,
+        };
         match (end, e) {
-            (End::Start, ConnectError::TooFar) => (Status::StartUnreachable, Detail::None, 0),
-            (End::Start, ConnectError::Collides) => {
+            (_, ConnectError::TooFar) => (unreachable, Detail::None, 0),
+            (_, ConnectError::Bridge(BridgeFail::Deadline)) => {
+                (unreachable, Detail::BridgeDeadline, 0)
+            }
+            (_, ConnectError::Bridge(BridgeFail::Exhausted | BridgeFail::NoRoot)) => {
+                (unreachable, Detail::BridgeExhausted, 0)
+            }
+            // Not reached: `connect` found `q` free (the ends were checked above).
+            (End::Start, ConnectError::Collides | ConnectError::SegmentsCollide) => {
                 (Status::InCollision, Detail::StartSegmentCollides, 0)
             }
-            (End::Goal, ConnectError::TooFar) => (Status::GoalUnreachable, Detail::None, 0),
-            (End::Goal, ConnectError::Collides) => {
+            (End::Goal, ConnectError::Collides | ConnectError::SegmentsCollide) => {
                 (Status::InCollision, Detail::GoalSegmentCollides, 0)
             }
         }
@@ -352,14 +395,30 @@ impl<C: MotionCheck> Planner<C> {
         // covers them), so the ends are checked on their own only when a
         // connection fails: the statuses stay as if start and goal were
         // checked first, at two forward kinematics less per request.
-        let bs = match self.connect(s, true) {
-            Ok(b) => b,
+        let until = started + Duration::from_micros(req.deadline_us as u64);
+        // The same request grows the same bridges.
+        let seed = request_seed(req);
+        let bs = match self.connect(s, End::Start, seed, until) {
+            Ok(j) => j,
             Err(e) => return refuse(out, self.ends_refusal(s, g, End::Start, e)),
         };
-        let bg = match self.connect(g, false) {
-            Ok(b) => b,
+        self.start_bridge.clear();
+        if let Joined::Bridged(_) = bs {
+            self.start_bridge.extend_from_slice(self.bridge.path());
+        }
+        let bg = match self.connect(g, End::Goal, seed ^ 1, until) {
+            Ok(j) => j,
             Err(e) => return refuse(out, self.ends_refusal(s, g, End::Goal, e)),
         };
+        // Rows between an end and its neuron: the bridge without both.
+        let inner = |p: &[[f32; MAX_DOF]]| p.len().saturating_sub(2);
+        let extra = inner(&self.start_bridge)
+            + match bg {
+                Joined::Bridged(_) => inner(self.bridge.path()),
+                Joined::Direct(_) => 0,
+            };
+        let goal_bridged = matches!(bg, Joined::Bridged(_));
+        let (bs, bg) = (bs.neuron(), bg.neuron());
         let metric = if req.flags & FLAG_LENGTH_METRIC != 0 {
             Metric::Length
         } else {
@@ -424,7 +483,7 @@ impl<C: MotionCheck> Planner<C> {
                     | PlanError::GoalTooFar { .. },
                 ) => return refuse(out, (Status::Internal, Detail::None, 0)),
             }
-            if self.path.len() + 2 > MAX_WAYPOINTS {
+            if self.path.len() + 2 + extra > MAX_WAYPOINTS {
                 return refuse(out, (Status::PathTooLong, Detail::None, 0));
             }
             if !self.exclude_bad_edges() {
@@ -441,16 +500,31 @@ impl<C: MotionCheck> Planner<C> {
         if expired(started) {
             return refuse(out, (Status::DeadlineExceeded, Detail::None, 0));
         }
-        // Start, path neurons, goal, straight into the response.
+        // Start, its bridge, path neurons, the goal's bridge, goal, straight
+        // into the response.
         out.waypoints[0][..dof].copy_from_slice(&req.start[..dof]);
         let mut row = 1;
+        let sb = &self.start_bridge;
+        for r in sb.iter().skip(1).take(inner(sb)) {
+            out.waypoints[row][..dof].copy_from_slice(&r[..dof]);
+            row += 1;
+        }
         for &i in &self.path {
             out.waypoints[row][..dof].copy_from_slice(self.file.weight_f32(i as usize));
             row += 1;
         }
+        let mut bridged = if sb.is_empty() { 0 } else { DONE_BRIDGED_START };
+        if goal_bridged {
+            // goal … neuron, walked backwards.
+            let gb = self.bridge.path();
+            for r in gb.iter().rev().skip(1).take(inner(gb)) {
+                out.waypoints[row][..dof].copy_from_slice(&r[..dof]);
+                row += 1;
+            }
+            bridged |= DONE_BRIDGED_GOAL;
+        }
         out.waypoints[row][..dof].copy_from_slice(&req.goal[..dof]);
         // Smoothing (its checks are this checker's) and timing, within the deadline.
-        let until = started + Duration::from_micros(req.deadline_us as u64);
         let timing = self.timing.as_ref();
         finish(
             req.flags,
@@ -464,6 +538,7 @@ impl<C: MotionCheck> Planner<C> {
         if metric == Metric::Length {
             out.done_flags |= FLAG_LENGTH_METRIC;
         }
+        out.done_flags |= bridged;
         out.status = Status::Ok as u32;
     }
 }
@@ -498,11 +573,43 @@ fn label_use(file: &GraphFile, ex: &Exclusion, metric: Metric) -> LabelUse {
 }
 
 enum ConnectError {
+    /// No neuron within [`REACH_RADIUS`] (and no bridge).
     TooFar,
+    /// The end itself collides.
     Collides,
+    /// Every straight segment to a near neuron collides (and no bridge).
+    SegmentsCollide,
+    /// The bridge found no way.
+    Bridge(BridgeFail),
+}
+
+/// How an end joined the roadmap: at which neuron, and whether by a bridge.
+#[derive(Clone, Copy)]
+enum Joined {
+    Direct(u32),
+    Bridged(u32),
+}
+
+impl Joined {
+    fn neuron(self) -> u32 {
+        match self {
+            Joined::Direct(i) | Joined::Bridged(i) => i,
+        }
+    }
+}
+
+/// A bridge seed from the request's ends (their bits): the same request
+/// grows the same bridge, whatever was asked before.
+fn request_seed(req: &PlanRequest) -> u64 {
+    let mut h = 0xcbf2_9ce4_8422_2325u64;
+    for v in req.start.iter().chain(&req.goal) {
+        h = (h ^ v.to_bits() as u64).wrapping_mul(0x0100_0000_01b3);
+    }
+    h
 }
 
 /// Which end of a request a connection was for.
+#[derive(Clone, Copy)]
 enum End {
     Start,
     Goal,
@@ -513,6 +620,7 @@ mod tests {
     use super::*;
     use crate::graph::Graph;
     use crate::plan::check::{JointBox, JointBoxes, NoChecks};
+    use crate::plan::MotionCheck;
     use crate::plan::graph_image;
 
     fn line(n: usize) -> Graph {
@@ -590,9 +698,9 @@ mod tests {
         assert_eq!(out.detail, Detail::StartInCollision as u32);
         let out = plan(&mut p, &[1.0, 1.0], &[-0.1, -0.1]);
         assert_eq!(out.detail, Detail::GoalInCollision as u32);
-        // A thin wall between the start and its nearest neuron 0; neuron 3 is
-        // beyond the snap distance, so no other neuron helps.
-        let mut p = planner(&square(), &lim, boxes([-0.06, -1.0], [-0.04, 1.0]));
+        // A thin wall between the start and every neuron; without a bridge
+        // no other neuron helps.
+        let mut p = planner(&square(), &lim, boxes([-0.06, -1.0], [-0.04, 1.5])).with_bridge_nodes(0);
         let out = plan(&mut p, &[-0.1, 0.0], &[1.0, 1.0]);
         assert_eq!(
             (out.status(), out.detail),
@@ -615,6 +723,89 @@ mod tests {
         assert_eq!(out.waypoint(1), &[0.0, 0.15]);
     }
 
+    /// A line of neurons along y = 0 and a U of walls around (1, 1) that
+    /// opens upwards (`closed`: and a lid): no straight segment from the
+    /// pocket reaches a neuron.
+    fn pocket(closed: bool) -> (Graph, JointBoxes) {
+        let w = (0..21).flat_map(|i| [i as f64 * 0.1, 0.0]).collect();
+        let e = (0..20).map(|i| [i, i + 1]).collect();
+        let mut walls = vec![
+            ([0.8, 0.8], [0.85, 1.3]),
+            ([1.15, 0.8], [1.2, 1.3]),
+            ([0.8, 0.8], [1.2, 0.85]),
+        ];
+        if closed {
+            walls.push(([0.8, 1.25], [1.2, 1.3]));
+        }
+        let b: Vec<JointBox> = walls
+            .iter()
+            .map(|(lo, hi)| JointBox {
+                lo: lo.to_vec(),
+                hi: hi.to_vec(),
+            })
+            .collect();
+        (Graph::new(2, w, e).unwrap(), JointBoxes::new(&b))
+    }
+
+    #[test]
+    fn an_end_in_a_pocket_is_bridged_the_same_way_every_time() {
+        let (g, walls) = pocket(false);
+        let lim = [[-3.0, 3.0]; 2];
+        let mut check = walls.clone();
+        let mut p = planner(&g, &lim, walls);
+        let out = plan(&mut p, &[1.0, 1.0], &[2.0, 0.0]);
+        assert_eq!(out.status(), Status::Ok, "detail {}", out.detail);
+        assert_eq!(out.done_flags & DONE_BRIDGED_START, DONE_BRIDGED_START);
+        let n = out.n_waypoints as usize;
+        assert!(n > 3);
+        // Every row the wire carries, and every segment between them, free.
+        let row = |i: usize| [out.waypoints[i][0] as f64, out.waypoints[i][1] as f64];
+        let mut left_the_pocket = false;
+        for i in 0..n - 1 {
+            assert!(check.segment_free(&row(i), &row(i + 1)).is_ok(), "segment {i}");
+            left_the_pocket |= row(i)[1] > 1.3;
+        }
+        assert!(left_the_pocket, "a free path out of the U goes over its walls");
+        // Same request, same path (also after another request).
+        plan(&mut p, &[0.5, 0.0], &[1.5, 0.0]);
+        let again = plan(&mut p, &[1.0, 1.0], &[2.0, 0.0]);
+        assert_eq!(again.n_waypoints, out.n_waypoints);
+        assert_eq!(again.waypoints[..n], out.waypoints[..n]);
+        // The goal side, walked backwards.
+        let back = plan(&mut p, &[2.0, 0.0], &[1.0, 1.0]);
+        assert_eq!(back.status(), Status::Ok);
+        assert_eq!(back.done_flags & DONE_BRIDGED_GOAL, DONE_BRIDGED_GOAL);
+        assert_eq!(back.waypoint(back.n_waypoints as usize - 1), &[1.0, 1.0]);
+    }
+
+    #[test]
+    fn an_enclosed_end_is_unreachable_with_the_bridge_named() {
+        let (g, walls) = pocket(true);
+        let lim = [[-3.0, 3.0]; 2];
+        let mut p = planner(&g, &lim, walls.clone()).with_bridge_nodes(64);
+        let out = plan(&mut p, &[1.0, 1.0], &[2.0, 0.0]);
+        assert_eq!(
+            (out.status(), out.detail),
+            (Status::StartUnreachable, Detail::BridgeExhausted as u32)
+        );
+        let out = plan(&mut p, &[2.0, 0.0], &[1.0, 1.0]);
+        assert_eq!(
+            (out.status(), out.detail),
+            (Status::GoalUnreachable, Detail::BridgeExhausted as u32)
+        );
+        // A budget too large for the deadline: the deadline ends the bridge.
+        let mut p = planner(&g, &lim, walls).with_bridge_nodes(1 << 20);
+        let mut out = PlanResponse::default();
+        let req = PlanRequest::new(1, &[1.0, 1.0], &[2.0, 0.0], 2_000);
+        let t = Instant::now();
+        p.plan(&req, t, &mut out);
+        assert_eq!(
+            (out.status(), out.detail),
+            (Status::StartUnreachable, Detail::BridgeDeadline as u32)
+        );
+        assert_eq!(out.n_waypoints, 0);
+    }
+
     #[test]
     fn validation_statuses() {
         let mut p = planner(&line(3), &[[-1.0, 1.0]], NoChecks);
@@ -623,14 +814,24 @@ mod tests {
             Status::InvalidRequest
         );
         assert_eq!(plan(&mut p, &[2.0], &[0.0]).status(), Status::OutOfLimits);
+        // Farther than the snap distance: joined within the reach radius.
+        let out = plan(&mut p, &[-0.9], &[0.0]);
+        assert_eq!((out.status(), out.done_flags), (Status::Ok, 0));
+        assert_eq!(out.waypoint(1), &[0.0]);
+        let mut far = planner(&line(3), &[[-3.0, 3.0]], NoChecks).with_bridge_nodes(0);
         assert_eq!(
-            plan(&mut p, &[-0.9], &[0.0]).status(),
+            plan(&mut far, &[-2.9], &[0.0]).status(),
             Status::StartUnreachable
         );
         assert_eq!(
-            plan(&mut p, &[0.0], &[0.9]).status(),
+            plan(&mut far, &[0.0], &[2.9]).status(),
             Status::GoalUnreachable
         );
+        // With a bridge, nothing free is too far.
+        let mut far = planner(&line(3), &[[-3.0, 3.0]], NoChecks);
+        let out = plan(&mut far, &[-2.9], &[2.9]);
+        assert_eq!(out.status(), Status::Ok);
+        assert_eq!(out.done_flags, DONE_BRIDGED_START | DONE_BRIDGED_GOAL);
         let mut out = PlanResponse::default();
         let mut req = PlanRequest::new(1, &[0.0], &[0.1], 0);
         p.plan(&req, Instant::now(), &mut out);

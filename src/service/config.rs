@@ -72,6 +72,13 @@ pub struct ServiceConfig {
     pub scene: String,
     /// Graph search for `.sonn` graphs.
     pub search: Search,
+    /// Nodes per tree of the bridge that joins an end no straight segment
+    /// joins to the roadmap (0: no bridge).
+    pub bridge_nodes: usize,
+    /// Append the served path of each bridged request to `bridged.csv` in the
+    /// graph directory, at most this many paths (0: off); see
+    /// [`crate::service::bridgelog`].
+    pub bridge_log: u64,
     /// Hot-swap settings (`[swap]`: graph directory, robot name).
     pub swap: SwapSettings,
 }
@@ -95,6 +102,8 @@ impl Default for ServiceConfig {
             joint_boxes: Vec::new(),
             scene: String::new(),
             search: Search::Labels,
+            bridge_nodes: crate::plan::planner::BRIDGE_NODES,
+            bridge_log: 0,
             swap: Default::default(),
         }
     }

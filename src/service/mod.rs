@@ -8,6 +8,7 @@
 //!   its implementation for [`crate::plan::Planner`] (built here by
 //!   [`sonn_planner`] / [`build_planner`]), and [`NotReady`].
 //! - [`server`]: the iceoryx2 [`server::Server`] and its wait modes.
+//! - [`bridgelog`]: the opt-in log of bridged requests' paths for retraining.
 //! - [`swap`]: hot swap, service side: the lock-free graph slot swapped
 //!   between requests, the loader thread, the graph directory and start-up.
 //!   See `docs/hot-swap.md`.
@@ -16,6 +17,7 @@
 //! `config` uses neither; nothing in `crate::plan` uses this module.
 //! The wire contract and the Rust client live in the `sonnplan-ipc` crate.
 
+pub mod bridgelog;
 pub mod config;
 pub mod planner;
 pub mod server;
@@ -101,6 +103,14 @@ pub enum ServeError {
         path: String,
         /// Why.
         source: crate::graph::OpenError,
+    },
+    /// The bridged-path log cannot be opened or read.
+    #[error("bridged-path log {path}: {source}; fix its permissions, or set bridge_log = 0")]
+    BridgeLog {
+        /// The file.
+        path: PathBuf,
+        /// The OS error.
+        source: std::io::Error,
     },
     /// The scene file could not be loaded.
     #[error("scene {path}: {source}")]
@@ -211,6 +221,7 @@ pub fn sonn_planner(
             Box::new(
                 crate::plan::Planner::new(file, check, limits, snap, searches)
                     .map_err(err)?
+                    .with_bridge_nodes(cfg.bridge_nodes)
                     .with_search(cfg.search)
                     .with_timing(timing),
             )
@@ -218,6 +229,7 @@ pub fn sonn_planner(
         None => Box::new(
             crate::plan::Planner::new(file, NoChecks, limits, snap, searches)
                 .map_err(err)?
+                .with_bridge_nodes(cfg.bridge_nodes)
                 .with_search(cfg.search)
                 .with_timing(timing),
         ),
@@ -265,5 +277,6 @@ pub fn build_planner(
         cfg.snap_distance,
         cfg.max_searches,
     )?
+    .with_bridge_nodes(cfg.bridge_nodes)
     .with_search(cfg.search))
 }

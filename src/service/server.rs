@@ -10,11 +10,12 @@ use iceoryx2::prelude::*;
 use iceoryx2::waitset::WaitSetRunResult;
 use sonnplan_ipc::error::{ipc_err, service_name};
 use sonnplan_ipc::{
-    hist_bucket, PlanRequest, PlanResponse, ServiceNames, StatusRequest, StatusResponse,
-    HIST_BUCKETS, PATH_BYTES, STATUS_SLOTS,
+    hist_bucket, PlanRequest, PlanResponse, ServiceNames, Status, StatusRequest, StatusResponse,
+    DONE_BRIDGED_GOAL, DONE_BRIDGED_START, HIST_BUCKETS, PATH_BYTES, STATUS_SLOTS,
 };
 use tracing::{debug, info, warn};
 
+use super::bridgelog::BridgeLog;
 use super::config::{ServiceConfig, WaitMode};
 use super::planner::Planner;
 use super::ServeError;
@@ -31,6 +32,8 @@ pub struct Stats {
     pub statuses: [u64; STATUS_SLOTS],
     /// `compute_ns` histogram (see [`sonnplan_ipc::hist_bucket`]).
     pub compute_hist: [u64; HIST_BUCKETS],
+    /// `OK` answers with a bridged start or goal.
+    pub bridged: u64,
 }
 
 impl Default for Stats {
@@ -39,14 +42,17 @@ impl Default for Stats {
             requests: 0,
             statuses: [0; STATUS_SLOTS],
             compute_hist: [0; HIST_BUCKETS],
+            bridged: 0,
         }
     }
 }
 
 impl Stats {
     #[inline]
-    fn record(&mut self, status: u32, ns: u32) {
+    fn record(&mut self, status: u32, ns: u32, done_flags: u32) {
         self.requests += 1;
+        self.bridged += (status == Status::Ok as u32
+            && done_flags & (DONE_BRIDGED_START | DONE_BRIDGED_GOAL) != 0) as u64;
         self.statuses[(status as usize).min(STATUS_SLOTS - 1)] += 1;
         self.compute_hist[hist_bucket(ns)] += 1;
     }
@@ -77,6 +83,8 @@ pub struct Server {
     graph_path: String,
     /// Hot swap: `None` = the graph never changes.
     swap: Option<super::swap::SwapHandle>,
+    /// Bridged paths for retraining (`bridge_log > 0`).
+    bridge_log: Option<BridgeLog>,
 }
 
 impl Server {
@@ -130,6 +138,25 @@ impl Server {
             .listener_builder()
             .create()
             .map_err(ipc_err("request listener creation"))?;
+        let bridge_log = match cfg.bridge_log {
+            0 => None,
+            max => {
+                let dir = if cfg.swap.graph_dir.is_empty() {
+                    std::path::Path::new(graph_path)
+                        .parent()
+                        .unwrap_or(std::path::Path::new("."))
+                        .to_path_buf()
+                } else {
+                    cfg.swap.graph_dir.clone().into()
+                };
+                let log = BridgeLog::open(&dir, max).map_err(|source| ServeError::BridgeLog {
+                    path: dir.join(super::bridgelog::FILE_NAME),
+                    source,
+                })?;
+                info!(path = %log.path().display(), logged = log.count(), max, "logging bridged paths");
+                Some(log)
+            }
+        };
         let info = planner.info();
         info!(
             prefix = %names.prefix,
@@ -156,6 +183,7 @@ impl Server {
             started: Instant::now(),
             graph_path: graph_path.to_string(),
             swap: None,
+            bridge_log,
         })
     }
 
@@ -212,7 +240,13 @@ impl Server {
             out.id = req.id;
             out.graph_version = self.planner.info().version;
             out.compute_ns = ns;
-            let status = out.status;
+            let (status, done_flags) = (out.status, out.done_flags);
+            if let Some(log) = self.bridge_log.as_mut() {
+                if let Err(e) = log.record(out) {
+                    warn!(error = %e, path = %log.path().display(), "bridged-path log write failed; logging stops");
+                    self.bridge_log = None;
+                }
+            }
             let token = req.reply_token;
             // SAFETY: fully initialised above.
             let resp = unsafe { resp.assume_init() };
@@ -223,7 +257,7 @@ impl Server {
             if token != 0 {
                 self.wake(token);
             }
-            self.stats.record(status, ns);
+            self.stats.record(status, ns, done_flags);
         }
         loop {
             let active = match self.status.receive() {
@@ -268,6 +302,7 @@ impl Server {
         out.requests = self.stats.requests;
         out.statuses = self.stats.statuses;
         out.compute_hist = self.stats.compute_hist;
+        out.bridged = self.stats.bridged;
         let b = self.graph_path.as_bytes();
         let n = b.len().min(PATH_BYTES);
         out.graph_path[..n].copy_from_slice(&b[..n]);
@@ -316,6 +351,12 @@ impl Server {
 
     /// Housekeeping between requests: forget notifiers of dead clients.
     fn housekeeping(&mut self) {
+        if let Some(log) = self.bridge_log.as_mut() {
+            if let Err(e) = log.flush() {
+                warn!(error = %e, path = %log.path().display(), "bridged-path log write failed; logging stops");
+                self.bridge_log = None;
+            }
+        }
         let st = self.node.try_cleanup_dead_nodes();
         if st.cleanups > 0 {
             info!(cleaned = st.cleanups, "cleaned up dead client nodes");

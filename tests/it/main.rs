@@ -36,6 +36,7 @@ mod oracle_graph;
 mod oracle_som;
 mod plan_reduction_wavefront;
 mod plan_search_exact;
+mod plan_bridge;
 mod planner_safety;
 mod service_bench;
 mod service_faults;

@@ -41,6 +41,8 @@ FLAG_OBSTACLES = 1 << 0  # honour the request's obstacles
 FLAG_SMOOTH = 1 << 1  # shortcut the path (deadline-bounded)
 FLAG_TIMED = 1 << 2  # a time per waypoint within velocity/acceleration limits
 FLAG_LENGTH_METRIC = 1 << 3  # shortest joint-space length instead of fewest edges
+DONE_BRIDGED_START = 1 << 16  # done_flags: the start was joined by a checked bridge
+DONE_BRIDGED_GOAL = 1 << 17  # done_flags: the goal was joined by a checked bridge
 KNOWN_FLAGS = FLAG_OBSTACLES | FLAG_SMOOTH | FLAG_TIMED | FLAG_LENGTH_METRIC
 OBSTACLE_NONE = 0
 OBSTACLE_BOX = 1  # center, half_extents, rotation (x, y, z, w)
@@ -88,6 +90,8 @@ class Detail(enum.IntEnum):
     TOO_MANY_OBSTACLES = 18
     OBSTACLE_UNUSED_NOT_ZERO = 19
     FLAG_COMBINATION = 20
+    BRIDGE_EXHAUSTED = 21
+    BRIDGE_DEADLINE = 22
 
 
 class Obstacle(ctypes.Structure):
@@ -228,6 +232,7 @@ class StatusResponse(ctypes.Structure):
         ("_pad", ctypes.c_uint32),
         ("graph_path", ctypes.c_uint8 * PATH_BYTES),
         ("swap", SwapState),
+        ("bridged", ctypes.c_uint64),
     ]
 
     @staticmethod

@@ -9,6 +9,7 @@
 //! [`run`] does what `sonnplan bench` does with a [`BenchSetup`] (the
 //! command-line arguments are `src/cli/bench.rs`).
 
+pub mod offdata;
 pub mod pairs;
 pub mod report;
 pub mod runner;
@@ -69,6 +70,12 @@ pub struct BenchSetup {
     pub obstacle: Vec<String>,
     /// In process: also check every answer against an unbounded search.
     pub exhaustive: bool,
+    /// Off-data pairs: ends drawn with this σ (rad per joint) around the
+    /// samples of `data`, inside the URDF limits and free ([`offdata`]).
+    pub off_data: Option<f64>,
+    /// In process: also give every pair not answered `OK` to an offline
+    /// RRT-Connect with a large budget ([`offdata::reference_check`]).
+    pub rrt_reference: bool,
 }
 
 /// Why a benchmark could not run.
@@ -133,6 +140,15 @@ pub fn run(a: &BenchSetup) -> Result<BenchReport, BenchError> {
     };
     let pairs = if let Some(p) = &a.pairs {
         pairs_from_file(p)?
+    } else if let Some(sigma) = a.off_data {
+        let d = a.data.as_ref().ok_or_else(|| {
+            BenchError::Args("--off-data draws around the training samples: give --data".into())
+        })?;
+        let robot = crate::robot::Robot::ur3();
+        let data = crate::data::read_csv(d, Some(&robot)).map_err(PairsError::Csv)?;
+        let scene = crate::service::scene_of(&cfg)?;
+        let n = (a.requests as usize).clamp(1, 1000);
+        offdata::off_data_pairs(&data, &robot, scene.as_ref(), n, sigma, a.seed)
     } else if let Some(d) = &a.data {
         let dof = opened.as_ref().map(|o| o.dof).or(served_dof).unwrap_or(6);
         pairs_from_csv(d, dof)?
@@ -179,6 +195,22 @@ pub fn run(a: &BenchSetup) -> Result<BenchReport, BenchError> {
         let mut o = opened
             .ok_or_else(|| BenchError::Args("--in-process needs a graph: give --graph".into()))?;
         let mut report = run_in_process(o.planner.as_mut(), &pairs, &bopts);
+        if a.rrt_reference {
+            let scene = crate::service::scene_of(&cfg)?.ok_or_else(|| {
+                BenchError::Args("--rrt-reference needs a scene (not scene = \"none\")".into())
+            })?;
+            let robot = crate::robot::Robot::ur3();
+            let mut check = crate::plan::check::SceneCheck::new(robot, scene);
+            let n = pairs.len().min(a.requests as usize);
+            report.reference = Some(offdata::reference_check(
+                o.planner.as_mut(),
+                &mut check,
+                &cfg.joint_limits,
+                &pairs[..n],
+                a.deadline_us,
+                bopts.flags,
+            ));
+        }
         if a.exhaustive {
             let path = graph_path.as_ref().expect("opened from it");
             let full = ServiceConfig {

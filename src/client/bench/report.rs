@@ -81,6 +81,9 @@ pub struct BenchReport {
     /// With `--exhaustive`: the answers against an unbounded search.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub exhaustive: Option<Exhaustive>,
+    /// With `--rrt-reference`: the answers against an offline RRT-Connect.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub reference: Option<super::offdata::Reference>,
 }
 
 /// The planner's answers against an offline exhaustive check of the same
@@ -182,6 +185,15 @@ impl BenchReport {
                 x.answered_ok,
                 100.0 * x.answered_ok as f64 / x.free_path.max(1) as f64,
                 x.ok_without_free_path
+            )
+        }) + &self.reference.map_or(String::new(), |x| {
+            format!(
+                "\nrrt reference: {} of {} pairs answered OK ({} bridged); the reference solved {} of the rest: {:.1} % of the solvable answered",
+                x.answered_ok,
+                x.pairs,
+                x.bridged,
+                x.solved_by_reference,
+                100.0 * x.share()
             )
         })
     }

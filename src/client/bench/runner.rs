@@ -98,6 +98,7 @@ impl Acc {
             searches: Counts::of(&mut self.searches),
             excluded_edges: Counts::of(&mut self.excluded),
             exhaustive: None,
+            reference: None,
         }
     }
 }

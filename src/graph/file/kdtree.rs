@@ -172,17 +172,42 @@ pub fn nearest_within(
     q: &[f64],
     max_d2: f64,
 ) -> (usize, f64) {
+    let mut best = [(usize::MAX, max_d2)];
+    match k_nearest_within(perm, split, points, dof, q, max_d2, &mut best) {
+        0 => (usize::MAX, max_d2),
+        _ => best[0],
+    }
+}
+
+/// The `out.len()` nearest neurons to `q` with squared distance `≤ max_d2`,
+/// into `out` in order of distance (ties: lower neuron index first); returns
+/// how many were found (the rest of `out` is unspecified). No allocation: the
+/// caller owns `out`.
+pub fn k_nearest_within(
+    perm: &[u32],
+    split: &[u8],
+    points: &[f32],
+    dof: usize,
+    q: &[f64],
+    max_d2: f64,
+    out: &mut [(usize, f64)],
+) -> usize {
+    if out.is_empty() {
+        return 0;
+    }
     let mut s = Search {
         perm,
         split,
         points,
         dof,
         q,
-        best: (usize::MAX, max_d2),
+        max_d2,
+        best: out,
+        len: 0,
         off: [0.0; super::format::MAX_DOF as usize],
     };
     s.go(0, perm.len(), 0.0);
-    s.best
+    s.len
 }
 
 struct Search<'a> {
@@ -191,19 +216,52 @@ struct Search<'a> {
     points: &'a [f32],
     dof: usize,
     q: &'a [f64],
-    best: (usize, f64),
+    max_d2: f64,
+    /// The best found so far, sorted by (distance, index); `best[..len]` used.
+    best: &'a mut [(usize, f64)],
+    len: usize,
     /// Per-dimension distance from `q` to the current cell (Arya & Mount's incremental bound).
     off: [f64; super::format::MAX_DOF as usize],
 }
 
 impl Search<'_> {
+    /// The squared distance a point must not exceed to enter `best`.
+    #[inline]
+    fn bound(&self) -> f64 {
+        if self.len == self.best.len() {
+            self.best[self.len - 1].1
+        } else {
+            self.max_d2
+        }
+    }
+
     #[inline]
     fn visit(&mut self, pos: usize) {
         let p = &self.points[pos * self.dof..(pos + 1) * self.dof];
         let d = dist2(self.q, p);
+        if d > self.bound() {
+            return;
+        }
         let idx = self.perm[pos] as usize;
-        if d < self.best.1 || (d == self.best.1 && idx < self.best.0) {
-            self.best = (idx, d);
+        let full = self.len == self.best.len();
+        if full {
+            let last = self.best[self.len - 1];
+            if d == last.1 && idx > last.0 {
+                return;
+            }
+        }
+        // Insertion into the short sorted array (k is small).
+        let mut k = if full { self.len - 1 } else { self.len };
+        while k > 0 && {
+            let (pi, pd) = self.best[k - 1];
+            pd > d || (pd == d && pi > idx)
+        } {
+            self.best[k] = self.best[k - 1];
+            k -= 1;
+        }
+        self.best[k] = (idx, d);
+        if !full {
+            self.len += 1;
         }
     }
 
@@ -229,8 +287,8 @@ impl Search<'_> {
         // least |diff| (and at least the parent's, which |diff| then exceeds).
         let old = self.off[dim];
         let rd_far = rd - old * old + diff * diff;
-        // Not `<`: a point at exactly the best distance may have a lower index.
-        if rd_far <= self.best.1 * (1.0 + PRUNE_SLACK) {
+        // Not `<`: a point at exactly the bound may have a lower index.
+        if rd_far <= self.bound() * (1.0 + PRUNE_SLACK) {
             self.off[dim] = diff;
             self.go(far.0, far.1, rd_far);
             self.off[dim] = old;
@@ -366,6 +424,33 @@ mod tests {
             nearest_within(&t.perm, &t.split, &t.points, dof, &q, d2),
             (i, d2)
         );
+    }
+
+    #[test]
+    fn k_nearest_within_matches_a_sorted_brute_force() {
+        let dof = 6;
+        let mut w = lcg_points(700, dof, 11);
+        let dup: Vec<f32> = w[3 * dof..4 * dof].to_vec();
+        w[600 * dof..601 * dof].copy_from_slice(&dup);
+        let t = build(&w, dof);
+        let mut out = [(0usize, 0f64); 12];
+        for (n, q) in lcg_points(100, dof, 21).chunks_exact(dof).enumerate() {
+            let q: Vec<f64> = q.iter().map(|&v| v as f64 * 0.7).collect();
+            let r2 = [4.0, 9.0, 25.0, f64::INFINITY][n % 4];
+            let mut all: Vec<(usize, f64)> = w
+                .chunks_exact(dof)
+                .map(|p| dist2(&q, p))
+                .enumerate()
+                .filter(|&(_, d)| d <= r2)
+                .collect();
+            all.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
+            all.truncate(out.len());
+            let k = k_nearest_within(&t.perm, &t.split, &t.points, dof, &q, r2, &mut out);
+            assert_eq!(&out[..k], &all[..], "query {n}");
+        }
+        let q: Vec<f64> = dup.iter().map(|&v| v as f64).collect();
+        let k = k_nearest_within(&t.perm, &t.split, &t.points, dof, &q, 0.0, &mut out);
+        assert_eq!(&out[..k], &[(3, 0.0), (600, 0.0)]);
     }
 
     #[test]

@@ -117,6 +117,25 @@ impl<'a> FileView<'a> {
         );
         (i != usize::MAX).then(|| (i, d2.sqrt()))
     }
+    /// The `out.len()` nearest neurons within Euclidean distance `max_dist`
+    /// (kd-tree), into `out` as `(neuron, distance)` in order of distance
+    /// (ties: lower index first); returns how many. No allocation.
+    pub fn k_nearest_within(&self, q: &[f64], max_dist: f64, out: &mut [(usize, f64)]) -> usize {
+        assert_eq!(q.len(), self.dof, "query has the wrong number of joints");
+        let n = kdtree::k_nearest_within(
+            self.kd_perm,
+            self.kd_split,
+            self.kd_points,
+            self.dof,
+            q,
+            max_dist * max_dist,
+            out,
+        );
+        for c in &mut out[..n] {
+            c.1 = c.1.sqrt();
+        }
+        n
+    }
 }
 
 // The service shares one validated file between threads.
