@@ -144,7 +144,7 @@ impl Bridge {
             lo[j] = limits[j][0] as f64;
             hi[j] = limits[j][1] as f64;
         }
-        let cap = max_nodes.max(1);
+        let cap = max_nodes;
         Bridge {
             dof,
             lo,
