@@ -98,7 +98,9 @@ pub enum RetrainError {
     #[error(transparent)]
     Dir(#[from] crate::service::swap::SwapError),
     /// An `--also-data` file has another joint count than `--data`.
-    #[error("{path}: {found} joints, but --data has {expected}; give trajectories of the same robot")]
+    #[error(
+        "{path}: {found} joints, but --data has {expected}; give trajectories of the same robot"
+    )]
     AlsoDataDof {
         /// The file.
         path: PathBuf,

@@ -262,7 +262,12 @@ impl Bridge {
 
     /// Grows tree `side` one step (at most [`STEP`]) from its node nearest
     /// `target`; the new node's index, or `None` if the step collides.
-    fn extend<C: MotionCheck>(&mut self, check: &mut C, side: usize, target: &[f64]) -> Option<usize> {
+    fn extend<C: MotionCheck>(
+        &mut self,
+        check: &mut C,
+        side: usize,
+        target: &[f64],
+    ) -> Option<usize> {
         let from = self.trees[side].nearest(target);
         self.step_from(check, side, from, target)
     }
@@ -302,7 +307,12 @@ impl Bridge {
 
     /// Pulls tree `side` towards `target` step by step; the node that lands
     /// on `target` (the trees meet there), or `None` when a step collides.
-    fn connect<C: MotionCheck>(&mut self, check: &mut C, side: usize, target: &[f64]) -> Option<usize> {
+    fn connect<C: MotionCheck>(
+        &mut self,
+        check: &mut C,
+        side: usize,
+        target: &[f64],
+    ) -> Option<usize> {
         let dof = self.dof;
         let mut at = self.trees[side].nearest(target);
         loop {
@@ -315,7 +325,12 @@ impl Bridge {
 
     /// Tries straight segments from node `new` of tree A to its nearest
     /// neurons; on success writes the path and returns the neuron.
-    fn reach_region<C: MotionCheck>(&mut self, check: &mut C, new: usize, r: Region<'_>) -> Option<u32> {
+    fn reach_region<C: MotionCheck>(
+        &mut self,
+        check: &mut C,
+        new: usize,
+        r: Region<'_>,
+    ) -> Option<u32> {
         let dof = self.dof;
         let mut q = [0.0; MAX_DOF];
         q[..dof].copy_from_slice(self.trees[0].node(new, dof));

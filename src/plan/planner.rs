@@ -208,9 +208,19 @@ impl<C: MotionCheck> Planner<C> {
     /// if its segment is free, else the nearest of the [`REACH_CANDIDATES`]
     /// within [`REACH_RADIUS`] whose segment is free, else a bridge grown
     /// until `until` (its path in `self.bridge.path()`, `q` first).
-    fn connect(&mut self, q: &[f64], end: End, seed: u64, until: Instant) -> Result<Joined, ConnectError> {
+    fn connect(
+        &mut self,
+        q: &[f64],
+        end: End,
+        seed: u64,
+        until: Instant,
+    ) -> Result<Joined, ConnectError> {
         let to_neuron = matches!(end, End::Start);
-        let first = self.file.view().nearest_within(q, self.snap).map(|(i, _)| i);
+        let first = self
+            .file
+            .view()
+            .nearest_within(q, self.snap)
+            .map(|(i, _)| i);
         if let Some(i) = first {
             if self.segment_to(q, i as u32, to_neuron) {
                 return Ok(Joined::Direct(i as u32));
@@ -220,7 +230,10 @@ impl<C: MotionCheck> Planner<C> {
             // `q` itself collides: no other neuron helps.
             return Err(ConnectError::Collides);
         }
-        let n = self.file.view().k_nearest_within(q, REACH_RADIUS, &mut self.near);
+        let n = self
+            .file
+            .view()
+            .k_nearest_within(q, REACH_RADIUS, &mut self.near);
         for k in 0..n {
             let i = self.near[k].0;
             if Some(i) != first && self.segment_to(q, i as u32, to_neuron) {
@@ -247,7 +260,10 @@ impl<C: MotionCheck> Planner<C> {
             view: self.file.view(),
             radius: REACH_RADIUS,
         };
-        match self.bridge.run(&mut self.checker, Some(region), seed, until) {
+        match self
+            .bridge
+            .run(&mut self.checker, Some(region), seed, until)
+        {
             Ok(m) => Ok(Joined::Bridged(m.tag)),
             Err(f) => Err(ConnectError::Bridge(f)),
         }
@@ -620,8 +636,8 @@ mod tests {
     use super::*;
     use crate::graph::Graph;
     use crate::plan::check::{JointBox, JointBoxes, NoChecks};
-    use crate::plan::MotionCheck;
     use crate::plan::graph_image;
+    use crate::plan::MotionCheck;
 
     fn line(n: usize) -> Graph {
         let w: Vec<f64> = (0..n).map(|i| i as f64 * 0.1).collect();
@@ -700,7 +716,8 @@ mod tests {
         assert_eq!(out.detail, Detail::GoalInCollision as u32);
         // A thin wall between the start and every neuron; without a bridge
         // no other neuron helps.
-        let mut p = planner(&square(), &lim, boxes([-0.06, -1.0], [-0.04, 1.5])).with_bridge_nodes(0);
+        let mut p =
+            planner(&square(), &lim, boxes([-0.06, -1.0], [-0.04, 1.5])).with_bridge_nodes(0);
         let out = plan(&mut p, &[-0.1, 0.0], &[1.0, 1.0]);
         assert_eq!(
             (out.status(), out.detail),
@@ -762,10 +779,16 @@ mod tests {
         let row = |i: usize| [out.waypoints[i][0] as f64, out.waypoints[i][1] as f64];
         let mut left_the_pocket = false;
         for i in 0..n - 1 {
-            assert!(check.segment_free(&row(i), &row(i + 1)).is_ok(), "segment {i}");
+            assert!(
+                check.segment_free(&row(i), &row(i + 1)).is_ok(),
+                "segment {i}"
+            );
             left_the_pocket |= row(i)[1] > 1.3;
         }
-        assert!(left_the_pocket, "a free path out of the U goes over its walls");
+        assert!(
+            left_the_pocket,
+            "a free path out of the U goes over its walls"
+        );
         // Same request, same path (also after another request).
         plan(&mut p, &[0.5, 0.0], &[1.5, 0.0]);
         let again = plan(&mut p, &[1.0, 1.0], &[2.0, 0.0]);

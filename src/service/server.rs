@@ -52,7 +52,8 @@ impl Stats {
     fn record(&mut self, status: u32, ns: u32, done_flags: u32) {
         self.requests += 1;
         self.bridged += (status == Status::Ok as u32
-            && done_flags & (DONE_BRIDGED_START | DONE_BRIDGED_GOAL) != 0) as u64;
+            && done_flags & (DONE_BRIDGED_START | DONE_BRIDGED_GOAL) != 0)
+            as u64;
         self.statuses[(status as usize).min(STATUS_SLOTS - 1)] += 1;
         self.compute_hist[hist_bucket(ns)] += 1;
     }

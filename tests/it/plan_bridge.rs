@@ -8,6 +8,7 @@
 use std::time::{Duration, Instant};
 
 use rand::{Rng, SeedableRng};
+use sonnplan::client::bench::offdata::gauss;
 use sonnplan::robot::Robot;
 use sonnplan::scene::recheck::path_clearance;
 use sonnplan::scene::Scene;
@@ -21,11 +22,6 @@ fn rows(out: &PlanResponse) -> Vec<Vec<f64>> {
     (0..out.n_waypoints as usize)
         .map(|i| out.waypoint(i).iter().map(|&x| x as f64).collect())
         .collect()
-}
-
-fn gauss(rng: &mut impl Rng) -> f64 {
-    let u: f64 = 1.0 - rng.random::<f64>();
-    (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * rng.random::<f64>()).cos()
 }
 
 #[test]
@@ -78,7 +74,10 @@ fn off_data_ends_are_bridged_on_checked_deterministic_paths() {
         assert_eq!(again.waypoints[..k], out.waypoints[..k]);
     }
     eprintln!("{oks} of {n} OK, {bridged} bridged; statuses {statuses:?}");
-    assert!(bridged > 0, "no end needed a bridge: the test does not test");
+    assert!(
+        bridged > 0,
+        "no end needed a bridge: the test does not test"
+    );
     // Unreachable ends are now the bridge's failures only, never a refusal
     // without trying.
     for k in statuses.keys() {
@@ -125,8 +124,19 @@ fn serve_log_retrain_publish_learns_the_bridged_region() {
     let (gd, cf) = (graphs.display().to_string(), cfg.display().to_string());
     let retrain = |extra: &[&str]| {
         let mut args = vec![
-            "retrain", "--json", "--quiet", "--data", data.to_str().unwrap(),
-            "--runs", "3", "--graph-dir", &gd, "--config", &cf, "--prefix", &prefix,
+            "retrain",
+            "--json",
+            "--quiet",
+            "--data",
+            data.to_str().unwrap(),
+            "--runs",
+            "3",
+            "--graph-dir",
+            &gd,
+            "--config",
+            &cf,
+            "--prefix",
+            &prefix,
         ];
         args.extend_from_slice(extra);
         let (ok, out, err) = run(&args, T);
@@ -173,5 +183,8 @@ fn serve_log_retrain_publish_learns_the_bridged_region() {
     let (_, d_new) = f.view().nearest_neuron(&q);
     let f1 = sonnplan::graph::GraphFile::open(j["path"].as_str().unwrap()).unwrap();
     let (_, d_old) = f1.view().nearest_neuron(&q);
-    assert!(d_new < d_old, "retrained graph no nearer the bridged end: {d_new} vs {d_old}");
+    assert!(
+        d_new < d_old,
+        "retrained graph no nearer the bridged end: {d_new} vs {d_old}"
+    );
 }

@@ -49,7 +49,8 @@ pub fn off_data_pairs(
             .iter()
             .zip(limits)
             .all(|(v, l)| *v >= l.lower && *v <= l.upper);
-        let free = scene.is_none_or(|s| crate::scene::sweep::state_collides(robot, s, &qd).is_none());
+        let free =
+            scene.is_none_or(|s| crate::scene::sweep::state_collides(robot, s, &qd).is_none());
         if inside && free {
             return q;
         }
@@ -65,7 +66,7 @@ pub fn off_data_pairs(
 }
 
 /// A standard normal draw (Box–Muller).
-fn gauss(rng: &mut impl Rng) -> f64 {
+pub fn gauss(rng: &mut impl Rng) -> f64 {
     let u: f64 = 1.0 - rng.random::<f64>();
     let v: f64 = rng.random();
     (-2.0 * u.ln()).sqrt() * (2.0 * std::f64::consts::PI * v).cos()
