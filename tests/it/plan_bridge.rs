@@ -28,14 +28,15 @@ fn rows(out: &PlanResponse) -> Vec<Vec<f64>> {
 fn off_data_ends_are_bridged_on_checked_deterministic_paths() {
     let robot = Robot::ur3();
     let scene = Scene::table_and_barrier();
-    let (g, _) = trajectory_graph(&robot, &scene, 20);
+    let (g, trajectories) = trajectory_graph(&robot, &scene, 20);
     let (_, mut p) = scene_planner(&robot, &scene, &g, 0.6);
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(24);
     let lim = robot.limits();
-    // A free end within the limits, σ = 0.25 rad per joint around a neuron.
-    let mut end = |rng: &mut rand_chacha::ChaCha8Rng| loop {
-        let w = g.weight(rng.random_range(0..g.n_neurons()));
-        let q: Vec<f32> = w.iter().map(|x| (x + 0.25 * gauss(rng)) as f32).collect();
+    // A free end within the limits, σ rad per joint around a neuron of
+    // trajectory `t` (both ends on one trajectory: a path exists).
+    let end = |rng: &mut rand_chacha::ChaCha8Rng, t: usize, sigma: f64| loop {
+        let w = g.weight(rng.random_range(trajectories[t].clone()));
+        let q: Vec<f32> = w.iter().map(|x| (x + sigma * gauss(rng)) as f32).collect();
         let q64: Vec<f64> = q.iter().map(|&x| x as f64).collect();
         let inside = q64
             .iter()
@@ -49,8 +50,11 @@ fn off_data_ends_are_bridged_on_checked_deterministic_paths() {
     let (mut oks, mut bridged) = (0, 0);
     let mut out = Box::<PlanResponse>::default();
     let n = 120;
-    for _ in 0..n {
-        let (s, t) = (end(&mut rng), end(&mut rng));
+    for i in 0..n {
+        // Every other start far off the data (often beyond the reach radius).
+        let tr = rng.random_range(0..trajectories.len());
+        let sigma = if i % 2 == 0 { 0.25 } else { 0.8 };
+        let (s, t) = (end(&mut rng, tr, sigma), end(&mut rng, tr, 0.25));
         let req = PlanRequest::new(1, &s, &t, 200_000);
         *out = PlanResponse::default();
         p.plan(&req, Instant::now(), &mut out);
