@@ -84,7 +84,8 @@ fn rust_layouts() -> Vec<(String, String, usize, usize)> {
             graph_path_len,
             _pad,
             graph_path,
-            swap
+            swap,
+            bridged
         ]
     );
     layout!(
@@ -211,6 +212,16 @@ fn status_values_match_the_header() {
         DEFAULT_DEADLINE_US % 1000
     );
     assert!(py.contains(&line), "the Python package lacks `{line}`");
+    for (name, v) in [
+        ("BRIDGED_START", DONE_BRIDGED_START),
+        ("BRIDGED_GOAL", DONE_BRIDGED_GOAL),
+    ] {
+        let line = format!(
+            "#define SONNPLAN_DONE_{name} (1u << {})",
+            v.trailing_zeros()
+        );
+        assert!(h.contains(&line), "header lacks `{line}`");
+    }
     for (name, tn) in [
         ("PLAN_REQUEST", unsafe { PlanRequest::type_name() }),
         ("PLAN_RESPONSE", unsafe { PlanResponse::type_name() }),

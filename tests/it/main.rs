@@ -36,6 +36,7 @@ mod models_som_timing;
 mod oracle_gng;
 mod oracle_graph;
 mod oracle_som;
+mod plan_bridge;
 mod plan_reduction_wavefront;
 mod plan_search_exact;
 mod planner_safety;

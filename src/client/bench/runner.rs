@@ -105,6 +105,7 @@ impl Acc {
             excluded_edges: Counts::of(&mut self.excluded),
             waypoints: Counts::of(&mut self.waypoints),
             exhaustive: None,
+            reference: None,
         }
     }
 }
