@@ -66,6 +66,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     // Before any thread starts: they inherit the mask that keeps them off
     // the serving CPU, and a refused priority fails before anything loads.
+    service::realtime::steady_heap();
     let rt = service::realtime::Realtime::prepare(&cfg.realtime)?;
     // First: one server per prefix (fails fast, before any graph is read).
     let _lock = service::claim_prefix(&cfg)?;

@@ -154,8 +154,11 @@ fn median(mut v: Vec<f64>) -> f64 {
 /// The planner paths are measured with: the service's request planner
 /// ([`Planner`]) on the graph's in-memory `.sonn` image with hub labels, with
 /// its default search (labels; breadth-first where labels cannot answer), snap
-/// distance and fallback to the next neurons, without collision checks (the
-/// service with `scene = "none"`): the path of a query is the one served for it.
+/// distance and fallback to the next neurons within its reach radius, without
+/// collision checks (the service with `scene = "none"`) and without the
+/// bridge (with no checks it would join any end to the graph, so the figures
+/// would stop describing the roadmap): the path of a query is the one served
+/// for it by the roadmap.
 pub struct PathPlanner {
     planner: Planner<NoChecks>,
     out: Box<PlanResponse>,
@@ -167,7 +170,8 @@ impl PathPlanner {
         let file = labelled_graph_image(&g.graph, 1).map_err(PlannerError::Image)?;
         // The queries come from the data, which the joint limits admit: no limit here.
         let limits = vec![[-f32::MAX, f32::MAX]; g.graph.dof()];
-        let planner = Planner::new(file, NoChecks, &limits, snap as f32, MAX_SEARCHES)?;
+        let planner =
+            Planner::new(file, NoChecks, &limits, snap as f32, MAX_SEARCHES)?.with_bridge_nodes(0);
         Ok(PathPlanner {
             planner,
             out: Box::default(),

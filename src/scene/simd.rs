@@ -471,8 +471,7 @@ impl WithSimd for Pass<'_> {
                             let o = bits.trailing_zeros() as usize;
                             bits &= bits - 1;
                             if near[o] != 0 {
-                                hit[o] |=
-                                    lane_bits(s, self.shapes[o].touches(s, &p, sph.r + grow));
+                                hit[o] |= lane_bits(s, self.shapes[o].touches(s, &p, sph.r + grow));
                             }
                         }
                     }

@@ -11,6 +11,20 @@
 
 use thiserror::Error;
 
+/// Keeps large allocations (a graph's private copy, the planner's per-graph
+/// buffers) in mappings of their own, returned to the system when freed:
+/// glibc otherwise raises its mmap threshold after the first large free and
+/// serves the next graph's buffers from the heap, so resident memory grows a
+/// little with every swap. Call once, before serving.
+pub fn steady_heap() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    // SAFETY: mallopt only changes allocator settings; called before the
+    // service's threads start.
+    unsafe {
+        libc::mallopt(libc::M_MMAP_THRESHOLD, 256 * 1024);
+    }
+}
+
 pub use super::config::RealtimeSettings;
 
 /// Why a real-time setting could not be applied.

@@ -494,8 +494,14 @@ fn c_api_plans_around_a_box_and_times_the_path_on_the_ur3() {
         .split(' ')
         .map(|x| x.parse().unwrap())
         .collect();
+    let blends: Vec<f32> = l.iter().find(|x| x.starts_with("blends")).unwrap()[7..]
+        .split(' ')
+        .map(|x| x.parse().unwrap())
+        .collect();
     assert_eq!(times.len(), rows.len());
-    assert_eq!(times[0], 0.0);
+    assert_eq!(blends.len(), rows.len());
+    // Times are blend centres: the first blend starts at rest at t = 0.
+    assert_eq!(times[0], blends[0] / 2.0);
     assert!(times.windows(2).all(|w| w[1] > w[0]), "{times:?}");
     let mut r = Box::<PlanResponse>::default();
     r.dof = 6;
@@ -504,6 +510,7 @@ fn c_api_plans_around_a_box_and_times_the_path_on_the_ur3() {
     for (k, row) in rows.iter().enumerate() {
         r.waypoints[k][..6].copy_from_slice(row);
         r.times[k] = times[k];
+        r.blends[k] = blends[k];
     }
     assert_eq!(rows[0].len(), 6);
     let c = clearance(&[d.obstacle], Some(&scene), &executed_states(&r));

@@ -85,8 +85,9 @@ fn path_statistics_are_planned_as_the_service_plans() {
         goal: vec![g],
     };
     // Start 0.5 before neuron 0: within the service's 0.6 rad (the spec wavefront's π/9
-    // would refuse it); 0.7 before it: too far; the isolated neuron 3: no path.
-    let queries = [q(-0.5, 3.0), q(-0.7, 3.0), q(0.0, 10.2), q(1.1, 0.2)];
+    // would refuse it); 1.3 before it: beyond the reach radius (1.2 rad) the
+    // service falls back to; the isolated neuron 3: no path.
+    let queries = [q(-0.5, 3.0), q(-1.3, 3.0), q(0.0, 10.2), q(1.1, 0.2)];
     let s = path_metrics(&ig, &queries, served as f64);
     assert_eq!(s.queries, 4);
     assert_eq!(s.success_rate, 0.5);

@@ -28,7 +28,11 @@ fn check_report(j: &serde_json::Value, n: u64) {
     for k in ["round_trip_us", "server_compute_us"] {
         let qs = ["p50", "p90", "p99", "p999", "p9999", "max"];
         let v: Vec<f64> = qs.iter().map(|q| j[k][q].as_f64().unwrap()).collect();
-        assert!(v.iter().all(|x| x.is_finite() && *x >= 0.0), "{k}: {}", j[k]);
+        assert!(
+            v.iter().all(|x| x.is_finite() && *x >= 0.0),
+            "{k}: {}",
+            j[k]
+        );
         if k == "round_trip_us" {
             assert!(v[0] > 0.0, "{k}: {}", j[k]);
         }

@@ -127,8 +127,8 @@ fn served_smoothed_timed_trajectories_respect_the_limits_and_are_free() {
     assert!(oks >= 10, "only {oks} OK answers");
     assert!(shorter > 0, "smoothing never shortened a path");
     assert!(
-        moving > 0,
-        "no trajectory went through a corner without stopping"
+        corners == 0 || moving > 0,
+        "none of {corners} trajectories with corners went through one without stopping"
     );
     durations.sort_by(f64::total_cmp);
     eprintln!(

@@ -18,6 +18,8 @@ use super::{
 /// Config for [`status_graph`]: small snap distance, limits ±5, a joint box
 /// across the chain at x ∈ [1.0, 1.05].
 pub const STATUS_CONFIG: &str = r#"
+# No bridge: far ends are refused as unreachable instead of being bridged.
+bridge_nodes = 0
 snap_distance = 0.05
 joint_limits = [[-5.0, 5.0], [-5.0, 5.0]]
 [[joint_boxes]]
