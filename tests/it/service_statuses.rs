@@ -85,7 +85,10 @@ fn every_status_code_from_a_real_request() {
             r(11, [0.0, -1.5], [0.5, 0.0], 1000),
             Status::StartUnreachable,
         ),
-        (r(12, [0.0, 0.0], [0.5, -1.5], 1000), Status::GoalUnreachable),
+        (
+            r(12, [0.0, 0.0], [0.5, -1.5], 1000),
+            Status::GoalUnreachable,
+        ),
         (r(13, [0.0, 0.0], [0.0, 2.0], 100_000), Status::NoPath),
         (r(14, [0.0, 0.0], [2.0, 0.0], 100_000), Status::InCollision),
         (r(15, [0.0, 0.0], [2.99, 0.0], 100_000), Status::PathTooLong),

@@ -25,6 +25,12 @@ const FUNCTIONS: &[(&str, &str, &str)] = &[
     ("int32_t", "sonnplan_last_error_code", "void"),
     ("const char *", "sonnplan_status_name", "uint32_t"),
     ("const char *", "sonnplan_detail_name", "uint32_t"),
+    (
+        "int32_t",
+        "sonnplan_trajectory_sample",
+        "const SonnplanPlanResponse *, double, double *, double *, double *",
+    ),
+    ("int32_t", "sonnplan_trajectory_duration", "const SonnplanPlanResponse *, double *"),
 ];
 
 #[test]
@@ -54,6 +60,10 @@ fn rust_signatures_match() {
     let _: extern "C" fn() -> i32 = sonnplan_last_error_code;
     let _: extern "C" fn(u32) -> *const c_char = sonnplan_status_name;
     let _: extern "C" fn(u32) -> *const c_char = sonnplan_detail_name;
+    let _: unsafe extern "C" fn(*const PlanResponse, f64, *mut f64, *mut f64, *mut f64) -> i32 =
+        sonnplan_trajectory_sample;
+    let _: unsafe extern "C" fn(*const PlanResponse, *mut f64) -> i32 =
+        sonnplan_trajectory_duration;
 
     // Every exported function is in the table, and every header declaration.
     let src = include_str!("../src/lib.rs");
