@@ -593,7 +593,7 @@ mod tests {
         assert_eq!(std::mem::size_of::<PlanRequest>(), 480);
         assert_eq!(
             std::mem::size_of::<PlanResponse>(),
-            64 + 256 * 8 * 4 + 256 * 4
+            64 + 256 * 8 * 4 + 256 * 4 + 256 * 4
         );
         assert_eq!(std::mem::align_of::<PlanResponse>(), 8);
         assert_eq!(std::mem::size_of::<GraphNotice>(), 48 + PATH_BYTES);
