@@ -193,3 +193,35 @@ fn a_motion_that_grazes_a_sphere_between_naive_samples_is_caught() {
         assert!((hit.fraction - 0.55).abs() < 0.03, "{hit:?}");
     }
 }
+
+#[test]
+fn the_checks_benchmark_runs_as_documented_and_reports_both_checkers() {
+    // docs/service.md: `sonnplan bench --checks [--requests N] [--json]`.
+    let out = crate::support::process::sonnplan()
+        .args(["bench", "--checks", "--requests", "40", "--json"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(j["lanes"].as_u64().unwrap() >= 1, "{j}");
+    let runs = j["runs"].as_array().unwrap();
+    let boxes: Vec<u64> = runs.iter().map(|r| r["boxes"].as_u64().unwrap()).collect();
+    assert_eq!(boxes, [0, 1, 8]);
+    for r in runs {
+        assert_eq!(r["motions"], 40, "{r}");
+        for k in ["state_check_ns", "motion_check_ns"] {
+            for c in ["simd", "scalar"] {
+                let (p50, p99) = (
+                    r[k][c]["p50"].as_f64().unwrap(),
+                    r[k][c]["p99"].as_f64().unwrap(),
+                );
+                assert!(p50 > 0.0 && p50 <= p99, "{k} {c}: {r}");
+            }
+        }
+        assert!(r["free"]["simd"].as_u64().unwrap() <= 40, "{r}");
+    }
+}
