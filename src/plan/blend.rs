@@ -76,8 +76,8 @@ impl Blend {
     pub fn at(&self, u: f64) -> [f64; MAX_DOF] {
         let mut q = [0.0; MAX_DOF];
         let (p, r) = ((1.0 - u) * (1.0 - u), 2.0 * u * (1.0 - u));
-        for j in 0..self.dof {
-            q[j] = p * self.a[j] + r * self.c[j] + u * u * self.b[j];
+        for (j, x) in q.iter_mut().enumerate().take(self.dof) {
+            *x = p * self.a[j] + r * self.c[j] + u * u * self.b[j];
         }
         q
     }

@@ -250,8 +250,8 @@ impl Schedule {
         for i in 0..rows.len().saturating_sub(1) {
             let mut t = 0.0f64;
             let mut moving = false;
-            for j in 0..lim.dof {
-                let d = (rows[i + 1][j] as f64 - rows[i][j] as f64).abs();
+            for (j, (b, a)) in rows[i + 1].iter().zip(&rows[i]).enumerate().take(lim.dof) {
+                let d = (*b as f64 - *a as f64).abs();
                 moving |= d > 0.0;
                 t = t.max(d / (lim.velocity[j] * VELOCITY_SHARE));
             }
@@ -338,12 +338,12 @@ impl Schedule {
     /// Writes `times` and `blends` (`f32`), each difference and window at
     /// least what the schedule asks once widened back to `f64`.
     fn write(&self, n: usize, times: &mut [f32], blends: &mut [f32]) {
-        for k in 0..n {
-            let mut b = self.blend[k] as f32;
-            while (b as f64) < self.blend[k] {
+        for (out, want) in blends[..n].iter_mut().zip(&self.blend) {
+            let mut b = *want as f32;
+            while (b as f64) < *want {
                 b = b.next_up();
             }
-            blends[k] = b;
+            *out = b;
         }
         times[0] = blends[0] * 0.5;
         for i in 0..n.saturating_sub(1) {

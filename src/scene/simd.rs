@@ -376,8 +376,8 @@ fn lane_bits<S: Simd>(s: S, m: S::m32s) -> u32 {
     };
     let lanes = bytemuck::cast_slice::<_, u32>(std::slice::from_ref(&u));
     let mut b = 0;
-    for i in 0..lanes.len() {
-        b |= ((lanes[i] != 0) as u32) << i;
+    for (i, x) in lanes.iter().enumerate() {
+        b |= ((*x != 0) as u32) << i;
     }
     b
 }
@@ -402,8 +402,8 @@ impl WithSimd for Pass<'_> {
                 }
                 let tl = s.partial_load_f32s(&t[..lanes]);
                 let mut q = [s.splat_f32s(0.0); MAX_DOF];
-                for j in 0..dof {
-                    q[j] = s.mul_add_f32s(tl, s.splat_f32s(self.dq[j]), s.splat_f32s(self.qa[j]));
+                for (x, (d, a)) in q.iter_mut().zip(self.dq.iter().zip(self.qa)) {
+                    *x = s.mul_add_f32s(tl, s.splat_f32s(*d), s.splat_f32s(*a));
                 }
                 self.arm.frames(s, &q[..dof], &mut frames);
                 // Lanes that are real parts of this interval.
@@ -412,8 +412,8 @@ impl WithSimd for Pass<'_> {
                 } else {
                     (1u32 << (BRANCH - b0)) - 1
                 };
-                for c in 0..nc {
-                    let mut bits = part.pairs[c];
+                for (c, &pairs) in part.pairs[..nc].iter().enumerate() {
+                    let mut bits = pairs;
                     if bits == 0 {
                         continue;
                     }
@@ -466,7 +466,7 @@ impl WithSimd for Pass<'_> {
                     let mut hit = [0u32; MAX_SHAPES];
                     for sph in &self.arm.cover[lo..hi] {
                         let p = self.arm.center(s, &frames, sph);
-                        let mut bits = part.pairs[c];
+                        let mut bits = pairs;
                         while bits != 0 {
                             let o = bits.trailing_zeros() as usize;
                             bits &= bits - 1;
@@ -475,7 +475,7 @@ impl WithSimd for Pass<'_> {
                             }
                         }
                     }
-                    let mut bits = part.pairs[c];
+                    let mut bits = pairs;
                     while bits != 0 {
                         let o = bits.trailing_zeros() as usize;
                         bits &= bits - 1;

@@ -263,9 +263,7 @@ impl Announcer {
                     };
                 }
                 // A restarted service counts from 0: any refusal is new.
-                let fresh = self
-                    .refusals_before
-                    .is_none_or(|b| sw.refusals > b || sw.refusals < b);
+                let fresh = self.refusals_before.is_none_or(|b| sw.refusals != b);
                 if fresh && sw.refusal_code != 0 && sw.last_refusal_version == p.version {
                     return Outcome::Refused {
                         code: RefusalCode::from_u32(sw.refusal_code).name().into(),
