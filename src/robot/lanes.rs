@@ -309,7 +309,9 @@ mod tests {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
         let mut worst = 0.0f64;
         for _ in 0..500 {
-            let q: Vec<f64> = (0..6).map(|_| rng.random_range(-6.28..6.28)).collect();
+            let q: Vec<f64> = (0..6)
+                .map(|_| rng.random_range(-std::f64::consts::TAU..std::f64::consts::TAU))
+                .collect();
             let frames64 = robot.link_frames(&q);
             let qf: Vec<f32> = q.iter().map(|v| *v as f32).collect();
             let mut f = arm.new_frames(s);
