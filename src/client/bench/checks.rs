@@ -37,7 +37,7 @@ pub struct P50P99 {
 
 /// Both checkers on the same calls.
 #[derive(Debug, Clone, Copy, Serialize)]
-pub struct Pair {
+pub struct Compared {
     /// The vectorized checker.
     pub simd: P50P99,
     /// The capsule checker it replaced.
@@ -56,9 +56,9 @@ pub struct ChecksRun {
     /// Motions (and states) checked by each checker.
     pub motions: usize,
     /// A state check.
-    pub state_check_ns: Pair,
+    pub state_check_ns: Compared,
     /// A 0.3-rad straight motion check.
-    pub motion_check_ns: Pair,
+    pub motion_check_ns: Compared,
     /// Motions each checker found free (the vectorized one may refuse more:
     /// its spheres reach a few millimetres beyond the capsules).
     pub free: FreeCounts,
@@ -90,7 +90,7 @@ impl ChecksReport {
             self.lanes
         );
         for r in &self.runs {
-            let line = |what: &str, p: &Pair| {
+            let line = |what: &str, p: &Compared| {
                 format!(
                     "  {:>7}: simd p50 {:>7.0} p99 {:>7.0} | capsule p50 {:>8.0} p99 {:>8.0} | {:.1}× / {:.1}×\n",
                     what, p.simd.p50, p.simd.p99, p.scalar.p50, p.scalar.p99, p.ratio_p50, p.ratio_p99
@@ -116,9 +116,9 @@ fn stats(mut ns: Vec<u64>) -> P50P99 {
     }
 }
 
-fn pair(simd: Vec<u64>, scalar: Vec<u64>) -> Pair {
+fn compared(simd: Vec<u64>, scalar: Vec<u64>) -> Compared {
     let (simd, scalar) = (stats(simd), stats(scalar));
-    Pair {
+    Compared {
         ratio_p50: scalar.p50 / simd.p50,
         ratio_p99: scalar.p99 / simd.p99,
         simd,
@@ -196,8 +196,8 @@ pub fn run(n: usize, seed: u64) -> ChecksReport {
             ChecksRun {
                 boxes: k,
                 motions: list.len(),
-                state_check_ns: pair(ss, sc),
-                motion_check_ns: pair(ms, mc),
+                state_check_ns: compared(ss, sc),
+                motion_check_ns: compared(ms, mc),
                 free,
             }
         })
