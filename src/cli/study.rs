@@ -7,7 +7,7 @@ use std::time::Instant;
 
 use anyhow::Context;
 
-use sonnplan::data::{generate, read_csv, write_csv, GenerateConfig, Style};
+use sonnplan::data::{generate, interpolate, read_csv, write_csv, GenerateConfig, Style};
 use sonnplan::robot::Robot;
 use sonnplan::scene::Scene;
 use sonnplan::study::{
@@ -52,6 +52,81 @@ pub struct Args {
     /// Print study.json (compact) on stdout instead of the Markdown tables.
     #[arg(long)]
     pub json: bool,
+    /// Training seeds per verdict row (the rows H1–H4 use); the verdicts' intervals
+    /// are over seeds × data seeds.
+    #[arg(long, default_value_t = 3)]
+    pub seeds: u32,
+    /// Generated data sets per style (generator seeds 1, 2, …) for the verdict rows;
+    /// the tables show the first. Default 2 (1 with `--data`).
+    #[arg(long)]
+    pub data_seeds: Option<u32>,
+    /// A quick look (CI): 300 generated trajectories per set (20 held out), #R = 1 for
+    /// every row, at most 2 seeds and 2 data seeds, 20 queries, no CM. Not the paper's setting: its numbers only show
+    /// that the study runs.
+    #[arg(long)]
+    pub quick: bool,
+}
+
+/// Generator seed of data replicate `k` (the generator's default seed for `k = 0`).
+fn data_seed(k: u32) -> u64 {
+    GenerateConfig::default().seed + k as u64
+}
+
+/// Held-out samples for data replicate `k`: trajectories of another generator seed,
+/// interpolated twice (denser than any row trains on).
+const HELDOUT_SEED_OFFSET: u64 = 1000;
+
+/// Generates data replicate `k` of `style` (all feasible trajectories, or `limit`)
+/// and its held-out set of `heldout` trajectories.
+fn generate_set(
+    style: Style,
+    k: u32,
+    limit: Option<usize>,
+    heldout: usize,
+    out: &std::path::Path,
+) -> anyhow::Result<DataSet> {
+    let (robot, scene) = (Robot::ur3(), Scene::table_and_barrier());
+    let seed = data_seed(k);
+    let path = if k == 0 {
+        out.join(format!("data-{}.csv", style.name()))
+    } else {
+        out.join(format!("data-{}-seed{seed}.csv", style.name()))
+    };
+    eprintln!("generating the {} data set (seed {seed}) ...", style.name());
+    let cfg = GenerateConfig {
+        style,
+        seed,
+        trajectories: limit,
+        ..GenerateConfig::default()
+    };
+    let (d, rep) = generate(&cfg, &robot, &scene)?;
+    write_csv(&path, &d)?;
+    eprintln!(
+        "  {} trajectories, {} samples in {:.1} s -> {}",
+        rep.kept,
+        rep.samples,
+        rep.elapsed.as_secs_f64(),
+        path.display()
+    );
+    let (h, _) = generate(
+        &GenerateConfig {
+            seed: seed + HELDOUT_SEED_OFFSET,
+            trajectories: Some(heldout),
+            ..cfg
+        },
+        &robot,
+        &scene,
+    )?;
+    let mut info = DataInfo::of(&d, &path, true);
+    info.style = Some(style.name().to_string());
+    Ok(DataSet {
+        name: style.name().to_string(),
+        data: d,
+        info,
+        replicate: k,
+        seed: Some(seed),
+        heldout: Some(interpolate(&h, 2)),
+    })
 }
 
 /// Runs `sonnplan study`.
@@ -66,14 +141,25 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     std::fs::create_dir_all(&a.out)
         .with_context(|| format!("creating the output directory {}", a.out.display()))?;
     let mut machine = MachineInfo::current();
+    let data_seeds = match (&a.data, a.quick) {
+        (Some(_), _) => 1,
+        (None, false) => a.data_seeds.unwrap_or(2).max(1),
+        (None, true) => a.data_seeds.unwrap_or(2).clamp(1, 2),
+    };
     let sets: Vec<DataSet> = match &a.data {
         Some(p) => {
+            if let Some(n) = a.data_seeds.filter(|&n| n > 1) {
+                anyhow::bail!("--data-seeds {n} needs generated data: --data gives one data set; drop --data-seeds or --data");
+            }
             let d = read_csv(p, None).with_context(|| format!("reading {}", p.display()))?;
             let info = DataInfo::of(&d, p, false);
             vec![DataSet {
                 name: "given".into(),
                 data: d,
                 info,
+                replicate: 0,
+                seed: None,
+                heldout: None,
             }]
         }
         None => {
@@ -83,70 +169,74 @@ pub fn run(a: Args) -> anyhow::Result<()> {
                     .parse::<Style>()
                     .map_err(|e| anyhow::anyhow!("--data-style: {e} (or both)"))?],
             };
+            // 300 trajectories: the SOM lattices (10,000 neurons) need as many samples.
+            let (limit, heldout) = if a.quick {
+                (Some(300), 20)
+            } else {
+                (None, 150)
+            };
             let mut sets = Vec::new();
             for style in styles {
-                let path = a.out.join(format!("data-{}.csv", style.name()));
-                eprintln!("generating the {} data set ...", style.name());
-                let cfg = GenerateConfig {
-                    style,
-                    ..GenerateConfig::default()
-                };
-                let (d, rep) = generate(&cfg, &Robot::ur3(), &Scene::table_and_barrier())?;
-                write_csv(&path, &d)?;
-                eprintln!(
-                    "  {} trajectories, {} samples in {:.1} s -> {}",
-                    rep.kept,
-                    rep.samples,
-                    rep.elapsed.as_secs_f64(),
-                    path.display()
-                );
-                let mut info = DataInfo::of(&d, &path, true);
-                info.style = Some(style.name().to_string());
-                sets.push(DataSet {
-                    name: style.name().to_string(),
-                    data: d,
-                    info,
-                });
+                for k in 0..data_seeds {
+                    sets.push(generate_set(style, k, limit, heldout, &a.out)?);
+                }
             }
             sets
         }
     };
+    let mut eval = a.measures.options();
+    if a.quick {
+        eval.queries = eval.queries.min(20);
+        eval.cm = false;
+    }
     let opts = StudyOptions {
-        eval: a.measures.options(),
-        runs: a.runs,
+        eval,
+        // --quick: at most 2 x 2 replicates (CI time).
+        seeds: if a.quick {
+            a.seeds.clamp(1, 2)
+        } else {
+            a.seeds.max(1)
+        },
+        runs: if a.quick { a.runs.or(Some(1)) } else { a.runs },
         out_dir: a.out.clone(),
         jobs: a
             .jobs
             .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())),
     };
     eprintln!(
-        "study: {} rows x {} data sets, {} at a time, out {}",
+        "study: {} rows x {} data sets ({} seeds x {} data seeds for the verdict rows), {} at a time, out {}",
         plan.rows.len(),
-        sets.len(),
+        sets.iter().filter(|s| s.replicate == 0).count(),
+        opts.seeds,
+        data_seeds,
         opts.jobs,
         a.out.display()
     );
+    let bar = std::sync::OnceLock::new();
+    let bar_of = |total: usize| bar.get_or_init(|| sonnplan::progress::bar(total as u64, "study"));
     let progress = |p: Progress<'_>| match p {
         Progress::Started {
             index,
             total,
             spec,
             data,
-        } => {
+        } => bar_of(total).suspend(|| {
             eprintln!(
                 "[{}/{total}] {} ({}, {data} data) ...",
                 index + 1,
                 spec.label(),
                 spec.kind
             )
-        }
+        }),
         Progress::Finished {
             index,
             total,
             result: r,
         } => {
             let e = &r.evaluation;
-            eprintln!(
+            let pb = bar_of(total);
+            pb.inc(1);
+            pb.suspend(|| eprintln!(
                 "[{}/{total}] {}/{} ({}) done: #N {}, QE {:.4}, {} edges / CM {}, reduced {} / CM {}; train {:.1} s (CPU {:.1} s), eval {:.1} s",
                 index + 1,
                 r.table.name(),
@@ -161,15 +251,18 @@ pub fn run(a: Args) -> anyhow::Result<()> {
                 r.train_seconds,
                 r.train_cpu_seconds,
                 e.seconds
-            )
+            ))
         }
     };
     let rows = study::run(&plan, &sets, &opts, &progress)?;
+    if let Some(pb) = bar.get() {
+        pb.finish_and_clear();
+    }
     let qualitative = if a.no_qualitative || table != TableChoice::All {
         Vec::new()
     } else {
         let mut q = Vec::new();
-        for set in &sets {
+        for set in sets.iter().filter(|s| s.replicate == 0) {
             eprintln!("qualitative experiment on the {} data ...", set.name);
             q.push(study::qualitative::run(
                 &set.name,
@@ -186,11 +279,17 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         command: std::env::args().collect::<Vec<_>>().join(" "),
         data: sets
             .iter()
+            .filter(|s| s.replicate == 0)
             .map(|s| (s.name.clone(), s.info.clone()))
             .collect(),
+        data_seeds: match &a.data {
+            Some(_) => Vec::new(),
+            None => (0..data_seeds).map(data_seed).collect(),
+        },
+        seeds: opts.seeds,
         qualitative,
         eval: opts.eval,
-        runs_override: a.runs,
+        runs_override: opts.runs,
         machine,
         rows,
         skipped: plan.skipped,

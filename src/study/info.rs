@@ -24,6 +24,9 @@ pub struct DataInfo {
     pub span: f64,
     /// Generator style, if generated.
     pub style: Option<String>,
+    /// Largest Chebyshev step between consecutive samples of a trajectory (degrees):
+    /// above the reduction's 10°, the data itself would need long edges.
+    pub max_step_deg: f64,
 }
 
 impl DataInfo {
@@ -37,8 +40,23 @@ impl DataInfo {
             digest: format!("{:016x}", data.digest()),
             span: span(data),
             style: None,
+            max_step_deg: max_step(data).to_degrees(),
         }
     }
+}
+
+/// Largest Chebyshev step between consecutive samples of any trajectory (rad).
+pub fn max_step(data: &Dataset) -> f64 {
+    let dof = data.dof();
+    (0..data.n_trajectories())
+        .flat_map(|t| {
+            let tr = data.trajectory(t);
+            tr.chunks_exact(dof)
+                .zip(tr.chunks_exact(dof).skip(1))
+                .map(|(a, b)| crate::sonn::distance::chebyshev(a, b))
+                .collect::<Vec<_>>()
+        })
+        .fold(0.0, f64::max)
 }
 
 /// RMS distance of the samples to their mean (rad).

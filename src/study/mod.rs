@@ -14,10 +14,13 @@
 //! * [`run`]: training and measuring a row, and the whole study ([`run()`]);
 //! * [`info`]: what a report records about the data and the machine;
 //! * [`output`]: writing `study.json`, `study.md` and the pictures;
+//! * [`measure`]: what the verdicts measure beyond `evaluate` (clustering, held-out QE,
+//!   per-query paths); [`stats`]: mean and 95 % interval over seeds; [`verdict`]: the rule;
 //! * [`report`], [`plot`], [`qualitative`]: the Markdown, the figures, the network pictures;
 //! * [`paper`]: the paper's numbers.
 
 pub mod info;
+pub mod measure;
 pub mod output;
 pub mod paper;
 mod plot;
@@ -25,6 +28,8 @@ pub mod qualitative;
 mod report;
 pub mod rows;
 pub mod run;
+pub mod stats;
+pub mod verdict;
 
 use std::path::Path;
 
@@ -37,7 +42,8 @@ pub use paper::PaperRow;
 pub use plot::plot_study;
 pub use report::markdown;
 pub use rows::{
-    parse_models, plan, Plan, ReadingInfo, RowSpec, Skipped, GNG_PARAM_TESTS, READINGS,
+    is_verdict_row, parse_models, plan, Plan, ReadingInfo, RowSpec, Skipped, GNG_PARAM_TESTS,
+    READINGS, VERDICT_ROWS,
 };
 pub use run::{
     process_cpu_seconds, run, run_row, DataSet, Progress, RowResult, StudyOptions, StudyReport,

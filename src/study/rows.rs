@@ -36,7 +36,7 @@ pub struct ReadingInfo {
 }
 
 /// The model readings: preset file, question, baseline row, paper row to compare with.
-pub const READINGS: [(&str, &str, &str, &str); 11] = [
+pub const READINGS: [(&str, &str, &str, &str); 13] = [
     (
         "mgng-second-by-weight",
         "MGNG with the second winner by weight distance only",
@@ -70,6 +70,18 @@ pub const READINGS: [(&str, &str, &str, &str); 11] = [
     (
         "mgng-gng-error",
         "MGNG with Fritzke error insertion (γ-GNG, K = 1)",
+        "models/mgng",
+        "mgng",
+    ),
+    (
+        "mgng-dense",
+        "MGNG (win-counter insertion) on 2x interpolated data, R = 1",
+        "models/mgng",
+        "mgng",
+    ),
+    (
+        "mgng-gng-error-dense",
+        "MGNG with Fritzke error insertion on 2x interpolated data, R = 1",
         "models/mgng",
         "mgng",
     ),
@@ -113,6 +125,10 @@ fn reading_text(id: &str) -> &'static str {
         "mgng-plain-distance" => include_str!("../../configs/presets/mgng-plain-distance.toml"),
         "mgng-alpha0" => include_str!("../../configs/presets/mgng-alpha0.toml"),
         "mgng-gng-error" => include_str!("../../configs/presets/mgng-gng-error.toml"),
+        "mgng-dense" => include_str!("../../configs/presets/mgng-dense.toml"),
+        "mgng-gng-error-dense" => {
+            include_str!("../../configs/presets/mgng-gng-error-dense.toml")
+        }
         "gamma-gng-win-counter" => include_str!("../../configs/presets/gamma-gng-win-counter.toml"),
         "gng-1.6-block-second" => include_str!("../../configs/presets/gng-1.6-block-second.toml"),
         "gng-9.1-block-second" => include_str!("../../configs/presets/gng-9.1-block-second.toml"),
@@ -149,6 +165,24 @@ pub struct Plan {
     pub rows: Vec<RowSpec>,
     /// Rows left out, with the reason.
     pub skipped: Vec<Skipped>,
+}
+
+/// The rows the hypotheses' verdicts use (`table/id`): they run once per training seed
+/// and data seed; every other row runs once, on the first data set of each style.
+pub const VERDICT_ROWS: [&str; 8] = [
+    "gng-params/9.3",
+    "gng-params/9.4",
+    "models/gng",
+    "models/mgng",
+    "models/gamma-gng",
+    "models/som",
+    "models/msom",
+    "models/gamma-som",
+];
+
+/// Whether row `label` (`table/id`) is one of [`VERDICT_ROWS`].
+pub fn is_verdict_row(label: &str) -> bool {
+    VERDICT_ROWS.contains(&label)
 }
 
 /// The GNG parameter study's tests, in the paper's order.

@@ -6,9 +6,10 @@ use std::time::Instant;
 use serde::Serialize;
 
 use super::info::{DataInfo, MachineInfo};
+use super::measure::{edge_median, measure, VerdictMeasures};
 use super::paper::PaperRow;
 use super::qualitative;
-use super::rows::{Plan, ReadingInfo, RowSpec, Skipped};
+use super::rows::{is_verdict_row, Plan, ReadingInfo, RowSpec, Skipped};
 use super::{write_json, StudyError, TableId};
 use crate::data::Dataset;
 use crate::metrics::{evaluate_model, EvalOptions, Evaluation};
@@ -28,6 +29,9 @@ pub struct StudyOptions {
     /// Rows trained at the same time (each training is single-threaded; the
     /// evaluation's QE/CM use the rayon pool as well).
     pub jobs: usize,
+    /// Training seeds per verdict row ([`super::rows::VERDICT_ROWS`]): the preset's
+    /// seed, seed + 1, …; other rows train once, with the preset's seed.
+    pub seeds: u32,
 }
 
 /// The measured result of one row.
@@ -67,6 +71,16 @@ pub struct RowResult {
     pub paper: Option<PaperRow>,
     /// For a reading: its question and baseline.
     pub reading: Option<ReadingInfo>,
+    /// The replicate: `[data seed index, training seed index]` (`[0, 0]` is the row the
+    /// tables show; the others only feed the verdicts' intervals).
+    pub replicate: [u32; 2],
+    /// The generator seed of its data set (`None` for `--data`).
+    pub data_seed: Option<u64>,
+    /// Median Chebyshev length of the unreduced graph's edges (degrees; the reduction
+    /// removes those above 10° that are not bridges).
+    pub edge_median_deg: f64,
+    /// For a verdict row: what the verdicts measure beyond `evaluation`.
+    pub verdict: Option<VerdictMeasures>,
 }
 
 /// One data set of a study.
@@ -78,6 +92,12 @@ pub struct DataSet {
     pub data: Dataset,
     /// Where it came from.
     pub info: DataInfo,
+    /// Its index among the data seeds of its style (0: the set the tables show).
+    pub replicate: u32,
+    /// The generator seed (`None` for `--data`).
+    pub seed: Option<u64>,
+    /// Held-out dense samples for the verdicts' QE (see [`VerdictMeasures`]).
+    pub heldout: Option<Dataset>,
 }
 
 /// Reads a CPU-time clock (s); NaN where the OS does not say.
@@ -105,18 +125,37 @@ fn thread_cpu_seconds() -> f64 {
     cpu_clock(libc::CLOCK_THREAD_CPUTIME_ID)
 }
 
-/// Trains, checkpoints and evaluates one row.
+/// The file stem of `spec` on replicate `[d, s]` of data set `data`.
+fn stem(spec: &RowSpec, data: &str, [d, s]: [u32; 2]) -> String {
+    if d == 0 && s == 0 {
+        spec.file_stem(data)
+    } else {
+        format!("{}-d{d}-s{s}", spec.file_stem(data))
+    }
+}
+
+/// Trains, checkpoints and evaluates one row with training seed index `seed_index`
+/// (0: the preset's seed).
 pub fn run_row(
     spec: &RowSpec,
     set: &DataSet,
     opts: &StudyOptions,
+    seed_index: u32,
 ) -> Result<RowResult, StudyError> {
     let data = &set.data;
-    let row = format!("{} ({})", spec.label(), set.name);
+    let replicate = [set.replicate, seed_index];
+    let row = format!(
+        "{} ({}, replicate {}/{})",
+        spec.label(),
+        set.name,
+        replicate[0],
+        replicate[1]
+    );
     let mut cfg = spec.preset.train.clone();
     if let Some(r) = opts.runs {
         cfg.runs = r;
     }
+    cfg.seed += seed_index as u64;
     let training = interpolate(data, cfg.interpolate);
     let total = cfg.runs as u64 * training.n_samples() as u64;
     let init = Init {
@@ -146,7 +185,7 @@ pub fn run_row(
     })?;
     let (train_seconds, train_cpu_seconds) =
         (t0.elapsed().as_secs_f64(), thread_cpu_seconds() - c0);
-    let checkpoint = format!("{}.ckpt", spec.file_stem(&set.name));
+    let checkpoint = format!("{}.ckpt", stem(spec, &set.name, replicate));
     Checkpoint {
         kind: spec.kind,
         data_digest: data.digest(),
@@ -160,7 +199,27 @@ pub fn run_row(
         source,
     })?;
     let m = model.model();
-    let evaluation = evaluate_model(m, data, &opts.eval);
+    // CM (costly on the 10,000-neuron lattices) on the first data seed only: the readings'
+    // noise needs its spread over training seeds; no verdict uses it.
+    let mut eval = opts.eval;
+    eval.cm &= replicate[0] == 0;
+    let evaluation = evaluate_model(m, data, &eval);
+    let som = matches!(
+        spec.kind,
+        ModelKind::Som | ModelKind::Msom | ModelKind::GammaSom
+    );
+    let verdict = is_verdict_row(&spec.label()).then(|| {
+        measure(
+            &m.graph(),
+            !som,
+            &training,
+            data,
+            set.heldout.as_ref(),
+            opts.eval.queries,
+            opts.eval.query_seed,
+            opts.eval.max_snap,
+        )
+    });
     let result = RowResult {
         data: set.name.clone(),
         table: spec.table,
@@ -179,11 +238,15 @@ pub fn run_row(
         evaluation,
         paper: spec.paper,
         reading: spec.reading,
+        replicate,
+        data_seed: set.seed,
+        edge_median_deg: edge_median(&m.graph()).to_degrees(),
+        verdict,
     };
     write_json(
         &opts
             .out_dir
-            .join(format!("{}.json", spec.file_stem(&set.name))),
+            .join(format!("{}.json", stem(spec, &set.name, replicate))),
         &result,
     )?;
     Ok(result)
@@ -194,8 +257,12 @@ pub fn run_row(
 pub struct StudyReport {
     /// The command line that produced it.
     pub command: String,
-    /// The data sets, by name.
+    /// The data sets the tables show, by name.
     pub data: Vec<(String, DataInfo)>,
+    /// Generator seeds per data style (the first is the set the tables show).
+    pub data_seeds: Vec<u64>,
+    /// Training seeds per verdict row (indices added to the preset's seed).
+    pub seeds: u32,
     /// Evaluation settings.
     pub eval: EvalOptions,
     /// The `--runs` override, if any (the paper's `#R` otherwise).
@@ -216,16 +283,29 @@ pub struct StudyReport {
 }
 
 impl StudyReport {
-    /// The rows of one table.
+    /// The rows of one table (the first replicate, which the tables show).
     pub fn table(&self, t: TableId) -> impl Iterator<Item = &RowResult> {
-        self.rows.iter().filter(move |r| r.table == t)
-    }
-
-    /// The row `table/id` on data set `data`.
-    pub fn row(&self, data: &str, label: &str) -> Option<&RowResult> {
         self.rows
             .iter()
-            .find(|r| r.data == data && format!("{}/{}", r.table.name(), r.id) == label)
+            .filter(move |r| r.table == t && r.replicate == [0, 0])
+    }
+
+    /// The row `table/id` on data set `data` (the first replicate).
+    pub fn row(&self, data: &str, label: &str) -> Option<&RowResult> {
+        self.replicates(data, label)
+            .into_iter()
+            .find(|r| r.replicate == [0, 0])
+    }
+
+    /// Every replicate of row `table/id` on data set `data`, by replicate.
+    pub fn replicates(&self, data: &str, label: &str) -> Vec<&RowResult> {
+        let mut v: Vec<&RowResult> = self
+            .rows
+            .iter()
+            .filter(|r| r.data == data && format!("{}/{}", r.table.name(), r.id) == label)
+            .collect();
+        v.sort_by_key(|r| r.replicate);
+        v
     }
 }
 
@@ -281,8 +361,15 @@ pub fn run(
         path: opts.out_dir.display().to_string(),
         source,
     })?;
-    let jobs: Vec<(usize, usize)> = (0..sets.len())
+    // Replicates (data seeds > 0, training seeds > 0) for the verdict rows only.
+    let jobs: Vec<(usize, usize, u32)> = (0..sets.len())
         .flat_map(|d| (0..plan.rows.len()).map(move |r| (d, r)))
+        .flat_map(|(d, r)| {
+            let verdict = is_verdict_row(&plan.rows[r].label());
+            let seeds = if verdict { opts.seeds.max(1) } else { 1 };
+            let keep = verdict || sets[d].replicate == 0;
+            (0..seeds).filter(move |_| keep).map(move |k| (d, r, k))
+        })
         .collect();
     let total = jobs.len();
     let mut order: Vec<usize> = (0..total).collect();
@@ -298,7 +385,7 @@ pub fn run(
         }
         let k = next.fetch_add(1, SeqCst);
         let Some(&index) = order.get(k) else { return };
-        let (d, r) = jobs[index];
+        let (d, r, k) = jobs[index];
         let spec = &plan.rows[r];
         on_progress(Progress::Started {
             index,
@@ -306,7 +393,7 @@ pub fn run(
             spec,
             data: &sets[d].name,
         });
-        let res = run_row(spec, &sets[d], opts);
+        let res = run_row(spec, &sets[d], opts, k);
         match &res {
             Ok(result) => on_progress(Progress::Finished {
                 index,

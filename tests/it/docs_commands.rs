@@ -19,7 +19,7 @@ const ROOT: &str = env!("CARGO_MANIFEST_DIR");
 
 /// The lines of every ```sh block of `text` after the heading `section`
 /// (up to the next heading of the same level).
-fn sh_lines(text: &str, section: &str) -> Vec<String> {
+pub(crate) fn sh_lines(text: &str, section: &str) -> Vec<String> {
     let start = text
         .find(section)
         .unwrap_or_else(|| panic!("no section {section:?}"));

@@ -46,13 +46,28 @@ fn train_time(r: &RowResult) -> String {
     format!("{:.1} ({:.1})", r.train_seconds, r.train_cpu_seconds)
 }
 
+/// The path measures of the graph the service would serve: the reduced graph, but the
+/// SOM family's lattice unreduced (SPEC §11 and the paper reduce grown and ranked
+/// networks only).
+fn served(r: &RowResult) -> &crate::metrics::PathStats {
+    if matches!(
+        r.model,
+        ModelKind::Som | ModelKind::Msom | ModelKind::GammaSom
+    ) {
+        &r.evaluation.paths_unreduced
+    } else {
+        &r.evaluation.paths
+    }
+}
+
 fn paths(r: &RowResult) -> String {
-    let p = &r.evaluation.paths;
+    let p = served(r);
     format!(
-        "{:.0} % · {} · {}°",
+        "{:.0} % · {} · {}° · {} µs",
         p.success_rate * 100.0,
         num(Some(p.resolution_median), 0),
-        num(Some(p.max_jump_deg_median), 1)
+        num(Some(p.max_jump_deg_median), 1),
+        num(Some(p.plan_us_median), 0)
     )
 }
 
@@ -133,17 +148,20 @@ fn paper_shape(p: &paper::PaperRow) -> [f64; 4] {
 }
 
 /// Mean |ln(ours / paper)| over the figures both have: 0 = the paper's shape.
-fn distance(o: &[f64; 4], p: &[f64; 4]) -> f64 {
-    let v: Vec<f64> = o
-        .iter()
-        .zip(p)
-        .filter(|(a, b)| a.is_finite() && b.is_finite() && **a > 0.0 && **b > 0.0)
-        .map(|(a, b)| (a / b).ln().abs())
-        .collect();
-    if v.is_empty() {
-        f64::NAN
+/// Where `paper` lies relative to `ours` (the data sets' values): `below both`,
+/// `between`, `above both`, or `–` when a value is missing.
+fn position(paper: f64, ours: &[f64]) -> &'static str {
+    if !paper.is_finite() || ours.len() < 2 || ours.iter().any(|v| !v.is_finite()) {
+        return "–";
+    }
+    let lo = ours.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = ours.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    if paper < lo {
+        "below both"
+    } else if paper > hi {
+        "above both"
     } else {
-        v.iter().sum::<f64>() / v.len() as f64
+        "between"
     }
 }
 
@@ -219,9 +237,10 @@ on the paper's hypotheses H1–H4 from those numbers by the rules stated in each
     );
     let _ = writeln!(
         s,
-        "```sh\ncargo build --release\n./target/release/sonnplan study --out out/study --docs docs   # regenerates this page\n\
+        "```sh\ncargo build --release\n./target/release/sonnplan study --data-style both --seeds 3 --data-seeds 2 --out out/study --docs docs   # regenerates this page\n\
 # options: --data F.csv | --data-style paper|planner|both   --table gng-params|models|readings|all\n\
-#          --models gng,mgng,..  --queries N  --runs R (not the paper's setting)  --jobs J  --no-cm  --no-qualitative  --json\n```\n\n\
+#          --models gng,mgng,..  --queries N  --runs R (not the paper's setting)  --jobs J  --no-cm  --no-qualitative  --json\n\
+#          --seeds N (training seeds of the verdict rows)  --data-seeds M (generator seeds)  --quick (40 trajectories, CI)\n```\n\n\
 Output in OUT: `data-<set>.csv`, per row `<set>-<table>-<row>.ckpt` (a normal checkpoint for `eval`, `export`, \
 `plot`) and `.json`, `study.json` (everything), `study.md` (this page), `study.png`, `qualitative-<set>-*.png`. \
 Rows of both data sets run `--jobs` at a time (default: the CPUs), the longest first.\n"
@@ -248,15 +267,15 @@ CPU times are the fair figure). Study wall time **{:.0} s**; CPU time of the pro
         "Columns: QE over all samples of the data set (not interpolated); span = RMS distance of the samples \
 to their mean; E/N = edges per neuron; removed = share of edges the 10° Chebyshev reduction removed; \
 CM = SPEC §10.3 (mean over reachable neuron pairs of weight distance × hops); \"comp.\" = connected \
-components before the reduction; train = wall s (CPU s); paths = {} seeded queries on the reduced graph: \
-success · median neurons · median largest joint step. Paper values: `paper.tex`; – = not reported.\n",
+components before the reduction; train = wall s (CPU s); paths = {} seeded queries on the served graph (reduced; \
+the SOM lattices unreduced): success · median neurons · median largest joint step · median planning time per query. Paper values: `paper.tex`; – = not reported.\n",
         rep.eval.queries
     );
 
     // Data sets.
     let _ = writeln!(s, "## Data sets\n");
-    let _ = writeln!(s, "| set | trajectories | samples | span (rad) | digest | GNG 9.4: QE / span · E/N · removed · CM | paper GNG 9.4 |");
-    let _ = writeln!(s, "|---|---|---|---|---|---|---|");
+    let _ = writeln!(s, "| set | trajectories | samples | span (rad) | largest sample step | digest | GNG 9.4: QE / span · E/N · removed · CM | GNG 1.1 / 9.4: median edge (Chebyshev) · removed | paper GNG 9.4 |");
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|");
     let p94 = paper::gng_param_row("9.4").expect("the paper has 9.4");
     for (name, d) in &rep.data {
         let g = rep.row(name, "gng-params/9.4");
@@ -271,14 +290,22 @@ success · median neurons · median largest joint step. Paper values: `paper.tex
             )
         });
         let pv = paper_shape(&p94);
+        let edge = |l: &str| {
+            rep.row(name, l).map_or("–".into(), |r| {
+                format!("{}° · {}", num(Some(r.edge_median_deg), 1), pct(removed(r)))
+            })
+        };
         let _ = writeln!(
             s,
-            "| {name} | {} | {} | {:.3} | `{}` | {} | QE {} · {} · {} · {} |",
+            "| {name} | {} | {} | {:.3} | {}° | `{}` | {} | {} / {} | QE {} · {} · {} · {} |",
             d.trajectories,
             d.samples,
             d.span,
+            num(Some(d.max_step_deg), 1),
             d.digest,
             cell,
+            edge("gng-params/1.1"),
+            edge("gng-params/9.4"),
             num(Some(pv[0]), 4),
             num(Some(pv[1]), 2),
             pct(pv[2]),
@@ -295,62 +322,63 @@ its QE / span cannot be formed; QE itself is compared below.\n"
     if sets.len() > 1 {
         let _ = writeln!(
             s,
-            "### Per data set, and which set is closer to the paper, row by row\n"
+            "### Per data set, and where the paper's values lie, row by row\n"
         );
-        let _ = writeln!(s, "Each cell: QE (QE / span) · E/N · removed · CM; the paper's cell has no span (unknown). Distance = mean |ln(ours / paper)| over QE, E/N, removed and CM (0 = the paper's numbers); the closer set has the smaller distance.\n");
+        let _ = writeln!(s, "Each cell: QE (QE / span) · E/N · removed · CM; the paper's cell has no span (unknown). \"The paper lies\": for each of QE, E/N, removed and CM, whether the paper's value lies below both data sets' values, between them, or above both; a paper value between the two sets means neither set is \"closer\" as a whole — the paper's data lies between them in that respect.\n");
         let _ = write!(s, "| row | the paper |");
         for n in &sets {
-            let _ = write!(s, " data `{n}` (distance) |");
+            let _ = write!(s, " data `{n}` |");
         }
-        let _ = writeln!(s, " closer |");
+        let _ = writeln!(s, " the paper lies: QE · E/N · removed · CM |");
         let _ = writeln!(s, "|---|---|{}---|", "---|".repeat(sets.len()));
-        let mut wins = vec![0usize; sets.len()];
+        let mut counts = [[0usize; 3]; 4];
         for r in rep
-            .rows
-            .iter()
-            .filter(|r| r.data == sets[0] && r.paper.is_some() && r.table != TableId::Readings)
+            .table(TableId::GngParams)
+            .chain(rep.table(TableId::Models))
+            .filter(|r| r.data == sets[0] && r.paper.is_some())
         {
             let p = paper_shape(&r.paper.expect("filtered"));
             let lab = format!("{}/{}", r.table.name(), r.id);
-            let mut best = (f64::INFINITY, usize::MAX);
             let _ = write!(s, "| {} | {} |", label(r), fmt_shape(&p));
-            for (k, n) in sets.iter().enumerate() {
+            let mut ours = Vec::new();
+            for n in &sets {
                 match rep.row(n, &lab) {
                     Some(o) => {
                         let v = shape(o);
-                        let d = distance(&v, &p);
-                        if d < best.0 {
-                            best = (d, k);
-                        }
+                        ours.push(v);
                         let span = rep
                             .data
                             .iter()
                             .find(|(m, _)| m == n)
                             .map_or(f64::NAN, |(_, i)| i.span);
-                        let _ = write!(s, " {} ({:.2}) |", fmt_shape_span(&v, span), d);
+                        let _ = write!(s, " {} |", fmt_shape_span(&v, span));
                     }
                     None => {
                         let _ = write!(s, " – |");
                     }
                 }
             }
-            let c = if best.1 == usize::MAX {
-                "–"
-            } else {
-                wins[best.1] += 1;
-                sets[best.1]
-            };
-            let _ = writeln!(s, " {c} |");
+            let words: Vec<&str> = (0..4)
+                .map(|k| {
+                    let vals: Vec<f64> = ours.iter().map(|v| v[k]).collect();
+                    let w = position(p[k], &vals);
+                    if let Some(i) = ["below both", "between", "above both"]
+                        .iter()
+                        .position(|x| *x == w)
+                    {
+                        counts[k][i] += 1;
+                    }
+                    w
+                })
+                .collect();
+            let _ = writeln!(s, " {} |", words.join(" · "));
         }
-        let _ = writeln!(
-            s,
-            "\nCloser in {}.\n",
-            sets.iter()
-                .zip(&wins)
-                .map(|(n, w)| format!("{w} rows: {n}"))
-                .collect::<Vec<_>>()
-                .join("; ")
-        );
+        let _ = writeln!(s, "\nThe paper's value lies below both · between · above both sets' values, over these rows:");
+        for (k, name) in ["QE", "E/N", "removed", "CM"].iter().enumerate() {
+            let c = counts[k];
+            let _ = write!(s, " {name} {} · {} · {};", c[0], c[1], c[2]);
+        }
+        let _ = writeln!(s, "\n");
     }
 
     for name in &sets {

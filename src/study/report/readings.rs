@@ -3,6 +3,8 @@
 use std::fmt::Write;
 
 use super::{con_cm, num, paper_of, pct, reference_of, removed};
+use crate::sonn::ModelKind;
+use crate::study::stats::t975;
 use crate::study::{RowResult, StudyReport, TableId, READINGS};
 
 pub(super) fn ratio(a: f64, b: f64) -> f64 {
@@ -13,15 +15,64 @@ pub(super) fn ratio(a: f64, b: f64) -> f64 {
     }
 }
 
-pub(super) fn closer(ours: f64, base: f64, paper: f64) -> &'static str {
+/// Whether `ours` is nearer `paper` than `base` is (in |ln|) by more than `tol`:
+/// `yes`, `no` (farther by more than `tol`), `≈` (within the noise `tol`).
+pub(super) fn closer(ours: f64, base: f64, paper: f64, tol: f64) -> &'static str {
     let d = |x: f64| (x / paper).ln().abs();
     if !(ours > 0.0 && base > 0.0 && paper > 0.0) {
         "–"
-    } else if d(ours) + 1e-12 < d(base) {
+    } else if !(tol < f64::INFINITY) {
+        "≈"
+    } else if d(ours) + tol < d(base) {
         "yes"
-    } else {
+    } else if d(base) + tol < d(ours) {
         "no"
+    } else {
+        "≈"
     }
+}
+
+/// The verdict row whose training seeds give a reading's noise.
+fn noise_row(kind: ModelKind) -> &'static str {
+    match kind {
+        ModelKind::Mgng => "models/mgng",
+        ModelKind::GammaGng => "models/gamma-gng",
+        ModelKind::Msom => "models/msom",
+        ModelKind::GammaSom => "models/gamma-som",
+        ModelKind::Som => "models/som",
+        _ => "models/gng",
+    }
+}
+
+/// Noise of a single training's ln(edges), ln(CM), ln(QE): the 95 % Student-t
+/// prediction half-width of the difference of two trainings, `t · s · √2`, with `s`
+/// the standard deviation over the training seeds of `row` on the first data seed of
+/// `set` (infinite with fewer than two seeds).
+pub(super) fn noise(rep: &StudyReport, set: &str, row: &str) -> [f64; 3] {
+    let reps: Vec<&RowResult> = rep
+        .replicates(set, row)
+        .into_iter()
+        .filter(|r| r.replicate[0] == 0)
+        .collect();
+    let col = |f: &dyn Fn(&RowResult) -> f64| {
+        let v: Vec<f64> = reps
+            .iter()
+            .map(|r| f(r).ln())
+            .filter(|x| x.is_finite())
+            .collect();
+        let n = v.len();
+        if n < 2 {
+            return f64::INFINITY;
+        }
+        let m = v.iter().sum::<f64>() / n as f64;
+        let sd = (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt();
+        t975(n - 1) * sd * std::f64::consts::SQRT_2
+    };
+    [
+        col(&|r| r.evaluation.edges as f64),
+        col(&|r| r.evaluation.cm.unwrap_or(f64::NAN)),
+        col(&|r| r.evaluation.qe),
+    ]
 }
 
 pub(super) fn readings(s: &mut String, rep: &StudyReport, sets: &[&str]) {
@@ -35,7 +86,9 @@ pub(super) fn readings(s: &mut String, rep: &StudyReport, sets: &[&str]) {
 with the same model's row as specified (the baseline). Ratios are against a reference row of the same data \
 set (GNG for the GNG family, the unblocked GNG test for the blocking rows, γ-SOM for MSOM), so that they \
 can be put beside the paper's ratios of the same rows. \"toward paper\" = the reading's ratio is nearer \
-the paper's (in |ln|) than the baseline's: edges · CM · QE.\n"
+the paper's (in |ln|) than the baseline's by more than the noise: edges · CM · QE; `≈` = within the noise, \
+the 95 % prediction half-width of the difference of two trainings of the same model on the same data \
+(t · s · √2, s over the training seeds of that model's row in the comparison; listed per data set).\n"
     );
     // Per reading and data set: ratios toward the paper (of 3), distance of the reading's
     // and of the baseline's ratios to the paper's.
@@ -77,8 +130,9 @@ the paper's (in |ln|) than the baseline's: edges · CM · QE.\n"
                     num(Some(v[2]), 2)
                 )
             };
+            let tol = noise(rep, name, noise_row(r.model));
             let toward = (0..3)
-                .filter(|&k| closer(o[k], b[k], p[k]) == "yes")
+                .filter(|&k| closer(o[k], b[k], p[k], tol[k]) == "yes")
                 .count();
             found.push((r.id.as_str(), name, toward, dist3(&o, &p), dist3(&b, &p)));
             let e = &r.evaluation;
@@ -96,12 +150,34 @@ the paper's (in |ln|) than the baseline's: edges · CM · QE.\n"
                 f(o),
                 f(b),
                 f(p),
-                closer(o[0], b[0], p[0]),
-                closer(o[1], b[1], p[1]),
-                closer(o[2], b[2], p[2]),
+                closer(o[0], b[0], p[0], tol[0]),
+                closer(o[1], b[1], p[1], tol[1]),
+                closer(o[2], b[2], p[2], tol[2]),
             );
         }
-        s.push('\n');
+        let noise_of: Vec<String> = [
+            "models/gng",
+            "models/mgng",
+            "models/gamma-gng",
+            "models/msom",
+        ]
+        .iter()
+        .filter(|l| rep.row(name, l).is_some())
+        .map(|l| {
+            let t = noise(rep, name, l);
+            format!(
+                "{l} {} · {} · {}",
+                num(Some(t[0]), 3),
+                num(Some(t[1]), 3),
+                num(Some(t[2]), 3)
+            )
+        })
+        .collect();
+        let _ = writeln!(
+            s,
+            "\nNoise in |ln| (edges · CM · QE): {}.\n",
+            noise_of.join("; ")
+        );
     }
     reading_verdicts(s, sets, &found);
     let _ = writeln!(
@@ -138,7 +214,7 @@ pub(super) fn reading_verdicts(
     found: &[(&str, &str, usize, f64, f64)],
 ) {
     let _ = writeln!(s, "### Readings: verdicts\n");
-    let _ = writeln!(s, "Rule: a reading *moves toward the paper* if at least 2 of its 3 ratios (edges, CM, QE, each ÷ the reference row) are nearer the paper's than the baseline's on every data set; it *does not* if at most 1 is on every data set; otherwise the result *depends on the data set*. Distance = mean |ln(ratio / paper's ratio)|, reading vs baseline.\n");
+    let _ = writeln!(s, "Rule: a reading *moves toward the paper* if at least 2 of its 3 ratios (edges, CM, QE, each ÷ the reference row) are nearer the paper's than the baseline's by more than the noise on every data set; it *does not* if at most 1 is on every data set; otherwise the result *depends on the data set*. Distance = mean |ln(ratio / paper's ratio)|, reading vs baseline.\n");
     let _ = write!(s, "| reading | question |");
     for n in sets {
         let _ = write!(s, " data `{n}`: toward · distance (baseline) |");
