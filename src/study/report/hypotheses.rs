@@ -16,6 +16,9 @@ use crate::study::{RowResult, StudyReport};
 /// One value per replicate `[data seed index, training seed index]`.
 pub(super) type Series = Vec<([u32; 2], f64)>;
 
+/// A table column: its heading, the value of a row, the decimals.
+type Col<'a> = (&'a str, &'a dyn Fn(&RowResult) -> f64, usize);
+
 /// A named model's series.
 pub(super) type Named = (String, Series);
 
@@ -241,12 +244,7 @@ fn write_outcome(s: &mut String, r: &Result4) {
     );
 }
 
-fn row_cells(
-    rep: &StudyReport,
-    set: &str,
-    labels: &[&str],
-    cols: &[(&str, &dyn Fn(&RowResult) -> f64, usize)],
-) -> Vec<String> {
+fn row_cells(rep: &StudyReport, set: &str, labels: &[&str], cols: &[Col<'_>]) -> Vec<String> {
     labels
         .iter()
         .filter_map(|l| {
@@ -269,7 +267,7 @@ fn write_values(
     rep: &StudyReport,
     sets: &[&str],
     labels: &[&str],
-    cols: &[(&str, &dyn Fn(&RowResult) -> f64, usize)],
+    cols: &[Col<'_>],
 ) {
     let names: Vec<&str> = cols.iter().map(|c| c.0).collect();
     let _ = writeln!(s, "| data | row | {} |", names.join(" | "));
@@ -303,7 +301,7 @@ pub(super) fn hypotheses(s: &mut String, rep: &StudyReport, sets: &[&str]) {
     let _ = writeln!(s, "### H1\n");
     let _ = writeln!(s, "Claim: *\"Densely sampled input sequences cause clustering as the same BMU is chosen for many iterations. Thus, sparser sampled data should be preferred.\"* The paper finds it does not hold: \"any clustering of neurons for denser sampled input data … could not be observed\"; in its 15-trajectory figure the sparse training splits the network, the dense one does not.\n");
     let _ = writeln!(s, "Measurement: GNG 9.3 (2x interpolation, R = 1) against GNG 9.4 (no interpolation, R = 4): the same number of adaptation steps, the same neuron budget. *Premise*: the dense sequence presents the same BMU for longer — mean run length of consecutive training inputs (as presented, interpolated for 9.3) with the same BMU in the trained network. *Claim* (clustering): the dense training covers unseen input worse — QE on held-out dense samples (trajectories of another generator seed, interpolated twice). Also shown: distinct BMUs per radian of training trajectory, components (the paper's splits) and QE on the data.\n");
-    let h1_cols: [(&str, &dyn Fn(&RowResult) -> f64, usize); 5] = [
+    let h1_cols: [Col<'_>; 5] = [
         ("BMU run length", &|r| verdict_of(r).bmu_run_mean, 2),
         ("held-out dense QE", &|r| verdict_of(r).heldout_dense_qe, 4),
         ("BMUs per rad", &|r| verdict_of(r).neurons_per_rad, 1),
@@ -343,7 +341,7 @@ pub(super) fn hypotheses(s: &mut String, rep: &StudyReport, sets: &[&str]) {
     let _ = writeln!(s, "### H2\n");
     let _ = writeln!(s, "Claim: *\"SONN models considering temporal context learn a better path preservation than versions which do not.\"* The paper finds it does not hold: \"The basic GNG showed similar or even better path preservation than all models with temporal context\".\n");
     let _ = writeln!(s, "Measurement: path preservation = share of consecutive samples of the data whose nearest neurons are the same or adjacent (`sequence.adjacent`; `far` = more than 3 hops or disconnected). *Claim*: every context model above its context-free counterpart (MGNG, γ-GNG vs GNG; MSOM, γ-SOM vs SOM).\n");
-    let h2_cols: [(&str, &dyn Fn(&RowResult) -> f64, usize); 2] = [
+    let h2_cols: [Col<'_>; 2] = [
         ("adjacent", &|r| r.evaluation.sequence.adjacent, 3),
         ("far", &|r| r.evaluation.sequence.far, 3),
     ];
@@ -379,7 +377,7 @@ pub(super) fn hypotheses(s: &mut String, rep: &StudyReport, sets: &[&str]) {
     let _ = writeln!(s, "### H3\n");
     let _ = writeln!(s, "Claim: *\"The reason why GNG based models produce shorter paths in comparison to SOM based models is that GNGs establish many long connections which lead to shorter paths but also to large joint angle jumps.\"* The paper finds it does not hold: SOM paths are long because the maps fold; GNG paths are shorter without many large jumps.\n");
     let _ = writeln!(s, "Measurement: {} seeded start/goal queries per replicate, planned by the service's planner on each model's graph: the SOM lattices unreduced (as the spec and the paper use them), the GNG-family graphs unreduced and reduced (10° Chebyshev). Statistics over the queries **every** model of both families solves on that replicate (so that all compare the same queries): median path length (rad) and mean steps above 10° per path. *Premise* (a): GNG-family paths are shorter (unreduced). *Claim*: (b) GNG-family paths have more steps above 10°, and (c) without the long edges (reduced graph) the GNG family's paths are no longer shorter.\n", rep.eval.queries);
-    let h3_cols: [(&str, &dyn Fn(&RowResult) -> f64, usize); 3] = [
+    let h3_cols: [Col<'_>; 3] = [
         (
             "success, served graph",
             &|r| super::served(r).success_rate,
@@ -500,7 +498,7 @@ pub(super) fn hypotheses(s: &mut String, rep: &StudyReport, sets: &[&str]) {
     let _ = writeln!(s, "### H4\n");
     let _ = writeln!(s, "Claim: *\"GNG-based models achieve a better coverage of the input space compared to SOM-based models.\"* The paper finds it holds (\"GNG, γ-GNG and SGNG have the best QE and also the best coverage\"; QE GNG 0.0436, MGNG 0.0623, γ-GNG 0.0458 vs MSOM 0.1149, γ-SOM 0.0575 — by its own QE MGNG is above γ-SOM, so it ranks by coverage plots too).\n");
     let _ = writeln!(s, "Measurement: QE on the data, as in the paper (held-out dense QE beside it). *Claim*: every GNG-family model (GNG, MGNG, γ-GNG) below every SOM-family model (SOM, MSOM, γ-SOM).\n");
-    let h4_cols: [(&str, &dyn Fn(&RowResult) -> f64, usize); 2] = [
+    let h4_cols: [Col<'_>; 2] = [
         ("QE", &|r| r.evaluation.qe, 4),
         ("held-out dense QE", &|r| verdict_of(r).heldout_dense_qe, 4),
     ];

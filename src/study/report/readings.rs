@@ -21,7 +21,7 @@ pub(super) fn closer(ours: f64, base: f64, paper: f64, tol: f64) -> &'static str
     let d = |x: f64| (x / paper).ln().abs();
     if !(ours > 0.0 && base > 0.0 && paper > 0.0) {
         "–"
-    } else if !(tol < f64::INFINITY) {
+    } else if !tol.is_finite() {
         "≈"
     } else if d(ours) + tol < d(base) {
         "yes"
