@@ -61,10 +61,14 @@ pub struct Args {
     #[arg(long)]
     pub data_seeds: Option<u32>,
     /// A quick look (CI): 300 generated trajectories per set (20 held out), #R = 1 for
-    /// every row, at most 2 seeds and 2 data seeds, 20 queries, no CM. Not the paper's setting: its numbers only show
-    /// that the study runs.
+    /// every row, at most 2 seeds and 2 data seeds, 20 queries, no CM. Not the paper's
+    /// setting: its numbers only show that the study runs.
     #[arg(long)]
     pub quick: bool,
+    /// Generate at most N trajectories per data set (a seeded subset; default: all
+    /// feasible, about 1,300). The SOM lattices need 10,000 samples: N ≥ 300.
+    #[arg(long)]
+    pub trajectories: Option<usize>,
 }
 
 /// Generator seed of data replicate `k` (the generator's default seed for `k = 0`).
@@ -171,9 +175,9 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             };
             // 300 trajectories: the SOM lattices (10,000 neurons) need as many samples.
             let (limit, heldout) = if a.quick {
-                (Some(300), 20)
+                (Some(a.trajectories.unwrap_or(300)), 20)
             } else {
-                (None, 150)
+                (a.trajectories, 150)
             };
             let mut sets = Vec::new();
             for style in styles {
@@ -290,6 +294,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         qualitative,
         eval: opts.eval,
         runs_override: opts.runs,
+        quick: a.quick,
         machine,
         rows,
         skipped: plan.skipped,

@@ -267,6 +267,8 @@ pub struct StudyReport {
     pub eval: EvalOptions,
     /// The `--runs` override, if any (the paper's `#R` otherwise).
     pub runs_override: Option<u32>,
+    /// `--quick`: a reduced data scale, not the paper's setting.
+    pub quick: bool,
     /// The machine.
     pub machine: MachineInfo,
     /// Rows in table order.

@@ -240,7 +240,8 @@ on the paper's hypotheses H1–H4 from those numbers by the rules stated in each
         "```sh\ncargo build --release\n./target/release/sonnplan study --data-style both --seeds 3 --data-seeds 2 --out out/study --docs docs   # regenerates this page\n\
 # options: --data F.csv | --data-style paper|planner|both   --table gng-params|models|readings|all\n\
 #          --models gng,mgng,..  --queries N  --runs R (not the paper's setting)  --jobs J  --no-cm  --no-qualitative  --json\n\
-#          --seeds N (training seeds of the verdict rows)  --data-seeds M (generator seeds)  --quick (40 trajectories, CI)\n```\n\n\
+#          --seeds N (training seeds of the verdict rows)  --data-seeds M (generator seeds)  --trajectories N\n\
+#          --quick (CI: 300 trajectories, #R = 1, at most 2 x 2 seeds, 20 queries, no CM)\n```\n\n\
 Output in OUT: `data-<set>.csv`, per row `<set>-<table>-<row>.ckpt` (a normal checkpoint for `eval`, `export`, \
 `plot`) and `.json`, `study.json` (everything), `study.md` (this page), `study.png`, `qualitative-<set>-*.png`. \
 Rows of both data sets run `--jobs` at a time (default: the CPUs), the longest first.\n"
@@ -262,6 +263,18 @@ CPU times are the fair figure). Study wall time **{:.0} s**; CPU time of the pro
             " **#R overridden to {r} for every row** (not the paper's setting)."
         )),
     );
+    if rep.quick {
+        let _ = writeln!(
+            s,
+            "**Quick run** (`--quick`): 300 generated trajectories per data set (20 held out), #R = 1 for \
+every row, at most 2 training × 2 data seeds, {} queries, no CM. The tables beside the paper's numbers are \
+therefore *not* at the paper's scale (fewer samples, fewer neurons for the grown networks, one run); the \
+verdicts' rule, measurements and intervals are the full run's. With #R = 1, GNG 9.3 (2x interpolated) \
+gets 4x the adaptation steps of 9.4, so H1's equal-steps comparison does not hold here. The full run is the \
+command above without `--quick`.\n",
+            rep.eval.queries
+        );
+    }
     let _ = writeln!(
         s,
         "Columns: QE over all samples of the data set (not interpolated); span = RMS distance of the samples \
