@@ -176,3 +176,57 @@ esac\n",
     }
     assert!(!background.0.is_empty(), "the docs start a service");
 }
+
+/// docs/service.md "Scaling": the script's quick variant, run as written from
+/// the repository (the full one takes minutes and is only shown); its table
+/// has a row per size, the finer training the larger graph.
+#[test]
+fn scaling_script_runs_as_documented() {
+    let text = std::fs::read_to_string(format!("{ROOT}/docs/service.md")).unwrap();
+    let lines = sh_lines(&text, "### Scaling");
+    assert!(lines.iter().any(|l| l == "scripts/scaling.sh"), "{lines:?}");
+    let quick: Vec<&String> = lines.iter().filter(|l| l.contains("--quick")).collect();
+    assert_eq!(quick.len(), 1, "{lines:?}");
+    let out = Command::new("bash")
+        .args(["-c", quick[0]])
+        .current_dir(ROOT)
+        .stdin(Stdio::null())
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "`{}` failed:\n{stdout}\n{}",
+        quick[0],
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let table = std::fs::read_to_string(format!("{ROOT}/target/scaling/table.md")).unwrap();
+    let rows: Vec<Vec<f64>> = table
+        .lines()
+        .skip(2)
+        .map(|l| {
+            // "| 20, 1 | n | m | bytes | ms (labels) | p50 | p99 | w50 (w99) | no_path |"
+            l.split(['|', '(', ')', ','])
+                .filter_map(|c| c.trim().parse::<f64>().ok())
+                .collect()
+        })
+        .collect();
+    assert_eq!(rows.len(), 2, "{table}");
+    for r in &rows {
+        let [_lambda, _runs, n, m, bytes, export, labels, p50, p99, w50, w99, no_path] = r[..]
+        else {
+            panic!("row {r:?} of\n{table}");
+        };
+        assert!(n > 0.0 && m > 0.0 && bytes > 24.0 * n, "{table}");
+        assert!(labels <= export && p50 > 0.0 && p50 <= p99, "{table}");
+        assert!(2.0 <= w50 && w50 <= w99 && no_path >= 0.0, "{table}");
+    }
+    assert!(
+        rows[1][2] > rows[0][2],
+        "lambda 5 gives more neurons than 20:\n{table}"
+    );
+    assert!(
+        rows[1][4] > rows[0][4],
+        "the larger graph's file is larger:\n{table}"
+    );
+}

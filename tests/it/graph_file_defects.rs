@@ -51,6 +51,17 @@ fn get_u32(img: &[u8], at: usize) -> u32 {
     u32::from_le_bytes(img[at..at + 4].try_into().unwrap())
 }
 
+/// The first neuron with at least `degree` neighbours, and the byte position
+/// of its neighbour list.
+fn neighbour_list(img: &[u8], degree: u32) -> (usize, usize) {
+    let (_, off) = entry_pos(img, SectionKind::CsrOffsets);
+    let (_, nb) = entry_pos(img, SectionKind::CsrNeighbors);
+    let at = |i: usize| get_u32(img, off.offset as usize + 4 * i);
+    let n = header(img).n_neurons as usize;
+    let i = (0..n).find(|&i| at(i + 1) - at(i) >= degree).unwrap();
+    (i, nb.offset as usize + 4 * at(i) as usize)
+}
+
 /// Writes `img` to a file and opens it.
 fn open_img(img: &[u8], opts: ReadOptions) -> Result<GraphFile, OpenError> {
     let dir = tempfile::tempdir().unwrap();
@@ -213,18 +224,8 @@ fn neighbour_index_out_of_range() {
 #[test]
 fn neighbour_list_not_ascending() {
     let mut img = good_image();
-    let (_, off) = entry_pos(&img, SectionKind::CsrOffsets);
-    let (_, nb) = entry_pos(&img, SectionKind::CsrNeighbors);
-    // Find a neuron with at least two neighbours and swap the first two.
-    let n = header(&img).n_neurons as usize;
-    let i = (0..n)
-        .find(|&i| {
-            get_u32(&img, off.offset as usize + 4 * (i + 1))
-                - get_u32(&img, off.offset as usize + 4 * i)
-                >= 2
-        })
-        .unwrap();
-    let s = nb.offset as usize + 4 * get_u32(&img, off.offset as usize + 4 * i) as usize;
+    // A neuron with at least two neighbours: its first two swapped.
+    let (i, s) = neighbour_list(&img, 2);
     let (a, b) = (get_u32(&img, s), get_u32(&img, s + 4));
     put_u32(&mut img, s, b);
     put_u32(&mut img, s + 4, a);
@@ -505,4 +506,151 @@ fn label_walk_defects() {
     reseal(&mut old);
     let f = open_img(&old, ReadOptions::default()).expect("a file without the walk opens");
     assert!(f.labels().expect("hop labels").walk.is_empty());
+}
+
+#[test]
+fn self_loop() {
+    let mut img = good_image();
+    // A neuron with a neighbour: its first neighbour becomes itself.
+    let (i, s) = neighbour_list(&img, 1);
+    put_u32(&mut img, s, i as u32);
+    reseal(&mut img);
+    let err = open_err(&img);
+    assert!(
+        matches!(err, OpenError::SelfLoop { neuron } if neuron == i),
+        "{err}"
+    );
+}
+
+#[test]
+fn meta_json_not_utf8() {
+    let mut img = good_image();
+    let (_, m) = entry_pos(&img, SectionKind::MetaJson);
+    assert!(m.len > 0, "the test image stores JSON metadata");
+    img[m.offset as usize] = 0xff;
+    reseal(&mut img);
+    let err = open_err(&img);
+    assert!(matches!(err, OpenError::MetaNotUtf8), "{err}");
+}
+
+/// The test graph exported for the real UR3 against the table and barrier:
+/// an image with the whole-arm sections.
+fn arm_image() -> Vec<u8> {
+    let meta = sonnplan::graph::file::GraphMeta::default();
+    let g = support::graph_file::synth_graph(60, 2, 11);
+    let opts = sonnplan::plan::export::WriteOptions::default();
+    sonnplan::plan::export::build_image(&g, &meta, &sonnplan::robot::Robot::ur3(), &opts)
+        .unwrap()
+        .0
+}
+
+#[test]
+fn arm_section_defects() {
+    let img = arm_image();
+    let f = open_img(&img, ReadOptions::default()).expect("the unmutated arm image opens");
+    assert!(f.arm_info().is_some(), "the image has whole-arm sections");
+    drop(f);
+    let (_, info) = entry_pos(&img, SectionKind::ArmInfo);
+    let (_, boxes) = entry_pos(&img, SectionKind::EdgeArmBox);
+    let (_, free) = entry_pos(&img, SectionKind::EdgeArmFree);
+    let (info, boxes, free) = (
+        info.offset as usize,
+        boxes.offset as usize,
+        free.offset as usize,
+    );
+    let put_f32 = |img: &mut [u8], at: usize, v: f32| put_u32(img, at, v.to_bits());
+    type Edit = Box<dyn Fn(&mut Vec<u8>)>;
+    let cases: Vec<(&str, Edit)> = vec![
+        ("0 or 1", Box::new(move |m| m[free] = 2)),
+        ("n_blocked", Box::new(move |m| m[free] = 1 - m[free])),
+        (
+            "min > max",
+            // x-min of the first box above its x-max.
+            Box::new(move |m| {
+                let hi = f32::from_bits(get_u32(m, boxes + 12));
+                put_f32(m, boxes, hi + 1.0)
+            }),
+        ),
+        ("NaN", Box::new(move |m| put_f32(m, boxes + 4, f32::NAN))),
+        ("margin", Box::new(move |m| put_f32(m, info + 36, -0.01))),
+        (
+            "one box per edge",
+            Box::new(move |m| put_u32(m, info + 32, 0)),
+        ),
+        (
+            "only some",
+            // The flags' entry renamed to a kind this build does not know.
+            Box::new(|m| {
+                let (pos, mut e) = entry_pos(m, SectionKind::EdgeArmFree);
+                e.kind = 9_999;
+                set_entry(m, pos, &e);
+            }),
+        ),
+    ];
+    for (what, edit) in cases {
+        let mut bad = img.clone();
+        edit(&mut bad);
+        reseal(&mut bad);
+        let err = open_err(&bad);
+        assert!(
+            matches!(&err, OpenError::ArmSections { reason } if reason.contains(what)),
+            "{what}: {err}"
+        );
+    }
+}
+
+/// What `open_guarded` refuses before reading: not a regular file, writable
+/// by others, longer than the limit.
+#[test]
+fn guarded_open_refusals() {
+    use sonnplan::graph::file::OpenPolicy;
+    use std::os::unix::fs::PermissionsExt;
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("g.sonn");
+    let img = good_image();
+    std::fs::write(&p, &img).unwrap();
+    std::fs::set_permissions(&p, std::fs::Permissions::from_mode(0o600)).unwrap();
+    let open = |path: &std::path::Path, policy| {
+        GraphFile::open_guarded(path, ReadOptions::default(), policy)
+    };
+    open(&p, OpenPolicy::default()).expect("the file itself opens");
+
+    let e = open(dir.path(), OpenPolicy::default()).unwrap_err();
+    assert!(
+        matches!(e, OpenError::NotRegular { kind: "directory" }),
+        "{e}"
+    );
+    let link = dir.path().join("link.sonn");
+    std::os::unix::fs::symlink(&p, &link).unwrap();
+    let no_follow = OpenPolicy {
+        no_follow: true,
+        ..OpenPolicy::default()
+    };
+    let e = open(&link, no_follow).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            OpenError::NotRegular {
+                kind: "symbolic link"
+            }
+        ),
+        "{e}"
+    );
+
+    let max = OpenPolicy {
+        max_len: Some(img.len() as u64 - 1),
+        ..OpenPolicy::default()
+    };
+    let e = open(&p, max).unwrap_err();
+    assert!(
+        matches!(e, OpenError::TooLarge { len, .. } if len == img.len() as u64),
+        "{e}"
+    );
+
+    std::fs::set_permissions(&p, std::fs::Permissions::from_mode(0o602)).unwrap();
+    let e = open(&p, OpenPolicy::default()).unwrap_err();
+    assert!(
+        matches!(&e, OpenError::Untrusted { why, .. } if why.contains("others")),
+        "{e}"
+    );
 }

@@ -1,5 +1,8 @@
 //! Hostile bytes never make the reader panic: mutated valid images (with and
 //! without recomputed checksums), truncations and random bytes. Bounded cases.
+//! What it accepts is refused when it must be (any change without a new
+//! checksum, any truncation, bytes without the magic) and, when accepted,
+//! holds only in-range indices.
 
 use crate::support;
 use proptest::prelude::*;
@@ -11,18 +14,22 @@ fn image() -> &'static [u8] {
     IMG.get_or_init(|| support::synth_image(60, 9))
 }
 
-/// Opens and, if accepted, exercises every accessor.
-fn exercise(bytes: &[u8]) {
-    if let Ok(f) = GraphFile::from_bytes(bytes, ReadOptions::default()) {
+/// Opens and, if accepted, exercises every accessor; whether it was accepted.
+fn exercise(bytes: &[u8]) -> bool {
+    let Ok(f) = GraphFile::from_bytes(bytes, ReadOptions::default()) else {
+        return false;
+    };
+    {
         let _ = f.stats();
         let v = f.view();
-        for i in 0..f.n_neurons() {
-            let _ = (
-                v.neighbors_of(i),
-                v.edge_ids_of(i),
-                f.tool_ball(i),
-                f.weight_f32(i),
-            );
+        let (n, m) = (f.n_neurons(), f.n_edges());
+        for i in 0..n {
+            let _ = (f.tool_ball(i), f.weight_f32(i));
+            assert!(v
+                .neighbors_of(i)
+                .iter()
+                .all(|&j| (j as usize) < n && j as usize != i));
+            assert!(v.edge_ids_of(i).iter().all(|&e| (e as usize) < m));
         }
         for e in 0..f.n_edges() {
             let _ = (f.edge_sweep(e), f.edge_lengths()[e]);
@@ -30,6 +37,7 @@ fn exercise(bytes: &[u8]) {
         let q = vec![0.1; f.dof()];
         assert_eq!(v.nearest_neuron(&q), v.nearest_brute(&q));
     }
+    true
 }
 
 proptest! {
@@ -49,10 +57,16 @@ proptest! {
         if let Some(c) = cut {
             img.truncate(c % (img.len() + 1));
         }
+        let changed = img != image();
+        let cut_short = img.len() < image().len();
         if seal {
             reseal(&mut img);
         }
-        exercise(&img);
+        let accepted = exercise(&img);
+        // The checksums catch every change they were not recomputed for, and
+        // the header's length every cut.
+        prop_assert!(!(accepted && changed && !seal), "an unsealed change was accepted");
+        prop_assert!(!(accepted && cut_short), "a truncated image was accepted");
     }
 
     #[test]
@@ -66,6 +80,10 @@ proptest! {
         img[at..at + 4].copy_from_slice(&v.to_le_bytes());
         reseal(&mut img);
         exercise(&img);
+        // The same edit without a new checksum never gets through.
+        let mut raw = image().to_vec();
+        raw[at..at + 4].copy_from_slice(&v.to_le_bytes());
+        prop_assert!(raw == image() || !exercise(&raw), "an unsealed edit was accepted");
     }
 
     #[test]
@@ -76,6 +94,7 @@ proptest! {
             bytes[8..12].copy_from_slice(&1u32.to_le_bytes());
             reseal(&mut bytes);
         }
-        exercise(&bytes);
+        // No random 4 KiB holds a whole valid graph (its sections alone are larger).
+        prop_assert!(!exercise(&bytes), "random bytes were accepted as a graph");
     }
 }

@@ -204,26 +204,77 @@ fn labels_and_astar_are_exact_on_a_knn_graph() {
     check_graph(g, &mut rng, 150);
 }
 
-#[test]
-fn labels_on_a_long_chain_stay_within_their_budget() {
-    // A chain is the worst case of pruned labeling with a poor hub order; the
-    // builder must either stay within its budget or give up (no labels).
-    let n = 20_000u32;
+fn chain(n: u32) -> IndexedGraph {
     let w: Vec<f64> = (0..n).map(|i| i as f64 * 0.01).collect();
     let e: Vec<[u32; 2]> = (1..n).map(|i| [i - 1, i]).collect();
-    let g = Graph::new(1, w, e).unwrap();
-    let ig = IndexedGraph::new(g.clone());
-    let none = Exclusion::new(g.n_edges(), 0);
-    if let Some(l) = build(&ig, &none) {
-        let mean = l.entries.len() as f64 / n as f64;
-        assert!(
-            mean <= sonnplan::plan::labels::MAX_MEAN_LABEL as f64,
-            "{mean}"
+    IndexedGraph::new(Graph::new(1, w, e).unwrap())
+}
+
+#[test]
+fn labels_on_a_short_chain_are_exact() {
+    let n = 200u32;
+    let g = chain(n);
+    let l = build(&g, &Exclusion::new(g.n_edges(), 0)).expect("a short chain's labels fit");
+    let lv = l.view();
+    let mut p = Vec::new();
+    for (s, t) in [(0, n - 1), (17, 123), (n / 2, 3), (5, 5)] {
+        assert_eq!(
+            lv.query(s, t).expect("a chain is connected").0,
+            s.abs_diff(t)
         );
-        let lv = l.view();
-        for (s, t) in [(0, n - 1), (17, 12_345), (n / 2, 3)] {
-            let d = lv.query(s, t).expect("a chain is connected").0;
-            assert_eq!(d, s.abs_diff(t));
+        assert!(lv.path(&g, s, t, &mut p));
+        let want: Vec<u32> = if s <= t {
+            (s..=t).collect()
+        } else {
+            (t..=s).rev().collect()
+        };
+        assert_eq!(p, want, "{s}->{t}");
+    }
+}
+
+/// The builder gives up (no labels, the planner searches without them) where
+/// it must: a degree above what a label slot holds, and labels over budget —
+/// a long chain (the worst case of pruned labeling with a poor hub order: it
+/// stops at the budget instead of stalling the export) and a random 3-regular
+/// graph (an expander, whose labels grow like the graph).
+#[test]
+fn labels_give_up_on_high_degree_and_over_budget() {
+    use sonnplan::plan::labels::{MAX_LABEL_DEGREE, MAX_MEAN_LABEL};
+    let star = |leaves: u32| {
+        let w: Vec<f64> = (0..=leaves).map(|i| i as f64).collect();
+        let e: Vec<[u32; 2]> = (1..=leaves).map(|i| [0, i]).collect();
+        IndexedGraph::new(Graph::new(1, w, e).unwrap())
+    };
+    let ok = star(MAX_LABEL_DEGREE as u32);
+    assert!(build(&ok, &Exclusion::new(ok.n_edges(), 0)).is_some());
+    let wide = star(MAX_LABEL_DEGREE as u32 + 1);
+    assert!(build(&wide, &Exclusion::new(wide.n_edges(), 0)).is_none());
+    let long = chain(20_000);
+    assert!(build(&long, &Exclusion::new(long.n_edges(), 0)).is_none());
+
+    let mut rng = rand::rngs::StdRng::seed_from_u64(13);
+    let n = 4000u32;
+    let mut e = Vec::new();
+    for _ in 0..3 {
+        // A random perfect matching per round: degree ≤ 3, no structure.
+        let mut p: Vec<u32> = (0..n).collect();
+        for i in (1..p.len()).rev() {
+            p.swap(i, rng.random_range(0..=i));
         }
+        for x in p.chunks(2) {
+            e.push([x[0].min(x[1]), x[0].max(x[1])]);
+        }
+    }
+    e.sort_unstable();
+    e.dedup();
+    let w: Vec<f64> = (0..n).map(|i| i as f64).collect();
+    let g = IndexedGraph::new(Graph::new(1, w, e).unwrap());
+    let none = Exclusion::new(g.n_edges(), 0);
+    if let Some(l) = build(&g, &none) {
+        panic!(
+            "an expander's labels fit {} per node: {} per node",
+            MAX_MEAN_LABEL,
+            l.entries.len() / n as usize
+        );
     }
 }

@@ -60,6 +60,77 @@ fn independent_kinematics_match_the_urdf_chain() {
     }
 }
 
+/// The product's motion bound (`Robot::max_point_displacement`, per capsule
+/// `capsule_displacements`) holds for the independently placed arm: no
+/// capsule end's path, sampled every 1 mrad, is longer. Single-joint moves
+/// from the outstretched arm (all joints 0) and from random poses are where
+/// the bound is nearly tight, so a bound too small by half fails here.
+#[test]
+fn the_motion_bound_holds_for_the_independently_placed_arm() {
+    let robot = Robot::ur3();
+    let re = ur3_recheck();
+    let nc = robot.n_capsules();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(31);
+    let mut per = vec![0.0; nc];
+    let mut tightest = 0.0f64;
+    for k in 0..150 {
+        let qa: Vec<f64> = if k < 12 {
+            vec![0.0; 6]
+        } else {
+            (0..6).map(|_| rng.random_range(-3.0..3.0)).collect()
+        };
+        let mut qb = qa.clone();
+        if k % 2 == 0 || k < 12 {
+            qb[k % 6] += if k < 6 { 0.3 } else { -0.3 };
+        } else {
+            for v in &mut qb {
+                *v += rng.random_range(-0.3..0.3);
+            }
+        }
+        let bound = robot.max_point_displacement(&qa, &qb);
+        robot.capsule_displacements(&qa, &qb, &mut per);
+        let widest = qa
+            .iter()
+            .zip(&qb)
+            .map(|(a, b)| (b - a).abs())
+            .fold(0.0, f64::max);
+        let steps = (widest / 1e-3).ceil() as usize;
+        let at = |i: usize| -> Vec<f64> {
+            let s = i as f64 / steps as f64;
+            qa.iter().zip(&qb).map(|(a, b)| a + s * (b - a)).collect()
+        };
+        let mut prev = re.capsules(&qa);
+        let mut len = vec![[0.0f64; 2]; nc];
+        for i in 1..=steps {
+            let cur = re.capsules(&at(i));
+            for (l, (p, c)) in len.iter_mut().zip(prev.iter().zip(&cur)) {
+                let d = |x: [f64; 3], y: [f64; 3]| {
+                    ((x[0] - y[0]).powi(2) + (x[1] - y[1]).powi(2) + (x[2] - y[2]).powi(2)).sqrt()
+                };
+                l[0] += d(p.1, c.1);
+                l[1] += d(p.2, c.2);
+            }
+            prev = cur;
+        }
+        for (c, l) in len.iter().enumerate() {
+            let moved = l[0].max(l[1]);
+            assert!(
+                moved <= per[c] + 1e-9 && moved <= bound + 1e-9,
+                "{qa:?} → {qb:?}: capsule {c} ({}) moved {moved:.4} m, bound {:.4} m (all: {bound:.4} m)",
+                prev[c].0,
+                per[c]
+            );
+            if per[c] > 0.0 {
+                tightest = tightest.max(moved / per[c]);
+            }
+        }
+    }
+    println!(
+        "tightest capsule bound: moved {:.0} % of it",
+        100.0 * tightest
+    );
+}
+
 /// Random joint segments near the table, short and long.
 fn segments(n: usize, seed: u64) -> Vec<(Vec<f64>, Vec<f64>)> {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);

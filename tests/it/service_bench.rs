@@ -42,6 +42,25 @@ fn check_report(j: &serde_json::Value, n: u64) {
             j[k]
         );
     }
+    // Each round trip holds its request's compute, so every quantile of the
+    // round trips is at least the same quantile of the computes.
+    for q in ["p50", "p90", "p99", "p999", "p9999", "max"] {
+        let (rt, cp) = (
+            j["round_trip_us"][q].as_f64().unwrap(),
+            j["server_compute_us"][q].as_f64().unwrap(),
+        );
+        assert!(rt + 1e-3 >= cp, "{q}: round trip {rt} µs < compute {cp} µs");
+    }
+    // A path has its start and goal at least.
+    let w = &j["waypoints"];
+    if j["statuses"]["OK"].as_u64().unwrap_or(0) > 0 {
+        let (p50, p99, max) = (
+            w["p50"].as_u64().unwrap(),
+            w["p99"].as_u64().unwrap(),
+            w["max"].as_u64().unwrap(),
+        );
+        assert!(2 <= p50 && p50 <= p99 && p99 <= max, "waypoints {w}");
+    }
 }
 
 #[test]

@@ -13,15 +13,6 @@ use sonnplan_ipc::{ClientWait, Status};
 
 const T: Duration = Duration::from_secs(30);
 
-fn versions_seen(j: &serde_json::Value) -> Vec<u64> {
-    j["graph_versions_seen"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|v| v.as_u64().unwrap())
-        .collect()
-}
-
 fn temps(dir: &std::path::Path) -> usize {
     std::fs::read_dir(dir)
         .unwrap()
@@ -34,10 +25,10 @@ fn temps(dir: &std::path::Path) -> usize {
 fn publisher_killed_mid_write_leaves_no_half_file_and_the_service_serving() {
     let s = setup();
     write_version(&s.graphs, &chain_graph(100, 0), 1);
-    // A large source file, so that copying it (write + fsync) takes a while:
-    // mostly isolated neurons, whose hub labels are cheap to build (a
-    // 40,000-neuron chain did not finish writing in 20 minutes).
-    let big = write_version(s.dir.path(), &chain_graph(100, 40_000), 1);
+    // A large source file (about 15 MB), so that copying it (write + fsync)
+    // takes a while: mostly isolated neurons, whose hub labels are cheap to
+    // build (a 40,000-neuron chain did not finish writing in 20 minutes).
+    let big = write_version(s.dir.path(), &chain_graph(100, 150_000), 1);
     let big_s = big.display().to_string();
     let prefix = unique_prefix("killpub");
     let _srv = serve_dir(&prefix, &s, "spin");
@@ -46,8 +37,17 @@ fn publisher_killed_mid_write_leaves_no_half_file_and_the_service_serving() {
     let client = load_client(&prefix, &pairs, 16_000, 2000, &["--timeout-ms", "5000"]);
     wait_status(&mut c, T, "the client sending", |st| st.requests > 200);
     let gd = s.graphs.display().to_string();
+    // Each publisher is killed once its temporary exists (it is writing) and
+    // counts only if the temporary is still there after the kill (it never
+    // renamed it); a publisher that finished first is retried.
     let mut mid_write = 0;
-    for round in 0..10u64 {
+    let mut attempts = 0;
+    while mid_write < 10 {
+        attempts += 1;
+        assert!(
+            attempts <= 40,
+            "only {mid_write} of {attempts} kills landed mid-write"
+        );
         let p = Proc(
             sonnplan()
                 .args(["publish", &big_s, "--graph-dir", &gd, "--prefix", &prefix])
@@ -57,21 +57,47 @@ fn publisher_killed_mid_write_leaves_no_half_file_and_the_service_serving() {
                 .spawn()
                 .unwrap(),
         );
-        std::thread::sleep(Duration::from_millis(5 + round * 7));
-        drop(p); // SIGKILL, wherever it is
-        if temps(&s.graphs) > 0 {
+        let mine = format!(".tmp.{}.", p.pid());
+        let own_temp = || {
+            std::fs::read_dir(&s.graphs)
+                .unwrap()
+                .flatten()
+                .any(|e| e.file_name().to_string_lossy().contains(&mine))
+        };
+        let mut p = p;
+        let t0 = std::time::Instant::now();
+        let mut finished = false;
+        while !own_temp() {
+            assert!(
+                t0.elapsed() < T,
+                "publisher {} never wrote a temporary",
+                p.pid()
+            );
+            if p.0.try_wait().unwrap().is_some() {
+                finished = true; // done before it was seen writing: try again
+                break;
+            }
+        }
+        if finished {
+            continue;
+        }
+        drop(p); // SIGKILL while writing
+        if own_temp() {
             mid_write += 1;
         }
         // Every visible version file is complete and valid.
         for (v, path) in list_versions(&s.graphs).unwrap() {
             let f = GraphFile::open(&path)
-                .unwrap_or_else(|e| panic!("half file visible after kill {round}: {v}: {e}"));
+                .unwrap_or_else(|e| panic!("half file visible after kill {attempts}: {v}: {e}"));
             assert_eq!(f.graph_version(), v);
         }
         let out = c.plan(&[0.001, 0.0], &[0.5, 0.0], 100_000, T).unwrap();
-        assert_eq!(out.status, Status::Ok, "service serving after kill {round}");
+        assert_eq!(
+            out.status,
+            Status::Ok,
+            "service serving after kill {attempts}"
+        );
     }
-    println!("{mid_write} of 10 kills landed mid-write (temporary left behind)");
     // The next publisher cleans up the killed ones' temporaries and goes through.
     let small = write_version(s.dir.path(), &chain_graph(100, 9), 1);
     let (ok, out, err) = publish(&prefix, &gd, &small, &[], T);

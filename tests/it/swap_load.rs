@@ -10,6 +10,16 @@ use sonnplan_ipc::{RefusalCode, Status};
 
 const T: Duration = Duration::from_secs(30);
 
+/// A load client's report: every one of `requests` answered `OK`, versions
+/// never going back; the versions it saw.
+fn all_answered(j: &serde_json::Value, requests: u64) -> Vec<u64> {
+    assert_eq!(j["requests"], requests, "{j}");
+    assert_eq!(j["errors"], 0, "lost requests: {j}");
+    assert_eq!(j["statuses"]["OK"], requests, "failed requests: {j}");
+    assert_eq!(j["graph_version_regressions"], 0, "{j}");
+    versions_seen(j)
+}
+
 #[test]
 fn ten_plus_swaps_under_load_lose_no_request() {
     let (s, prefix, _srv, mut c) = serve_chain("load", 1, "spin");
@@ -70,16 +80,7 @@ fn ten_plus_swaps_under_load_lose_no_request() {
     assert_eq!(st.swap.refusals, 1);
 
     let j = finish_json(client, Duration::from_secs(60));
-    assert_eq!(j["requests"], requests, "{j}");
-    assert_eq!(j["errors"], 0, "lost requests: {j}");
-    assert_eq!(j["statuses"]["OK"], requests, "failed requests: {j}");
-    assert_eq!(j["graph_version_regressions"], 0, "{j}");
-    let seen: Vec<u64> = j["graph_versions_seen"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|v| v.as_u64().unwrap())
-        .collect();
+    let seen = all_answered(&j, requests);
     assert!(seen.windows(2).all(|w| w[0] < w[1]), "monotone: {seen:?}");
     assert!(
         !seen.contains(&8),
@@ -130,9 +131,8 @@ fn hostile_files_and_processes_under_load_lose_no_request() {
     use std::os::unix::fs::PermissionsExt as _;
     let (s, prefix, srv, mut c) = serve_chain("hostile", 1, "spin");
     let pairs = pairs_file(s.dir.path());
-    // 20 s at 3 kHz: longer than the sequence (checked at its end).
-    let requests = 60_000u64;
-    let client = load_client(&prefix, &pairs, requests, 3000, &["--timeout-ms", "5000"]);
+    // Clients of 2 s at 3 kHz, one after another, for as long as the sequence takes.
+    let load = Load::start(&prefix, &pairs, 6000, 3000, &["--timeout-ms", "5000"]);
     wait_status(&mut c, T, "the client sending", |st| st.requests > 200);
     let gd = s.graphs.display().to_string();
     let refused =
@@ -239,14 +239,17 @@ fn hostile_files_and_processes_under_load_lose_no_request() {
     assert!(!ok && err.contains("out of range"), "{err}");
     assert_eq!(c.status(T).unwrap().swap.active_version, MAX_GRAPH_VERSION);
 
-    let mut client = client;
-    assert!(
-        client.0.try_wait().unwrap().is_none(),
-        "the load client ended before the hostile sequence did: raise `requests`"
+    let reports = load.stop();
+    let mut last = 0;
+    for j in &reports {
+        let seen = all_answered(j, 6000);
+        // Versions never go back from one client to the next either.
+        assert!(seen[0] >= last, "{last} then {seen:?}");
+        last = *seen.last().unwrap();
+    }
+    assert_eq!(
+        last, MAX_GRAPH_VERSION,
+        "the last client saw the final graph"
     );
-    let j = finish_json(client, Duration::from_secs(90));
-    assert_eq!(j["requests"], requests, "{j}");
-    assert_eq!(j["errors"], 0, "lost requests: {j}");
-    assert_eq!(j["statuses"]["OK"], requests, "failed requests: {j}");
-    assert_eq!(j["graph_version_regressions"], 0, "{j}");
+    println!("{} load clients ran during the sequence", reports.len());
 }

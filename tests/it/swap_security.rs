@@ -143,8 +143,24 @@ fn sigterm_stops_the_service_during_a_long_load() {
 #[test]
 fn a_load_over_its_time_bound_is_refused_and_the_loader_goes_on() {
     let s = setup();
-    // 2 GiB take far longer than 200 ms to copy and checksum; a 4 KiB file not.
-    swap_config(&s, "load_timeout_ms = 200\nmax_graph_bytes = 4294967296");
+    // The bound is a tenth of what 2 GiB take to load here (copy and
+    // checksum, timed on 256 MiB read the way the loader reads, by `inspect`
+    // in a child: not in this process, whose size every fork copies), so the
+    // big file overruns it on any machine; a 4 KiB file does not.
+    let probe = s.dir.path().join("probe.sonn");
+    std::fs::rename(big_graph(&s, 9, 256 << 20), &probe).unwrap();
+    let t0 = Instant::now();
+    let (ok, _, err) = output(&["inspect", probe.to_str().unwrap()]);
+    assert!(
+        !ok && err.contains("checksum"),
+        "the probe's payload checksum is wrong: {err}"
+    );
+    let bound_ms = (t0.elapsed().as_millis() as u64 * 8 / 10).max(1);
+    std::fs::remove_file(&probe).unwrap();
+    swap_config(
+        &s,
+        &format!("load_timeout_ms = {bound_ms}\nmax_graph_bytes = 4294967296"),
+    );
     write_version(&s.graphs, &chain_graph(100, 0), 1);
     let prefix = unique_prefix("timebound");
     let _srv = serve_dir(&prefix, &s, "event");
@@ -154,7 +170,10 @@ fn a_load_over_its_time_bound_is_refused_and_the_loader_goes_on() {
     let (ok, j, _) = publish_json(&prefix, &gd, &big, &["--unchecked"]);
     assert!(!ok, "{j}");
     let r = j["result"]["reason"].as_str().unwrap();
-    assert!(r.contains("not loaded within 200 ms"), "{j}");
+    assert!(
+        r.contains(&format!("not loaded within {bound_ms} ms")),
+        "{j}"
+    );
     // The worker may still be copying; the next notice is not queued behind it.
     let v3 = write_version(&s.graphs, &chain_graph(100, 3), 3);
     let (ok, j, err) = publish_json(&prefix, &gd, &v3, &[]);

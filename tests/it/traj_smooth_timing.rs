@@ -148,8 +148,15 @@ fn served_smoothing_honours_the_deadline() {
     // Ever larger deadlines: too short to plan, time to plan but not to
     // finish smoothing, time for both. Each answer is a refusal or a whole,
     // never longer path; done_flags tells which smoothings finished.
+    // Every µs up to 600, then doubling until a smoothing finished (a slow
+    // or loaded machine needs longer; nothing here depends on its speed).
     let (mut exceeded, mut unfinished, mut finished) = (0, 0, 0);
-    for us in 1..=600u32 {
+    let doubling = std::iter::successors(Some(1200u32), |d| d.checked_mul(2));
+    for us in (1..=600u32).chain(doubling) {
+        if us > 600 && finished > 0 {
+            break;
+        }
+        assert!(us <= 10_000_000, "no smoothing finished within 10 s");
         let mut req = PlanRequest::new(10 + us as u64, &s, &t, us);
         req.flags = FLAG_SMOOTH;
         let r = ask(c, &req);

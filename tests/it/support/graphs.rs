@@ -1,11 +1,8 @@
-//! Training data, graphs and planners for tests: synthetic trajectories, a
-//! graph of generated (collision-free) UR3 trajectories, the small dof-2 graphs
-//! of the service tests, and `.sonn` files written from them.
+//! Graphs and planners for tests: a graph of generated (collision-free) UR3
+//! trajectories, the small dof-2 graphs of the service tests, and `.sonn`
+//! files written from them.
 
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
 use sonnplan::data::generate::{generate, GenerateConfig};
-use sonnplan::data::Dataset;
 use std::path::{Path, PathBuf};
 
 use sonnplan::graph::file::GraphMeta;
@@ -18,27 +15,6 @@ use sonnplan::scene::Scene;
 use sonnplan_ipc::swap::version_file_name;
 
 use super::graph_file::{synth_graph, TestArm};
-
-/// `m` smooth 6-D trajectories of `len` samples each: straight-ish joint moves
-/// between random configurations with a sinusoidal bend.
-pub fn synthetic(m: usize, len: usize, seed: u64) -> Dataset {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let mut d = Dataset::new(6);
-    for _ in 0..m {
-        let a: Vec<f64> = (0..6).map(|_| rng.random_range(-1.5..1.5)).collect();
-        let b: Vec<f64> = (0..6).map(|_| rng.random_range(-1.5..1.5)).collect();
-        let bend: Vec<f64> = (0..6).map(|_| rng.random_range(-0.3..0.3)).collect();
-        let mut flat = Vec::with_capacity(len * 6);
-        for k in 0..len {
-            let s = k as f64 / (len - 1).max(1) as f64;
-            for j in 0..6 {
-                flat.push(a[j] + (b[j] - a[j]) * s + bend[j] * (std::f64::consts::PI * s).sin());
-            }
-        }
-        d.push_trajectory(&flat).unwrap();
-    }
-    d
-}
 
 /// Neurons = the samples of some training trajectories, edges = consecutive
 /// samples; with each trajectory's neuron range (trajectories are not joined).

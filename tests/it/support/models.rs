@@ -1,5 +1,8 @@
-//! Models built from presets, and checkpoints of them.
+//! Training data, models built from presets, and checkpoints of them
+//! (also used by `benches/training.rs`).
 
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
 use sonnplan::data::Dataset;
 use sonnplan::sonn::checkpoint::{AnyModel, Checkpoint};
 use sonnplan::sonn::preset::Preset;
@@ -52,4 +55,25 @@ pub fn straight_and_resumed(
     let mut resumed = Checkpoint::load(&path, Some(p.model.kind)).unwrap().model;
     train(resumed.model_mut(), data, 2, &opts(steps)).unwrap();
     (straight, resumed)
+}
+
+/// `m` smooth 6-D trajectories of `len` samples each: straight-ish joint moves
+/// between random configurations with a sinusoidal bend.
+pub fn synthetic(m: usize, len: usize, seed: u64) -> Dataset {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut d = Dataset::new(6);
+    for _ in 0..m {
+        let a: Vec<f64> = (0..6).map(|_| rng.random_range(-1.5..1.5)).collect();
+        let b: Vec<f64> = (0..6).map(|_| rng.random_range(-1.5..1.5)).collect();
+        let bend: Vec<f64> = (0..6).map(|_| rng.random_range(-0.3..0.3)).collect();
+        let mut flat = Vec::with_capacity(len * 6);
+        for k in 0..len {
+            let s = k as f64 / (len - 1).max(1) as f64;
+            for j in 0..6 {
+                flat.push(a[j] + (b[j] - a[j]) * s + bend[j] * (std::f64::consts::PI * s).sin());
+            }
+        }
+        d.push_trajectory(&flat).unwrap();
+    }
+    d
 }

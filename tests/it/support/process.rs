@@ -249,6 +249,16 @@ pub fn finish_json(mut p: Proc, limit: Duration) -> serde_json::Value {
     j
 }
 
+/// The graph versions a [`load_client`]'s report saw, in order.
+pub fn versions_seen(j: &serde_json::Value) -> Vec<u64> {
+    j["graph_versions_seen"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_u64().unwrap())
+        .collect()
+}
+
 /// The peak resident memory of a process (kB, `VmHWM`).
 pub fn peak_rss_kb(pid: u32) -> u64 {
     let s = std::fs::read_to_string(format!("/proc/{pid}/status")).unwrap();
@@ -256,4 +266,38 @@ pub fn peak_rss_kb(pid: u32) -> u64 {
         .find_map(|l| l.strip_prefix("VmHWM:"))
         .and_then(|v| v.trim().trim_end_matches("kB").trim().parse().ok())
         .unwrap()
+}
+
+/// Load that lasts exactly as long as a test's sequence, whatever the
+/// machine's speed: back-to-back [`load_client`]s of `batch` requests on a
+/// thread until [`Load::stop`], each checked by [`finish_json`].
+pub struct Load {
+    stop: std::sync::Arc<std::sync::atomic::AtomicBool>,
+    thread: std::thread::JoinHandle<Vec<serde_json::Value>>,
+}
+
+impl Load {
+    /// Starts sending `batch` requests at `rate` Hz per client, client after client.
+    pub fn start(prefix: &str, pairs: &Path, batch: u64, rate: u32, extra: &[&str]) -> Load {
+        let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+        let (prefix, pairs) = (prefix.to_string(), pairs.to_path_buf());
+        let extra: Vec<String> = extra.iter().map(|s| s.to_string()).collect();
+        let flag = stop.clone();
+        let thread = std::thread::spawn(move || {
+            let extra: Vec<&str> = extra.iter().map(|s| s.as_str()).collect();
+            let mut reports = Vec::new();
+            while !flag.load(std::sync::atomic::Ordering::Relaxed) {
+                let p = load_client(&prefix, &pairs, batch, rate, &extra);
+                reports.push(finish_json(p, Duration::from_secs(90)));
+            }
+            reports
+        });
+        Load { stop, thread }
+    }
+
+    /// Lets the running client finish; every client's report.
+    pub fn stop(self) -> Vec<serde_json::Value> {
+        self.stop.store(true, std::sync::atomic::Ordering::Relaxed);
+        self.thread.join().expect("a load client failed")
+    }
 }
