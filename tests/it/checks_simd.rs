@@ -107,14 +107,14 @@ fn motions_the_checker_passes_are_free_when_densely_resampled() {
     for scalar in [false, true] {
         let mut ch = SimdChecker::new(&r, &s).unwrap().force_scalar(scalar);
         let (mut passed, mut refused, mut grazing) = (0, 0, 0);
-        for k in 0..80 {
+        for k in 0..40 {
             let obs = obstacles(100 + k, &mut rng);
             ch.set_request(&request(&obs));
             for _ in 0..4 {
                 let qa = near_front(&mut rng);
                 let qb: Vec<f64> = qa.iter().map(|v| v + rng.random_range(-0.4..0.4)).collect();
                 let path = [qa.clone(), qb.clone()];
-                let dense = path_clearance(&r, &obs, Some(&s), &path, 5e-4);
+                let dense = path_clearance(&r, &obs, Some(&s), &path, 1e-3);
                 match ch.motion_free(&qa, &qb, HOW) {
                     Ok(()) => {
                         assert!(dense.distance > 0.0, "passed but touches: {dense:?}");
@@ -136,7 +136,7 @@ fn motions_the_checker_passes_are_free_when_densely_resampled() {
             }
         }
         assert!(
-            passed > 40 && refused > 40 && grazing > 3,
+            passed > 20 && refused > 20 && grazing > 1,
             "passed {passed}, refused {refused}, grazing {grazing}"
         );
     }

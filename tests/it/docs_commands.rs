@@ -90,8 +90,7 @@ fn documented_commands_run_as_written() {
     let bin = d.join("bin");
     std::fs::create_dir(&bin).unwrap();
     let sonnplan = env!("CARGO_BIN_EXE_sonnplan");
-    let controller =
-        crate::service_tools::tool("example-controller", "sonnplan-example-controller");
+    let controller = crate::service_tools::tool("example-controller");
     write_exe(
         &bin.join("cargo"),
         &format!(

@@ -9,15 +9,18 @@ use crate::support::*;
 /// A workspace tool binary beside `sonnplan`, built (with the cargo that builds
 /// these tests) every time: `cargo test` does not build other packages'
 /// binaries, so one left from an earlier build may be stale.
-pub(crate) fn tool(name: &str, package: &str) -> PathBuf {
+pub(crate) fn tool(name: &str) -> PathBuf {
     let dir = PathBuf::from(env!("CARGO_BIN_EXE_sonnplan"))
         .parent()
         .unwrap()
         .to_path_buf();
     let exe = dir.join(name);
     {
-        // Same profile as this test binary, so the tool lands beside `sonnplan`.
-        let mut args = vec!["build", "-p", package];
+        // Same profile as this test binary, so the tool lands beside
+        // `sonnplan`; the whole workspace with its tests, so the features
+        // unify as in `cargo test --workspace` and nothing is rebuilt there
+        // (`-p` alone rebuilt the library for its own feature set).
+        let mut args = vec!["build", "--workspace", "--bins", "--tests"];
         if dir.ends_with("release") {
             args.push("--release");
         }
@@ -26,7 +29,7 @@ pub(crate) fn tool(name: &str, package: &str) -> PathBuf {
             .current_dir(env!("CARGO_MANIFEST_DIR"))
             .status()
             .unwrap();
-        assert!(st.success(), "building {package} failed");
+        assert!(st.success(), "building the workspace's {name} failed");
     }
     exe
 }
@@ -45,8 +48,8 @@ fn run_ok(exe: &std::path::Path, args: &[&str]) -> String {
 
 #[test]
 fn example_controller_and_latency_client() {
-    let controller = tool("example-controller", "sonnplan-example-controller");
-    let latency = tool("latency-client", "sonnplan-latency-client");
+    let controller = tool("example-controller");
+    let latency = tool("latency-client");
     let (_dir, _srv, prefix) = serve_status("tools", "event");
     drop(connect(&prefix, sonnplan_ipc::ClientWait::Spin));
 
@@ -114,7 +117,7 @@ fn example_controller_plans_around_the_box_it_places() {
     use sonnplan::scene::Scene;
     use sonnplan_ipc::{Obstacle, PlanRequest, Status, FLAG_SMOOTH, FLAG_TIMED};
 
-    let controller = tool("example-controller", "sonnplan-example-controller");
+    let controller = tool("example-controller");
     let mut s = serve_trajectories("controller-box");
     let (robot, scene) = (Robot::ur3(), Scene::table_and_barrier());
     // The controller's box: 3 cm around tool0 at the middle of the straight
