@@ -94,6 +94,11 @@ pub struct Args {
     /// report the share of solvable pairs answered.
     #[arg(long, requires = "in_process")]
     pub rrt_reference: bool,
+    /// With `--in-process`: plan every request R times and record the least
+    /// compute of the R (the planner's own cost without the machine's
+    /// preemptions; answers are deterministic, so all R are the same).
+    #[arg(long, value_name = "R", default_value_t = 1, requires = "in_process")]
+    pub best_of: u32,
 }
 
 fn parse_wait(s: &str) -> Result<ClientWait, String> {
@@ -131,6 +136,7 @@ impl Args {
             exhaustive: self.exhaustive,
             off_data: self.off_data,
             rrt_reference: self.rrt_reference,
+            best_of: self.best_of,
         }
     }
 }

@@ -100,6 +100,34 @@ impl Blend {
             / 4.0
     }
 
+    /// How far (m) the arm on this blend, and on the polyline `A → C → B`
+    /// under it, can be from the arm on the straight segment `A → B`, from
+    /// the part of `w = 2C − A − B` across that segment: `P(u)` is the point
+    /// `(1−u)A + uB` of the segment plus `u(1−u)w`, and the along-segment part
+    /// of `w` keeps it on the segment, so the curve is within `|w⊥|/4` and `C`
+    /// within `|w⊥|/2` of it (joint-wise, then `Σ_j R_j`). Infinite if `A = B`.
+    /// Small for a blend between collinear segments (a speed change).
+    pub fn off_line_m(&self, reach: &[f64]) -> f64 {
+        let dof = self.dof;
+        let d: [f64; MAX_DOF] =
+            std::array::from_fn(|j| if j < dof { self.b[j] - self.a[j] } else { 0.0 });
+        let w: [f64; MAX_DOF] = std::array::from_fn(|j| {
+            if j < dof {
+                2.0 * self.c[j] - self.a[j] - self.b[j]
+            } else {
+                0.0
+            }
+        });
+        let dd: f64 = d.iter().map(|x| x * x).sum();
+        if dd == 0.0 {
+            return f64::INFINITY;
+        }
+        let k = d.iter().zip(&w).map(|(x, y)| x * y).sum::<f64>() / dd;
+        0.75 * (0..dof)
+            .map(|j| (w[j] - k * d[j]).abs() * reach[j])
+            .sum::<f64>()
+    }
+
     /// Chords the bound needs (0: more than [`MAX_CHORDS`]).
     pub fn chords(&self, reach: &[f64]) -> usize {
         let m = (self.deviation_m(reach) / CHORD_BUDGET_M)

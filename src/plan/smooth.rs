@@ -16,13 +16,21 @@
 //!    `a = c + t(p − c)` and `b = c + t(q − c)` if `a → b` is free (`t` = 1/2,
 //!    then 1/4); a few passes. `p → a` and `b → q` lie on segments already
 //!    checked, so only `a → b` is new.
+//! 4. **Relaxation.** A few passes that move each corner `c` (between `p`
+//!    and `q`) towards the midpoint `m` of `p` and `q`: `c' = c + t(m − c)`
+//!    for `t` = 1/2, then 1/4, kept if `p → c'` and `c' → q` are both free.
+//!    `|p − x| + |x − q|` is convex in `x` and least at `m`, so the move
+//!    never lengthens the path; it pulls the corners that cutting left (and
+//!    the ones it made) towards the taut path around the obstacle, a
+//!    discrete elastic band under the checker. Gauss–Seidel order (a moved
+//!    corner is the next one's `p`).
 //!
 //! The next waypoint is always reachable (the path's own, checked segment), so
 //! every stage keeps a complete path, and by the triangle inequality none
-//! lengthens it. A candidate is first probed at a few configurations along it
-//! ([`MotionCheck::config_free`]): one colliding configuration rejects it for
-//! the price of one forward-kinematics call instead of a full sweep check.
-//! Probes only reject; a segment is accepted by the sweep check alone.
+//! lengthens it. Candidates go straight to the sweep check: the vectorized
+//! checker's first pass already places 8 states along the whole motion in
+//! one lane-parallel forward kinematics, so separate single-state probes
+//! (once a cheap early reject) cost more than they saved.
 //!
 //! The work is in place (rows are compacted or shifted inside the caller's
 //! buffer) and bounded by a deadline checked before every check: on expiry
@@ -42,11 +50,10 @@ pub const CUT_FRACTIONS: [f32; 2] = [0.5, 0.25];
 /// A corner whose cut at `t = 1/2` would save less joint-space length (rad)
 /// than this is left alone (not worth a check).
 pub const MIN_CUT_GAIN: f32 = 1e-3;
-/// Probe positions along a candidate, in the order tried (van der Corput).
-pub const PROBES: [f32; 7] = [0.5, 0.25, 0.75, 0.125, 0.625, 0.375, 0.875];
-/// One probe per this much joint-space length (rad) of the candidate, up to
-/// all of [`PROBES`].
-pub const PROBE_SPACING: f32 = 0.2;
+/// Relaxation passes after corner cutting.
+pub const RELAX_PASSES: usize = 3;
+/// Fractions of the way to the neighbours' midpoint tried per corner, largest first.
+pub const RELAX_FRACTIONS: [f32; 2] = [0.5, 0.25];
 
 /// What [`smooth`] did.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -55,8 +62,6 @@ pub struct Smoothed {
     pub n: usize,
     /// Every stage ran to the end before the deadline.
     pub finished: bool,
-    /// Candidates rejected by a probe.
-    pub probed_out: u32,
     /// Full segment checks made.
     pub checks: u32,
 }
@@ -81,7 +86,7 @@ fn widen(q: &[f32]) -> [f64; MAX_DOF] {
     w
 }
 
-/// Probes, then checks `a → b`; `None` once the deadline has passed.
+/// Checks `a → b`; `None` once the deadline has passed.
 fn try_segment<C: MotionCheck + ?Sized>(
     a: &[f32],
     b: &[f32],
@@ -93,18 +98,7 @@ fn try_segment<C: MotionCheck + ?Sized>(
         return None;
     }
     let dof = a.len();
-    let probes = ((dist(a, b) / PROBE_SPACING).ceil() as usize).clamp(1, PROBES.len());
     let (wa, wb) = (widen(a), widen(b));
-    let mut q = [0f64; MAX_DOF];
-    for &t in &PROBES[..probes] {
-        for j in 0..dof {
-            q[j] = wa[j] + t as f64 * (wb[j] - wa[j]);
-        }
-        if check.config_free(&q[..dof]).is_err() {
-            out.probed_out += 1;
-            return Some(false);
-        }
-    }
     out.checks += 1;
     Some(check.shortcut_free(&wa[..dof], &wb[..dof]).is_ok())
 }
@@ -165,6 +159,51 @@ fn shortcut_pass<C: MotionCheck + ?Sized>(
         i = lo;
     }
     Ok(w + 1)
+}
+
+/// One relaxation pass over `rows[..n]` (stage 4); `None` once the
+/// deadline passed (the path is complete: a corner moves only after both its
+/// new segments passed), else whether a corner moved.
+fn relax_pass<C: MotionCheck + ?Sized>(
+    rows: &mut [[f32; MAX_DOF]],
+    n: usize,
+    dof: usize,
+    until: Instant,
+    check: &mut C,
+    out: &mut Smoothed,
+) -> Option<bool> {
+    let mut moved = false;
+    for k in 1..n.saturating_sub(1) {
+        let (p, c, q) = (rows[k - 1], rows[k], rows[k + 1]);
+        let legs = |x: &[f32]| dist(&p[..dof], x) + dist(x, &q[..dof]);
+        let toward = |t: f32| {
+            let mut x = c;
+            for j in 0..dof {
+                x[j] = c[j] + t * (0.5 * (p[j] + q[j]) - c[j]);
+            }
+            x
+        };
+        if legs(&c[..dof]) - legs(&toward(RELAX_FRACTIONS[0])[..dof]) < MIN_CUT_GAIN {
+            continue;
+        }
+        for t in RELAX_FRACTIONS {
+            let x = toward(t);
+            // f32 rounding may break the convexity argument by an ulp: keep
+            // only a corner that is not longer in the rows' own arithmetic.
+            if legs(&x[..dof]) > legs(&c[..dof]) {
+                continue;
+            }
+            if !try_segment(&p[..dof], &x[..dof], until, check, out)? {
+                continue;
+            }
+            if try_segment(&x[..dof], &q[..dof], until, check, out)? {
+                rows[k] = x;
+                moved = true;
+                break;
+            }
+        }
+    }
+    Some(moved)
 }
 
 /// Smooths the path `rows[..n]` (each row `dof` long) in place and reports
@@ -237,6 +276,13 @@ pub fn smooth<C: MotionCheck + ?Sized>(
             break;
         }
     }
+    for _ in 0..RELAX_PASSES {
+        match relax_pass(rows, n, dof, until, check, &mut out) {
+            None => return out,
+            Some(false) => break,
+            Some(true) => {}
+        }
+    }
     out.finished = true;
     out
 }
@@ -305,7 +351,7 @@ mod tests {
         let before = path_length(&r[..pts.len()], 2);
         let mut c = wall();
         let s = smooth(&mut r, pts.len(), 2, later(), &mut c);
-        assert!(s.finished && s.probed_out > 0, "{s:?}");
+        assert!(s.finished && s.checks > 0, "{s:?}");
         let after = path_length(&r[..s.n], 2);
         assert!(after < before - 1e-3, "{after} vs {before}");
         assert!(s.n >= 3, "the wall keeps a corner");
@@ -317,6 +363,33 @@ mod tests {
                 "segment {k} crosses the wall"
             );
         }
+    }
+
+    #[test]
+    fn relaxation_pulls_a_corner_towards_the_wall_and_never_through_it() {
+        // (0,0) → (1,3) → (2,0) over the wall x ∈ [0.9, 1.1], y < 1.
+        let mut r = rows(&[[0.0, 0.0], [1.0, 3.0], [2.0, 0.0]]);
+        let mut c = wall();
+        let mut out = Smoothed::default();
+        let mut lengths = vec![path_length(&r[..3], 2)];
+        // Halfway to the neighbours' midpoint (1, 0): (1, 1.5) is free.
+        assert_eq!(
+            relax_pass(&mut r, 3, 2, later(), &mut c, &mut out),
+            Some(true)
+        );
+        assert_eq!(r[1][..2], [1.0, 1.5]);
+        lengths.push(path_length(&r[..3], 2));
+        // (1, 0.75) would cross the wall at x = 0.9; a quarter, (1, 1.125), does not.
+        assert_eq!(
+            relax_pass(&mut r, 3, 2, later(), &mut c, &mut out),
+            Some(true)
+        );
+        assert_eq!(r[1][..2], [1.0, 1.125]);
+        lengths.push(path_length(&r[..3], 2));
+        assert!(lengths.windows(2).all(|w| w[1] < w[0]), "{lengths:?}");
+        assert!(free(&mut c, &r[0], &r[1]) && free(&mut c, &r[1], &r[2]));
+        assert_eq!(r[0][..2], [0.0, 0.0]);
+        assert_eq!(r[2][..2], [2.0, 0.0]);
     }
 
     /// Segments reach at most 3 along joint 0; the deadline passes during

@@ -58,6 +58,14 @@ pub const MIN_BLEND_S: f64 = 0.01;
 pub const SHRINK: f64 = 1.5;
 /// Shrinks of one blend before its waypoint becomes a stop.
 pub const MAX_SHRINKS: u8 = 10;
+/// A blend within this (m) of a straight segment through its ends runs along
+/// the polyline ([`Blend::off_line_m`]) and is not checked: the `f32`
+/// rounding of a split corner's points leaves well under it.
+pub const ALONG_SEGMENT_M: f64 = 1e-5;
+/// Least share of a leg a corner split leaves next to the corner.
+pub const MIN_SPLIT: f64 = 0.01;
+/// How much longer than its blend windows need a split corner's slow part is made.
+pub const SPLIT_ROOM: f64 = 1.1;
 /// Passes of per-segment refitting before all segments are slowed together.
 pub const FIT_PASSES: usize = 8;
 
@@ -202,6 +210,8 @@ pub struct Timed {
     pub chord_checks: u32,
     /// Times a colliding blend was made smaller.
     pub shrinks: u32,
+    /// Corners whose legs were split for a colliding blend.
+    pub splits: u32,
     /// Waypoints made stops after [`MAX_SHRINKS`].
     pub stops: u32,
     /// The deadline passed before every blend was checked: every waypoint is a stop.
@@ -423,7 +433,10 @@ pub fn time_path<C: MotionCheck + ?Sized>(
     s.fit(&rows[..n], lim);
     let mut verified: [Option<Blend>; MAX_WAYPOINTS] = [None; MAX_WAYPOINTS];
     let mut shrinks = [0u8; MAX_WAYPOINTS];
-    let rounds = n * (MAX_SHRINKS as usize + 2) + 16;
+    // Per row: PLAIN, or a corner that was split (SPLIT_CORNER) and the
+    // points its split added on its legs (SPLIT_POINT).
+    let mut role = [PLAIN; MAX_WAYPOINTS];
+    let rounds = n * (MAX_SHRINKS as usize + 4) + 16;
     for _ in 0..rounds {
         let duration = settle(&mut s, &rows[..n], lim, times, blends)?;
         let mut failed = None;
@@ -433,6 +446,11 @@ pub fn time_path<C: MotionCheck + ?Sized>(
                 let Some(bl) = Blend::of(&tr, k) else {
                     continue;
                 };
+                // A speed change on a straight line (a split corner's
+                // points): on its checked segment, within rounding.
+                if bl.off_line_m(lim.reach()) <= ALONG_SEGMENT_M {
+                    continue;
+                }
                 if verified[k].is_some_and(|v| v.near(&bl)) {
                     continue;
                 }
@@ -454,11 +472,28 @@ pub fn time_path<C: MotionCheck + ?Sized>(
             return Some(out);
         };
         verified[k] = None;
+        if role[k] == PLAIN && n + 2 <= rows.len() {
+            split_corner(rows, n, k, &mut s, lim.dof);
+            // Row k is now the leg's new point; the corner is k + 1.
+            verified.copy_within(k + 1..n, k + 3);
+            shrinks.copy_within(k + 1..n, k + 3);
+            role.copy_within(k + 1..n, k + 3);
+            shrinks[k..k + 3].fill(0);
+            verified[k..k + 3].fill(None);
+            role[k..k + 3].copy_from_slice(&[SPLIT_POINT, SPLIT_CORNER, SPLIT_POINT]);
+            n += 2;
+            out.splits += 1;
+            s.fit(&rows[..n], lim);
+            continue;
+        }
         shrinks[k] += 1;
         out.shrinks += 1;
         if shrinks[k] <= MAX_SHRINKS {
             s.dur[k - 1] *= SHRINK;
             s.dur[k] *= SHRINK;
+            if role[k] == SPLIT_CORNER && k >= 2 && k + 2 < n {
+                tighten(&mut rows[..n], k, &mut s, lim);
+            }
         } else if n < rows.len() {
             // A stop: row k again, joined by a segment at rest.
             rows.copy_within(k..n, k + 1);
@@ -466,6 +501,8 @@ pub fn time_path<C: MotionCheck + ?Sized>(
             s.dur[k] = 0.0;
             verified.copy_within(k + 1..n, k + 2);
             shrinks.copy_within(k + 1..n, k + 2);
+            role.copy_within(k + 1..n, k + 2);
+            role[k + 1] = role[k];
             verified[k + 1] = None;
             n += 1;
             out.stops += 1;
@@ -475,6 +512,92 @@ pub fn time_path<C: MotionCheck + ?Sized>(
         s.fit(&rows[..n], lim);
     }
     all_stops(rows, n, lim, times, blends, out)
+}
+
+const PLAIN: u8 = 0;
+const SPLIT_POINT: u8 = 1;
+const SPLIT_CORNER: u8 = 2;
+
+/// Splits both legs of corner `k` of `rows[..n]` (room for two more rows)
+/// just outside its blend window: `a = c + f(p − c)`, `b = c + f(q − c)`
+/// with `f` the share of the leg a little more than the blend's half window
+/// takes (at least [`MIN_SPLIT`], at most 1/2). The legs keep their
+/// velocities (durations split in proportion), so the schedule is unchanged
+/// until the corner's blend is made smaller: then only `a → c → b` slows
+/// ([`tighten`]).
+fn split_corner(rows: &mut [[f32; MAX_DOF]], n: usize, k: usize, s: &mut Schedule, dof: usize) {
+    let (p, c, q) = (rows[k - 1], rows[k], rows[k + 1]);
+    let (t0, t1) = (s.dur[k - 1], s.dur[k]);
+    let share = |t: f64| {
+        if t > 0.0 {
+            (SPLIT_ROOM * s.blend[k] / 2.0 / t).clamp(MIN_SPLIT, 0.5)
+        } else {
+            0.5
+        }
+    };
+    let (f0, f1) = (share(t0), share(t1));
+    let (mut a, mut b) = (c, c);
+    for j in 0..dof {
+        a[j] = c[j] + (f0 as f32) * (p[j] - c[j]);
+        b[j] = c[j] + (f1 as f32) * (q[j] - c[j]);
+    }
+    rows.copy_within(k + 1..n, k + 3);
+    rows[k] = a;
+    rows[k + 1] = c;
+    rows[k + 2] = b;
+    s.dur.copy_within(k + 1..n - 1, k + 3);
+    s.dur[k - 1] = t0 * (1.0 - f0);
+    s.dur[k] = t0 * f0;
+    s.dur[k + 1] = t1 * f1;
+    s.dur[k + 2] = t1 * (1.0 - f1);
+}
+
+/// After the slow parts `a → c → b` next to split corner `k` were slowed:
+/// moves `a` (and `b`) along its segment towards `c` to where the slow part
+/// is just long enough for the corner's blend and the speed change at `a`
+/// (`T(a → c) = SPLIT_ROOM · (b_a + b_c)/2` at the slow velocity), so the
+/// arm runs fast for as much of each leg as it can. Points only move
+/// towards `c`, along the line the leg was checked on; velocities are kept.
+fn tighten(rows: &mut [[f32; MAX_DOF]], k: usize, s: &mut Schedule, lim: &Limits) {
+    let dof = lim.dof;
+    let bc = s.need(rows, k, lim);
+    // (point, outer row, slow segment, fast segment)
+    for (x, o, slow, fast) in [(k - 1, k - 2, k - 1, k - 2), (k + 1, k + 2, k, k + 1)] {
+        let (ts, tf) = (s.dur[slow], s.dur[fast]);
+        if ts <= 0.0 || tf <= 0.0 {
+            continue;
+        }
+        let c = rows[k];
+        let dist = |a: &[f32; MAX_DOF], b: &[f32; MAX_DOF]| {
+            (0..dof)
+                .map(|j| (a[j] as f64 - b[j] as f64).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        };
+        let (full, near) = (dist(&rows[o], &c), dist(&rows[x], &c));
+        if full <= 0.0 || near <= 0.0 || near >= full {
+            continue;
+        }
+        let g_old = near / full;
+        // Velocities of the slow and fast parts (joint-wise), their change at x.
+        let mut bx = 0.0f64;
+        for j in 0..dof {
+            let vs = (rows[x][j] as f64 - c[j] as f64).abs() / ts;
+            let vf = (rows[o][j] as f64 - rows[x][j] as f64).abs() / tf;
+            bx = bx.max((vf - vs).abs() / (lim.acceleration[j] * ACCELERATION_SHARE));
+        }
+        let want = SPLIT_ROOM * (bx.max(MIN_BLEND_S) + bc) / 2.0;
+        let g = (g_old * want / ts).clamp(MIN_SPLIT * g_old, g_old);
+        if g >= g_old {
+            continue;
+        }
+        let (out, cc) = (rows[o], c);
+        for j in 0..dof {
+            rows[x][j] = cc[j] + (g as f32) * (out[j] - cc[j]);
+        }
+        s.dur[slow] = ts * g / g_old;
+        s.dur[fast] = tf * (1.0 - g) / (1.0 - g_old);
+    }
 }
 
 /// Every interior waypoint a stop (rows repeated in place), rest to rest on
@@ -643,7 +766,11 @@ mod tests {
         });
         assert!(cut, "the test needs a blend that clips the box");
         let o = time(&CORNER, later(), &mut boxes);
-        assert!(o.t.shrinks > 0 && o.t.stops == 0, "{:?}", o.t);
+        assert!(
+            o.t.splits == 1 && o.t.shrinks > 0 && o.t.stops == 0,
+            "{:?}",
+            o.t
+        );
         assert!(o.t.duration > free.t.duration);
         // Free along the executed curve, by at least the chords' bound (m/rad = 1 here).
         let tr = o.tr();
@@ -661,8 +788,12 @@ mod tests {
             );
         }
         // Still not a stop: the corner is cut.
-        let at = tr.sample(tr.times()[1] as f64);
+        let k = (0..o.t.n).find(|&k| o.rows[k][..2] == CORNER[1]).unwrap();
+        let at = tr.sample(tr.times()[k] as f64);
         assert!(at.qd[0] > 0.0 && at.qd[1] > 0.0, "{at:?}");
+        // Only the split legs' parts next to the corner slowed: the first
+        // leg still reaches the velocity limit.
+        assert!(tr.peaks(0).0 > 0.99, "{:?}", tr.peaks(0));
     }
 
     fn blend_budget() -> f32 {
@@ -694,16 +825,21 @@ mod tests {
     #[test]
     fn a_blend_that_never_fits_becomes_a_stop_and_a_passed_deadline_stops_everywhere() {
         let o = time(&CORNER, later(), &mut Nothing);
+        // The legs split once (their new points are speed changes on the
+        // segments, never checked), then the corner shrinks until it stops.
         assert_eq!(
-            (o.t.stops, o.t.n, o.t.shrinks),
-            (1, 4, MAX_SHRINKS as u32 + 1)
+            (o.t.splits, o.t.stops, o.t.n, o.t.shrinks),
+            (1, 1, 6, MAX_SHRINKS as u32 + 1)
         );
-        assert_eq!(o.rows[1], o.rows[2]);
+        assert_eq!(o.rows[2], o.rows[3]);
+        assert_eq!(o.rows[2][..2], CORNER[1]);
         let tr = o.tr();
-        // At rest on the corner, exactly.
-        let mid = 0.5 * (tr.times()[1] + tr.times()[2]) as f64;
+        // At rest on the corner (the two blend windows meet at the stop
+        // segment's middle: at rest there up to the f32 times' rounding).
+        let mid = 0.5 * (tr.times()[2] + tr.times()[3]) as f64;
         let s = tr.sample(mid);
-        assert_eq!((s.q[0], s.q[1], s.qd[0], s.qd[1]), (1.0, 0.0, 0.0, 0.0));
+        assert!((s.q[0] - 1.0).abs() < 1e-9 && s.q[1].abs() < 1e-9, "{s:?}");
+        assert!(s.qd[0].abs() < 1e-6 && s.qd[1].abs() < 1e-6, "{s:?}");
         // No time to check: every corner a stop, nothing checked.
         let pts = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0], [0.0, 2.0]];
         let o = time(&pts, Instant::now(), &mut NoChecks);

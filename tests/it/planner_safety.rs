@@ -130,7 +130,7 @@ fn connecting_segments_through_the_barrier_never_come_back_ok() {
         }
         // The curve the arm executes (blends included), re-checked densely.
         let tr = Trajectory::from_response(&sm).unwrap();
-        let cl = curve_clearance(&robot, &scene, &tr);
+        let cl = curve_clearance(&scene, &tr);
         assert!(
             cl.distance > 0.0,
             "the executed curve collides (start {s:?}): {cl:?}"
@@ -241,7 +241,6 @@ fn smoothing_over_the_barrier_shortens_and_never_collides() {
     let (r, s) = (Robot::ur3(), Scene::table_and_barrier());
     let mut check = SceneCheck::new(r.clone(), s.clone());
     let mut ratios = vec![];
-    let mut probed = 0;
     for seed in 0..6 {
         let raw = zigzag(&r, &mut check, seed);
         assert!(densely_free(&r, &s, &raw), "seed {seed}: raw path collides");
@@ -267,9 +266,7 @@ fn smoothing_over_the_barrier_shortens_and_never_collides() {
         assert_eq!(out, out2);
         assert_eq!(&again[..out2.n], smoothed);
         ratios.push(l1 / l0);
-        probed += out.probed_out;
     }
-    assert!(probed > 0, "the probes never rejected a candidate");
     // The zig-zag noise is worth removing: every path gets clearly shorter.
     assert!(ratios.iter().all(|&x| x < 0.9), "{ratios:?}");
 }

@@ -111,6 +111,22 @@ fn bench_against_a_running_service() {
         cp.to_str().unwrap(),
     ]);
     check_report(&j, 300);
+    // Each request planned 3 times, the least compute kept: still one
+    // answer per request.
+    let j = run_json(&[
+        "bench",
+        "--json",
+        "--in-process",
+        "--best-of",
+        "3",
+        "--requests",
+        "50",
+        "--graph",
+        gp.to_str().unwrap(),
+        "--config",
+        cp.to_str().unwrap(),
+    ]);
+    check_report(&j, 50);
 
     let s = run_json(&["status", "--json", "--prefix", &prefix]);
     assert_eq!(s["ready"], true);

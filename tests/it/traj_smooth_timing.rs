@@ -7,10 +7,13 @@
 
 use std::time::{Duration, Instant};
 
-use crate::support::trajectory::{assert_rest_at_ends, check_limits_1khz, curve_clearance};
+use crate::support::recheck::{clearance, segment_collides};
+use crate::support::trajectory::{
+    assert_rest_at_ends, check_limits_1khz, curve_clearance, executed_states,
+};
 use crate::support::*;
 use rand::{Rng, SeedableRng};
-use sonnplan::plan::check::NoChecks;
+use sonnplan::plan::check::{MotionCheck, NoChecks, SceneCheck};
 use sonnplan::plan::timing::{time_path, Limits};
 use sonnplan::robot::Robot;
 use sonnplan::scene::Scene;
@@ -66,6 +69,88 @@ fn timing_respects_the_limits_on_random_paths_at_1_khz() {
     assert!(best.0 > 0.99 && best.1 > 0.98, "{best:?}");
 }
 
+/// A corner over the barrier whose blend, timed without checks, clips it:
+/// timed with the scene's checks the blend there is made smaller (its legs
+/// split, the parts next to the corner slowed), not a collision and not a
+/// stop; the curve is free by the independent re-check and within limits.
+#[test]
+fn a_blend_that_would_clip_the_barrier_gets_smaller() {
+    let (robot, scene) = (Robot::ur3(), Scene::table_and_barrier());
+    let lim = Limits::from_robot(&robot).unwrap();
+    let mut check = SceneCheck::new(robot.clone(), scene.clone());
+    let far = Instant::now() + Duration::from_secs(60);
+    // The demo's cross-barrier motion (README): straight, it hits the barrier.
+    let a = [-1.902f32, -1.380, 2.756, -2.947, -1.571, -2.147];
+    let b = [-0.041f32, -1.106, 2.183, -2.648, -1.571, -1.934];
+    let w = |r: &[f32]| r.iter().map(|&x| x as f64).collect::<Vec<f64>>();
+    assert!(segment_collides(&scene, &w(&a), &w(&b)));
+    let time = |rows: &mut Vec<[f32; MAX_DOF]>, check: &mut dyn MotionCheck| {
+        let (mut times, mut blends) = (vec![0f32; MAX_WAYPOINTS], vec![0f32; MAX_WAYPOINTS]);
+        let t = time_path(rows, 3, &lim, &mut times, &mut blends, far, check).unwrap();
+        (t, times, blends)
+    };
+    // The corner: the midpoint lifted (shoulder and elbow) just enough for
+    // both legs to clear the barrier, so the corner's blend, which cuts
+    // towards the straight motion, dips into it.
+    let lifts: [[f32; 2]; 4] = [[-1.0, 0.0], [-1.0, -1.0], [0.0, -1.0], [-1.0, 1.0]];
+    let places = [0.5f32, 0.35, 0.65, 0.2, 0.8];
+    for (u, lift) in places.iter().flat_map(|u| lifts.map(|l| (*u, l))) {
+        for step in 1..60 {
+            let mut rows = vec![[0f32; MAX_DOF]; MAX_WAYPOINTS];
+            rows[0][..6].copy_from_slice(&a);
+            rows[2][..6].copy_from_slice(&b);
+            for j in 0..6 {
+                rows[1][j] = a[j] + u * (b[j] - a[j]);
+            }
+            rows[1][1] += lift[0] * 0.02 * step as f32;
+            rows[1][2] += lift[1] * 0.02 * step as f32;
+            let legs = (
+                check.shortcut_free(&w(&rows[0][..6]), &w(&rows[1][..6])),
+                check.shortcut_free(&w(&rows[1][..6]), &w(&rows[2][..6])),
+            );
+            if legs.0.is_err() || legs.1.is_err() {
+                continue;
+            }
+            let mut free_rows = rows.clone();
+            let (t, times, blends) = time(&mut free_rows, &mut NoChecks);
+            let tr = Trajectory::new(&free_rows[..3], &times[..3], &blends[..3], 6).unwrap();
+            let cl = clearance(&[], Some(&scene), &executed_states(&tr, 1000.0));
+            if cl.distance > 0.0 {
+                eprintln!(
+                    "at {u}, lift {lift:?} x {step}: the blend clears by {:.4} m",
+                    cl.distance
+                );
+                break; // this lift's first free corner does not clip: the next lift
+            }
+            let corner = rows[1];
+            let (s, times, blends) = time(&mut rows, &mut check);
+            assert!(
+                s.splits == 1 && s.shrinks > 0 && s.stops == 0 && !s.all_stops,
+                "{s:?}"
+            );
+            assert!(s.duration > t.duration);
+            let n = s.n;
+            let tr = Trajectory::new(&rows[..n], &times[..n], &blends[..n], 6).unwrap();
+            let cl = clearance(&[], Some(&scene), &executed_states(&tr, 1000.0));
+            assert!(cl.distance > 0.0, "the smaller blend touches: {cl:?}");
+            check_limits_1khz(&tr, &lim);
+            assert_rest_at_ends(&tr, &a, &b);
+            // Through the corner without stopping.
+            let k = (0..n)
+                .find(|&k| rows[k] == corner)
+                .expect("the corner is kept");
+            let at = tr.sample(times[k] as f64);
+            assert!(at.qd[..6].iter().any(|v| v.abs() > 0.01), "{at:?}");
+            eprintln!(
+                "at {u}, lift {lift:?} x {step}: {s:?}; clearance {:.4} m",
+                cl.distance
+            );
+            return;
+        }
+    }
+    panic!("no lifted corner over the barrier whose blend clips it");
+}
+
 #[test]
 fn served_smoothed_timed_trajectories_respect_the_limits_and_are_free() {
     let mut sv = serve_sonn("traj", 400);
@@ -108,7 +193,7 @@ fn served_smoothed_timed_trajectories_respect_the_limits_and_are_free() {
             }));
         }
         // The executed curve, re-checked densely: free for the whole arm.
-        let cl = curve_clearance(&robot, &scene, &tr);
+        let cl = curve_clearance(&scene, &tr);
         assert!(
             cl.distance > 0.0,
             "pair {k}: the executed curve touches {cl:?}"

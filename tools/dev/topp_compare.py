@@ -4,14 +4,15 @@ TOPP-RA (the `toppra` package) on the same waypoints and limits.
 usage: PYTHONPATH=ipc/python target/py-venv-dev/bin/python tools/dev/topp_compare.py \
            PREFIX DATA_CSV [PAIRS]
 The service must be running under PREFIX (`sonnplan serve --graph ... --prefix PREFIX`).
-Pairs: first sample of trajectory k -> last sample of trajectory k+1 (as
-`sonnplan bench`). TOPP-RA runs along a cubic spline through the served
+Pairs: the first PAIRS cross-barrier pairs of ur3_ref.pairs (first sample of
+trajectory k -> last of k+1, as `sonnplan bench --data`, tool on opposite
+sides of the barrier). TOPP-RA runs along a cubic spline through the served
 waypoints (chord-length knots, zero end velocities) with the URDF velocity
 limits and the robot.toml accelerations, without stopping at waypoints.
 Prints per-pair rows and the medians, and the service's compute p50/p99.
 """
 
-import csv
+import os
 import sys
 
 import numpy as np
@@ -21,22 +22,11 @@ import toppra.constraint as constraint
 
 from sonnplan_ipc import FLAG_SMOOTH, FLAG_TIMED, Client, Status
 
+sys.path.insert(0, os.path.dirname(__file__))
+from ur3_ref import Arm, pairs  # noqa: E402
+
 V = np.array([2.16, 2.16, 3.15, 3.2, 3.2, 3.2])
 A = np.array([5.0] * 6)
-
-
-def pairs(path, count):
-    traj = {}
-    with open(path) as f:
-        r = csv.reader(f)
-        next(r)
-        for row in r:
-            traj.setdefault(int(row[0]), []).append([float(x) for x in row[2:]])
-    keys = sorted(traj)
-    out = []
-    for a, b in zip(keys, keys[1:]):
-        out.append((traj[a][0], traj[b][-1]))
-    return out[:count]
 
 
 def topp(way):
@@ -61,7 +51,7 @@ def main():
     count = int(sys.argv[3]) if len(sys.argv) > 3 else 20
     c = Client(prefix=prefix)
     ratios, ours, theirs, lengths, compute = [], [], [], [], []
-    for k, (s, g) in enumerate(pairs(data, count)):
+    for k, (s, g) in enumerate(pairs(data, count, Arm())):
         r = c.plan(s, g, deadline_us=1_000_000, flags=FLAG_SMOOTH | FLAG_TIMED)
         if r.status != Status.OK or not r.timed:
             print(k, r.status.name)

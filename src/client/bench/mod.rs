@@ -78,6 +78,8 @@ pub struct BenchSetup {
     /// In process: also give every pair not answered `OK` to an offline
     /// RRT-Connect with a large budget ([`offdata::reference_check`]).
     pub rrt_reference: bool,
+    /// In process: plan each request this many times, keep the least compute.
+    pub best_of: u32,
 }
 
 /// Why a benchmark could not run.
@@ -192,6 +194,7 @@ pub fn run(a: &BenchSetup) -> Result<BenchReport, BenchError> {
         flags: a.flags,
         timeout,
         retry_total: a.retry_total,
+        best_of: a.best_of,
     };
     if a.in_process {
         let mut o = opened

@@ -27,6 +27,8 @@ pub struct BenchOptions {
     /// Resend after a timeout until this much time passed for one request
     /// (survives a restarted server); `None` = a timeout is an error.
     pub retry_total: Option<Duration>,
+    /// In process: plans per request, the least compute kept (at least 1).
+    pub best_of: u32,
 }
 
 struct Acc {
@@ -187,12 +189,15 @@ pub fn run_in_process(
         pace(t0, i, opts.rate_hz);
         let pair = &pairs[i as usize % pairs.len()];
         let req = pair.request(i + 1, opts.deadline_us, opts.flags);
-        let ts = Instant::now();
-        // Zeroed in place as the server zeroes its loaned sample (a
-        // `PlanResponse::default()` built and copied cost twice that).
-        bytemuck::write_zeroes(&mut *out);
-        planner.plan(&req, ts, &mut out);
-        let ns = ts.elapsed().as_nanos() as u64;
+        let mut ns = u64::MAX;
+        for _ in 0..opts.best_of.max(1) {
+            let ts = Instant::now();
+            // Zeroed in place as the server zeroes its loaned sample (a
+            // `PlanResponse::default()` built and copied cost twice that).
+            bytemuck::write_zeroes(&mut *out);
+            planner.plan(&req, ts, &mut out);
+            ns = ns.min(ts.elapsed().as_nanos() as u64);
+        }
         let a = Answer {
             compute_ns: ns.min(u32::MAX as u64) as u32,
             version: planner.info().version,

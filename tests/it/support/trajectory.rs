@@ -3,8 +3,7 @@
 //! re-checked densely for collisions.
 
 use sonnplan::plan::timing::Limits;
-use sonnplan::robot::Robot;
-use sonnplan::scene::recheck::{path_clearance, Clearance};
+use sonnplan::scene::recheck::Clearance;
 use sonnplan::scene::Scene;
 use sonnplan_ipc::trajectory::Trajectory;
 
@@ -56,9 +55,10 @@ pub fn executed_states(tr: &Trajectory, hz: f64) -> Vec<Vec<f64>> {
 }
 
 /// The executed curve's clearance from `scene`: its 1 kHz states re-checked
-/// by [`path_clearance`] (FK + parry distances at ≤ 1 mm of motion between
-/// checked states; between 1 kHz samples the curve leaves their chord by
-/// under 1 µm at these accelerations).
-pub fn curve_clearance(robot: &Robot, scene: &Scene, tr: &Trajectory) -> Clearance {
-    path_clearance(robot, &[], Some(scene), &executed_states(tr, 1000.0), 0.001)
+/// by the independent UR3 re-check ([`super::recheck::clearance`]: its own
+/// DH kinematics and distances, ≤ 1 mrad per joint between checked states;
+/// between 1 kHz samples the curve leaves their chord by under 1 µm at
+/// these accelerations).
+pub fn curve_clearance(scene: &Scene, tr: &Trajectory) -> Clearance {
+    super::recheck::clearance(&[], Some(scene), &executed_states(tr, 1000.0))
 }
