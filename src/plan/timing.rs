@@ -26,12 +26,16 @@
 //! # The executed curve
 //! Straight parts of the motion lie on the path's segments, which were
 //! checked before timing; the first and last blend and any blend next to a
-//! stop run along a segment too. Every other blend leaves the polyline and is
-//! checked by [`super::blend::blend_free`] (chords through
+//! stop run along a segment too, and so does a speed change between
+//! collinear segments ([`ALONG_SEGMENT_M`]). Every other blend leaves the
+//! polyline and is checked by [`super::blend::blend_free`] (chords through
 //! [`MotionCheck::shortcut_free`], with a stated bound). A blend that
-//! collides is made smaller: both its segments are slowed by [`SHRINK`]
-//! (the blend's deviation from the corner falls by `SHRINK²`), and the
-//! schedule is refitted; after [`MAX_SHRINKS`] the waypoint becomes a stop
+//! collides is made smaller: the first time its legs are split just outside
+//! it (`split_corner`); then the parts next to the corner are slowed by
+//! [`SHRINK`] (the blend's deviation from the corner falls by `SHRINK²`) and
+//! shortened to what the blend needs (`tighten`), so the arm stays fast on
+//! the rest of each leg, and the schedule is refitted; after [`MAX_SHRINKS`]
+//! the waypoint becomes a stop
 //! (the row is repeated, the arm halts on it exactly). Blends are re-checked
 //! whenever a refit moved them. When the deadline passes before every blend
 //! is checked, every waypoint becomes a stop (rest to rest on the checked
