@@ -39,6 +39,7 @@
 /* PlanResponse.done_flags report bits (not request flags) */
 #define SONNPLAN_DONE_BRIDGED_START (1u << 16) /* start joined to the roadmap by a checked bridge */
 #define SONNPLAN_DONE_BRIDGED_GOAL (1u << 17)  /* goal joined to the roadmap by a checked bridge */
+#define SONNPLAN_DONE_BRIDGED_CUT (1u << 18)   /* obstacles cut the roadmap; a checked bridge joined its parts */
 #define SONNPLAN_KNOWN_FLAGS \
     (SONNPLAN_FLAG_OBSTACLES | SONNPLAN_FLAG_SMOOTH | SONNPLAN_FLAG_TIMED | SONNPLAN_FLAG_LENGTH_METRIC)
 
@@ -156,6 +157,8 @@ typedef struct SonnplanPlanResponse {
     float times[SONNPLAN_MAX_WAYPOINTS];  /* TIMED done: centre of waypoint i's blend (s), times[0] = blends[0]/2 */
     float blends[SONNPLAN_MAX_WAYPOINTS]; /* TIMED done: duration of waypoint i's parabolic blend (s);
                                            * sample with sonnplan_trajectory_sample */
+    uint32_t edges_checked;  /* edges an obstacle may block that the exact check decided */
+    uint32_t bridge_nodes;   /* nodes grown by bridges (ends and cuts), 0 = none */
 } SonnplanPlanResponse;
 
 typedef struct SonnplanStatusRequest {
@@ -215,7 +218,7 @@ typedef struct SonnplanGraphNotice {
 #if defined(__STDC_VERSION__) && __STDC_VERSION__ >= 201112L
 _Static_assert(sizeof(SonnplanObstacle) == 48, "Obstacle layout");
 _Static_assert(sizeof(SonnplanPlanRequest) == 480, "PlanRequest layout");
-_Static_assert(sizeof(SonnplanPlanResponse) == 10304, "PlanResponse layout");
+_Static_assert(sizeof(SonnplanPlanResponse) == 10312, "PlanResponse layout");
 _Static_assert(sizeof(SonnplanGraphNotice) == 304, "GraphNotice layout");
 _Static_assert(sizeof(SonnplanSwapState) == 608, "SwapState layout");
 #endif

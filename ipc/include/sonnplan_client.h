@@ -6,7 +6,7 @@
  *
  *   SonnplanClient *c = sonnplan_client_open("sonnplan/", NULL);
  *   if (!c) { fprintf(stderr, "%s\n", sonnplan_last_error()); return 1; }
- *   static SonnplanPlanResponse r;   (10304 bytes: keep it off small stacks)
+ *   static SonnplanPlanResponse r;   (10312 bytes: keep it off small stacks)
  *   if (sonnplan_plan(c, start, goal, 6, NULL, 0, 0, SONNPLAN_DEFAULT_DEADLINE_US, 1000000, &r) == SONNPLAN_E_OK
  *       && r.status == SONNPLAN_OK) { ... r.waypoints[0 .. r.n_waypoints) ... }
  *   sonnplan_client_close(c);

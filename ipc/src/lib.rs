@@ -56,6 +56,9 @@ pub const FLAG_LENGTH_METRIC: u32 = 1 << 3;
 pub const DONE_BRIDGED_START: u32 = 1 << 16;
 /// [`PlanResponse::done_flags`] bit: the goal was joined by a bridge.
 pub const DONE_BRIDGED_GOAL: u32 = 1 << 17;
+/// [`PlanResponse::done_flags`] bit: request obstacles cut every roadmap path
+/// between the ends' neurons and a bridge joined the two parts.
+pub const DONE_BRIDGED_CUT: u32 = 1 << 18;
 /// Every flag bit this version knows; any other bit is refused.
 pub const KNOWN_FLAGS: u32 = FLAG_OBSTACLES | FLAG_SMOOTH | FLAG_TIMED | FLAG_LENGTH_METRIC;
 
@@ -187,7 +190,7 @@ impl PlanRequest {
 /// weights (or, with [`FLAG_SMOOTH`], the shortcut path's corners) and goal,
 /// each `dof` long (rest of a row is 0). The motion between two rows is the
 /// straight joint-space segment, and every segment was checked. Rows from
-/// `n_waypoints` on are unspecified. 10304 bytes.
+/// `n_waypoints` on are unspecified. 10312 bytes.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, bytemuck::Pod, bytemuck::Zeroable)]
 #[type_name("sonnplan::PlanResponse")]
@@ -234,6 +237,13 @@ pub struct PlanResponse {
     /// constant-acceleration blend around waypoint `i` ([`trajectory`]); rows
     /// from `n_waypoints` on are unspecified.
     pub blends: [f32; MAX_WAYPOINTS],
+    /// Request-obstacle checks of graph edges the search ran: edges that an
+    /// obstacle may block (their stored swept boxes meet its box) and that the
+    /// exact check decided; the others needed no geometry.
+    pub edges_checked: u32,
+    /// Nodes grown by bridges (RRT-Connect) for this request: at its ends
+    /// and across a cut of the roadmap (0: no bridge ran).
+    pub bridge_nodes: u32,
 }
 
 impl Default for PlanResponse {
@@ -593,7 +603,7 @@ mod tests {
         assert_eq!(std::mem::size_of::<PlanRequest>(), 480);
         assert_eq!(
             std::mem::size_of::<PlanResponse>(),
-            64 + 256 * 8 * 4 + 256 * 4 + 256 * 4
+            64 + 256 * 8 * 4 + 256 * 4 + 256 * 4 + 8
         );
         assert_eq!(std::mem::align_of::<PlanResponse>(), 8);
         assert_eq!(std::mem::size_of::<GraphNotice>(), 48 + PATH_BYTES);

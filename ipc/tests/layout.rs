@@ -62,7 +62,9 @@ fn rust_layouts() -> Vec<(String, String, usize, usize)> {
             duration_s,
             waypoints,
             times,
-            blends
+            blends,
+            edges_checked,
+            bridge_nodes
         ]
     );
     layout!(v, StatusRequest, [reserved]);
@@ -215,6 +217,7 @@ fn status_values_match_the_header() {
     for (name, v) in [
         ("BRIDGED_START", DONE_BRIDGED_START),
         ("BRIDGED_GOAL", DONE_BRIDGED_GOAL),
+        ("BRIDGED_CUT", DONE_BRIDGED_CUT),
     ] {
         let line = format!(
             "#define SONNPLAN_DONE_{name} (1u << {})",

@@ -62,13 +62,16 @@ pub struct Args {
     /// Ask for timed paths (`FLAG_TIMED`).
     #[arg(long)]
     pub timed: bool,
-    /// Send N random boxes (1–4 cm half extents, turned about z) within 15 cm of
-    /// the scene's barrier with every request, seeded per pair by `--seed`.
-    #[arg(long, default_value_t = 0)]
-    pub obstacles: usize,
-    /// Send one 2 cm box on each pair's unobstructed path instead: at the tool
-    /// of the path's middle waypoint, found by planning the pair without it first
-    /// (pairs without an OK path are sent without obstacles).
+    /// Request obstacles with every pair: `on-path` (one 6 cm box at the tool
+    /// of the middle waypoint of the pair's unobstructed path, found by
+    /// planning the pair without it first; pairs without an OK path are sent
+    /// without obstacles) or `random N` (N boxes with 4–8 cm edges, turned
+    /// about z, within 15 cm of the scene's barrier, none touching the arm at
+    /// the pair's start or goal, seeded per pair by `--seed`; `N` alone is
+    /// the same).
+    #[arg(long, num_args = 1..=2, value_names = ["on-path|random", "N"], value_parser = parse_obstacles_word)]
+    pub obstacles: Vec<String>,
+    /// The same as `--obstacles on-path`.
     #[arg(long, conflicts_with = "obstacles")]
     pub obstacle_on_path: bool,
     /// Also send these obstacles with every request (`box:…` / `sphere:…`, see `sonnplan plan`).
@@ -94,6 +97,26 @@ pub struct Args {
     /// report the share of solvable pairs answered.
     #[arg(long, requires = "in_process")]
     pub rrt_reference: bool,
+}
+
+fn parse_obstacles_word(s: &str) -> Result<String, String> {
+    match s {
+        "on-path" | "random" => Ok(s.into()),
+        n if n.parse::<usize>().is_ok() => Ok(s.into()),
+        _ => Err("use on-path, random N, or N".into()),
+    }
+}
+
+impl Args {
+    /// `--obstacles` as (random boxes, a box on the path).
+    fn obstacle_mode(&self) -> (usize, bool) {
+        let words: Vec<&str> = self.obstacles.iter().map(String::as_str).collect();
+        match words.as_slice() {
+            ["on-path"] => (0, true),
+            ["random", n] | [n] => (n.parse().unwrap_or(0), self.obstacle_on_path),
+            _ => (0, self.obstacle_on_path),
+        }
+    }
 }
 
 fn parse_wait(s: &str) -> Result<ClientWait, String> {
@@ -125,8 +148,8 @@ impl Args {
             seed: self.seed,
             flags: flag(self.smooth, sonnplan_ipc::FLAG_SMOOTH)
                 | flag(self.timed, sonnplan_ipc::FLAG_TIMED),
-            obstacles: self.obstacles,
-            obstacle_on_path: self.obstacle_on_path,
+            obstacles: self.obstacle_mode().0,
+            obstacle_on_path: self.obstacle_mode().1,
             obstacle: self.obstacle.clone(),
             exhaustive: self.exhaustive,
             off_data: self.off_data,

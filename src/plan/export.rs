@@ -12,9 +12,10 @@ use std::time::{Duration, Instant};
 use super::check::{arm_digest, arm_sections, ARM_MARGIN_M};
 use super::labels::{build, build_landmarks};
 use super::{Exclusion, IndexedGraph};
+use crate::graph::file::map::{build as build_map, MAP_CELL_M};
 use crate::graph::file::{
     assemble, check_graph, publish_bytes, ArmInfo, ArmSections, EdgeSweep, GraphMeta,
-    ImageSections, LabelInfo, LabelSections, PublishOptions, ToolBall, WriteError,
+    ImageSections, LabelInfo, LabelSections, MapSections, PublishOptions, ToolBall, WriteError,
 };
 use crate::graph::Graph;
 use crate::scene::Scene;
@@ -226,6 +227,11 @@ pub fn build_image(
         _ => None,
     };
     stats.arm_blocked = arm.as_ref().map(|a| a.0.n_blocked as usize);
+    // The workspace-to-roadmap map over the same boxes.
+    let map = arm
+        .as_ref()
+        .and_then(|(info, boxes, _)| build_map(boxes, info.n_capsules as usize, MAP_CELL_M));
+    stats.map_entries = map.as_ref().map(|m| m.edges.len());
     // Hub labels on the graph the service searches: the f32 weights, without
     // the edges whose whole arm collides.
     let t_labels = Instant::now();
@@ -260,6 +266,11 @@ pub fn build_image(
                 boxes,
                 free: flags,
             }),
+            map: map.as_ref().map(|m| MapSections {
+                info: m.info,
+                offsets: &m.offsets,
+                edges: &m.edges,
+            }),
             labels: labels.as_ref().map(|(info, hops, lm)| LabelSections {
                 info: *info,
                 hops: hops.as_ref().map(|h| h.view()),
@@ -282,6 +293,8 @@ pub struct SweepStats {
     pub arm_blocked: Option<usize>,
     /// Time spent building the hub labels and landmark rows.
     pub labels_elapsed: Duration,
+    /// Entries of the workspace map (`None`: no map).
+    pub map_entries: Option<usize>,
 }
 
 /// The swept-volume bound of the straight joint segment `qa → qb`.

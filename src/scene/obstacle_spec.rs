@@ -107,13 +107,16 @@ pub fn format_obstacle(o: &Obstacle) -> String {
 pub fn random_boxes(n: usize, seed: u64, lo: [f64; 3], hi: [f64; 3]) -> Vec<Obstacle> {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     (0..n)
-        .map(|_| {
-            let c: [f32; 3] = std::array::from_fn(|k| rng.random_range(lo[k]..=hi[k]) as f32);
-            let h: [f32; 3] = std::array::from_fn(|_| rng.random_range(0.01f32..=0.04));
-            let yaw = rng.random_range(0.0f32..std::f32::consts::PI);
-            Obstacle::new_box(c, h, [0.0, 0.0, (0.5 * yaw).sin(), (0.5 * yaw).cos()])
-        })
+        .map(|_| random_box(&mut rng, lo, hi, [0.01, 0.04]))
         .collect()
+}
+
+/// One box as [`random_boxes`] draws them, with half extents in `half` (metres).
+pub fn random_box(rng: &mut impl Rng, lo: [f64; 3], hi: [f64; 3], half: [f32; 2]) -> Obstacle {
+    let c: [f32; 3] = std::array::from_fn(|k| rng.random_range(lo[k]..=hi[k]) as f32);
+    let h: [f32; 3] = std::array::from_fn(|_| rng.random_range(half[0]..=half[1]));
+    let yaw = rng.random_range(0.0f32..std::f32::consts::PI);
+    Obstacle::new_box(c, h, [0.0, 0.0, (0.5 * yaw).sin(), (0.5 * yaw).cos()])
 }
 
 #[cfg(test)]

@@ -50,8 +50,8 @@ print(s.FLAG_OBSTACLES, s.FLAG_SMOOTH, s.FLAG_TIMED, s.FLAG_LENGTH_METRIC, s.KNO
             "id:0 reply_token:8 dof:16 flags:20 deadline_us:24 n_obstacles:28 start:32 goal:64 obstacles:{}",
             std::mem::offset_of!(PlanRequest, obstacles))),
         ("sonnplan::PlanResponse", size_of::<PlanResponse>(), align_of::<PlanResponse>(), format!(
-            "id:0 graph_version:8 status:16 dof:20 n_waypoints:24 compute_ns:28 detail:32 detail_index:36 searches:40 excluded_edges:44 done_flags:48 raw_waypoints:52 path_length:56 duration_s:60 waypoints:{} times:{} blends:{}",
-            std::mem::offset_of!(PlanResponse, waypoints), std::mem::offset_of!(PlanResponse, times), std::mem::offset_of!(PlanResponse, blends))),
+            "id:0 graph_version:8 status:16 dof:20 n_waypoints:24 compute_ns:28 detail:32 detail_index:36 searches:40 excluded_edges:44 done_flags:48 raw_waypoints:52 path_length:56 duration_s:60 waypoints:{} times:{} blends:{} edges_checked:{} bridge_nodes:{}",
+            std::mem::offset_of!(PlanResponse, waypoints), std::mem::offset_of!(PlanResponse, times), std::mem::offset_of!(PlanResponse, blends), std::mem::offset_of!(PlanResponse, edges_checked), std::mem::offset_of!(PlanResponse, bridge_nodes))),
     ];
     for (line, (name, size, align, fields)) in l.iter().zip(expect) {
         assert_eq!(*line, format!("{name} {size} {align} {fields}"));

@@ -40,7 +40,7 @@ static int cmp_double(const void *a, const void *b) {
     return (x > y) - (x < y);
 }
 
-/* 10304 bytes: static, not on the stack. */
+/* 10312 bytes: static, not on the stack. */
 static SonnplanPlanResponse resp;
 
 int main(int argc, char **argv) {

@@ -111,7 +111,7 @@ int main(int argc, char **argv) try {
     }
 
     sonnplan::Client client(argv[1], &opts);
-    // 10304 bytes, reused for every request: no allocation in the loop.
+    // 10312 bytes, reused for every request: no allocation in the loop.
     auto resp = std::make_unique<SonnplanPlanResponse>();
     const auto dof = static_cast<uint32_t>(start.size());
     client.plan(start.data(), goal.data(), dof, obs.data(), n_obs, flags, deadline_us, 1000000, *resp);

@@ -45,6 +45,7 @@ FLAG_TIMED = 1 << 2  # a time per waypoint within velocity/acceleration limits
 FLAG_LENGTH_METRIC = 1 << 3  # shortest joint-space length instead of fewest edges
 DONE_BRIDGED_START = 1 << 16  # done_flags: the start was joined by a checked bridge
 DONE_BRIDGED_GOAL = 1 << 17  # done_flags: the goal was joined by a checked bridge
+DONE_BRIDGED_CUT = 1 << 18  # done_flags: obstacles cut the roadmap; a checked bridge joined its parts
 KNOWN_FLAGS = FLAG_OBSTACLES | FLAG_SMOOTH | FLAG_TIMED | FLAG_LENGTH_METRIC
 OBSTACLE_NONE = 0
 OBSTACLE_BOX = 1  # center, half_extents, rotation (x, y, z, w)
@@ -141,7 +142,7 @@ class PlanRequest(ctypes.Structure):
 
 
 class PlanResponse(ctypes.Structure):
-    """A plan response (10304 bytes); rows from n_waypoints on are unspecified."""
+    """A plan response (10312 bytes); rows from n_waypoints on are unspecified."""
 
     _fields_ = [
         ("id", ctypes.c_uint64),
@@ -161,6 +162,8 @@ class PlanResponse(ctypes.Structure):
         ("waypoints", (ctypes.c_float * MAX_DOF) * MAX_WAYPOINTS),
         ("times", ctypes.c_float * MAX_WAYPOINTS),
         ("blends", ctypes.c_float * MAX_WAYPOINTS),
+        ("edges_checked", ctypes.c_uint32),
+        ("bridge_nodes", ctypes.c_uint32),
     ]
 
     @staticmethod
@@ -401,6 +404,8 @@ class PlanResult:
         self.n_waypoints: int = min(r.n_waypoints, MAX_WAYPOINTS)
         self.searches: int = r.searches
         self.excluded_edges: int = r.excluded_edges
+        self.edges_checked: int = r.edges_checked
+        self.bridge_nodes: int = r.bridge_nodes
         self.done_flags: int = r.done_flags
         self.raw_waypoints: int = r.raw_waypoints
         self.path_length: float = r.path_length

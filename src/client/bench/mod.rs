@@ -5,12 +5,14 @@
 //! - [`pairs`]: what is sent (start/goal pairs, request obstacles, a synthetic graph).
 //! - [`runner`]: the request loop (closed loop or fixed rate) and the exhaustive check.
 //! - [`report`]: percentiles, counts and the [`BenchReport`].
+//! - [`obstacles`]: the request obstacles of `--obstacles on-path|random N`.
 //! - [`checks`]: the collision checker alone (`--checks`), vectorized against the capsule check.
 //!
 //! [`run`] does what `sonnplan bench` does with a [`BenchSetup`] (the
 //! command-line arguments are `src/cli/bench.rs`).
 
 pub mod checks;
+pub mod obstacles;
 pub mod offdata;
 pub mod pairs;
 pub mod report;
@@ -64,7 +66,7 @@ pub struct BenchSetup {
     pub seed: u64,
     /// `FLAG_*` bits of every request (`FLAG_SMOOTH`, `FLAG_TIMED`).
     pub flags: u32,
-    /// Random boxes near the barrier per request ([`add_obstacles`]).
+    /// Random boxes near the barrier per request ([`obstacles::free_boxes`]).
     pub obstacles: usize,
     /// One box on each pair's unobstructed path instead.
     pub obstacle_on_path: bool,

@@ -224,7 +224,7 @@ pub fn random_pair(rng: &mut impl Rng, dof: usize, lo: f32, hi: f32) -> Pair {
     p
 }
 
-/// The region `sonnplan bench --obstacles N` draws box centres from: the
+/// The region `sonnplan bench --obstacles random N` draws box centres from: the
 /// scene's obstacle named `barrier` grown by 15 cm, above the table top (z ≥ 0).
 pub fn barrier_region(scene: &crate::scene::Scene) -> ([f64; 3], [f64; 3]) {
     let (lo, hi) = scene
@@ -247,7 +247,7 @@ pub fn add_obstacles(
     pairs: &mut [Pair],
     mut plan_once: impl FnMut(&Pair) -> Option<Vec<Vec<f64>>>,
 ) -> Result<(), BenchError> {
-    use crate::scene::obstacle_spec::{parse_obstacle, random_boxes};
+    use crate::scene::obstacle_spec::parse_obstacle;
     let fixed: Vec<Obstacle> = a
         .obstacle
         .iter()
@@ -259,23 +259,26 @@ pub fn add_obstacles(
             "at most {MAX_OBSTACLES} obstacles per request (--obstacle and --obstacles together)"
         )));
     }
-    let region = barrier_region(&crate::scene::Scene::table_and_barrier());
+    let scene = crate::scene::Scene::table_and_barrier();
+    let region = barrier_region(&scene);
     let robot = crate::robot::Robot::ur3();
+    let mut check = crate::plan::check::SceneCheck::new(robot.clone(), scene);
     for (i, p) in pairs.iter_mut().enumerate() {
         let mut list = fixed.clone();
-        if a.obstacles > 0 {
+        if a.obstacles > 0 && p.dof == robot.dof() {
             let seed = a.seed.wrapping_mul(1_000_003).wrapping_add(i as u64);
-            list.extend(random_boxes(a.obstacles, seed, region.0, region.1));
+            list.extend(super::obstacles::free_boxes(
+                &mut check,
+                p,
+                a.obstacles,
+                seed,
+                region.0,
+                region.1,
+            ));
         }
         if a.obstacle_on_path && p.dof == robot.dof() {
             if let Some(path) = plan_once(p) {
-                let mid = &path[path.len() / 2];
-                let c = robot.tool_pose(mid).translation.vector;
-                list.push(Obstacle::new_box(
-                    [c.x as f32, c.y as f32, c.z as f32],
-                    [0.02; 3],
-                    [0.0; 4],
-                ));
+                list.push(super::obstacles::on_path_box(&robot, &path));
             }
         }
         *p = p.with_obstacles(&list);

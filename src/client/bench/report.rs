@@ -81,6 +81,10 @@ pub struct BenchReport {
     pub searches: Counts,
     /// Edges excluded per answered request (by checks and the obstacle broad phase).
     pub excluded_edges: Counts,
+    /// Edges a request obstacle may block that the exact check decided, per request.
+    pub edges_checked: Counts,
+    /// `OK` answers whose roadmap path was cut by the obstacles and bridged.
+    pub bridged_cut: u64,
     /// Waypoints per `OK` answer (start, path neurons, goal; after smoothing if asked).
     pub waypoints: Counts,
     /// With `--exhaustive`: the answers against an unbounded search.
@@ -167,7 +171,7 @@ impl BenchReport {
             .collect();
         let f = Percentiles::summary;
         format!(
-            "{} requests, {} errors; statuses: {}\nround trip:     {}\nserver compute: {}\nsearches: p50 {} p99 {} max {}; excluded edges: p50 {} p99 {} max {}\ngraph versions seen: {:?} ({} regressions; max round trip at a swap {:.1} µs)",
+            "{} requests, {} errors; statuses: {}\nround trip:     {}\nserver compute: {}\nsearches: p50 {} p99 {} max {}; excluded edges: p50 {} p99 {} max {}; edges checked: p50 {} p99 {} max {}; cuts bridged {}\ngraph versions seen: {:?} ({} regressions; max round trip at a swap {:.1} µs)",
             self.requests,
             self.errors,
             st.join(", "),
@@ -179,6 +183,10 @@ impl BenchReport {
             self.excluded_edges.p50,
             self.excluded_edges.p99,
             self.excluded_edges.max,
+            self.edges_checked.p50,
+            self.edges_checked.p99,
+            self.edges_checked.max,
+            self.bridged_cut,
             self.graph_versions_seen,
             self.graph_version_regressions,
             self.max_round_trip_at_swap_us

@@ -34,6 +34,8 @@ struct Acc {
     compute: Vec<u64>,
     searches: Vec<u64>,
     excluded: Vec<u64>,
+    checked: Vec<u64>,
+    bridged_cut: u64,
     waypoints: Vec<u64>,
     statuses: BTreeMap<String, u64>,
     errors: u64,
@@ -50,6 +52,8 @@ impl Acc {
             compute: Vec::with_capacity(n as usize),
             searches: Vec::with_capacity(n as usize),
             excluded: Vec::with_capacity(n as usize),
+            checked: Vec::with_capacity(n as usize),
+            bridged_cut: 0,
             waypoints: Vec::with_capacity(n as usize),
             statuses: BTreeMap::new(),
             errors: 0,
@@ -67,8 +71,13 @@ impl Acc {
             version,
             searches,
             excluded,
+            checked,
+            done_flags,
             waypoints,
         } = a;
+        self.checked.push(checked as u64);
+        self.bridged_cut +=
+            (status == Status::Ok && done_flags & sonnplan_ipc::DONE_BRIDGED_CUT != 0) as u64;
         if status == Status::Ok {
             self.waypoints.push(waypoints as u64);
         }
@@ -103,6 +112,8 @@ impl Acc {
             max_round_trip_at_swap_us: self.swap_rt_max as f64 / 1e3,
             searches: Counts::of(&mut self.searches),
             excluded_edges: Counts::of(&mut self.excluded),
+            edges_checked: Counts::of(&mut self.checked),
+            bridged_cut: self.bridged_cut,
             waypoints: Counts::of(&mut self.waypoints),
             exhaustive: None,
             reference: None,
@@ -118,6 +129,8 @@ struct Answer {
     version: u64,
     searches: u32,
     excluded: u32,
+    checked: u32,
+    done_flags: u32,
     waypoints: u32,
 }
 
@@ -129,6 +142,8 @@ impl Answer {
             version: r.graph_version,
             searches: r.searches,
             excluded: r.excluded_edges,
+            checked: r.edges_checked,
+            done_flags: r.done_flags,
             waypoints: r.n_waypoints,
         }
     }

@@ -19,6 +19,12 @@ pub enum OpenError {
         /// What is wrong.
         reason: &'static str,
     },
+    /// The workspace-to-roadmap map sections are inconsistent.
+    #[error("workspace map sections are invalid: {reason}; re-export the file")]
+    Map {
+        /// What is wrong.
+        reason: &'static str,
+    },
     /// The whole-arm sections are inconsistent.
     #[error("whole-arm sections are invalid: {reason}; re-export the file")]
     ArmSections {

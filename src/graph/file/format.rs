@@ -161,6 +161,29 @@ pub struct LabelInfo {
 }
 const _: () = assert!(std::mem::size_of::<LabelInfo>() == 64);
 
+/// The workspace grid of the workspace-to-roadmap map (sections
+/// `map-info`, `map-cell-offsets`, `map-cell-edges`; one record, 64 bytes).
+/// Cell `(i, j, k)` (index `i + dims[0]·(j + dims[1]·k)`) is the box
+/// `origin + cell_m·[i, i+1) × [j, j+1) × [k, k+1)`; its list holds every
+/// edge whose `edge-arm-box` boxes (any capsule) meet it. A point
+/// `x` lies in cell `floor((x − origin) / cell_m)` per axis, clamped to the
+/// grid; the grid holds every stored box, so clamping loses nothing.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
+pub struct MapInfo {
+    /// Corner of cell (0, 0, 0) (metres, base frame).
+    pub origin: [f32; 3],
+    /// Cell edge length (metres).
+    pub cell_m: f32,
+    /// Cells per axis.
+    pub dims: [u32; 3],
+    /// Entries of `map-cell-edges` (= the last offset).
+    pub n_entries: u32,
+    /// Zero.
+    pub reserved: [u32; 8],
+}
+const _: () = assert!(std::mem::size_of::<MapInfo>() == 64);
+
 /// One hop-label entry as stored in the file (8 bytes).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Pod, Zeroable)]
@@ -236,11 +259,18 @@ pub enum SectionKind {
     /// hub; `[i, v]` for a hub's own entry. A path unpacks with one load per
     /// hop (optional; without it the reader finds each parent entry by a scan).
     LabelHopWalk,
+    /// [`MapInfo`] `× 1`: the workspace grid of the workspace-to-roadmap map (optional).
+    MapInfo,
+    /// `u32 × (cells + 1)`: offsets of each cell's edge list in `map-cell-edges`.
+    MapCellOffsets,
+    /// `u32 × entries`: per cell, strictly ascending, the edges whose swept
+    /// boxes meet the cell.
+    MapCellEdges,
 }
 
 impl SectionKind {
     /// Every kind this build knows.
-    pub const ALL: [SectionKind; 21] = [
+    pub const ALL: [SectionKind; 24] = [
         SectionKind::Weights,
         SectionKind::CsrOffsets,
         SectionKind::CsrNeighbors,
@@ -262,6 +292,9 @@ impl SectionKind {
         SectionKind::LabelHopEntries,
         SectionKind::Landmarks,
         SectionKind::LabelHopWalk,
+        SectionKind::MapInfo,
+        SectionKind::MapCellOffsets,
+        SectionKind::MapCellEdges,
     ];
 
     /// The stable on-disk code.
@@ -288,6 +321,9 @@ impl SectionKind {
             SectionKind::LabelHopEntries => 18,
             SectionKind::Landmarks => 19,
             SectionKind::LabelHopWalk => 20,
+            SectionKind::MapInfo => 21,
+            SectionKind::MapCellOffsets => 22,
+            SectionKind::MapCellEdges => 23,
         }
     }
 
@@ -310,7 +346,8 @@ impl SectionKind {
             SectionKind::EdgeSweep => 32,
             SectionKind::ToolBall => 16,
             SectionKind::KdSplit | SectionKind::MetaJson | SectionKind::EdgeArmFree => 1,
-            SectionKind::ArmInfo | SectionKind::LabelInfo => 64,
+            SectionKind::ArmInfo | SectionKind::LabelInfo | SectionKind::MapInfo => 64,
+            SectionKind::MapCellOffsets | SectionKind::MapCellEdges => 4,
             SectionKind::EdgeArmBox => 24,
             SectionKind::HubOrder | SectionKind::LabelHopOffsets | SectionKind::Landmarks => 4,
             SectionKind::LabelHopEntries | SectionKind::LabelHopWalk => 8,
@@ -331,6 +368,9 @@ impl SectionKind {
                 | SectionKind::LabelHopEntries
                 | SectionKind::Landmarks
                 | SectionKind::LabelHopWalk
+                | SectionKind::MapInfo
+                | SectionKind::MapCellOffsets
+                | SectionKind::MapCellEdges
         )
     }
 
@@ -358,6 +398,9 @@ impl SectionKind {
             SectionKind::LabelHopEntries => "label-hop-entries",
             SectionKind::Landmarks => "landmarks",
             SectionKind::LabelHopWalk => "label-hop-walk",
+            SectionKind::MapInfo => "map-info",
+            SectionKind::MapCellOffsets => "map-cell-offsets",
+            SectionKind::MapCellEdges => "map-cell-edges",
         }
     }
 }

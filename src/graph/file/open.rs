@@ -61,6 +61,9 @@ pub(super) struct Sections {
     pub(super) label_entries: Option<Range<usize>>,
     pub(super) landmarks: Option<Range<usize>>,
     pub(super) label_walk: Option<Range<usize>>,
+    pub(super) map_info: Option<Range<usize>>,
+    pub(super) map_offsets: Option<Range<usize>>,
+    pub(super) map_edges: Option<Range<usize>>,
 }
 
 /// A validated, memory-mapped `.sonn` graph. Cheap to query; `Send + Sync`.
@@ -287,6 +290,22 @@ impl GraphFile {
             count: info.landmarks as usize,
             dist: self.slice(self.sec.landmarks.as_ref()?),
         })
+    }
+
+    /// The workspace-to-roadmap map (`None`: the file has none).
+    #[inline]
+    pub fn workspace_map(&self) -> Option<super::map::WorkspaceMap<'_>> {
+        let info: &super::format::MapInfo = &self.slice(self.sec.map_info.as_ref()?)[0];
+        Some(super::map::WorkspaceMap {
+            grid: super::map::Grid::of(info),
+            offsets: self.slice(self.sec.map_offsets.as_ref()?),
+            edges: self.slice(self.sec.map_edges.as_ref()?),
+        })
+    }
+
+    /// The map's grid record (`None`: the file has no map).
+    pub fn map_info(&self) -> Option<&super::format::MapInfo> {
+        Some(&self.slice(self.sec.map_info.as_ref()?)[0])
     }
 
     /// What the whole-arm sections were computed for (`None`: the file has none).

@@ -8,11 +8,12 @@ use std::path::PathBuf;
 
 use super::error::OpenError;
 use super::format::{
-    ArmInfo, Header, LabelEntry, SectionEntry, SectionKind, HEADER_LEN, SECTION_ALIGN,
+    ArmInfo, Header, LabelEntry, MapInfo, SectionEntry, SectionKind, HEADER_LEN, SECTION_ALIGN,
     SECTION_ENTRY_LEN, SELF_SLOT,
 };
 use super::header::check_header;
 use super::kdtree;
+use super::map::{Grid, MAX_MAP_CELLS};
 use super::open::{GraphFile, ReadOptions, Sections};
 
 impl GraphFile {
@@ -112,8 +113,10 @@ impl GraphFile {
                 | SectionKind::EdgeArmBox
                 | SectionKind::LabelHopEntries
                 | SectionKind::LabelHopWalk
-                | SectionKind::Landmarks => e.count,
-                SectionKind::ArmInfo | SectionKind::LabelInfo => 1,
+                | SectionKind::Landmarks
+                | SectionKind::MapCellOffsets
+                | SectionKind::MapCellEdges => e.count,
+                SectionKind::ArmInfo | SectionKind::LabelInfo | SectionKind::MapInfo => 1,
                 SectionKind::HubOrder => n,
                 SectionKind::LabelHopOffsets => n + 1,
                 SectionKind::EdgeArmFree => m,
@@ -157,6 +160,9 @@ impl GraphFile {
             label_entries: get(SectionKind::LabelHopEntries).ok(),
             landmarks: get(SectionKind::Landmarks).ok(),
             label_walk: get(SectionKind::LabelHopWalk).ok(),
+            map_info: get(SectionKind::MapInfo).ok(),
+            map_offsets: get(SectionKind::MapCellOffsets).ok(),
+            map_edges: get(SectionKind::MapCellEdges).ok(),
         };
 
         let gf = GraphFile {
@@ -328,6 +334,7 @@ impl GraphFile {
             std::str::from_utf8(&self.map[r.clone()]).map_err(|_| OpenError::MetaNotUtf8)?;
         }
         self.check_arm_sections()?;
+        self.check_map()?;
         self.check_labels()
     }
 
@@ -457,6 +464,79 @@ impl GraphFile {
                         "a label-hop-walk step is not the entry's parent one hop closer",
                     ));
                 }
+            }
+        }
+        Ok(())
+    }
+
+    /// The workspace-to-roadmap map comes with the whole-arm sections, as
+    /// three sections together: a grid of finite origin, a positive cell
+    /// size and at most [`MAX_MAP_CELLS`] cells; offsets from 0 rising to the
+    /// entry count; per cell, edge ids strictly ascending and in range; and
+    /// every edge listed in every cell its stored boxes meet (the map is
+    /// conservative: a request's obstacles may block no edge it leaves out).
+    fn check_map(&self) -> Result<(), OpenError> {
+        let s = &self.sec;
+        let bad = |reason: &'static str| OpenError::Map { reason };
+        let (Some(i), Some(o), Some(e)) = (&s.map_info, &s.map_offsets, &s.map_edges) else {
+            if s.map_info.is_some() || s.map_offsets.is_some() || s.map_edges.is_some() {
+                return Err(bad(
+                    "only some of map-info, map-cell-offsets, map-cell-edges are present",
+                ));
+            }
+            return Ok(());
+        };
+        let Some(boxes) = self.edge_arm_boxes() else {
+            return Err(bad("the map needs the whole-arm sections (edge-arm-box)"));
+        };
+        let info: &MapInfo = &self.slice::<MapInfo>(i)[0];
+        let off: &[u32] = self.slice(o);
+        let ids: &[u32] = self.slice(e);
+        if !(info.origin.iter().all(|v| v.is_finite())
+            && info.cell_m.is_finite()
+            && info.cell_m > 0.0)
+        {
+            return Err(bad(
+                "map-info has a non-finite origin or a cell size that is not positive",
+            ));
+        }
+        let cells = info.dims.iter().map(|&d| d as u64).product::<u64>();
+        if info.dims.contains(&0) || cells > MAX_MAP_CELLS || cells + 1 != off.len() as u64 {
+            return Err(bad(
+                "map-cell-offsets does not hold one offset per cell of map-info's grid, plus one",
+            ));
+        }
+        if off[0] != 0
+            || off.windows(2).any(|w| w[0] > w[1])
+            || *off.last().expect("cells ≥ 1") as usize != ids.len()
+            || info.n_entries as usize != ids.len()
+        {
+            return Err(bad(
+                "map-cell-offsets do not rise from 0 to the entry count",
+            ));
+        }
+        let m = self.n_edges() as u32;
+        for w in off.windows(2) {
+            let list = &ids[w[0] as usize..w[1] as usize];
+            if list.iter().any(|&x| x >= m) || list.windows(2).any(|p| p[0] >= p[1]) {
+                return Err(bad(
+                    "a map cell lists an edge id out of range or not strictly ascending",
+                ));
+            }
+        }
+        let grid = Grid::of(info);
+        let c = boxes.len() / self.n_edges().max(1);
+        for (k, b) in boxes.iter().enumerate() {
+            let edge = (k / c.max(1)) as u32;
+            let mut missing = false;
+            grid.cells_of(b, |cell| {
+                let list = &ids[off[cell] as usize..off[cell + 1] as usize];
+                missing |= list.binary_search(&edge).is_err();
+            });
+            if missing {
+                return Err(bad(
+                    "an edge is missing from a map cell its swept boxes meet",
+                ));
             }
         }
         Ok(())

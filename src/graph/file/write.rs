@@ -139,6 +139,19 @@ pub struct ImageSections<'a> {
     pub arm: Option<ArmSections<'a>>,
     /// The hub-label and landmark sections (`None`: the file has none).
     pub labels: Option<LabelSections<'a>>,
+    /// The workspace-to-roadmap map (`None`: the file has none; needs `arm`).
+    pub map: Option<MapSections<'a>>,
+}
+
+/// The workspace-to-roadmap map sections ([`super::map::build`]).
+#[derive(Debug, Clone, Copy)]
+pub struct MapSections<'a> {
+    /// The grid.
+    pub info: super::format::MapInfo,
+    /// `cells + 1` offsets.
+    pub offsets: &'a [u32],
+    /// Per cell, ascending edge ids.
+    pub edges: &'a [u32],
 }
 
 /// The whole-arm sections: what they were computed for, per edge and capsule
@@ -265,6 +278,23 @@ pub fn assemble(parts: &ImageSections<'_>, meta: &GraphMeta) -> Result<Vec<u8>, 
             arm.boxes.len() as u64,
         ));
         sections.push((SectionKind::EdgeArmFree, arm.free, m as u64));
+    }
+    if let Some(map) = &parts.map {
+        assert!(
+            parts.arm.is_some(),
+            "the map comes with the whole-arm sections"
+        );
+        sections.push((SectionKind::MapInfo, bytemuck::bytes_of(&map.info), 1));
+        sections.push((
+            SectionKind::MapCellOffsets,
+            bytemuck::cast_slice(map.offsets),
+            map.offsets.len() as u64,
+        ));
+        sections.push((
+            SectionKind::MapCellEdges,
+            bytemuck::cast_slice(map.edges),
+            map.edges.len() as u64,
+        ));
     }
     if let Some(labels) = &parts.labels {
         let lm = labels.landmarks;

@@ -15,9 +15,11 @@
 //!    in collision" from "its segment collides".
 //!    Shortcut smoothing checks its new segments with
 //!    [`MotionCheck::shortcut_free`] (the same check with the edges' clearance).
-//! 3. [`MotionCheck::edge_free`] on every path edge, made cheap by the bounds
-//!    stored per edge in the `.sonn` file. A failing edge is excluded for this
-//!    request and the search runs again (lazy invalidation). For the static
+//! 3. [`MotionCheck::edge_may_be_blocked`] (a broad phase) on every edge a
+//!    search considers, and [`MotionCheck::edge_free`] on those that may be
+//!    blocked and lie on the search's best path candidates (the planner's
+//!    lazy search, `planner/lazy.rs`), made cheap by the bounds stored per
+//!    edge in the `.sonn` file. Each verdict is kept for the request. For the static
 //!    scene, [`SceneCheck`] boxes the tool's swept capsule and each arm
 //!    capsule's sweep (about twenty box tests, nanoseconds); only an edge whose
 //!    boxes meet an obstacle reads the exact verdicts: the whole arm's stored in
@@ -124,14 +126,30 @@ pub trait MotionCheck: Send {
     }
     /// Whether graph edge `e` of `file` (the one given to `attach`) is free.
     fn edge_free(&mut self, file: &GraphFile, e: u32) -> bool;
-    /// Excludes for this request every edge the request's obstacles may block,
-    /// by a broad phase alone (a superset of the blocked edges, no exact
-    /// check); returns how many it newly excluded. The planner calls it once a
-    /// path failed [`MotionCheck::edge_free`]: one more search then avoids
-    /// every suspect edge instead of learning the blocked ones a path at a
-    /// time. Checkers without request obstacles exclude nothing.
-    fn exclude_suspects(&mut self, _file: &GraphFile, _ex: &mut Exclusion) -> usize {
-        0
+    /// Whether edge `e` may fail [`MotionCheck::edge_free`] in this request:
+    /// a broad phase with no exact check. False must imply that `edge_free`
+    /// holds (the planner then takes the edge without deciding it; only the
+    /// edges that may be blocked are decided, lazily, on the search's best
+    /// paths). Default: every edge may be blocked.
+    fn edge_may_be_blocked(&mut self, _file: &GraphFile, _e: u32) -> bool {
+        true
+    }
+    /// Whether neuron `i`'s configuration is free of this request's
+    /// obstacles. False must imply that every edge of `i` fails
+    /// [`MotionCheck::edge_free`] (a free edge has free ends), so the planner
+    /// may refuse all of them after this one check. Default: true (no
+    /// verdict; the edges are decided one by one).
+    fn neuron_free(&mut self, _file: &GraphFile, _i: u32) -> bool {
+        true
+    }
+    /// The bounding box (`[lo, hi]`, metres, base frame) of this request's
+    /// workspace obstacle `k`, if there is one: every edge that
+    /// [`MotionCheck::edge_may_be_blocked`] reports must have a stored swept
+    /// box meeting one of them (the planner then finds the edges near the
+    /// obstacles in the file's workspace map). Default: none, which tells
+    /// the planner not to use the map (e.g. joint-space checkers).
+    fn obstacle_aabb(&self, _k: usize) -> Option<([f64; 3], [f64; 3])> {
+        None
     }
 }
 

@@ -5,8 +5,6 @@
 //! cannot clear); every motion check of a request goes through that one
 //! checker.
 
-use parry3d::math::Vector;
-use parry3d::partitioning::{Bvh, BvhBuildStrategy};
 use sonnplan_ipc::{PlanRequest, FLAG_OBSTACLES, MAX_DOF};
 
 use super::arm::{arm_digest, boxes_hit, ARM_MARGIN_M};
@@ -60,9 +58,6 @@ pub struct SceneCheck {
     n_caps: usize,
     /// The current request's obstacles (validated by `begin`).
     req: RequestObstacles,
-    /// The attached file's per-edge, per-capsule swept boxes (leaf
-    /// `e · n_caps + c`): finds the edges near a request obstacle.
-    near: Bvh,
     /// The one motion checker (an error for a robot or scene too large for it).
     simd: Result<SimdChecker, SimdCheckerError>,
 }
@@ -82,7 +77,6 @@ impl SceneCheck {
             edge_ok: Vec::new(),
             n_caps,
             req: RequestObstacles::EMPTY,
-            near: Bvh::default(),
             robot,
             scene,
         }
@@ -163,11 +157,13 @@ impl SceneCheck {
                 && file.edge_arm_free().expect("checked at attach")[e as usize] == 1)
     }
 
-    /// Edge `e` against the request's obstacles: the stored swept boxes as the
-    /// broad phase, the exact segment check for the pairs whose boxes meet.
-    fn edge_request_free(&mut self, file: &GraphFile, e: u32) -> bool {
+    /// The (capsule, request obstacle) pairs of edge `e` whose boxes meet:
+    /// the stored swept box of the capsule along the edge against the
+    /// obstacle's bounding box. `None`: no pair meets (the edge is free of
+    /// every request obstacle).
+    fn request_pairs(&self, file: &GraphFile, e: u32) -> Option<sweep::PairMask> {
         if self.req.is_empty() {
-            return true;
+            return None;
         }
         let nc = self.n_caps;
         let boxes = file.edge_arm_boxes().expect("checked at attach");
@@ -184,9 +180,15 @@ impl SceneCheck {
                 }
             }
         }
-        if !any {
+        any.then_some(pairs)
+    }
+
+    /// Edge `e` against the request's obstacles: the stored swept boxes as the
+    /// broad phase, the exact segment check for the pairs whose boxes meet.
+    fn edge_request_free(&mut self, file: &GraphFile, e: u32) -> bool {
+        let Some(pairs) = self.request_pairs(file, e) else {
             return true;
-        }
+        };
         let [a, b] = file.edges()[e as usize];
         let dof = file.dof().min(MAX_DOF);
         let mut qa = [0f64; MAX_DOF];
@@ -241,17 +243,6 @@ impl MotionCheck for SceneCheck {
                 always.exclude_always(e as u32);
             }
         }
-        let boxes = file.edge_arm_boxes().expect("checked above");
-        let leaf = |b: &Aabb| {
-            parry3d::bounding_volume::Aabb::new(
-                Vector::new(b[0], b[1], b[2]),
-                Vector::new(b[3], b[4], b[5]),
-            )
-        };
-        self.near = Bvh::from_iter(
-            BvhBuildStrategy::Binned,
-            boxes.iter().enumerate().map(|(k, b)| (k, leaf(b))),
-        );
         Ok(())
     }
 
@@ -304,20 +295,31 @@ impl MotionCheck for SceneCheck {
         self.edge_ok[e as usize] == 1 && self.edge_request_free(file, e)
     }
 
-    fn exclude_suspects(&mut self, _file: &GraphFile, ex: &mut Exclusion) -> usize {
-        let nc = self.n_caps.max(1);
-        let mut n = 0;
-        for k in 0..self.req.len() {
-            let (lo, hi) = self.req.obstacle_aabb(k);
-            // Rounded outward to the boxes' f32 (and then some).
-            let f = |x: [f64; 3], d: f64| {
-                Vector::new(x[0] as f32, x[1] as f32, x[2] as f32) + Vector::splat(d as f32)
-            };
-            let q = parry3d::bounding_volume::Aabb::new(f(lo, -1e-5), f(hi, 1e-5));
-            for leaf in self.near.intersect_aabb(&q) {
-                n += ex.insert(leaf / nc as u32) as usize;
-            }
+    fn obstacle_aabb(&self, k: usize) -> Option<([f64; 3], [f64; 3])> {
+        (k < self.req.len()).then(|| self.req.obstacle_aabb(k))
+    }
+
+    fn neuron_free(&mut self, file: &GraphFile, i: u32) -> bool {
+        if self.req.is_empty() {
+            return true;
         }
-        n
+        let ns = self.scene.n_obstacles();
+        let bits = ((1 << self.req.len()) - 1) << ns;
+        let pairs: sweep::PairMask = [bits; sweep::MAX_CAPSULES];
+        let dof = file.dof().min(MAX_DOF);
+        let mut q = [0f64; MAX_DOF];
+        for (d, s) in q.iter_mut().zip(file.weight_f32(i as usize)) {
+            *d = *s as f64;
+        }
+        let how = sweep::Sweep {
+            margin: MIN_INFLATE_M,
+            clearance: 0.0,
+            pairs: Some(&pairs),
+        };
+        self.motion(&q[..dof], &q[..dof], how).is_ok()
+    }
+
+    fn edge_may_be_blocked(&mut self, file: &GraphFile, e: u32) -> bool {
+        self.edge_ok[e as usize] == 0 || self.request_pairs(file, e).is_some()
     }
 }

@@ -72,7 +72,10 @@ impl<C: MotionCheck> Planner<C> {
             .bridge
             .run(&mut self.checker, Some(region), seed, until)
         {
-            Ok(m) => Ok(Joined::Bridged(m.tag)),
+            Ok(m) => {
+                self.bridge_nodes += m.nodes as u32;
+                Ok(Joined::Bridged(m.tag))
+            }
             Err(f) => Err(ConnectError::Bridge(f)),
         }
     }

@@ -7,31 +7,35 @@
 //! nearest neuron within the snap distance is not reachable tries the
 //! [`REACH_CANDIDATES`] nearest within [`REACH_RADIUS`] in order of distance,
 //! and then a bridge ([`super::bridge`]: a bounded RRT-Connect from the end
-//! to any neuron, seeded from the request, within its deadline). Then search with the
-//! request's [`Exclusion`] (edges always excluded by the checker stay
-//! excluded); check every path edge; exclude a failing edge and search again
-//! until a free path, no path, the search budget or the deadline. After the
-//! first failing path, every edge a request obstacle may block (the checker's
-//! broad phase) is excluded tentatively; if that leaves no path, the tentative
-//! exclusions are dropped and the search goes on learning blocked edges path
-//! by path. Everything is sized at construction: `plan` does not allocate
+//! to any neuron, seeded from the request, within its deadline). Then the
+//! fast search (hub labels, nothing excluded) and a check of its path: edges
+//! the checker's broad phase clears cost nothing, the others are decided by
+//! the exact check. A blocked path starts the lazy search (`lazy.rs`): A*
+//! with the file's label or landmark bound, deciding an edge only when the
+//! search settles a node through it, each verdict kept for the request, so
+//! the answer is the best path over the free edges. When the request's
+//! obstacles cut every roadmap path, a bridge joins the two ends' neurons
+//! (`DONE_BRIDGED_CUT`); else `IN_COLLISION`. Everything is sized at
+//! construction: `plan` does not allocate
 //! (`tests/no_alloc.rs`).
 
 use std::time::{Duration, Instant};
 
 use sonnplan_ipc::{
-    Detail, PlanRequest, PlanResponse, Status, DONE_BRIDGED_GOAL, DONE_BRIDGED_START,
-    FLAG_LENGTH_METRIC, FLAG_TIMED, MAX_DOF, MAX_WAYPOINTS,
+    Detail, PlanRequest, PlanResponse, Status, DONE_BRIDGED_CUT, DONE_BRIDGED_GOAL,
+    DONE_BRIDGED_START, FLAG_LENGTH_METRIC, FLAG_TIMED, MAX_DOF, MAX_WAYPOINTS,
 };
 
 mod connect;
+mod lazy;
 
 use connect::{request_seed, End, Joined};
+use lazy::{Searched, Verdicts};
 
-use super::bridge::Bridge;
+use super::bridge::{Bridge, BridgeFail};
 use super::check::{CheckError, MotionCheck};
 use super::finish::finish;
-use super::labels::{self, Metric};
+use super::labels::{self, HopBound, LazyEntry, Metric};
 use super::request::{validate, Refusal};
 use super::search::{self, Exclusion, Scratch};
 use super::timing::Limits;
@@ -39,10 +43,6 @@ use super::wavefront::{wavefront, PlanError};
 use super::Search;
 use crate::graph::GraphFile;
 
-/// When excluding every suspect edge leaves no path, up to this many suspects
-/// are decided by the exact check at once (then one more search is final);
-/// more are learned path by path.
-pub const EXACT_SUSPECTS: usize = 512;
 /// Default snap distance (Euclidean, rad): how far start and goal may be from
 /// the neuron they connect to (the service's `snap_distance`).
 pub const SNAP_DISTANCE: f32 = 0.6;
@@ -94,8 +94,16 @@ pub struct Planner<C: MotionCheck> {
     sc: Scratch,
     ex: Exclusion,
     path: Vec<u32>,
-    /// The tentatively excluded edges while they are decided exactly.
-    suspects: Vec<u32>,
+    /// This request's verdicts of the edges its obstacles may block.
+    verdicts: Verdicts,
+    /// The lazy search's heap (one entry per directed edge at most).
+    lazy_heap: Vec<LazyEntry>,
+    /// The hop labels spread for the current goal (the lazy search's bound).
+    hop_bound: HopBound,
+    /// The goal's bridge (goal … neuron) while a cut is bridged.
+    goal_bridge: Vec<[f32; MAX_DOF]>,
+    /// Nodes grown by the bridges used in this request.
+    bridge_nodes: u32,
     /// How the file's hub labels may be used, per metric.
     label_use: [LabelUse; 2],
     /// Joint limits for `FLAG_TIMED` (none: the flag is refused).
@@ -163,7 +171,11 @@ impl<C: MotionCheck> Planner<C> {
             sc: Scratch::new(n),
             ex,
             path: Vec::with_capacity(n),
-            suspects: Vec::with_capacity(EXACT_SUSPECTS),
+            verdicts: Verdicts::new(n, file.n_edges()),
+            lazy_heap: Vec::with_capacity(2 * file.n_edges() + 1),
+            hop_bound: HopBound::new(n),
+            goal_bridge: Vec::with_capacity(2 * BRIDGE_NODES + 1),
+            bridge_nodes: 0,
             bridge: Bridge::new(&limits[..dof], BRIDGE_NODES),
             start_bridge: Vec::with_capacity(2 * BRIDGE_NODES + 1),
             near: [(0, 0.0); REACH_CANDIDATES],
@@ -177,6 +189,7 @@ impl<C: MotionCheck> Planner<C> {
     pub fn with_bridge_nodes(mut self, nodes: usize) -> Self {
         self.bridge = Bridge::new(&self.limits, nodes);
         self.start_bridge = Vec::with_capacity(2 * nodes + 1);
+        self.goal_bridge = Vec::with_capacity(2 * nodes + 1);
         self
     }
 
@@ -282,27 +295,14 @@ impl<C: MotionCheck> Planner<C> {
         }
     }
 
-    /// Excludes every path edge that fails its check (one search then learns
-    /// all of the path's blocked edges, not one); true if any failed.
-    fn exclude_bad_edges(&mut self) -> bool {
-        let view = self.file.view();
-        let mut any = false;
-        for k in 0..self.path.len().saturating_sub(1) {
-            let (u, v) = (self.path[k], self.path[k + 1]);
-            let e = view.edge_id(u, v).expect("a path step is an edge");
-            if !self.checker.edge_free(&self.file, e) {
-                self.ex.insert(e);
-                any = true;
-            }
-        }
-        any
-    }
-
     /// Plans one request into `out` (the server writes `id`, `graph_version`
     /// and `compute_ns`); honours `req.deadline_us` counted from `started`.
     pub fn plan(&mut self, req: &PlanRequest, started: Instant, out: &mut PlanResponse) {
         let dof = self.file.dof();
         out.dof = dof as u32;
+        (out.searches, out.excluded_edges) = (0, 0);
+        (out.edges_checked, out.bridge_nodes) = (0, 0);
+        self.bridge_nodes = 0;
         if let Err(r) = validate(req, dof, &self.limits) {
             return refuse(out, r);
         }
@@ -340,14 +340,13 @@ impl<C: MotionCheck> Planner<C> {
             Ok(j) => j,
             Err(e) => return refuse(out, self.ends_refusal(s, g, End::Goal, e)),
         };
+        self.goal_bridge.clear();
+        if let Joined::Bridged(_) = bg {
+            self.goal_bridge.extend_from_slice(self.bridge.path());
+        }
         // Rows between an end and its neuron: the bridge without both.
         let inner = |p: &[[f32; MAX_DOF]]| p.len().saturating_sub(2);
-        let extra = inner(&self.start_bridge)
-            + match bg {
-                Joined::Bridged(_) => inner(self.bridge.path()),
-                Joined::Direct(_) => 0,
-            };
-        let goal_bridged = matches!(bg, Joined::Bridged(_));
+        let extra = inner(&self.start_bridge) + inner(&self.goal_bridge);
         let (bs, bg) = (bs.neuron(), bg.neuron());
         let metric = if req.flags & FLAG_LENGTH_METRIC != 0 {
             Metric::Length
@@ -355,83 +354,88 @@ impl<C: MotionCheck> Planner<C> {
             Metric::Hops
         };
         self.ex.clear();
-        let mut searches = 0u32;
-        // After the first blocked path, every edge near a request obstacle is
-        // excluded tentatively (from this request-layer position on): one more
-        // search usually finds a path clear of them all.
-        let (mut tentative, mut suspects_tried) = (None, false);
-        loop {
-            if expired(started) {
+        self.verdicts.begin();
+        let report = |out: &mut PlanResponse, v: &Verdicts, bridge_nodes: u32| {
+            out.excluded_edges = v.blocked;
+            out.edges_checked = v.checked;
+            out.bridge_nodes = bridge_nodes;
+        };
+        // The fast search first (labels, no exclusions); only when its path
+        // is blocked, the lazy search over the edges left free, which decides
+        // an edge only when its best path candidate needs it.
+        out.searches = 1;
+        match self.run_search(bs, bg, metric) {
+            Ok(()) => {}
+            Err(PlanError::NoPath { .. }) => {
+                return refuse(out, (Status::NoPath, Detail::None, 0));
+            }
+            // Snapping happened above; the searches return no other error.
+            Err(
+                PlanError::EmptyGraph
+                | PlanError::Dof { .. }
+                | PlanError::StartTooFar { .. }
+                | PlanError::GoalTooFar { .. },
+            ) => return refuse(out, (Status::Internal, Detail::None, 0)),
+        }
+        let mut cut = false;
+        match self.path_free(until) {
+            None => {
+                report(out, &self.verdicts, self.bridge_nodes);
                 return refuse(out, (Status::DeadlineExceeded, Detail::None, 0));
             }
-            if searches >= self.max_searches {
+            Some(true) => {}
+            Some(false) if self.max_searches < 2 => {
+                report(out, &self.verdicts, self.bridge_nodes);
                 return refuse(out, (Status::InCollision, Detail::None, 0));
             }
-            searches += 1;
-            out.searches = searches;
-            out.excluded_edges = self.ex.len() as u32;
-            match self.run_search(bs, bg, metric) {
-                Ok(()) => {}
-                Err(PlanError::NoPath { .. }) => {
-                    if let Some(k) = tentative.take() {
-                        // The broad phase cut too much: decide the suspects
-                        // exactly if they are few, else learn them path by path.
-                        let ids = &self.ex.request_ids()[k..];
-                        let exact = ids.len() <= EXACT_SUSPECTS;
-                        if exact {
-                            self.suspects.clear();
-                            self.suspects.extend_from_slice(ids);
+            Some(false) => {
+                out.searches = 2;
+                let fail = match self.lazy_search(bs, bg, metric, until) {
+                    Searched::Path => None,
+                    Searched::Deadline => Some(Status::DeadlineExceeded),
+                    Searched::Cut => match self.bridge_cut(bs, bg, seed ^ 2, until) {
+                        Ok(m) => {
+                            self.bridge_nodes += m.nodes as u32;
+                            cut = true;
+                            None
                         }
-                        self.ex.truncate(k);
-                        if exact {
-                            for (n, &e) in self.suspects.iter().enumerate() {
-                                if n % 16 == 0 && expired(started) {
-                                    return refuse(
-                                        out,
-                                        (Status::DeadlineExceeded, Detail::None, 0),
-                                    );
-                                }
-                                if !self.checker.edge_free(&self.file, e) {
-                                    self.ex.insert(e);
-                                }
-                            }
+                        Err(BridgeFail::Deadline) => Some(Status::DeadlineExceeded),
+                        Err(BridgeFail::Exhausted | BridgeFail::NoRoot) => {
+                            Some(Status::InCollision)
                         }
-                        continue;
-                    }
-                    let st = if self.ex.is_empty() {
-                        Status::NoPath
-                    } else {
-                        Status::InCollision
-                    };
+                    },
+                };
+                report(out, &self.verdicts, self.bridge_nodes);
+                if let Some(st) = fail {
                     return refuse(out, (st, Detail::None, 0));
                 }
-                // Snapping happened above; the searches return no other error.
-                Err(
-                    PlanError::EmptyGraph
-                    | PlanError::Dof { .. }
-                    | PlanError::StartTooFar { .. }
-                    | PlanError::GoalTooFar { .. },
-                ) => return refuse(out, (Status::Internal, Detail::None, 0)),
-            }
-            if self.path.len() + 2 + extra > MAX_WAYPOINTS {
-                return refuse(out, (Status::PathTooLong, Detail::None, 0));
-            }
-            if !self.exclude_bad_edges() {
-                break;
-            }
-            if !suspects_tried {
-                suspects_tried = true;
-                let k = self.ex.len();
-                if self.checker.exclude_suspects(&self.file, &mut self.ex) > 0 {
-                    tentative = Some(k);
+                // Every edge of the path was decided free or cleared by the
+                // broad phase; this pass reads those verdicts again.
+                if !cut && self.path_free(until) != Some(true) {
+                    return refuse(out, (Status::DeadlineExceeded, Detail::None, 0));
                 }
             }
+        }
+        report(out, &self.verdicts, self.bridge_nodes);
+        if cut {
+            // The bridge's rows (bs … bg) stand for the path; the neurons
+            // it joins are the path's ends.
+            self.path.clear();
+            self.path.extend_from_slice(&[bs, bg]);
+        }
+        let body = if cut {
+            self.bridge.path().len()
+        } else {
+            self.path.len()
+        };
+        if body + 2 + extra > MAX_WAYPOINTS {
+            return refuse(out, (Status::PathTooLong, Detail::None, 0));
         }
         if expired(started) {
             return refuse(out, (Status::DeadlineExceeded, Detail::None, 0));
         }
-        // Start, its bridge, path neurons, the goal's bridge, goal, straight
-        // into the response.
+        // Start, its bridge, path neurons (or the cut's bridge), the goal's
+        // bridge, goal, straight into the response.
         out.waypoints[0][..dof].copy_from_slice(&req.start[..dof]);
         let mut row = 1;
         let sb = &self.start_bridge;
@@ -439,19 +443,29 @@ impl<C: MotionCheck> Planner<C> {
             out.waypoints[row][..dof].copy_from_slice(&r[..dof]);
             row += 1;
         }
-        for &i in &self.path {
-            out.waypoints[row][..dof].copy_from_slice(self.file.weight_f32(i as usize));
-            row += 1;
+        if cut {
+            for r in self.bridge.path() {
+                out.waypoints[row][..dof].copy_from_slice(&r[..dof]);
+                row += 1;
+            }
+        } else {
+            for &i in &self.path {
+                out.waypoints[row][..dof].copy_from_slice(self.file.weight_f32(i as usize));
+                row += 1;
+            }
         }
         let mut bridged = if sb.is_empty() { 0 } else { DONE_BRIDGED_START };
-        if goal_bridged {
+        if !self.goal_bridge.is_empty() {
             // goal … neuron, walked backwards.
-            let gb = self.bridge.path();
+            let gb = &self.goal_bridge;
             for r in gb.iter().rev().skip(1).take(inner(gb)) {
                 out.waypoints[row][..dof].copy_from_slice(&r[..dof]);
                 row += 1;
             }
             bridged |= DONE_BRIDGED_GOAL;
+        }
+        if cut {
+            bridged |= DONE_BRIDGED_CUT;
         }
         out.waypoints[row][..dof].copy_from_slice(&req.goal[..dof]);
         // Smoothing (its checks are this checker's) and timing, within the deadline.
@@ -567,10 +581,29 @@ mod tests {
         assert_eq!(out.status(), Status::Ok);
         assert_eq!(out.waypoint(2), &[0.0, 1.0]);
         assert_eq!((out.searches, out.excluded_edges), (2, 1));
-        let mut p = planner(&square(), &lim, boxes([-0.5, 0.4], [1.5, 0.6]));
+        // A wall across both ways: without a bridge, IN_COLLISION; with
+        // one, a way around the wall whose every segment is free.
+        let wall = boxes([-0.5, 0.4], [1.5, 0.6]);
+        let mut p = planner(&square(), &lim, wall.clone()).with_bridge_nodes(0);
         let out = plan(&mut p, &[0.0, 0.0], &[1.0, 1.0]);
         assert_eq!(out.status(), Status::InCollision);
         assert_eq!(out.detail, Detail::None as u32);
+        assert_eq!(out.done_flags & DONE_BRIDGED_CUT, 0);
+        let mut check = wall.clone();
+        let mut p = planner(&square(), &lim, wall);
+        let out = plan(&mut p, &[0.0, 0.0], &[1.0, 1.0]);
+        assert_eq!(out.status(), Status::Ok);
+        assert_eq!(out.done_flags & DONE_BRIDGED_CUT, DONE_BRIDGED_CUT);
+        assert!(out.bridge_nodes > 0 && out.edges_checked >= 3);
+        let row = |i: usize| [out.waypoints[i][0] as f64, out.waypoints[i][1] as f64];
+        let n = out.n_waypoints as usize;
+        assert_eq!((row(0), row(n - 1)), ([0.0, 0.0], [1.0, 1.0]));
+        for i in 0..n - 1 {
+            assert!(
+                check.segment_free(&row(i), &row(i + 1)).is_ok(),
+                "segment {i}"
+            );
+        }
         // The next request starts with no exclusions again.
         let out = plan(&mut p, &[0.0, 0.0], &[1.0, 0.0]);
         assert_eq!((out.status(), out.searches), (Status::Ok, 1));
