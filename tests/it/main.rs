@@ -39,6 +39,7 @@ mod oracle_som;
 mod plan_bridge;
 mod plan_reduction_wavefront;
 mod plan_search_exact;
+mod planner_obstacles;
 mod planner_safety;
 mod planner_scene_edges;
 mod service_bench;

@@ -256,10 +256,13 @@ fn the_command_line_plans_and_benches_with_obstacles() {
         "{j}"
     );
 
-    // `bench --obstacles N` (random boxes near the barrier) and
-    // `--obstacle-on-path` against the service: every request answered, never
+    // `bench --obstacles random N` (random boxes near the barrier) and
+    // `--obstacles on-path` against the service: every request answered, never
     // refused as invalid, some planned around their obstacles.
-    for extra in [&["--obstacles", "4"][..], &["--obstacle-on-path"][..]] {
+    for extra in [
+        &["--obstacles", "random", "4"][..],
+        &["--obstacles", "on-path"][..],
+    ] {
         let mut args = vec![
             "bench",
             "--json",
@@ -282,6 +285,10 @@ fn the_command_line_plans_and_benches_with_obstacles() {
         assert!(j["statuses"]["OK"].as_u64().unwrap() > 0, "{extra:?}: {j}");
         assert!(
             j["excluded_edges"]["max"].as_u64().unwrap() > 0,
+            "{extra:?}: {j}"
+        );
+        assert!(
+            j["edges_checked"]["max"].as_u64().unwrap() > 0,
             "{extra:?}: {j}"
         );
     }
