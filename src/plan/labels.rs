@@ -540,6 +540,8 @@ pub enum LazyEnd {
     NoPath,
     /// [`LazyEdges::decide`] stopped the search.
     Stopped,
+    /// The search settled its budget of nodes without an answer.
+    Budget,
 }
 
 /// Lazy A\* (Cohen, Phillips & Likhachev's lazy weighted A\* with weight 1):
@@ -550,8 +552,9 @@ pub enum LazyEnd {
 /// least cost among such paths (`h` consistent: the proof of A\* carries over,
 /// since an entry is settled only after its edge was found free). Edges in
 /// `ex` are skipped; a decided-blocked edge is not inserted there (the caller
-/// keeps its verdicts). Uses `sc` and `heap` (no allocation within their
-/// capacity: `heap` needs room for one entry per directed edge).
+/// keeps its verdicts). At most `budget` nodes are settled. Uses `sc` and
+/// `heap` (no allocation within their capacity: `heap` needs room for one
+/// entry per directed edge).
 #[allow(clippy::too_many_arguments)]
 pub fn lazy_astar(
     g: &impl GraphView,
@@ -561,11 +564,11 @@ pub fn lazy_astar(
     heap: &mut Vec<LazyEntry>,
     ex: &Exclusion,
     edges: &mut impl LazyEdges,
-    s: u32,
-    t: u32,
+    (s, t, budget): (u32, u32, usize),
     out: &mut Vec<u32>,
 ) -> LazyEnd {
     out.clear();
+    let mut settled = 0usize;
     sc.ensure(g.n_neurons());
     sc.begin();
     heap.clear();
@@ -600,6 +603,10 @@ pub fn lazy_astar(
         } else {
             sc.cost[x.via as usize] + edge_cost(g, metric, x.via as usize, u as usize)
         };
+        if settled == budget {
+            return LazyEnd::Budget;
+        }
+        settled += 1;
         sc.set_mark(u as usize);
         sc.visit(u as usize, 0, x.via);
         sc.cost[u as usize] = gu;

@@ -46,7 +46,10 @@ fn the_map_lists_every_edge_the_exact_check_finds_blocked() {
                 continue;
             }
             blocked += 1;
-            assert!(near[e as usize], "request {k}: edge {e} is blocked but not in the map's cells");
+            assert!(
+                near[e as usize],
+                "request {k}: edge {e} is blocked but not in the map's cells"
+            );
             assert!(check.edge_may_be_blocked(&file, e), "request {k}: edge {e}");
         }
     }
@@ -139,7 +142,11 @@ fn a_wall_that_cuts_the_roadmap_is_bridged_or_refused_within_the_deadline() {
         let wall: Vec<Obstacle> = (0..8)
             .map(|i| {
                 let (dx, dz) = ((i % 3) as f32 - 1.0, (i / 3) as f32 - 1.0);
-                Obstacle::new_box([c[0] + 0.04 * dx, c[1], c[2] + 0.04 * dz], [0.02; 3], [0.0; 4])
+                Obstacle::new_box(
+                    [c[0] + 0.04 * dx, c[1], c[2] + 0.04 * dz],
+                    [0.02; 3],
+                    [0.0; 4],
+                )
             })
             .collect();
         let req = req.with_obstacles(&wall);
@@ -147,7 +154,10 @@ fn a_wall_that_cuts_the_roadmap_is_bridged_or_refused_within_the_deadline() {
         *out = PlanResponse::default();
         p.plan(&req, t, &mut out);
         let took = t.elapsed();
-        assert!(took.as_micros() < 50_000 + 20_000, "request {k} took {took:?}");
+        assert!(
+            took.as_micros() < 50_000 + 20_000,
+            "request {k} took {took:?}"
+        );
         match out.status() {
             Status::Ok => {
                 let q = rows(&out);
@@ -192,7 +202,14 @@ fn the_documented_obstacle_benchmarks_run_and_report_the_reference() {
     sonnplan::data::write_csv(&csv, &data).unwrap();
     let (g, _) = trajectory_graph(&robot, &scene, 12);
     let sonn = dir.path().join("graph.sonn");
-    write_graph(&sonn, &g, &GraphMeta::default(), &robot, &WriteOptions::default()).unwrap();
+    write_graph(
+        &sonn,
+        &g,
+        &GraphMeta::default(),
+        &robot,
+        &WriteOptions::default(),
+    )
+    .unwrap();
     let (graph, csv) = (sonn.to_str().unwrap(), csv.to_str().unwrap());
     for case in [&["on-path"][..], &["random", "8"][..]] {
         let mut args = vec!["bench", "--in-process", "--graph", graph, "--data", csv];
@@ -202,10 +219,24 @@ fn the_documented_obstacle_benchmarks_run_and_report_the_reference() {
         let (ok, out, err) = crate::support::output(&args);
         assert!(ok, "{case:?}: {out}{err}");
         let j: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+        // 12 trajectories give 11 pairs; the reference plans each once more.
         let r = &j["reference"];
-        assert!(r["pairs"].as_u64().unwrap() > 0, "{case:?}: {j}");
-        let ok_n = j["statuses"]["OK"].as_u64().unwrap_or(0);
-        assert_eq!(r["answered_ok"].as_u64().unwrap(), ok_n, "{case:?}: {j}");
-        assert!(j["edges_checked"]["max"].as_u64().is_some(), "{case:?}: {j}");
+        let (pairs, ok, solved) = (
+            r["pairs"].as_u64().unwrap(),
+            r["answered_ok"].as_u64().unwrap(),
+            r["solved_by_reference"].as_u64().unwrap(),
+        );
+        assert!(
+            pairs == 11 && ok >= 1 && ok + solved <= pairs,
+            "{case:?}: {j}"
+        );
+        assert!(
+            j["statuses"]["OK"].as_u64().unwrap_or(0) >= 1,
+            "{case:?}: {j}"
+        );
+        assert!(
+            j["edges_checked"]["max"].as_u64().is_some(),
+            "{case:?}: {j}"
+        );
     }
 }

@@ -151,6 +151,11 @@ impl<C: MotionCheck> LazyEdges for Decide<'_, C> {
     }
 }
 
+/// Nodes the lazy search settles from the goal before it searches from the
+/// start: about a walled-off end's side of the demo graph (a detour settles
+/// 700–3 000, a cut the whole other side, up to 9 800).
+pub const BACKWARD_SETTLES: usize = 2048;
+
 /// How the search over the edges a request leaves free ended.
 pub(super) enum Searched {
     /// A path in `Planner::path`, every edge free.
@@ -189,7 +194,10 @@ impl<C: MotionCheck> Planner<C> {
 
     /// The best path from `bs` to `bg` in `metric` over the edges this
     /// request leaves free (exact: lazy A* with the file's labels or
-    /// landmarks as the bound where they hold every searched edge).
+    /// landmarks as the bound where they hold every searched edge). First
+    /// from `bg`, for at most [`BACKWARD_SETTLES`] nodes: a walled-off goal
+    /// is proved cut off at the cost of its own side, not the whole graph;
+    /// then, keeping every verdict, from `bs` to the end.
     pub(super) fn lazy_search(
         &mut self,
         bs: u32,
@@ -197,9 +205,31 @@ impl<C: MotionCheck> Planner<C> {
         metric: Metric,
         until: Instant,
     ) -> Searched {
+        self.verdicts.read_map(&self.checker, &self.file);
+        let end = match self.lazy_run((bg, bs, BACKWARD_SETTLES), metric, until) {
+            LazyEnd::Found(_) => {
+                self.path.reverse();
+                return Searched::Path;
+            }
+            LazyEnd::Budget => self.lazy_run((bs, bg, usize::MAX), metric, until),
+            other => other,
+        };
+        match end {
+            LazyEnd::Found(_) => Searched::Path,
+            LazyEnd::NoPath => Searched::Cut,
+            LazyEnd::Stopped | LazyEnd::Budget => Searched::Deadline,
+        }
+    }
+
+    /// One lazy A* run `from → to`, settling at most `budget` nodes.
+    fn lazy_run(
+        &mut self,
+        (from, to, budget): (u32, u32, usize),
+        metric: Metric,
+        until: Instant,
+    ) -> LazyEnd {
         let v = self.file.view();
         let bound_ok = self.label_use[metric as usize] != LabelUse::None;
-        self.verdicts.read_map(&self.checker, &self.file);
         let mut d = Decide {
             checker: &mut self.checker,
             file: &self.file,
@@ -207,28 +237,24 @@ impl<C: MotionCheck> Planner<C> {
             until,
         };
         let (sc, heap, ex, path) = (&mut self.sc, &mut self.lazy_heap, &self.ex, &mut self.path);
-        let end = match (metric, bound_ok) {
+        let ends = (from, to, budget);
+        match (metric, bound_ok) {
             (Metric::Hops, true) if self.file.labels().is_some() => {
                 let l = self.file.labels().expect("checked");
-                self.hop_bound.set_goal(&l, bg);
+                self.hop_bound.set_goal(&l, to);
                 let hb = &mut self.hop_bound;
                 let h = |x: u32| hb.bound(&l, x);
-                labels::lazy_astar(&v, h, metric, sc, heap, ex, &mut d, bs, bg, path)
+                labels::lazy_astar(&v, h, metric, sc, heap, ex, &mut d, ends, path)
             }
             (Metric::Length, true) if self.file.landmarks().is_some() => {
                 let l = self.file.landmarks().expect("checked");
-                let h = |x: u32| l.bound(x, bg);
-                labels::lazy_astar(&v, h, metric, sc, heap, ex, &mut d, bs, bg, path)
+                let h = |x: u32| l.bound(x, to);
+                labels::lazy_astar(&v, h, metric, sc, heap, ex, &mut d, ends, path)
             }
             _ => {
                 let h = |_: u32| Some(0.0);
-                labels::lazy_astar(&v, h, metric, sc, heap, ex, &mut d, bs, bg, path)
+                labels::lazy_astar(&v, h, metric, sc, heap, ex, &mut d, ends, path)
             }
-        };
-        match end {
-            LazyEnd::Found(_) => Searched::Path,
-            LazyEnd::NoPath => Searched::Cut,
-            LazyEnd::Stopped => Searched::Deadline,
         }
     }
 
