@@ -46,7 +46,8 @@ impl Grid {
             let a = ((lo[k] - self.origin[k]) / self.cell).floor();
             let b = ((hi[k] - self.origin[k]) / self.cell).floor();
             let top = self.dims[k] as f64 - 1.0;
-            if !(a <= top && b >= 0.0) {
+            // NaN (a non-finite box) misses the grid too.
+            if a.is_nan() || b.is_nan() || a > top || b < 0.0 {
                 return None;
             }
             r[k] = [a.max(0.0) as u32, b.min(top) as u32];
@@ -117,7 +118,7 @@ pub struct BuiltMap {
 /// with cells of `cell_m` metres; `None` without boxes or when the grid would
 /// exceed [`MAX_MAP_CELLS`] or 2³² entries.
 pub fn build(boxes: &[Aabb], n_caps: usize, cell_m: f32) -> Option<BuiltMap> {
-    if boxes.is_empty() || n_caps == 0 || !(cell_m > 0.0) {
+    if boxes.is_empty() || n_caps == 0 || cell_m.is_nan() || cell_m <= 0.0 {
         return None;
     }
     let (mut lo, mut hi) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
