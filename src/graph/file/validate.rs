@@ -524,14 +524,21 @@ impl GraphFile {
                 ));
             }
         }
+        // Edges in ascending order against each cell's ascending list: one
+        // cursor per cell, so every list is walked once (a search per box
+        // and cell took seconds on the demo graph).
         let grid = Grid::of(info);
-        let c = boxes.len() / self.n_edges().max(1);
+        let c = (boxes.len() / self.n_edges().max(1)).max(1);
+        let mut cursor: Vec<u32> = off[..off.len() - 1].to_vec();
+        let mut missing = false;
         for (k, b) in boxes.iter().enumerate() {
-            let edge = (k / c.max(1)) as u32;
-            let mut missing = false;
+            let edge = (k / c) as u32;
             grid.cells_of(b, |cell| {
-                let list = &ids[off[cell] as usize..off[cell + 1] as usize];
-                missing |= list.binary_search(&edge).is_err();
+                let (end, at) = (off[cell + 1], &mut cursor[cell]);
+                while *at < end && ids[*at as usize] < edge {
+                    *at += 1;
+                }
+                missing |= *at == end || ids[*at as usize] != edge;
             });
             if missing {
                 return Err(bad(
