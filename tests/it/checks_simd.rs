@@ -107,7 +107,7 @@ fn motions_the_checker_passes_are_free_when_densely_resampled() {
     for scalar in [false, true] {
         let mut ch = SimdChecker::new(&r, &s).unwrap().force_scalar(scalar);
         let (mut passed, mut refused, mut grazing) = (0, 0, 0);
-        for k in 0..40 {
+        for k in 0..80 {
             let obs = obstacles(100 + k, &mut rng);
             ch.set_request(&request(&obs));
             for _ in 0..4 {
@@ -136,7 +136,7 @@ fn motions_the_checker_passes_are_free_when_densely_resampled() {
             }
         }
         assert!(
-            passed > 20 && refused > 20 && grazing > 1,
+            passed > 40 && refused > 40 && grazing > 3,
             "passed {passed}, refused {refused}, grazing {grazing}"
         );
     }
