@@ -114,7 +114,7 @@ fn motions_the_checker_passes_are_free_when_densely_resampled() {
                 let qa = near_front(&mut rng);
                 let qb: Vec<f64> = qa.iter().map(|v| v + rng.random_range(-0.4..0.4)).collect();
                 let path = [qa.clone(), qb.clone()];
-                let dense = path_clearance(&r, &obs, Some(&s), &path, 1e-3);
+                let dense = path_clearance(&r, &obs, Some(&s), &path, 5e-4);
                 match ch.motion_free(&qa, &qb, HOW) {
                     Ok(()) => {
                         assert!(dense.distance > 0.0, "passed but touches: {dense:?}");
