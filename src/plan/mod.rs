@@ -18,6 +18,7 @@ pub mod export;
 pub mod finish;
 pub mod image;
 pub mod labels;
+mod lazy;
 pub mod planner;
 pub mod reduction;
 pub mod request;
