@@ -377,6 +377,10 @@ impl<C: MotionCheck> Planner<C> {
                 | PlanError::GoalTooFar { .. },
             ) => return refuse(out, (Status::Internal, Detail::None, 0)),
         }
+        // Too long already before any check (a detour is no shorter).
+        if self.path.len() + 2 + extra > MAX_WAYPOINTS {
+            return refuse(out, (Status::PathTooLong, Detail::None, 0));
+        }
         let mut cut = false;
         match self.path_free(until) {
             None => {
