@@ -22,7 +22,6 @@
 //! ([`astar`]): the planner unpacks the label path while nothing is excluded
 //! and runs A\* with the bound after an exclusion.
 
-pub use super::lazy::{lazy_astar, HopBound, LazyEdges, LazyEnd, LazyEntry, NO_EDGE};
 use super::search::{Exclusion, Scratch};
 use super::GraphView;
 use crate::graph::file::{LabelEntry, Labels, SELF_SLOT};

@@ -1,5 +1,5 @@
 //! Lazy A* over edges that may be blocked (request obstacles) and the hop
-//! bound it searches with; re-exported by [`super::labels`].
+//! bound it searches with (the heap and edge costs of [`super::labels`]).
 
 use super::labels::{edge_cost, key, pop, push, Keyed, Metric};
 use super::search::{Exclusion, Scratch};

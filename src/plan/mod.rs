@@ -18,7 +18,7 @@ pub mod export;
 pub mod finish;
 pub mod image;
 pub mod labels;
-mod lazy;
+pub mod lazy;
 pub mod limits;
 pub mod planner;
 pub mod reduction;

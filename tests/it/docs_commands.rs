@@ -124,6 +124,9 @@ esac\n",
             .env("PATH", &path)
             .env("SONNPLAN_RUNTIME_DIR", &run_dir)
             .env("PIP_DISABLE_PIP_VERSION_CHECK", "1")
+            // The documented rpath decides which C library loads, as for a
+            // user; Cargo's LD_LIBRARY_PATH would put target/<profile> first.
+            .env_remove("LD_LIBRARY_PATH")
             .stdin(Stdio::null());
         c
     };

@@ -74,7 +74,13 @@ fn build_example(dir: &Path, cpp: bool) -> PathBuf {
 
 /// Runs an example; returns (exit code, stdout lines).
 fn run(exe: &Path, args: &[&str]) -> (i32, Vec<String>) {
-    let out = Command::new(exe).args(args).output().unwrap();
+    // Cargo's LD_LIBRARY_PATH names target/<profile> before deps/ and would win
+    // over the example's rpath: a library left there by an older build loads.
+    let out = Command::new(exe)
+        .args(args)
+        .env_remove("LD_LIBRARY_PATH")
+        .output()
+        .unwrap();
     let text = String::from_utf8(out.stdout).unwrap();
     (
         out.status.code().unwrap_or(-1),

@@ -17,7 +17,8 @@ use super::Planner;
 use crate::graph::GraphFile;
 use crate::plan::bridge::{BridgeFail, Meet};
 use crate::plan::check::MotionCheck;
-use crate::plan::labels::{self, LazyEdges, LazyEnd, Metric};
+use crate::plan::labels::Metric;
+use crate::plan::lazy::{self, LazyEdges, LazyEnd};
 
 /// The per-request verdicts of decided edges: `mark[e] >> 1 == stamp` when
 /// edge `e` was decided in this request, bit 0 then says free.
@@ -244,16 +245,16 @@ impl<C: MotionCheck> Planner<C> {
                 self.hop_bound.set_goal(&l, to);
                 let hb = &mut self.hop_bound;
                 let h = |x: u32| hb.bound(&l, x);
-                labels::lazy_astar(&v, h, metric, sc, heap, ex, &mut d, ends, path)
+                lazy::lazy_astar(&v, h, metric, sc, heap, ex, &mut d, ends, path)
             }
             (Metric::Length, true) if self.file.landmarks().is_some() => {
                 let l = self.file.landmarks().expect("checked");
                 let h = |x: u32| l.bound(x, to);
-                labels::lazy_astar(&v, h, metric, sc, heap, ex, &mut d, ends, path)
+                lazy::lazy_astar(&v, h, metric, sc, heap, ex, &mut d, ends, path)
             }
             _ => {
                 let h = |_: u32| Some(0.0);
-                labels::lazy_astar(&v, h, metric, sc, heap, ex, &mut d, ends, path)
+                lazy::lazy_astar(&v, h, metric, sc, heap, ex, &mut d, ends, path)
             }
         }
     }
