@@ -197,16 +197,13 @@ fn a_motion_that_grazes_a_sphere_between_naive_samples_is_caught() {
 #[test]
 fn the_checks_benchmark_runs_as_documented_and_reports_both_checkers() {
     // docs/service.md: `sonnplan bench --checks [--requests N] [--json]`.
-    let out = crate::support::process::sonnplan()
-        .args(["bench", "--checks", "--requests", "40", "--json"])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let j = crate::support::process::json_ok(crate::support::process::sonnplan().args([
+        "bench",
+        "--checks",
+        "--requests",
+        "40",
+        "--json",
+    ]));
     assert!(j["lanes"].as_u64().unwrap() >= 1, "{j}");
     let runs = j["runs"].as_array().unwrap();
     let boxes: Vec<u64> = runs.iter().map(|r| r["boxes"].as_u64().unwrap()).collect();

@@ -69,16 +69,8 @@ fn example_controller_and_latency_client() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("NO_PATH"));
 
-    let out = Command::new(&latency)
-        .args(["--json", "--requests", "300", "--prefix", &prefix])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let j =
+        json_ok(Command::new(&latency).args(["--json", "--requests", "300", "--prefix", &prefix]));
     assert_eq!(j["requests"], 300);
     assert_eq!(j["errors"], 0);
 }

@@ -259,6 +259,18 @@ pub fn versions_seen(j: &serde_json::Value) -> Vec<u64> {
         .collect()
 }
 
+/// Runs `c` to its end; asserts it succeeded (its stderr as the message) and
+/// returns its stdout parsed as JSON.
+pub fn json_ok(c: &mut Command) -> serde_json::Value {
+    let out = c.output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
 /// The peak resident memory of a process (kB, `VmHWM`).
 pub fn peak_rss_kb(pid: u32) -> u64 {
     let s = std::fs::read_to_string(format!("/proc/{pid}/status")).unwrap();
