@@ -28,16 +28,8 @@ pub fn segment_collides(scene: &Scene, a: &[f64], b: &[f64]) -> bool {
 }
 
 /// The timed trajectory of `r` (`FLAG_TIMED` done) sampled every millisecond
-/// of its duration with [`Trajectory::sample`], as a client executes it; the
-/// last sample at the end.
+/// of its duration, as a client executes it ([`super::trajectory::executed_states`]).
 pub fn executed_states(r: &PlanResponse) -> Vec<Vec<f64>> {
     let t = Trajectory::from_response(r).expect("a timed OK response");
-    let dof = t.dof();
-    let n = (t.duration() / 1e-3).ceil() as usize;
-    (0..=n)
-        .map(|k| {
-            let at = (k as f64 * 1e-3).min(t.duration());
-            t.sample(at).q[..dof].to_vec()
-        })
-        .collect()
+    super::trajectory::executed_states(&t, 1000.0)
 }
