@@ -3,15 +3,20 @@
 //! Deterministic stages, each segment they introduce passing the planner's
 //! [`MotionCheck::shortcut_free`] (whole arm against the scene and the
 //! request's obstacles, with the clearance the stored edges were checked
-//! with, so that shortcuts pulled onto an obstacle do not graze it):
+//! with, so that shortcuts pulled onto an obstacle do not graze it). Only
+//! new segments are checked: a sub-segment of a checked segment (the legs a
+//! cut leaves) is not checked again, and neither are the graph's own edges
+//! between the shortcuts (checked at export and per request).
 //!
 //! 1. **Shortcut, coarse.** From the current corner, a binary search over the
 //!    later waypoints for the farthest one a free straight segment reaches
 //!    (the goal is tried first); O(log n) checks per corner. It assumes
 //!    reachability falls off with distance along the path; where it does not,
 //!    it finds a nearer shortcut, never a wrong one.
-//! 2. **Shortcut, exact greedy.** On the few corners left: the farthest later
-//!    corner reachable, tried from the far end.
+//! 2. **Shortcut, exact greedy** (off by default, [`Passes::exact`]: on the
+//!    demo graph's cross-barrier pairs it never shortened a path the coarse
+//!    pass left). On the few corners left: the farthest later corner
+//!    reachable, tried from the far end.
 //! 3. **Corner cutting.** A corner `c` between `p` and `q` is replaced by
 //!    `a = c + t(p − c)` and `b = c + t(q − c)` if `a → b` is free (`t` = 1/2,
 //!    then 1/4); a few passes. `p → a` and `b → q` lie on segments already
@@ -23,8 +28,10 @@
 //!    never lengthens the path; it pulls the corners that cutting left (and
 //!    the ones it made) towards the taut path around the obstacle, a
 //!    discrete elastic band under the checker. Gauss–Seidel order (a moved
-//!    corner is the next one's `p`).
+//!    corner is the next one's `p`); a corner whose moves all failed is not
+//!    tried again until a neighbour moves (the checks are deterministic).
 //!
+//! Cuts and moves that would save less than [`MIN_GAIN`] are not checked.
 //! The next waypoint is always reachable (the path's own, checked segment), so
 //! every stage keeps a complete path, and by the triangle inequality none
 //! lengthens it. Candidates go straight to the sweep check: the vectorized
@@ -33,13 +40,14 @@
 //! (once a cheap early reject) cost more than they saved.
 //!
 //! The work is in place (rows are compacted or shifted inside the caller's
-//! buffer) and bounded by a deadline checked before every check: on expiry
-//! the current path, always complete and checked, is kept and
+//! buffer) and bounded twice: by a deadline checked before every check and
+//! by at most [`MAX_CHECKS`] checks ([`Passes::max_checks`]). On either, the
+//! current path, always complete and checked, is kept and
 //! [`Smoothed::finished`] is false.
 
 use std::time::Instant;
 
-use sonnplan_ipc::MAX_DOF;
+use sonnplan_ipc::{MAX_DOF, MAX_WAYPOINTS};
 
 use super::check::MotionCheck;
 
@@ -47,13 +55,19 @@ use super::check::MotionCheck;
 pub const CUT_PASSES: usize = 2;
 /// Fractions tried per corner, largest first.
 pub const CUT_FRACTIONS: [f32; 2] = [0.5, 0.25];
-/// A corner whose cut at `t = 1/2` would save less joint-space length (rad)
-/// than this is left alone (not worth a check).
-pub const MIN_CUT_GAIN: f32 = 1e-3;
-/// Relaxation passes after corner cutting.
-pub const RELAX_PASSES: usize = 3;
+/// A cut or relaxation move that would save less joint-space length (rad)
+/// than this is not tried (not worth a check: on the demo graph's
+/// cross-barrier pairs 0.01 instead of 0.001 saves a quarter of the checks
+/// and leaves the mean length the same).
+pub const MIN_GAIN: f32 = 1e-2;
+/// Relaxation passes after corner cutting (a corner whose moves failed is
+/// tried again only after a neighbour moved, so later passes are cheap).
+pub const RELAX_PASSES: usize = 4;
 /// Fractions of the way to the neighbours' midpoint tried per corner, largest first.
 pub const RELAX_FRACTIONS: [f32; 2] = [0.5, 0.25];
+/// Most segment checks one [`smooth`] makes: the worst case by design
+/// (a typical cross-barrier path on the demo graph needs about 30).
+pub const MAX_CHECKS: u32 = 64;
 
 /// What [`smooth`] did.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -64,6 +78,12 @@ pub struct Smoothed {
     pub finished: bool,
     /// Full segment checks made.
     pub checks: u32,
+    /// Of those, per stage (module doc order).
+    pub stage_checks: [u32; 4],
+    /// Stopped at [`Passes::max_checks`] (the path is complete, partly smoothed).
+    pub budget_spent: bool,
+    /// The check budget of this run ([`Passes::max_checks`]).
+    budget: u32,
 }
 
 #[inline]
@@ -86,7 +106,8 @@ fn widen(q: &[f32]) -> [f64; MAX_DOF] {
     w
 }
 
-/// Checks `a → b`; `None` once the deadline has passed.
+/// Checks `a → b`; `None` once the deadline has passed or the check budget
+/// (`out.budget`) is spent.
 fn try_segment<C: MotionCheck + ?Sized>(
     a: &[f32],
     b: &[f32],
@@ -94,6 +115,10 @@ fn try_segment<C: MotionCheck + ?Sized>(
     check: &mut C,
     out: &mut Smoothed,
 ) -> Option<bool> {
+    if out.checks >= out.budget {
+        out.budget_spent = true;
+        return None;
+    }
     if Instant::now() >= until {
         return None;
     }
@@ -161,9 +186,26 @@ fn shortcut_pass<C: MotionCheck + ?Sized>(
     Ok(w + 1)
 }
 
+fn mark(stuck: &mut [bool], k: usize, v: bool) {
+    if let Some(s) = stuck.get_mut(k) {
+        *s = v;
+    }
+}
+
+/// What relaxation keeps between passes.
+struct RelaxState {
+    /// Corners whose moves failed since a neighbour last moved.
+    stuck: [bool; MAX_WAYPOINTS],
+    /// [`Passes::min_gain`].
+    min_gain: f32,
+}
+
 /// One relaxation pass over `rows[..n]` (stage 4); `None` once the
 /// deadline passed (the path is complete: a corner moves only after both its
-/// new segments passed), else whether a corner moved.
+/// new segments passed), else whether a corner moved. `stuck[k]`: corner `k`
+/// failed every move and neither neighbour has moved since, so the same
+/// (deterministic) checks would fail again and are skipped; a move clears
+/// its neighbours' marks.
 fn relax_pass<C: MotionCheck + ?Sized>(
     rows: &mut [[f32; MAX_DOF]],
     n: usize,
@@ -171,9 +213,15 @@ fn relax_pass<C: MotionCheck + ?Sized>(
     until: Instant,
     check: &mut C,
     out: &mut Smoothed,
+    st: &mut RelaxState,
 ) -> Option<bool> {
+    let (stuck, min_gain) = (&mut st.stuck, st.min_gain);
     let mut moved = false;
     for k in 1..n.saturating_sub(1) {
+        // Rows beyond MAX_WAYPOINTS (a longer buffer) are never marked.
+        if stuck.get(k) == Some(&true) {
+            continue;
+        }
         let (p, c, q) = (rows[k - 1], rows[k], rows[k + 1]);
         let legs = |x: &[f32]| dist(&p[..dof], x) + dist(x, &q[..dof]);
         let toward = |t: f32| {
@@ -183,9 +231,10 @@ fn relax_pass<C: MotionCheck + ?Sized>(
             }
             x
         };
-        if legs(&c[..dof]) - legs(&toward(RELAX_FRACTIONS[0])[..dof]) < MIN_CUT_GAIN {
+        if legs(&c[..dof]) - legs(&toward(RELAX_FRACTIONS[0])[..dof]) < min_gain {
             continue;
         }
+        mark(stuck, k, true);
         for t in RELAX_FRACTIONS {
             let x = toward(t);
             // f32 rounding may break the convexity argument by an ulp: keep
@@ -199,11 +248,40 @@ fn relax_pass<C: MotionCheck + ?Sized>(
             if try_segment(&x[..dof], &q[..dof], until, check, out)? {
                 rows[k] = x;
                 moved = true;
+                for i in k - 1..=k + 1 {
+                    mark(stuck, i, false);
+                }
                 break;
             }
         }
     }
     Some(moved)
+}
+
+/// How many passes of each stage [`smooth_with`] runs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Passes {
+    /// Run the exact greedy shortcut after the binary one.
+    pub exact: bool,
+    /// Corner-cutting passes.
+    pub cut: usize,
+    /// Relaxation passes.
+    pub relax: usize,
+    /// Least length (rad) a cut or move must save to be checked.
+    pub min_gain: f32,
+    /// Most segment checks.
+    pub max_checks: u32,
+}
+
+impl Passes {
+    /// What [`smooth`] runs.
+    pub const DEFAULT: Passes = Passes {
+        exact: false,
+        cut: CUT_PASSES,
+        relax: RELAX_PASSES,
+        min_gain: MIN_GAIN,
+        max_checks: MAX_CHECKS,
+    };
 }
 
 /// Smooths the path `rows[..n]` (each row `dof` long) in place and reports
@@ -217,16 +295,35 @@ pub fn smooth<C: MotionCheck + ?Sized>(
     until: Instant,
     check: &mut C,
 ) -> Smoothed {
+    smooth_with(rows, n, dof, until, check, &Passes::DEFAULT)
+}
+
+/// [`smooth`] with these passes.
+pub fn smooth_with<C: MotionCheck + ?Sized>(
+    rows: &mut [[f32; MAX_DOF]],
+    n: usize,
+    dof: usize,
+    until: Instant,
+    check: &mut C,
+    passes: &Passes,
+) -> Smoothed {
     let mut out = Smoothed {
         n,
+        budget: passes.max_checks,
         ..Smoothed::default()
     };
     if n < 3 {
         out.finished = true;
         return out;
     }
-    for binary in [true, false] {
-        match shortcut_pass(rows, out.n, dof, until, binary, check, &mut out) {
+    for (stage, binary) in [true, false].into_iter().enumerate() {
+        if !binary && !passes.exact {
+            break;
+        }
+        let before = out.checks;
+        let r = shortcut_pass(rows, out.n, dof, until, binary, check, &mut out);
+        out.stage_checks[stage] = out.checks - before;
+        match r {
             Ok(m) => out.n = m,
             Err(m) => {
                 out.n = m;
@@ -234,8 +331,9 @@ pub fn smooth<C: MotionCheck + ?Sized>(
             }
         }
     }
+    let before = out.checks;
     let mut n = out.n;
-    for _ in 0..CUT_PASSES {
+    for _ in 0..passes.cut {
         let mut cut_any = false;
         let mut k = 1;
         while k + 1 < n && n < rows.len() {
@@ -251,7 +349,7 @@ pub fn smooth<C: MotionCheck + ?Sized>(
             let (a, b) = cut(0.5);
             let gain = dist(&a[..dof], &c[..dof]) + dist(&c[..dof], &b[..dof])
                 - dist(&a[..dof], &b[..dof]);
-            if gain >= MIN_CUT_GAIN {
+            if gain >= passes.min_gain {
                 for t in CUT_FRACTIONS {
                     let (a, b) = cut(t);
                     match try_segment(&a[..dof], &b[..dof], until, check, &mut out) {
@@ -276,13 +374,21 @@ pub fn smooth<C: MotionCheck + ?Sized>(
             break;
         }
     }
-    for _ in 0..RELAX_PASSES {
-        match relax_pass(rows, n, dof, until, check, &mut out) {
+    out.stage_checks[2] = out.checks - before;
+    let before = out.checks;
+    let mut st = RelaxState {
+        stuck: [false; MAX_WAYPOINTS],
+        min_gain: passes.min_gain,
+    };
+    for _ in 0..passes.relax {
+        out.stage_checks[3] = out.checks - before;
+        match relax_pass(rows, n, dof, until, check, &mut out, &mut st) {
             None => return out,
             Some(false) => break,
             Some(true) => {}
         }
     }
+    out.stage_checks[3] = out.checks - before;
     out.finished = true;
     out
 }
@@ -370,20 +476,23 @@ mod tests {
         // (0,0) → (1,3) → (2,0) over the wall x ∈ [0.9, 1.1], y < 1.
         let mut r = rows(&[[0.0, 0.0], [1.0, 3.0], [2.0, 0.0]]);
         let mut c = wall();
-        let mut out = Smoothed::default();
+        let mut out = Smoothed {
+            budget: MAX_CHECKS,
+            ..Smoothed::default()
+        };
+        let mut st = RelaxState {
+            stuck: [false; MAX_WAYPOINTS],
+            min_gain: MIN_GAIN,
+        };
+        let mut pass =
+            |r: &mut [[f32; MAX_DOF]]| relax_pass(r, 3, 2, later(), &mut c, &mut out, &mut st);
         let mut lengths = vec![path_length(&r[..3], 2)];
         // Halfway to the neighbours' midpoint (1, 0): (1, 1.5) is free.
-        assert_eq!(
-            relax_pass(&mut r, 3, 2, later(), &mut c, &mut out),
-            Some(true)
-        );
+        assert_eq!(pass(&mut r), Some(true));
         assert_eq!(r[1][..2], [1.0, 1.5]);
         lengths.push(path_length(&r[..3], 2));
         // (1, 0.75) would cross the wall at x = 0.9; a quarter, (1, 1.125), does not.
-        assert_eq!(
-            relax_pass(&mut r, 3, 2, later(), &mut c, &mut out),
-            Some(true)
-        );
+        assert_eq!(pass(&mut r), Some(true));
         assert_eq!(r[1][..2], [1.0, 1.125]);
         lengths.push(path_length(&r[..3], 2));
         assert!(lengths.windows(2).all(|w| w[1] < w[0]), "{lengths:?}");

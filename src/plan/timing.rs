@@ -37,7 +37,8 @@
 //! the rest of each leg, and the schedule is refitted; after [`MAX_SHRINKS`]
 //! the waypoint becomes a stop
 //! (the row is repeated, the arm halts on it exactly). Blends are re-checked
-//! whenever a refit moved them. When the deadline passes before every blend
+//! whenever a refit moved them. When the deadline passes (or
+//! [`MAX_CHORD_CHECKS`] are spent) before every blend
 //! is checked, every waypoint becomes a stop (rest to rest on the checked
 //! segments, nothing left to check); a path too long for that (more than
 //! half of `MAX_WAYPOINTS`) is then not timed.
@@ -70,6 +71,10 @@ pub const ALONG_SEGMENT_M: f64 = 1e-5;
 pub const MIN_SPLIT: f64 = 0.01;
 /// How much longer than its blend windows need a split corner's slow part is made.
 pub const SPLIT_ROOM: f64 = 1.1;
+/// Most blend checks (chords) one [`time_path`] makes before every waypoint
+/// becomes a stop: the worst case by design (a typical cross-barrier path
+/// on the demo graph needs about 15).
+pub const MAX_CHORD_CHECKS: u32 = 512;
 /// Passes of per-segment refitting before all segments are slowed together.
 pub const FIT_PASSES: usize = 8;
 
@@ -82,7 +87,8 @@ pub struct Timed {
     pub duration: f64,
     /// Blends checked for collisions.
     pub blend_checks: u32,
-    /// Chord checks those made ([`MotionCheck::shortcut_free`] calls).
+    /// Checks those made ([`MotionCheck::shortcut_free_within`] and
+    /// [`MotionCheck::shortcut_free`] calls, see [`super::blend::blend_free`]).
     pub chord_checks: u32,
     /// Times a colliding blend was made smaller.
     pub shrinks: u32,
@@ -330,7 +336,7 @@ pub fn time_path<C: MotionCheck + ?Sized>(
                 if verified[k].is_some_and(|v| v.near(&bl)) {
                     continue;
                 }
-                if Instant::now() >= until {
+                if Instant::now() >= until || out.chord_checks >= MAX_CHORD_CHECKS {
                     return all_stops(rows, n, lim, times, blends, out);
                 }
                 out.blend_checks += 1;
@@ -677,31 +683,17 @@ mod tests {
         super::super::blend::CHORD_BUDGET_M as f32
     }
 
-    /// Every shortcut collides.
-    struct Nothing;
-
-    impl MotionCheck for Nothing {
-        fn attach(
-            &mut self,
-            _: &crate::graph::GraphFile,
-            _: &mut crate::plan::search::Exclusion,
-        ) -> Result<(), crate::plan::check::CheckError> {
-            Ok(())
-        }
-        fn config_free(&mut self, _: &[f64]) -> Result<(), u32> {
-            Ok(())
-        }
-        fn segment_free(&mut self, _: &[f64], _: &[f64]) -> Result<(), u32> {
-            Err(0)
-        }
-        fn edge_free(&mut self, _: &crate::graph::GraphFile, _: u32) -> bool {
-            true
-        }
+    /// Every motion collides: one joint-space box without bounds.
+    fn nothing() -> crate::plan::check::JointBoxes {
+        crate::plan::check::JointBoxes::new(&[crate::plan::check::JointBox {
+            lo: vec![],
+            hi: vec![],
+        }])
     }
 
     #[test]
     fn a_blend_that_never_fits_becomes_a_stop_and_a_passed_deadline_stops_everywhere() {
-        let o = time(&CORNER, later(), &mut Nothing);
+        let o = time(&CORNER, later(), &mut nothing());
         // The legs split once (their new points are speed changes on the
         // segments, never checked), then the corner shrinks until it stops.
         assert_eq!(

@@ -151,18 +151,31 @@ fn a_blend_that_would_clip_the_barrier_gets_smaller() {
     panic!("no lifted corner over the barrier whose blend clips it");
 }
 
+/// Served over iceoryx2 on a graph of generated training trajectories, from
+/// the first sample of one to the last of the next where the tool is on the
+/// other side of the barrier: smoothed paths keep corners round the barrier,
+/// so the blends (and the non-stop claim) are exercised.
 #[test]
 fn served_smoothed_timed_trajectories_respect_the_limits_and_are_free() {
-    let mut sv = serve_sonn("traj", 400);
+    let mut sv = serve_trajectories("traj");
     let (g, c) = (&sv.graph, &mut sv.client);
     let robot = Robot::ur3();
     let scene = Scene::table_and_barrier();
     let lim = Limits::from_robot(&robot).unwrap();
     let q = |i: usize| g.weight(i).iter().map(|&x| x as f32).collect::<Vec<f32>>();
+    let side = |i: usize| tool_tip(&robot, g.weight(i))[1] > 0.0;
     let (mut oks, mut shorter, mut durations) = (0, 0, vec![]);
-    let (mut corners, mut moving) = (0, 0);
-    for k in 0..20 {
-        let (s, t) = (q(k), q(399 - k));
+    let (mut corners, mut through) = (0, 0);
+    let nt = sv.trajectories.len();
+    for k in 0..nt {
+        let (a, b) = (
+            sv.trajectories[k].start,
+            sv.trajectories[(k + 1) % nt].end - 1,
+        );
+        if side(a) == side(b) {
+            continue;
+        }
+        let (s, t) = (q(a), q(b));
         let raw = ask(c, &PlanRequest::new(k as u64, &s, &t, 1_000_000));
         if raw.status() != Status::Ok {
             continue;
@@ -182,15 +195,18 @@ fn served_smoothed_timed_trajectories_respect_the_limits_and_are_free() {
         let (pv, pa) = check_limits_1khz(&tr, &lim);
         assert!(pv <= 1.0 && pa <= 1.0);
         assert_rest_at_ends(&tr, &s, &t);
-        // Non-stop: moving at some interior waypoint's time (where a corner
-        // is left and no row repeats, i.e. no stop).
+        // Non-stop: no row repeats (no stop) and the arm is moving at every
+        // interior waypoint's time.
         let stops = r.waypoints[..n].windows(2).any(|w| w[0] == w[1]);
-        if n > 2 && !stops {
+        if n > 2 {
             corners += 1;
-            moving += usize::from((1..n - 1).any(|i| {
-                let st = tr.sample(r.times[i] as f64);
-                st.qd[..6].iter().any(|v| v.abs() > 0.05)
-            }));
+            through += usize::from(
+                !stops
+                    && (1..n - 1).all(|i| {
+                        let st = tr.sample(r.times[i] as f64);
+                        st.qd[..6].iter().any(|v| v.abs() > 0.05)
+                    }),
+            );
         }
         // The executed curve, re-checked densely: free for the whole arm.
         let cl = curve_clearance(&scene, &tr);
@@ -209,15 +225,15 @@ fn served_smoothed_timed_trajectories_respect_the_limits_and_are_free() {
         }
         oks += 1;
     }
-    assert!(oks >= 10, "only {oks} OK answers");
+    assert!(oks >= 5, "only {oks} OK cross-barrier answers");
     assert!(shorter > 0, "smoothing never shortened a path");
     assert!(
-        corners == 0 || moving > 0,
-        "none of {corners} trajectories with corners went through one without stopping"
+        corners >= 3 && through == corners,
+        "{through} of {corners} trajectories with corners ran through them without stopping"
     );
     durations.sort_by(f64::total_cmp);
     eprintln!(
-        "{oks} smoothed, timed answers ({corners} with corners); median duration {:.3} s",
+        "{oks} smoothed, timed cross-barrier answers ({corners} with corners); median duration {:.3} s",
         durations[durations.len() / 2]
     );
 }

@@ -43,7 +43,16 @@ impl JointBoxes {
     }
 
     fn hit(&self, a: &[f64], b: &[f64]) -> bool {
+        self.hit_grown(a, b, 0.0)
+    }
+
+    /// Whether `a → b` meets a box grown by `g` (rad) on every side.
+    fn hit_grown(&self, a: &[f64], b: &[f64], g: f64) -> bool {
         'boxes: for (lo, hi) in &self.boxes {
+            let (lo, hi): ([f64; MAX_DOF], [f64; MAX_DOF]) = (
+                std::array::from_fn(|j| lo[j] - g),
+                std::array::from_fn(|j| hi[j] + g),
+            );
             let (mut t0, mut t1) = (0.0f64, 1.0f64);
             for j in 0..a.len() {
                 let d = b[j] - a[j];
@@ -82,6 +91,16 @@ impl MotionCheck for JointBoxes {
     }
     fn segment_free(&mut self, qa: &[f64], qb: &[f64]) -> Result<(), u32> {
         if self.hit(qa, qb) {
+            Err(0)
+        } else {
+            Ok(())
+        }
+    }
+    /// With the blends' joint reach of 1 m/rad ([`crate::plan::timing::Limits`]
+    /// without a robot), `extra_m` bounds every joint's distance (rad) from
+    /// the segment: the boxes grown by it.
+    fn shortcut_free_within(&mut self, qa: &[f64], qb: &[f64], extra_m: f64) -> Result<(), u32> {
+        if self.hit_grown(qa, qb, extra_m.max(0.0)) {
             Err(0)
         } else {
             Ok(())

@@ -124,6 +124,17 @@ pub trait MotionCheck: Send {
     fn shortcut_free(&mut self, qa: &[f64], qb: &[f64]) -> Result<(), u32> {
         self.segment_free(qa, qb)
     }
+    /// [`MotionCheck::shortcut_free`] with `extra_m` more clearance (m): a
+    /// motion within `extra_m` of this segment at every instant (a timed
+    /// curve around it) is then free with the edges' clearance. Default:
+    /// `Err(0)` for any `extra_m > 0` (a checker without a workspace
+    /// clearance cannot say; callers fall back to finer checks).
+    fn shortcut_free_within(&mut self, qa: &[f64], qb: &[f64], extra_m: f64) -> Result<(), u32> {
+        if extra_m > 0.0 {
+            return Err(0);
+        }
+        self.shortcut_free(qa, qb)
+    }
     /// Whether graph edge `e` of `file` (the one given to `attach`) is free.
     fn edge_free(&mut self, file: &GraphFile, e: u32) -> bool;
     /// Whether edge `e` may fail [`MotionCheck::edge_free`] in this request:
@@ -174,6 +185,9 @@ impl MotionCheck for NoChecks {
         Ok(())
     }
     fn segment_free(&mut self, _qa: &[f64], _qb: &[f64]) -> Result<(), u32> {
+        Ok(())
+    }
+    fn shortcut_free_within(&mut self, _: &[f64], _: &[f64], _: f64) -> Result<(), u32> {
         Ok(())
     }
     fn edge_free(&mut self, _: &GraphFile, _e: u32) -> bool {

@@ -283,9 +283,13 @@ impl MotionCheck for SceneCheck {
     }
 
     fn shortcut_free(&mut self, qa: &[f64], qb: &[f64]) -> Result<(), u32> {
+        self.shortcut_free_within(qa, qb, 0.0)
+    }
+
+    fn shortcut_free_within(&mut self, qa: &[f64], qb: &[f64], extra_m: f64) -> Result<(), u32> {
         let how = sweep::Sweep {
             margin: MIN_INFLATE_M,
-            clearance: ARM_MARGIN_M,
+            clearance: ARM_MARGIN_M + extra_m.max(0.0),
             pairs: None,
         };
         self.motion(qa, qb, how)
