@@ -2,13 +2,17 @@
 long budget on the same pairs and the same scene (a near-optimal reference).
 
 usage: PYTHONPATH=ipc/python target/py-venv-dev/bin/python tools/dev/ompl_reference.py \
-           PREFIX DATA_CSV [PAIRS] [SECONDS]
+           PREFIX DATA_CSV [PAIRS] [SECONDS] [CACHE_JSON]
 The service must be running under PREFIX (`sonnplan serve --graph ... --prefix PREFIX`).
 Pairs: the first PAIRS cross-barrier pairs of ur3_ref.pairs (first sample of
 trajectory k -> last of k+1, tool on opposite sides of the barrier).
 Per pair: the service's FLAG_SMOOTH|FLAG_TIMED path length (rad, joint-space
 Euclidean, as `path_length`), BIT* for SECONDS (default 10) with the
 path-length objective, then OMPL's simplifier; prints both and their ratio.
+
+BIT* does not depend on the service: with CACHE_JSON its lengths are read
+from that file where present (same pair, same budget) and written to it, so
+the reference runs once (PREFIX `-` plans nothing and only fills the cache).
 
 The reference's collision check is ur3_ref.Arm (it shares nothing with the
 product's code) with the stored edges' 2 mm clearance. Motions are
@@ -17,6 +21,7 @@ not with a bound: the reference may graze between states, which can only
 make it shorter, i.e. the ratio reported is not flattered.
 """
 
+import json
 import math
 import os
 import sys
@@ -81,25 +86,45 @@ def main():
     prefix, data = sys.argv[1], sys.argv[2]
     count = int(sys.argv[3]) if len(sys.argv) > 3 else 20
     seconds = float(sys.argv[4]) if len(sys.argv) > 4 else 10.0
+    cache_path = sys.argv[5] if len(sys.argv) > 5 else None
+    cache = {}
+    if cache_path and os.path.exists(cache_path):
+        with open(cache_path) as f:
+            cache = json.load(f)
     arm = Arm()
-    c = Client(prefix=prefix)
+    c = None if prefix == "-" else Client(prefix=prefix)
     ratios, ours, theirs = [], [], []
     for k, (s, g) in enumerate(pairs(data, count, arm)):
-        r = c.plan(s, g, deadline_us=1_000_000, flags=FLAG_SMOOTH | FLAG_TIMED)
-        if r.status != Status.OK:
-            print(k, r.status.name)
-            continue
+        key = json.dumps([s, g, seconds])
+        r = None
+        if c is not None:
+            r = c.plan(s, g, deadline_us=1_000_000, flags=FLAG_SMOOTH | FLAG_TIMED)
+            if r.status != Status.OK:
+                print(k, r.status.name)
+                continue
         if not (arm.free(s) and arm.free(g)):
             print(k, "an end is not free by the reference's check")
             continue
-        ref = reference(arm, s, g, seconds)
+        if key in cache:
+            ref = cache[key]
+        else:
+            ref = reference(arm, s, g, seconds)
+            if cache_path:
+                cache[key] = ref
+                with open(cache_path, "w") as f:
+                    json.dump(cache, f)
         if ref is None:
             print(k, "BIT* found no path")
+            continue
+        if r is None:
+            print(f"{k} BIT* {ref:.3f} rad", flush=True)
             continue
         ours.append(r.path_length)
         theirs.append(ref)
         ratios.append(r.path_length / ref)
         print(f"{k} rows {r.n_waypoints} ours {r.path_length:.3f} rad BIT* {ref:.3f} rad ratio {ratios[-1]:.3f}", flush=True)
+    if not ratios:
+        return
     med = lambda v: float(np.median(v))
     print(f"pairs {len(ratios)}: median ours {med(ours):.3f} rad, BIT* {med(theirs):.3f} rad, "
           f"ratio median {med(ratios):.3f} p90 {np.percentile(ratios, 90):.3f} max {max(ratios):.3f}")
