@@ -18,7 +18,7 @@ use crate::graph::GraphFile;
 use crate::plan::bridge::{BridgeFail, Meet};
 use crate::plan::check::MotionCheck;
 use crate::plan::labels::Metric;
-use crate::plan::lazy::{self, LazyEdges, LazyEnd};
+use crate::plan::lazy::{self, Known, LazyEdges, LazyEnd};
 
 /// The per-request verdicts of decided edges: `mark[e] >> 1 == stamp` when
 /// edge `e` was decided in this request, bit 0 then says free.
@@ -30,6 +30,9 @@ pub(super) struct Verdicts {
     /// `near[e] == stamp`: the workspace map lists edge `e` in a cell an
     /// obstacle's box meets (valid while `use_map`).
     near: Vec<u32>,
+    /// `broad[e] == stamp`: the edge's own swept boxes meet an obstacle's
+    /// box (the broad phase ran on it in this request and could not clear it).
+    broad: Vec<u32>,
     /// The map was read for this request: an edge not `near` is free.
     use_map: bool,
     stamp: u32,
@@ -45,6 +48,7 @@ impl Verdicts {
             mark: vec![0; n_edges],
             node: vec![0; n_neurons],
             near: vec![0; n_edges],
+            broad: vec![0; n_edges],
             use_map: false,
             stamp: 0,
             checked: 0,
@@ -59,6 +63,7 @@ impl Verdicts {
             self.mark.iter_mut().for_each(|m| *m = 0);
             self.node.iter_mut().for_each(|m| *m = 0);
             self.near.iter_mut().for_each(|m| *m = 0);
+            self.broad.iter_mut().for_each(|m| *m = 0);
             self.stamp = 1;
         }
         self.checked = 0;
@@ -90,16 +95,33 @@ impl Verdicts {
         (m >> 1 == self.stamp).then_some(m & 1 == 1)
     }
 
+    /// What is known of neuron `i` in this request.
+    #[inline]
+    fn node_known(&self, i: u32) -> Option<bool> {
+        let m = self.node[i as usize];
+        (m >> 1 == self.stamp).then_some(m & 1 == 1)
+    }
+
+    #[inline]
+    fn node_set(&mut self, i: u32, free: bool) {
+        self.node[i as usize] = self.stamp << 1 | free as u32;
+    }
+
     /// Whether neuron `i` is free, deciding it once per request.
     #[inline]
     fn neuron_free<C: MotionCheck>(&mut self, c: &mut C, file: &GraphFile, i: u32) -> bool {
-        let m = self.node[i as usize];
-        if m >> 1 == self.stamp {
-            return m & 1 == 1;
+        if let Some(free) = self.node_known(i) {
+            return free;
         }
         let free = c.neuron_free(file, i);
-        self.node[i as usize] = self.stamp << 1 | free as u32;
+        self.node_set(i, free);
         free
+    }
+
+    /// Marks edge `e` free as the broad phase cleared it (no exact check).
+    #[inline]
+    fn clear(&mut self, e: u32) {
+        self.mark[e as usize] = self.stamp << 1 | 1;
     }
 
     #[inline]
@@ -120,42 +142,58 @@ struct Decide<'a, C: MotionCheck> {
 }
 
 impl<C: MotionCheck> LazyEdges for Decide<'_, C> {
+    /// The map first (an edge listed in no obstacle's cell is free with one
+    /// load), then the verdicts, then the edge's own swept boxes (the
+    /// verdict kept, so each edge pays that test once per request).
     #[inline]
-    fn sure_free(&mut self, e: u32) -> bool {
-        let v = &*self.verdicts;
-        if v.use_map {
-            v.near[e as usize] != v.stamp || v.get(e) == Some(true)
-        } else {
-            v.get(e) == Some(true) || !self.checker.edge_may_be_blocked(self.file, e)
+    fn known(&mut self, e: u32) -> Known {
+        let v = &mut *self.verdicts;
+        if v.use_map && v.near[e as usize] != v.stamp {
+            return Known::Free;
+        }
+        match v.get(e) {
+            Some(true) => Known::Free,
+            Some(false) => Known::Blocked,
+            None if v.broad[e as usize] == v.stamp => Known::Unknown,
+            None if !self.checker.edge_may_be_blocked(self.file, e) => {
+                v.clear(e);
+                Known::Free
+            }
+            None => {
+                v.broad[e as usize] = v.stamp;
+                Known::Unknown
+            }
         }
     }
 
     fn decide(&mut self, e: u32) -> Option<bool> {
-        if let Some(v) = self.verdicts.get(e) {
-            return Some(v);
-        }
-        // Near an obstacle's cells, the edge's own boxes may still clear it.
-        if self.verdicts.use_map && !self.checker.edge_may_be_blocked(self.file, e) {
-            return Some(true);
+        match self.known(e) {
+            Known::Free => return Some(true),
+            Known::Blocked => return Some(false),
+            Known::Unknown => {}
         }
         if Instant::now() > self.until {
             return None;
         }
-        // A neuron inside an obstacle blocks all its edges at one state check.
+        // A neuron inside an obstacle blocks all its edges at one state
+        // check, paid only after a blocked edge; a free edge's sweep covers
+        // its ends, which are then free too.
         let [a, b] = self.file.edges()[e as usize];
         let v = &mut *self.verdicts;
-        let ends =
-            v.neuron_free(self.checker, self.file, a) && v.neuron_free(self.checker, self.file, b);
-        let free = ends && self.checker.edge_free(self.file, e);
+        let free = v.node_known(a) != Some(false)
+            && v.node_known(b) != Some(false)
+            && self.checker.edge_free(self.file, e);
+        if free {
+            v.node_set(a, true);
+            v.node_set(b, true);
+        } else {
+            v.neuron_free(self.checker, self.file, a);
+            v.neuron_free(self.checker, self.file, b);
+        }
         self.verdicts.set(e, free);
         Some(free)
     }
 }
-
-/// Nodes the lazy search settles from the goal before it searches from the
-/// start: about a walled-off end's side of the demo graph (a detour settles
-/// 700–3 000, a cut the whole other side, up to 9 800).
-pub const BACKWARD_SETTLES: usize = 2048;
 
 /// How the search over the edges a request leaves free ended.
 pub(super) enum Searched {
@@ -183,9 +221,6 @@ impl<C: MotionCheck> Planner<C> {
             let e = view
                 .edge_id(self.path[k], self.path[k + 1])
                 .expect("a path step is an edge");
-            if d.sure_free(e) {
-                continue;
-            }
             if !d.decide(e)? {
                 return Some(false);
             }
@@ -194,11 +229,9 @@ impl<C: MotionCheck> Planner<C> {
     }
 
     /// The best path from `bs` to `bg` in `metric` over the edges this
-    /// request leaves free (exact: lazy A* with the file's labels or
-    /// landmarks as the bound where they hold every searched edge). First
-    /// from `bg`, for at most [`BACKWARD_SETTLES`] nodes: a walled-off goal
-    /// is proved cut off at the cost of its own side, not the whole graph;
-    /// then, keeping every verdict, from `bs` to the end.
+    /// request leaves free (exact: bidirectional lazy A* with the file's
+    /// labels or landmarks as the bound where they hold every searched edge,
+    /// [`lazy::lazy_bidir`]).
     pub(super) fn lazy_search(
         &mut self,
         bs: u32,
@@ -207,28 +240,6 @@ impl<C: MotionCheck> Planner<C> {
         until: Instant,
     ) -> Searched {
         self.verdicts.read_map(&self.checker, &self.file);
-        let end = match self.lazy_run((bg, bs, BACKWARD_SETTLES), metric, until) {
-            LazyEnd::Found(_) => {
-                self.path.reverse();
-                return Searched::Path;
-            }
-            LazyEnd::Budget => self.lazy_run((bs, bg, usize::MAX), metric, until),
-            other => other,
-        };
-        match end {
-            LazyEnd::Found(_) => Searched::Path,
-            LazyEnd::NoPath => Searched::Cut,
-            LazyEnd::Stopped | LazyEnd::Budget => Searched::Deadline,
-        }
-    }
-
-    /// One lazy A* run `from → to`, settling at most `budget` nodes.
-    fn lazy_run(
-        &mut self,
-        (from, to, budget): (u32, u32, usize),
-        metric: Metric,
-        until: Instant,
-    ) -> LazyEnd {
         let v = self.file.view();
         let bound_ok = self.label_use[metric as usize] != LabelUse::None;
         let mut d = Decide {
@@ -237,25 +248,33 @@ impl<C: MotionCheck> Planner<C> {
             verdicts: &mut self.verdicts,
             until,
         };
-        let (sc, heap, ex, path) = (&mut self.sc, &mut self.lazy_heap, &self.ex, &mut self.path);
-        let ends = (from, to, budget);
-        match (metric, bound_ok) {
+        let [fw, bw] = &mut self.lazy;
+        let (ex, path) = (&self.ex, &mut self.path);
+        let sides = (fw, bw);
+        let ends = (bs, bg);
+        let end = match (metric, bound_ok) {
             (Metric::Hops, true) if self.file.labels().is_some() => {
                 let l = self.file.labels().expect("checked");
-                self.hop_bound.set_goal(&l, to);
-                let hb = &mut self.hop_bound;
-                let h = |x: u32| hb.bound(&l, x);
-                lazy::lazy_astar(&v, h, metric, sc, heap, ex, &mut d, ends, path)
+                let [hf, hb] = &mut self.hop_bound;
+                hf.set_goal(&l, bg);
+                hb.set_goal(&l, bs);
+                let h = (|x: u32| hf.bound(&l, x), |x: u32| hb.bound(&l, x));
+                lazy::lazy_bidir(&v, h, metric, sides, ex, &mut d, ends, path)
             }
             (Metric::Length, true) if self.file.landmarks().is_some() => {
                 let l = self.file.landmarks().expect("checked");
-                let h = |x: u32| l.bound(x, to);
-                lazy::lazy_astar(&v, h, metric, sc, heap, ex, &mut d, ends, path)
+                let h = (|x: u32| l.bound(x, bg), |x: u32| l.bound(x, bs));
+                lazy::lazy_bidir(&v, h, metric, sides, ex, &mut d, ends, path)
             }
             _ => {
-                let h = |_: u32| Some(0.0);
-                lazy::lazy_astar(&v, h, metric, sc, heap, ex, &mut d, ends, path)
+                let h = (|_: u32| Some(0.0), |_: u32| Some(0.0));
+                lazy::lazy_bidir(&v, h, metric, sides, ex, &mut d, ends, path)
             }
+        };
+        match end {
+            LazyEnd::Found(_) => Searched::Path,
+            LazyEnd::NoPath => Searched::Cut,
+            LazyEnd::Stopped => Searched::Deadline,
         }
     }
 

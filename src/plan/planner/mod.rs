@@ -36,7 +36,7 @@ use super::bridge::{Bridge, BridgeFail};
 use super::check::{CheckError, MotionCheck};
 use super::finish::finish;
 use super::labels::{self, Metric};
-use super::lazy::{HopBound, LazyEntry};
+use super::lazy::{HopBound, LazySide};
 use super::request::{validate, Refusal};
 use super::search::{self, Exclusion, Scratch};
 use super::timing::Limits;
@@ -97,10 +97,10 @@ pub struct Planner<C: MotionCheck> {
     path: Vec<u32>,
     /// This request's verdicts of the edges its obstacles may block.
     verdicts: Verdicts,
-    /// The lazy search's heap (one entry per directed edge at most).
-    lazy_heap: Vec<LazyEntry>,
-    /// The hop labels spread for the current goal (the lazy search's bound).
-    hop_bound: HopBound,
+    /// The lazy search's buffers, from the start and from the goal.
+    lazy: [LazySide; 2],
+    /// The hop labels spread for the goal and the start (its bounds).
+    hop_bound: [HopBound; 2],
     /// The goal's bridge (goal … neuron) while a cut is bridged.
     goal_bridge: Vec<[f32; MAX_DOF]>,
     /// Nodes grown by the bridges used in this request.
@@ -173,8 +173,8 @@ impl<C: MotionCheck> Planner<C> {
             ex,
             path: Vec::with_capacity(n),
             verdicts: Verdicts::new(n, file.n_edges()),
-            lazy_heap: Vec::with_capacity(2 * file.n_edges() + 1),
-            hop_bound: HopBound::new(n),
+            lazy: [(); 2].map(|_| LazySide::new(n, file.n_edges())),
+            hop_bound: [(); 2].map(|_| HopBound::new(n)),
             goal_bridge: Vec::with_capacity(2 * BRIDGE_NODES + 1),
             bridge_nodes: 0,
             bridge: Bridge::new(&limits[..dof], BRIDGE_NODES),
