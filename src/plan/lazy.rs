@@ -3,7 +3,7 @@
 //! [`super::labels`]).
 
 use super::labels::{edge_cost, pop, push, Keyed, Metric};
-use super::search::{Exclusion, Scratch};
+use super::search::Exclusion;
 use super::GraphView;
 use crate::graph::file::Labels;
 
@@ -85,12 +85,75 @@ fn lower(metric: Metric, key: f32) -> f32 {
     }
 }
 
+/// One node of a direction: stamps and cost side by side, so a step reads
+/// one cache line per node.
+#[derive(Debug, Clone, Copy, Default)]
+struct Node {
+    /// Reached in the search of this stamp (`cost`, `parent` valid).
+    seen: u32,
+    /// Settled in the search of this stamp.
+    settled: u32,
+    cost: f32,
+    parent: u32,
+}
+
+/// The nodes of one direction, reset in O(1) per search.
+#[derive(Debug, Clone, Default)]
+pub struct Nodes {
+    v: Vec<Node>,
+    cur: u32,
+}
+
+impl Nodes {
+    fn begin(&mut self, n: usize) {
+        if self.v.len() < n {
+            self.v.resize(n, Node::default());
+        }
+        self.cur = self.cur.wrapping_add(1);
+        if self.cur == 0 {
+            self.v.iter_mut().for_each(|x| *x = Node::default());
+            self.cur = 1;
+        }
+    }
+    #[inline]
+    fn seen(&self, v: u32) -> bool {
+        self.v[v as usize].seen == self.cur
+    }
+    #[inline]
+    fn marked(&self, v: u32) -> bool {
+        self.v[v as usize].settled == self.cur
+    }
+    #[inline]
+    fn cost(&self, v: u32) -> f32 {
+        self.v[v as usize].cost
+    }
+    #[inline]
+    fn visit(&mut self, v: u32, parent: u32, cost: f32) {
+        let x = &mut self.v[v as usize];
+        (x.seen, x.parent, x.cost) = (self.cur, parent, cost);
+    }
+    #[inline]
+    fn settle(&mut self, v: u32, parent: u32, cost: f32) {
+        self.visit(v, parent, cost);
+        self.v[v as usize].settled = self.cur;
+    }
+    /// Appends `from` and its parents up to and including `root` to `out`.
+    fn push_chain(&self, from: u32, root: u32, out: &mut Vec<u32>) {
+        let mut x = from;
+        out.push(x);
+        while x != root {
+            x = self.v[x as usize].parent;
+            out.push(x);
+        }
+    }
+}
+
 /// The buffers of one direction of [`lazy_bidir`] (no allocation within
 /// their capacity: the heap needs room for one entry per directed edge).
 #[derive(Debug, Clone, Default)]
 pub struct LazySide {
     /// Marks, costs and parents of the direction's nodes.
-    pub sc: Scratch,
+    pub sc: Nodes,
     /// Its pending steps.
     pub heap: Vec<LazyEntry>,
 }
@@ -99,7 +162,10 @@ impl LazySide {
     /// Room for `n` nodes and `m` edges.
     pub fn new(n: usize, m: usize) -> Self {
         LazySide {
-            sc: Scratch::new(n),
+            sc: Nodes {
+                v: vec![Node::default(); n],
+                cur: 0,
+            },
             heap: Vec::with_capacity(2 * m + 1),
         }
     }
@@ -119,7 +185,7 @@ enum Step {
 
 /// One direction: its buffers, root and bound.
 struct Dir<'a, H> {
-    sc: &'a mut Scratch,
+    sc: &'a mut Nodes,
     heap: &'a mut Vec<LazyEntry>,
     root: u32,
     h: H,
@@ -128,15 +194,13 @@ struct Dir<'a, H> {
 impl<H: FnMut(u32) -> Option<f32>> Dir<'_, H> {
     /// Starts at the root; false if the bound says the target is not connected.
     fn start(&mut self, n: usize, metric: Metric) -> bool {
-        self.sc.ensure(n);
-        self.sc.begin();
+        self.sc.begin(n);
         self.heap.clear();
         let Some(h) = (self.h)(self.root) else {
             return false;
         };
         let r = self.root;
-        self.sc.visit(r as usize, 0, r);
-        self.sc.cost[r as usize] = 0.0;
+        self.sc.visit(r, r, 0.0);
         let key = lazy_key(metric, 0.0, h, true);
         push(
             self.heap,
@@ -175,7 +239,7 @@ impl<H: FnMut(u32) -> Option<f32>> Dir<'_, H> {
             return Step::Empty;
         };
         let u = x.node;
-        if self.sc.marked(u as usize) {
+        if self.sc.marked(u) {
             return Step::Nothing;
         }
         if x.edge != NO_EDGE {
@@ -188,19 +252,17 @@ impl<H: FnMut(u32) -> Option<f32>> Dir<'_, H> {
         let gu = if u == self.root {
             0.0
         } else {
-            self.sc.cost[x.via as usize] + edge_cost(g, metric, x.via as usize, u as usize)
+            self.sc.cost(x.via) + edge_cost(g, metric, x.via as usize, u as usize)
         };
         let sc = &mut *self.sc;
-        sc.set_mark(u as usize);
-        sc.visit(u as usize, 0, x.via);
-        sc.cost[u as usize] = gu;
+        sc.settle(u, x.via, gu);
         for (&w, &e) in g.neighbors(u as usize).iter().zip(g.edge_ids(u as usize)) {
-            if ex.contains(e) || sc.marked(w as usize) {
+            if ex.contains(e) || sc.marked(w) {
                 continue;
             }
             let nd = gu + edge_cost(g, metric, u as usize, w as usize);
             // A sure step at no greater cost makes any other entry useless.
-            if sc.seen(w as usize) && nd >= sc.cost[w as usize] {
+            if sc.seen(w) && nd >= sc.cost(w) {
                 continue;
             }
             let sure = match edges.known(e) {
@@ -210,8 +272,7 @@ impl<H: FnMut(u32) -> Option<f32>> Dir<'_, H> {
             };
             let Some(hw) = (self.h)(w) else { continue };
             if sure {
-                sc.visit(w as usize, 0, u);
-                sc.cost[w as usize] = nd;
+                sc.visit(w, u, nd);
             }
             let key = lazy_key(metric, nd, hw, sure);
             let edge = if sure { NO_EDGE } else { e };
@@ -297,8 +358,8 @@ pub fn lazy_bidir(
             Step::Empty => return LazyEnd::NoPath,
             Step::Settled(u, gu) => {
                 let other = if forward { &*b.sc } else { &*f.sc };
-                if other.marked(u as usize) && gu + other.cost[u as usize] < best {
-                    best = gu + other.cost[u as usize];
+                if other.marked(u) && gu + other.cost(u) < best {
+                    best = gu + other.cost(u);
                     meet = u;
                 }
             }
@@ -398,7 +459,7 @@ mod tests {
 
     use super::*;
     use crate::graph::Graph;
-    use crate::plan::search::bfs;
+    use crate::plan::search::{bfs, Scratch};
     use crate::plan::{GraphView, IndexedGraph};
 
     /// Edges decided by a fixed blocked set, each verdict kept.
