@@ -11,8 +11,9 @@
 //! fast search (hub labels, nothing excluded) and a check of its path: edges
 //! the checker's broad phase clears cost nothing, the others are decided by
 //! the exact check. A blocked path starts the lazy search (`lazy.rs`): A*
-//! with the file's label or landmark bound, deciding an edge only when the
-//! search settles a node through it, each verdict kept for the request, so
+//! from both ends with the file's label or landmark bounds, deciding an
+//! edge only when a search settles a node through it, each verdict kept for
+//! the request and shared by both directions, so
 //! the answer is the best path over the free edges. When the request's
 //! obstacles cut every roadmap path, a bridge joins the two ends' neurons
 //! (`DONE_BRIDGED_CUT`); else `IN_COLLISION`. Everything is sized at
