@@ -11,8 +11,9 @@
 //! fast search (hub labels, nothing excluded) and a check of its path: edges
 //! the checker's broad phase clears cost nothing, the others are decided by
 //! the exact check. A blocked path starts the lazy search (`lazy.rs`): A*
-//! with the file's label or landmark bound, deciding an edge only when the
-//! search settles a node through it, each verdict kept for the request, so
+//! from both ends with the file's label or landmark bounds, deciding an
+//! edge only when a search settles a node through it, each verdict kept for
+//! the request and shared by both directions, so
 //! the answer is the best path over the free edges. When the request's
 //! obstacles cut every roadmap path, a bridge joins the two ends' neurons
 //! (`DONE_BRIDGED_CUT`); else `IN_COLLISION`. Everything is sized at
@@ -36,7 +37,7 @@ use super::bridge::{Bridge, BridgeFail};
 use super::check::{CheckError, MotionCheck};
 use super::finish::finish;
 use super::labels::{self, Metric};
-use super::lazy::{HopBound, LazyEntry};
+use super::lazy::{HopBound, LazySide};
 use super::request::{validate, Refusal};
 use super::search::{self, Exclusion, Scratch};
 use super::timing::Limits;
@@ -97,10 +98,10 @@ pub struct Planner<C: MotionCheck> {
     path: Vec<u32>,
     /// This request's verdicts of the edges its obstacles may block.
     verdicts: Verdicts,
-    /// The lazy search's heap (one entry per directed edge at most).
-    lazy_heap: Vec<LazyEntry>,
-    /// The hop labels spread for the current goal (the lazy search's bound).
-    hop_bound: HopBound,
+    /// The lazy search's buffers, from the start and from the goal.
+    lazy: [LazySide; 2],
+    /// The hop labels spread for the goal and the start (its bounds).
+    hop_bound: [HopBound; 2],
     /// The goal's bridge (goal … neuron) while a cut is bridged.
     goal_bridge: Vec<[f32; MAX_DOF]>,
     /// Nodes grown by the bridges used in this request.
@@ -173,8 +174,8 @@ impl<C: MotionCheck> Planner<C> {
             ex,
             path: Vec::with_capacity(n),
             verdicts: Verdicts::new(n, file.n_edges()),
-            lazy_heap: Vec::with_capacity(2 * file.n_edges() + 1),
-            hop_bound: HopBound::new(n),
+            lazy: [(); 2].map(|_| LazySide::new(n, file.n_edges())),
+            hop_bound: [(); 2].map(|_| HopBound::new(n)),
             goal_bridge: Vec::with_capacity(2 * BRIDGE_NODES + 1),
             bridge_nodes: 0,
             bridge: Bridge::new(&limits[..dof], BRIDGE_NODES),
