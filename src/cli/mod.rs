@@ -17,6 +17,7 @@ pub mod retrain;
 pub mod serve;
 pub mod status;
 pub mod study;
+pub mod study_merge;
 pub mod train;
 pub mod verify;
 

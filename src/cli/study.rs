@@ -10,13 +10,24 @@ use anyhow::Context;
 use sonnplan::data::{generate, interpolate, read_csv, write_csv, GenerateConfig, Style};
 use sonnplan::robot::Robot;
 use sonnplan::scene::Scene;
+use sonnplan::study::shard::{self, Item};
 use sonnplan::study::{
-    self, DataInfo, DataSet, MachineInfo, Progress, StudyOptions, StudyReport, TableChoice,
+    self, DataInfo, DataSet, MachineInfo, Progress, ShardConfig, ShardFile, ShardSpec,
+    StudyOptions, StudyReport, TableChoice,
 };
 
 /// Arguments of `sonnplan study`.
 #[derive(clap::Args)]
+#[command(args_conflicts_with_subcommands = true)]
 pub struct Args {
+    /// `merge`: build the report from shards.
+    #[command(subcommand)]
+    pub command: Option<super::study_merge::Command>,
+    /// Run only shard I of N (`--shard I/N`): a deterministic part of the row × seed
+    /// grid (and of the qualitative experiments), written as OUT/shard.cbor for
+    /// `study merge`; every shard must be run with the same options and binary.
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<String>,
     /// Trajectories (CSV), named `given` in the report. Without it the data sets of
     /// `--data-style` are generated at the paper's scale and saved as OUT/data-STYLE.csv.
     #[arg(long)]
@@ -135,7 +146,11 @@ fn generate_set(
 
 /// Runs `sonnplan study`.
 pub fn run(a: Args) -> anyhow::Result<()> {
+    if let Some(super::study_merge::Command::Merge(m)) = a.command {
+        return super::study_merge::run(m);
+    }
     let began = Instant::now();
+    let shard_spec: Option<ShardSpec> = a.shard.as_deref().map(str::parse).transpose()?;
     let table: TableChoice = a.table.parse()?;
     let models = a.models.as_deref().map(study::parse_models).transpose()?;
     let plan = study::plan(table, models.as_deref())?;
@@ -258,17 +273,42 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             ))
         }
     };
-    let rows = study::run(&plan, &sets, &opts, &progress)?;
+    let with_qualitative = !a.no_qualitative && table == TableChoice::All;
+    let grid = shard::grid(&plan, &sets, opts.seeds, with_qualitative);
+    let spec = shard_spec.unwrap_or(ShardSpec { index: 1, count: 1 });
+    let costs: Vec<f64> = grid.iter().map(|&i| shard::item_cost(i, &plan)).collect();
+    let mine: Vec<usize> = shard::assign(&costs, spec.count)
+        .into_iter()
+        .enumerate()
+        .filter(|&(_, s)| s + 1 == spec.index)
+        .map(|(i, _)| i)
+        .collect();
+    if shard_spec.is_some() {
+        eprintln!(
+            "shard {spec}: {} of {} grid items (rough cost {:.0} of {:.0})",
+            mine.len(),
+            grid.len(),
+            mine.iter().map(|&i| costs[i]).sum::<f64>(),
+            costs.iter().sum::<f64>()
+        );
+    }
+    let row_jobs: Vec<study::Job> = mine
+        .iter()
+        .filter_map(|&i| match grid[i] {
+            Item::Row(j) => Some(j),
+            Item::Qualitative(_) => None,
+        })
+        .collect();
+    let rows = study::run_jobs(&plan, &sets, &row_jobs, &opts, &progress)?;
     if let Some(pb) = bar.get() {
         pb.finish_and_clear();
     }
-    let qualitative = if a.no_qualitative || table != TableChoice::All {
-        Vec::new()
-    } else {
-        let mut q = Vec::new();
-        for set in sets.iter().filter(|s| s.replicate == 0) {
+    let mut qualitative = Vec::new();
+    for &i in &mine {
+        if let Item::Qualitative(d) = grid[i] {
+            let set = &sets[d];
             eprintln!("qualitative experiment on the {} data ...", set.name);
-            q.push(study::qualitative::run(
+            qualitative.push(study::qualitative::run(
                 &set.name,
                 &set.data,
                 a.measures.query_seed,
@@ -276,8 +316,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
                 &a.out,
             )?);
         }
-        q
-    };
+    }
     machine.load_end = study::load_average();
     let report = StudyReport {
         command: std::env::args().collect::<Vec<_>>().join(" "),
@@ -297,10 +336,30 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         quick: a.quick,
         machine,
         rows,
-        skipped: plan.skipped,
+        skipped: plan.skipped.clone(),
         seconds: began.elapsed().as_secs_f64(),
         cpu_seconds: study::process_cpu_seconds(),
+        shards: Vec::new(),
     };
+    if let Some(spec) = shard_spec {
+        let file = ShardFile {
+            format: shard::FORMAT.into(),
+            version: shard::VERSION,
+            build: shard::build_id(),
+            config: config(&a, &opts, data_seeds, &sets),
+            shard: spec,
+            grid: grid.iter().map(|&i| shard::key(i, &plan, &sets)).collect(),
+            items: mine,
+            report,
+        };
+        let path = file.write(&a.out)?;
+        eprintln!(
+            "wrote shard {spec} to {} ({:.1} s); when every shard is done: sonnplan study merge DIR... (each shard's --out)",
+            path.display(),
+            file.report.seconds
+        );
+        return Ok(());
+    }
     study::write_outputs(&report, &a.out)?;
     if let Some(docs) = &a.docs {
         study::write_docs(&report, &a.out, docs)?;
@@ -317,4 +376,35 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         report.seconds
     );
     Ok(())
+}
+
+/// What must be equal for shards to merge: every option that changes a result, and the
+/// digest of every data set.
+fn config(a: &Args, opts: &StudyOptions, data_seeds: u32, sets: &[DataSet]) -> ShardConfig {
+    let mut o = std::collections::BTreeMap::new();
+    let mut put = |k: &str, v: String| {
+        o.insert(k.to_string(), v);
+    };
+    put("data-style", a.data_style.clone());
+    put("seeds", opts.seeds.to_string());
+    put("data-seeds", data_seeds.to_string());
+    put("quick", a.quick.to_string());
+    put("trajectories", format!("{:?}", a.trajectories));
+    put("runs", format!("{:?}", opts.runs));
+    put("queries", opts.eval.queries.to_string());
+    put("query-seed", opts.eval.query_seed.to_string());
+    put("max-snap", opts.eval.max_snap.to_string());
+    put("cm", opts.eval.cm.to_string());
+    put("qualitative", (!a.no_qualitative).to_string());
+    for s in sets {
+        put(
+            &format!("data/{}/d{}", s.name, s.replicate),
+            format!("{:016x}", s.data.digest()),
+        );
+    }
+    ShardConfig {
+        table: a.table.clone(),
+        models: a.models.clone(),
+        options: o,
+    }
 }

@@ -4,7 +4,7 @@
 
 use std::time::Instant;
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::{c_measure, components, path_metrics, quantization_error, topographic_error};
 use super::{sequence_preservation, PathStats, Query, SequenceStats};
@@ -15,7 +15,7 @@ use crate::plan::IndexedGraph;
 use crate::sonn::{Model, ModelKind};
 
 /// How to evaluate (the defaults are `eval`'s).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct EvalOptions {
     /// Start/goal queries (first sample of one trajectory → last of another).
     pub queries: usize,
@@ -39,7 +39,7 @@ impl Default for EvalOptions {
 }
 
 /// What the connection reduction (SPEC §11, 10° Chebyshev) did.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ReductionSummary {
     /// The threshold in degrees.
     pub threshold_deg: f64,
@@ -54,7 +54,7 @@ pub struct ReductionSummary {
 }
 
 /// Quality and path measures of one graph (SPEC §10–§12).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Evaluation {
     /// Neurons.
     pub neurons: usize,

@@ -56,7 +56,7 @@ impl Query {
 }
 
 /// Measures of one planned path (neuron weights `b_s … b_g`).
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct PathMetrics {
     /// Neurons on the path ("path resolution").
     pub neurons: usize,
@@ -110,7 +110,7 @@ impl PathMetrics {
 }
 
 /// Summary over a query set (medians over successful queries).
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct PathStats {
     /// Queries planned.
     pub queries: usize,

@@ -14,7 +14,7 @@ use crate::sonn::distance::dist2;
 
 /// How well a graph follows the training trajectories: for every pair of consecutive
 /// samples of a trajectory, the hop distance between their nearest neurons.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
 pub struct SequenceStats {
     /// Consecutive sample pairs measured.
     pub pairs: usize,

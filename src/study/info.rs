@@ -2,12 +2,12 @@
 
 use std::path::Path;
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::data::Dataset;
 
 /// Where the data came from and what it holds.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct DataInfo {
     /// The CSV path (given, or written by the study).
     pub path: String,
@@ -81,7 +81,7 @@ pub fn span(data: &Dataset) -> f64 {
 }
 
 /// The machine a study ran on (best effort from `/proc`; `None` where unknown).
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct MachineInfo {
     /// Logical CPUs available to the process.
     pub cpus: usize,

@@ -14,7 +14,7 @@ use crate::plan::IndexedGraph;
 use crate::sonn::distance::{chebyshev, dist2};
 
 /// What a verdict row measures besides its [`crate::metrics::Evaluation`].
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct VerdictMeasures {
     /// Mean length of a run of consecutive training inputs (the sequence as presented,
     /// i.e. interpolated as the row trains) with the same BMU in the trained network:

@@ -13,6 +13,8 @@
 //! * [`rows`]: the rows of each table and their presets ([`plan`]);
 //! * [`run`]: training and measuring a row, and the whole study ([`run()`]);
 //! * [`info`]: what a report records about the data and the machine;
+//! * [`shard`]: a deterministic part of the grid per process (`--shard i/n`), and the
+//!   merge of the parts into one report;
 //! * [`output`]: writing `study.json`, `study.md` and the pictures;
 //! * [`measure`]: what the verdicts measure beyond `evaluate` (clustering, held-out QE,
 //!   per-query paths); [`stats`]: mean and 95 % interval over seeds; [`verdict`]: the rule;
@@ -28,12 +30,13 @@ pub mod qualitative;
 mod report;
 pub mod rows;
 pub mod run;
+pub mod shard;
 pub mod stats;
 pub mod verdict;
 
 use std::path::Path;
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 pub use info::{load_average, span, DataInfo, MachineInfo};
@@ -46,8 +49,10 @@ pub use rows::{
     READINGS, VERDICT_ROWS,
 };
 pub use run::{
-    process_cpu_seconds, run, run_row, DataSet, Progress, RowResult, StudyOptions, StudyReport,
+    cost, jobs, process_cpu_seconds, run, run_jobs, run_row, DataSet, Job, Progress, RowResult,
+    StudyOptions, StudyReport,
 };
+pub use shard::{ShardConfig, ShardError, ShardFile, ShardSpec};
 
 use crate::plot::PlotError;
 use crate::sonn::checkpoint::{BuildError, CheckpointError};
@@ -56,7 +61,7 @@ use crate::sonn::trainer::TrainError;
 use crate::sonn::ModelKind;
 
 /// The paper's two tables.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum TableId {
     /// "Parameter study for GNG": seven GNG presets.

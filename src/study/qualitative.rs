@@ -11,7 +11,7 @@ use rand::seq::index::sample;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::report::display_name;
 use super::StudyError;
@@ -35,12 +35,12 @@ pub const SOM_SIDE: usize = 30;
 pub const DENSE_PASSES: u32 = 4;
 
 /// One trained network of the experiment.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct QualRow {
     /// The model.
     pub model: ModelKind,
     /// `sparse` or `dense`.
-    pub input: &'static str,
+    pub input: String,
     /// Runs over the training data (so that runs × samples ≈ [`STEPS`]).
     pub runs: u32,
     /// Neurons.
@@ -62,7 +62,7 @@ pub struct QualRow {
 }
 
 /// The experiment's results on one data set.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Qualitative {
     /// The data set the trajectories came from.
     pub data: String,
@@ -151,7 +151,7 @@ fn train_one(
     let seq = sequence_preservation(&g, sparse);
     Ok(QualRow {
         model: kind,
-        input,
+        input: input.to_string(),
         runs,
         neurons: g.n_neurons(),
         edges: g.n_edges(),

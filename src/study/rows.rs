@@ -148,7 +148,7 @@ impl RowSpec {
 }
 
 /// A requested row that this build cannot run.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
 pub struct Skipped {
     /// Its table.
     pub table: TableId,

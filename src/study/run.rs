@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::info::{DataInfo, MachineInfo};
 use super::measure::{edge_median, measure, VerdictMeasures};
@@ -34,8 +34,9 @@ pub struct StudyOptions {
     pub seeds: u32,
 }
 
-/// The measured result of one row.
-#[derive(Debug, Clone, Serialize)]
+/// The measured result of one row. A shard file carries it (CBOR); what its row
+/// spec gives (`paper`, `reading`) is not read back but re-attached from the plan.
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct RowResult {
     /// The data set's name (`paper`, `planner`, or `given` for `--data`).
     pub data: String,
@@ -58,7 +59,7 @@ pub struct RowResult {
     /// Neurons deleted during training.
     pub deleted_neurons: u64,
     /// Why the model has no edges, when it has none by design (NG/MNG without CHL).
-    pub no_edges_reason: Option<&'static str>,
+    pub no_edges_reason: Option<String>,
     /// Training wall time (s).
     pub train_seconds: f64,
     /// Training CPU time of the training thread (s); the fair figure on a shared machine.
@@ -68,8 +69,10 @@ pub struct RowResult {
     /// `metrics::evaluate` on the data set as given.
     pub evaluation: Evaluation,
     /// The paper's numbers for the row.
+    #[serde(skip_deserializing)]
     pub paper: Option<PaperRow>,
     /// For a reading: its question and baseline.
+    #[serde(skip_deserializing)]
     pub reading: Option<ReadingInfo>,
     /// The replicate: `[data seed index, training seed index]` (`[0, 0]` is the row the
     /// tables show; the others only feed the verdicts' intervals).
@@ -231,7 +234,7 @@ pub fn run_row(
         samples_per_run: report.samples_per_run,
         steps: report.steps_total,
         deleted_neurons: m.deleted_neurons(),
-        no_edges_reason: m.no_edges_reason(),
+        no_edges_reason: m.no_edges_reason().map(String::from),
         train_seconds,
         train_cpu_seconds,
         checkpoint,
@@ -253,7 +256,7 @@ pub fn run_row(
 }
 
 /// A whole study: what `study.json` holds.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct StudyReport {
     /// The command line that produced it.
     pub command: String,
@@ -280,8 +283,12 @@ pub struct StudyReport {
     /// Wall time of the whole study (s).
     pub seconds: f64,
     /// CPU time of the whole process, user + system, all threads (s): on a shared
-    /// machine, this over the CPU count bounds the wall time on an idle one.
+    /// machine, this over the CPU count bounds the wall time on an idle one. Merged
+    /// from shards: their sum (and `seconds` the longest shard's wall time).
     pub cpu_seconds: f64,
+    /// Merged from shards (`study merge`): each shard's run, by index; empty for one run.
+    #[serde(default)]
+    pub shards: Vec<super::shard::ShardRun>,
 }
 
 impl StudyReport {
@@ -336,8 +343,9 @@ pub enum Progress<'a> {
     },
 }
 
-/// A rough cost of a row (CPU s on the paper-scale data), to start the longest first.
-fn cost(spec: &RowSpec) -> f64 {
+/// A rough cost of a row (CPU s on the paper-scale data), to start the longest first
+/// and to balance shards.
+pub fn cost(spec: &RowSpec) -> f64 {
     let base = match spec.kind {
         ModelKind::GammaSom => 35.0,
         ModelKind::Mng => 32.0,
@@ -350,12 +358,52 @@ fn cost(spec: &RowSpec) -> f64 {
     base * spec.preset.train.runs.max(1) as f64 * 4f64.powi(spec.preset.train.interpolate as i32)
 }
 
-/// Runs every row of `plan` on every data set (up to `opts.jobs` at a time, longest
-/// first); results keep the order data set × plan. Stops starting rows after the first
-/// failure (rows already running finish).
+/// One training of a study: data set index, row index in the plan, training seed index.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Job {
+    /// Index into the data sets.
+    pub set: usize,
+    /// Index into [`Plan::rows`].
+    pub row: usize,
+    /// Training seed index (0: the preset's seed).
+    pub seed: u32,
+}
+
+/// Every training of `plan` on `sets`, in the order the results are reported (data set ×
+/// plan × seed): the verdict rows once per training seed on every data set, the others
+/// once, on the first data set of each style.
+pub fn jobs(plan: &Plan, sets: &[DataSet], seeds: u32) -> Vec<Job> {
+    (0..sets.len())
+        .flat_map(|d| (0..plan.rows.len()).map(move |r| (d, r)))
+        .flat_map(|(d, r)| {
+            let verdict = is_verdict_row(&plan.rows[r].label());
+            let n = if verdict { seeds.max(1) } else { 1 };
+            let keep = verdict || sets[d].replicate == 0;
+            (0..n).filter(move |_| keep).map(move |seed| Job {
+                set: d,
+                row: r,
+                seed,
+            })
+        })
+        .collect()
+}
+
+/// Runs every row of `plan` on every data set ([`jobs`]); see [`run_jobs`].
 pub fn run(
     plan: &Plan,
     sets: &[DataSet],
+    opts: &StudyOptions,
+    on_progress: &(dyn Fn(Progress<'_>) + Sync),
+) -> Result<Vec<RowResult>, StudyError> {
+    run_jobs(plan, sets, &jobs(plan, sets, opts.seeds), opts, on_progress)
+}
+
+/// Runs `jobs` (up to `opts.jobs` at a time, longest first); results keep the order of
+/// `jobs`. Stops starting rows after the first failure (rows already running finish).
+pub fn run_jobs(
+    plan: &Plan,
+    sets: &[DataSet],
+    jobs: &[Job],
     opts: &StudyOptions,
     on_progress: &(dyn Fn(Progress<'_>) + Sync),
 ) -> Result<Vec<RowResult>, StudyError> {
@@ -363,19 +411,9 @@ pub fn run(
         path: opts.out_dir.display().to_string(),
         source,
     })?;
-    // Replicates (data seeds > 0, training seeds > 0) for the verdict rows only.
-    let jobs: Vec<(usize, usize, u32)> = (0..sets.len())
-        .flat_map(|d| (0..plan.rows.len()).map(move |r| (d, r)))
-        .flat_map(|(d, r)| {
-            let verdict = is_verdict_row(&plan.rows[r].label());
-            let seeds = if verdict { opts.seeds.max(1) } else { 1 };
-            let keep = verdict || sets[d].replicate == 0;
-            (0..seeds).filter(move |_| keep).map(move |k| (d, r, k))
-        })
-        .collect();
     let total = jobs.len();
     let mut order: Vec<usize> = (0..total).collect();
-    order.sort_by(|&a, &b| cost(&plan.rows[jobs[b].1]).total_cmp(&cost(&plan.rows[jobs[a].1])));
+    order.sort_by(|&a, &b| cost(&plan.rows[jobs[b].row]).total_cmp(&cost(&plan.rows[jobs[a].row])));
     let next = std::sync::atomic::AtomicUsize::new(0);
     let failed = std::sync::atomic::AtomicBool::new(false);
     let slots: Vec<std::sync::Mutex<Option<Result<RowResult, StudyError>>>> =
@@ -387,7 +425,11 @@ pub fn run(
         }
         let k = next.fetch_add(1, SeqCst);
         let Some(&index) = order.get(k) else { return };
-        let (d, r, k) = jobs[index];
+        let Job {
+            set: d,
+            row: r,
+            seed: k,
+        } = jobs[index];
         let spec = &plan.rows[r];
         on_progress(Progress::Started {
             index,

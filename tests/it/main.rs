@@ -50,6 +50,7 @@ mod service_tools;
 mod sonn_bit_identical;
 mod study;
 mod study_docs;
+mod study_shard;
 mod swap_basic;
 mod swap_bench;
 mod swap_faults;

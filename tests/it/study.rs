@@ -6,7 +6,7 @@ use std::path::Path;
 
 use serde_json::Value;
 
-fn close(a: &Value, b: &Value, what: &str) {
+pub(crate) fn close(a: &Value, b: &Value, what: &str) {
     match (a.as_f64(), b.as_f64()) {
         (Some(x), Some(y)) => assert!(
             (x - y).abs() <= 1e-12 * x.abs().max(1.0),

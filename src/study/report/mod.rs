@@ -248,6 +248,30 @@ Rows of both data sets run `--jobs` at a time (default: the CPUs), the longest f
     );
     let _ = writeln!(
         s,
+        "**Past one process or machine.** `--shard I/N` (same options otherwise) runs a deterministic \
+1/N of the grid — every training (row × data set × training seed) and the qualitative experiment per data \
+set, the costliest first to the least loaded shard, computed from the configuration alone — and writes its \
+rows as `OUT/shard.cbor` (format `sonnplan-study-shard`, version 1, CBOR (RFC 8949): the build that wrote \
+it, every result-changing option and the digest of every data set, its place `I/N`, the whole grid by key, \
+the items it ran and their rows; described in `src/study/shard.rs`). `sonnplan study merge DIR...` builds \
+`study.json`, this page and the pictures from the shards' directories, and refuses a set of shards that is \
+incomplete, names a shard twice, or mixes builds, options, data or split counts (the message names the \
+shard and the setting). As a Slurm job array and with GNU parallel (scripts in `scripts/`; neither scheduler \
+is installed where this project is tested, so the tests check only the scripts' syntax, `bash -n`, and \
+the shard/merge commands themselves on a tiny study):\n\n\
+```bash\n\
+# Slurm (scripts/study-slurm.sh 8 --data-style both): one array task per shard, the merge after all succeed\n\
+array=$(sbatch --parsable --array=1-8 --cpus-per-task=2 \\\n\
+  --wrap='./target/release/sonnplan study --data-style both --shard ${{SLURM_ARRAY_TASK_ID}}/8 --jobs 2 --out out/shards/${{SLURM_ARRAY_TASK_ID}}')\n\
+sbatch --dependency=afterok:$array --wrap='./target/release/sonnplan study merge $(seq -f out/shards/%g 1 8) --out out/study --docs docs'\n\
+\n\
+# GNU parallel (scripts/study-parallel.sh 2 --data-style both): N shards here, or over hosts with --sshlogin\n\
+parallel --halt now,fail=1 ./target/release/sonnplan study --data-style both --shard {{}}/2 --jobs 1 --out out/shards/{{}} ::: 1 2\n\
+./target/release/sonnplan study merge out/shards/1 out/shards/2 --out out/study --docs docs\n\
+```\n"
+    );
+    let _ = writeln!(
+        s,
         "Machine: {} CPUs, {}; load average {} at the start, {} at the end (the machine is shared; \
 CPU times are the fair figure). Study wall time **{:.0} s**; CPU time of the process {:.0} s \
 (user + system, all threads), i.e. at least {:.0} s of wall time on {} idle CPUs.{}\n",
@@ -263,6 +287,28 @@ CPU times are the fair figure). Study wall time **{:.0} s**; CPU time of the pro
             " **#R overridden to {r} for every row** (not the paper's setting)."
         )),
     );
+    if !rep.shards.is_empty() {
+        let _ = writeln!(
+            s,
+            "Run as {} shards at the same time, merged by the command above (wall time above: the longest \
+shard; CPU time: their sum):\n",
+            rep.shards.len()
+        );
+        for r in &rep.shards {
+            let _ = writeln!(
+                s,
+                "* shard {}: `{}`: {} grid items, wall {:.0} s, CPU {:.0} s, load {} at the start, {} at the end",
+                r.shard,
+                r.command,
+                r.items,
+                r.seconds,
+                r.cpu_seconds,
+                load(r.machine.load_start),
+                load(r.machine.load_end)
+            );
+        }
+        s.push('\n');
+    }
     if rep.quick {
         let _ = writeln!(
             s,
@@ -481,7 +527,7 @@ reconstruction with two private nodes per segment, so it has about twice the oth
                 s,
                 "* {}: {}",
                 display_name(r.model),
-                r.no_edges_reason.unwrap_or_default()
+                r.no_edges_reason.as_deref().unwrap_or_default()
             );
         }
         s.push('\n');
