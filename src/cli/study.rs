@@ -296,12 +296,29 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         .iter()
         .filter_map(|&i| match grid[i] {
             Item::Row(j) => Some(j),
-            Item::Qualitative(_) => None,
+            _ => None,
         })
         .collect();
     let rows = study::run_jobs(&plan, &sets, &row_jobs, &opts, &progress)?;
     if let Some(pb) = bar.get() {
         pb.finish_and_clear();
+    }
+    let mut sampling = Vec::new();
+    for &i in &mine {
+        if let Item::Sampling(d) = grid[i] {
+            let set = &sets[d];
+            eprintln!(
+                "RRT-Connect on the queries of the {} data (replicate {}) ...",
+                set.name, set.replicate
+            );
+            sampling.push(study::sampling::baseline(
+                &set.data,
+                &set.name,
+                set.replicate,
+                opts.eval.queries,
+                opts.eval.query_seed,
+            ));
+        }
     }
     let mut qualitative = Vec::new();
     for &i in &mine {
@@ -331,6 +348,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         },
         seeds: opts.seeds,
         qualitative,
+        sampling,
         eval: opts.eval,
         runs_override: opts.runs,
         quick: a.quick,

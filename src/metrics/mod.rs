@@ -12,7 +12,7 @@ mod quality;
 mod sequence;
 
 pub use evaluate::{evaluate, evaluate_model, EvalOptions, Evaluation, ReductionSummary};
-pub use paths::{path_metrics, PathMetrics, PathPlanner, PathStats, Query};
+pub use paths::{median, path_metrics, PathMetrics, PathPlanner, PathStats, Query};
 pub use quality::{
     c_measure, components, quantization_error, topographic_error, CmReport, Nearest,
 };

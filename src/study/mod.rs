@@ -13,6 +13,7 @@
 //! * [`rows`]: the rows of each table and their presets ([`plan`]);
 //! * [`run`]: training and measuring a row, and the whole study ([`run()`]);
 //! * [`info`]: what a report records about the data and the machine;
+//! * [`sampling`]: the study's queries solved by the service's RRT-Connect (baseline);
 //! * [`shard`]: a deterministic part of the grid per process (`--shard i/n`), and the
 //!   merge of the parts into one report;
 //! * [`output`]: writing `study.json`, `study.md` and the pictures;
@@ -30,6 +31,7 @@ pub mod qualitative;
 mod report;
 pub mod rows;
 pub mod run;
+pub mod sampling;
 pub mod shard;
 pub mod stats;
 pub mod verdict;

@@ -280,6 +280,9 @@ pub struct StudyReport {
     pub skipped: Vec<Skipped>,
     /// The 3-joint, 15-trajectory qualitative experiment, per data set (empty: not run).
     pub qualitative: Vec<qualitative::Qualitative>,
+    /// RRT-Connect on every data set's queries ([`super::sampling`]), per data set.
+    #[serde(default)]
+    pub sampling: Vec<super::sampling::SamplingBaseline>,
     /// Wall time of the whole study (s).
     pub seconds: f64,
     /// CPU time of the whole process, user + system, all threads (s): on a shared

@@ -36,6 +36,8 @@ pub const VERSION: u32 = 1;
 pub const FILE_NAME: &str = "shard.cbor";
 /// Rough cost of one qualitative experiment, in [`cost`]'s units (eight small trainings).
 const QUALITATIVE_COST: f64 = 60.0;
+/// Rough cost of one sampling baseline (a few hundred RRT-Connect runs).
+const SAMPLING_COST: f64 = 20.0;
 
 /// `--shard i/n`: the `index`-th (1-based) of `count` shards.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -75,12 +77,16 @@ pub enum Item {
     Row(Job),
     /// The qualitative experiment on data set `set` (index into the data sets).
     Qualitative(usize),
+    /// The sampling planner's baseline on the queries of data set `set`.
+    Sampling(usize),
 }
 
-/// The grid of a study: [`jobs`], then the qualitative experiment on every data set of
-/// replicate 0 when `qualitative`.
+/// The grid of a study: [`jobs`], then the sampling planner's baseline on every data
+/// set, then the qualitative experiment on every data set of replicate 0 when
+/// `qualitative`.
 pub fn grid(plan: &Plan, sets: &[DataSet], seeds: u32, qualitative: bool) -> Vec<Item> {
     let mut g: Vec<Item> = jobs(plan, sets, seeds).into_iter().map(Item::Row).collect();
+    g.extend((0..sets.len()).map(Item::Sampling));
     if qualitative {
         g.extend(
             (0..sets.len())
@@ -92,7 +98,7 @@ pub fn grid(plan: &Plan, sets: &[DataSet], seeds: u32, qualitative: bool) -> Vec
 }
 
 /// A grid item's name in a shard file (`<set>/d<data seed>/<table>/<row>/s<seed>`,
-/// `qualitative/<set>`).
+/// `sampling/<set>/d<data seed>`, `qualitative/<set>`).
 pub fn key(item: Item, plan: &Plan, sets: &[DataSet]) -> String {
     match item {
         Item::Row(j) => format!(
@@ -103,6 +109,7 @@ pub fn key(item: Item, plan: &Plan, sets: &[DataSet]) -> String {
             j.seed
         ),
         Item::Qualitative(d) => format!("qualitative/{}", sets[d].name),
+        Item::Sampling(d) => format!("sampling/{}/d{}", sets[d].name, sets[d].replicate),
     }
 }
 
@@ -111,6 +118,7 @@ pub fn item_cost(item: Item, plan: &Plan) -> f64 {
     match item {
         Item::Row(j) => cost(&plan.rows[j.row]),
         Item::Qualitative(_) => QUALITATIVE_COST,
+        Item::Sampling(_) => SAMPLING_COST,
     }
 }
 
@@ -211,7 +219,8 @@ pub struct ShardFile {
     /// Every grid item by [`key`], in grid order.
     pub grid: Vec<String>,
     /// Indices into `grid` this shard ran, ascending: its rows (`report.rows`) are the
-    /// row items in this order, its `report.qualitative` the qualitative ones.
+    /// row items in this order, its `report.sampling` the sampling ones and its
+    /// `report.qualitative` the qualitative ones.
     pub items: Vec<usize>,
     /// The shard's rows and what the report says about its run.
     pub report: StudyReport,
@@ -425,6 +434,17 @@ impl ShardFile {
     }
 }
 
+/// 0: a row, 1: a sampling baseline, 2: a qualitative experiment (by [`key`]).
+fn kind_of(key: &str) -> usize {
+    if key.starts_with("qualitative/") {
+        2
+    } else if key.starts_with("sampling/") {
+        1
+    } else {
+        0
+    }
+}
+
 /// A merged study: the report and the pictures the shards drew (qualitative experiment),
 /// to be copied beside it.
 #[derive(Debug)]
@@ -496,6 +516,7 @@ pub fn merge(shards: Vec<(PathBuf, ShardFile)>, command: &str) -> Result<Merged,
     let mut owner: Vec<Option<u32>> = vec![None; first.grid.len()];
     let mut rows = Vec::new();
     let mut qualitative = Vec::new();
+    let mut sampling = Vec::new();
     let mut pictures = Vec::new();
     for (dir, s) in &shards {
         let bad = |why: String| ShardError::Coverage {
@@ -506,20 +527,22 @@ pub fn merge(shards: Vec<(PathBuf, ShardFile)>, command: &str) -> Result<Merged,
         if s.grid != first.grid {
             return Err(bad(format!("its grid differs from {}'s", name(first_dir))));
         }
-        let (n_rows, n_qual) = s.items.iter().fold((0, 0), |(r, q), &i| {
-            match first.grid.get(i).map(|k| k.starts_with("qualitative/")) {
-                Some(true) => (r, q + 1),
-                _ => (r + 1, q),
-            }
-        });
-        if n_rows != s.report.rows.len() || n_qual != s.report.qualitative.len() {
+        let mut n = [0usize; 3];
+        for &i in &s.items {
+            n[first.grid.get(i).map_or(0, |k| kind_of(k))] += 1;
+        }
+        let held = [
+            s.report.rows.len(),
+            s.report.sampling.len(),
+            s.report.qualitative.len(),
+        ];
+        if n != held {
             return Err(bad(format!(
-                "{n_rows} row and {n_qual} qualitative items listed, {} and {} held",
-                s.report.rows.len(),
-                s.report.qualitative.len()
+                "{n:?} row, sampling and qualitative items listed, {held:?} held"
             )));
         }
         let (mut r, mut q) = (s.report.rows.iter(), s.report.qualitative.iter());
+        let mut b = s.report.sampling.iter();
         for &i in &s.items {
             let o = owner
                 .get_mut(i)
@@ -530,10 +553,12 @@ pub fn merge(shards: Vec<(PathBuf, ShardFile)>, command: &str) -> Result<Merged,
                     first.grid[i]
                 )));
             }
-            if first.grid[i].starts_with("qualitative/") {
+            if kind_of(&first.grid[i]) == 2 {
                 let x = q.next().expect("counted above");
                 pictures.extend([dir.join(&x.h1_png), dir.join(&x.models_png)]);
                 qualitative.push((i, x.clone()));
+            } else if kind_of(&first.grid[i]) == 1 {
+                sampling.push((i, b.next().expect("counted above").clone()));
             } else {
                 let mut row = r.next().expect("counted above").clone();
                 if let Some(spec) = plan
@@ -557,6 +582,7 @@ pub fn merge(shards: Vec<(PathBuf, ShardFile)>, command: &str) -> Result<Merged,
     }
     rows.sort_by_key(|r| r.0);
     qualitative.sort_by_key(|q| q.0);
+    sampling.sort_by_key(|q| q.0);
     let ordered: Vec<&ShardFile> = by_index
         .iter()
         .map(|k| &shards[k.expect("none missing")].1)
@@ -585,6 +611,7 @@ pub fn merge(shards: Vec<(PathBuf, ShardFile)>, command: &str) -> Result<Merged,
         rows: rows.into_iter().map(|r| r.1).collect(),
         skipped: head.skipped.clone(),
         qualitative: qualitative.into_iter().map(|q| q.1).collect(),
+        sampling: sampling.into_iter().map(|q| q.1).collect(),
         seconds: runs.iter().map(|r| r.seconds).fold(0.0, f64::max),
         cpu_seconds: runs.iter().map(|r| r.cpu_seconds).sum(),
         shards: runs,

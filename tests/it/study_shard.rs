@@ -82,9 +82,15 @@ fn two_shards_merge_into_one_run_and_bad_sets_are_refused() {
     run(&["--out", &one]);
     let e1 = run(&["--shard", "1/2", "--out", &a]);
     let e2 = run(&["--shard", "2/2", "--out", &b]);
-    // Four trainings (2 rows x 2 seeds), two per shard, neither writing a report.
-    assert!(e1.contains("shard 1/2: 2 of 4 grid items"), "{e1}");
-    assert!(e2.contains("shard 2/2: 2 of 4 grid items"), "{e2}");
+    // Four trainings (2 rows x 2 seeds) and the sampling baseline, split between the
+    // shards; neither writes a report.
+    let items = |e: &str, which: &str| -> usize {
+        let at = e.find(which).unwrap_or_else(|| panic!("{e}")) + which.len();
+        let n = e[at..].split(" of 5 grid items").next().unwrap();
+        n.trim().parse().unwrap_or_else(|_| panic!("{e}"))
+    };
+    let (n1, n2) = (items(&e1, "shard 1/2: "), items(&e2, "shard 2/2: "));
+    assert!(n1 > 0 && n2 > 0 && n1 + n2 == 5, "{n1} + {n2}");
     assert!(!std::path::Path::new(&a).join("study.md").exists());
     // Given in either order.
     let (ok, err) = merge(&[&b, &a], &m);
@@ -120,6 +126,14 @@ fn two_shards_merge_into_one_run_and_bad_sets_are_refused() {
         same(&r1[k], &rm[k], k);
     }
     assert_eq!(rm["shards"].as_array().unwrap().len(), 2);
+    // The sampling baseline: every query tried, RRT-Connect's steps within its step.
+    let paths = rm["sampling"][0]["paths"].as_array().unwrap();
+    assert_eq!(paths.len(), 12);
+    assert!(paths.iter().any(|p| !p.is_null()), "{paths:?}");
+    for p in paths.iter().filter(|p| !p.is_null()) {
+        assert!(p["max_step"].as_f64().unwrap() <= 0.35 + 1e-6, "{p}");
+    }
+    same(&r1["sampling"], &rm["sampling"], "sampling");
     let (md1, mdm) = (
         std::fs::read_to_string(format!("{one}/study.md")).unwrap(),
         std::fs::read_to_string(format!("{m}/study.md")).unwrap(),
@@ -134,6 +148,8 @@ fn two_shards_merge_into_one_run_and_bad_sets_are_refused() {
         }
     }
     assert!(mdm.contains("Run as 2 shards"), "{mdm}");
+    assert!(mdm.contains("| `given` | RRT-Connect | "), "{mdm}");
+    assert!(mdm.contains("| `given` | MGNG | "), "{mdm}");
     assert!(mdm.contains("* shard 2/2: `"), "{mdm}");
 
     // Refusals, each naming what to do.

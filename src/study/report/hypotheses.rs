@@ -107,15 +107,9 @@ pub(super) fn common_stats(models: &[QueryPaths<'_>]) -> Vec<(Series, Series, Se
             .collect();
         for (m, r) in rows.iter().enumerate() {
             let got: Vec<&PathMetrics> = common.iter().filter_map(|&q| r[q].as_ref()).collect();
-            let mut lens: Vec<f64> = got.iter().map(|p| p.length).collect();
             let jumps = got.iter().map(|p| p.jumps_over_10deg as f64).sum::<f64>()
                 / got.len().max(1) as f64;
-            lens.sort_by(f64::total_cmp);
-            let med = match lens.len() {
-                0 => f64::NAN,
-                l if l % 2 == 1 => lens[l / 2],
-                l => 0.5 * (lens[l / 2 - 1] + lens[l / 2]),
-            };
+            let med = crate::metrics::median(got.iter().map(|p| p.length).collect());
             out[m].0.push((*key, med));
             out[m]
                 .1

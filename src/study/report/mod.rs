@@ -4,6 +4,7 @@
 mod hypotheses;
 mod qualitative;
 mod readings;
+mod sampling;
 
 use std::fmt::Write;
 
@@ -12,6 +13,7 @@ use crate::sonn::ModelKind;
 use hypotheses::hypotheses;
 use qualitative::qualitative;
 use readings::readings;
+use sampling::sampling;
 
 /// How the paper (and this report) writes a model's name.
 pub fn display_name(kind: ModelKind) -> &'static str {
@@ -513,6 +515,7 @@ reconstruction with two private nodes per segment, so it has about twice the oth
 
     readings(&mut s, rep, &sets);
     hypotheses(&mut s, rep, &sets);
+    sampling(&mut s, rep, &sets);
     qualitative(&mut s, rep);
 
     let no_edges: Vec<&RowResult> = rep
