@@ -251,8 +251,8 @@ Rows of both data sets run `--jobs` at a time (default: the CPUs), the longest f
     let _ = writeln!(
         s,
         "**Past one process or machine.** `--shard I/N` (same options otherwise) runs a deterministic \
-1/N of the grid — every training (row × data set × training seed) and the qualitative experiment per data \
-set, the costliest first to the least loaded shard, computed from the configuration alone — and writes its \
+1/N of the grid — every training (row × data set × training seed), the sampling baseline per data set and \
+the qualitative experiment per shown data set, the costliest first to the least loaded shard, computed from the configuration alone — and writes its \
 rows as `OUT/shard.cbor` (format `sonnplan-study-shard`, version 1, CBOR (RFC 8949): the build that wrote \
 it, every result-changing option and the digest of every data set, its place `I/N`, the whole grid by key, \
 the items it ran and their rows; described in `src/study/shard.rs`). `sonnplan study merge DIR...` builds \

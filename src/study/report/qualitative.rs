@@ -10,7 +10,7 @@ pub(super) fn qualitative(s: &mut String, rep: &StudyReport) {
         return;
     }
     let _ = writeln!(s, "## Qualitative experiment: 15 trajectories, 3 joints\n");
-    let _ = writeln!(s, "As the paper's section \"Qualitative Analysis\": 15 random training trajectories, only q0, q1, q2 (the shoulder joints and the elbow). GNG (test 9.4 constants) trained on the sparse samples and on the samples interpolated 4 times (16×), 70,000 steps each (the paper's figure is named `steps70000`); then the six compared models on the dense data (their paper presets, 70,000 steps; MSOM and γ-SOM on 30×30 maps, since 15 trajectories have fewer distinct samples than 100×100 neurons). Neurons red, edges grey, samples blue. QE, same BMU, adjacent and far are measured on the sparse samples (H1, H2).\n");
+    let _ = writeln!(s, "As the paper's section \"Qualitative Analysis\": 15 random training trajectories, only q0, q1, q2 (the shoulder joints and the elbow). GNG (test 9.4 constants) trained on the sparse samples and on the samples interpolated 4 times (16×), 70,000 steps each (the paper's figure is named `steps70000`); then the six compared models on the dense data (their paper presets, 70,000 steps; MSOM and γ-SOM on 30×30 maps, since 15 trajectories have fewer distinct samples than 100×100 neurons). Neurons red, edges grey, samples blue. QE, same BMU, adjacent and far are measured on the sparse samples (H1, H2). **One seed**: one draw of the 15 trajectories (the query seed) and one training seed per network, on the first data set of each style; these tables carry no interval, and the verdicts above do not use them.\n");
     for q in &rep.qualitative {
         let _ = writeln!(
             s,

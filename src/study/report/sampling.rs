@@ -10,6 +10,9 @@ use crate::study::sampling::{SampledPath, SamplingBaseline, NODES};
 use crate::study::stats::Interval;
 use crate::study::{RowResult, StudyReport};
 
+/// A query both solved: `((length, largest step) of the model, (…) of RRT-Connect)`.
+type Both = ((f64, f64), (f64, f64));
+
 /// Per replicate of a model on a data set: what its row and the baseline give.
 struct Pair {
     success: f64,
@@ -47,12 +50,12 @@ fn pair(r: &RowResult, b: &SamplingBaseline) -> Option<Pair> {
             )
         })
         .collect();
-    let common: Vec<((f64, f64), (f64, f64))> = ours
+    let common: Vec<Both> = ours
         .iter()
         .zip(&theirs)
         .filter_map(|(a, b)| Some(((*a)?, (*b)?)))
         .collect();
-    let med = |f: &dyn Fn(&((f64, f64), (f64, f64))) -> f64| median(common.iter().map(f).collect());
+    let med = |f: &dyn Fn(&Both) -> f64| median(common.iter().map(f).collect());
     Some(Pair {
         success: ours.iter().filter(|p| p.is_some()).count() as f64 / ours.len().max(1) as f64,
         common: common.len() as f64,
