@@ -56,7 +56,7 @@ impl Query {
 }
 
 /// Measures of one planned path (neuron weights `b_s … b_g`).
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct PathMetrics {
     /// Neurons on the path ("path resolution").
     pub neurons: usize,
@@ -110,7 +110,7 @@ impl PathMetrics {
 }
 
 /// Summary over a query set (medians over successful queries).
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct PathStats {
     /// Queries planned.
     pub queries: usize,
@@ -138,7 +138,8 @@ pub struct PathStats {
     pub plan_us_median: f64,
 }
 
-fn median(mut v: Vec<f64>) -> f64 {
+/// The median of `v` (the mean of the middle two for an even count; NaN when empty).
+pub fn median(mut v: Vec<f64>) -> f64 {
     if v.is_empty() {
         return f64::NAN;
     }
