@@ -80,6 +80,11 @@ pub struct Args {
     /// feasible, about 1,300). The SOM lattices need 10,000 samples: N ≥ 300.
     #[arg(long)]
     pub trajectories: Option<usize>,
+    /// Continue a stopped run: a row whose JSON in --out was written by this build
+    /// under the same settings (row, training, data, evaluation) is read back, not
+    /// trained again; every other row is trained.
+    #[arg(long)]
+    pub resume: bool,
 }
 
 /// Generator seed of data replicate `k` (the generator's default seed for `k = 0`).
@@ -221,6 +226,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         jobs: a
             .jobs
             .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())),
+        resume: a.resume,
     };
     eprintln!(
         "study: {} rows x {} data sets ({} seeds x {} data seeds for the verdict rows), {} at a time, out {}",
@@ -255,8 +261,9 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             let e = &r.evaluation;
             let pb = bar_of(total);
             pb.inc(1);
+            let how = if r.resumed { "read back" } else { "done" };
             pb.suspend(|| eprintln!(
-                "[{}/{total}] {}/{} ({}) done: #N {}, QE {:.4}, {} edges / CM {}, reduced {} / CM {}; train {:.1} s (CPU {:.1} s), eval {:.1} s",
+                "[{}/{total}] {}/{} ({}) {how}: #N {}, QE {:.4}, {} edges / CM {}, reduced {} / CM {}; train {:.1} s (CPU {:.1} s), eval {:.1} s",
                 index + 1,
                 r.table.name(),
                 r.id,
@@ -302,6 +309,14 @@ pub fn run(a: Args) -> anyhow::Result<()> {
     let rows = study::run_jobs(&plan, &sets, &row_jobs, &opts, &progress)?;
     if let Some(pb) = bar.get() {
         pb.finish_and_clear();
+    }
+    if opts.resume {
+        let back = rows.iter().filter(|r| r.resumed).count();
+        eprintln!(
+            "resumed: {back} of {} rows read back from {}",
+            rows.len(),
+            a.out.display()
+        );
     }
     let mut sampling = Vec::new();
     for &i in &mine {

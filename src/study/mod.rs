@@ -190,7 +190,12 @@ pub fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<(), StudyError
 
 /// Writes a text file.
 pub fn write_text(path: &Path, text: &str) -> Result<(), StudyError> {
-    std::fs::write(path, text).map_err(|source| StudyError::Io {
+    write_bytes(path, text.as_bytes())
+}
+
+/// Writes a file.
+pub fn write_bytes(path: &Path, bytes: &[u8]) -> Result<(), StudyError> {
+    std::fs::write(path, bytes).map_err(|source| StudyError::Io {
         path: path.display().to_string(),
         source,
     })

@@ -32,6 +32,9 @@ pub struct StudyOptions {
     /// Training seeds per verdict row ([`super::rows::VERDICT_ROWS`]): the preset's
     /// seed, seed + 1, …; other rows train once, with the preset's seed.
     pub seeds: u32,
+    /// Read back a row whose JSON in `out_dir` was written under the same
+    /// [`RowResult::settings`] (a stopped run continues where it was).
+    pub resume: bool,
 }
 
 /// The measured result of one row. A shard file carries it (CBOR); what its row
@@ -84,6 +87,13 @@ pub struct RowResult {
     pub edge_median_deg: f64,
     /// For a verdict row: what the verdicts measure beyond `evaluation`.
     pub verdict: Option<VerdictMeasures>,
+    /// Everything its numbers depend on (build, row, training, data, evaluation
+    /// settings), as JSON: `--resume` reuses a row only when this matches.
+    #[serde(default)]
+    pub settings: String,
+    /// Read back from an earlier run (`--resume`), not trained in this one.
+    #[serde(skip)]
+    pub resumed: bool,
 }
 
 /// One data set of a study.
@@ -137,8 +147,47 @@ fn stem(spec: &RowSpec, data: &str, [d, s]: [u32; 2]) -> String {
     }
 }
 
+/// The build, once per process (reading the executable is not free).
+fn build() -> &'static str {
+    static B: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+    B.get_or_init(super::shard::build_id)
+}
+
+/// The extension of a row's result as `--resume` reads it back: CBOR, which
+/// keeps the NaN cells the row's JSON writes as `null`.
+const RESUME_EXT: &str = "row.cbor";
+
+/// [`RowResult::settings`] of a row.
+fn settings(spec: &RowSpec, set: &DataSet, cfg: &TrainConfig, eval: &EvalOptions) -> String {
+    serde_json::json!({
+        "build": build(),
+        "row": [spec.table.name(), spec.label(), format!("{:?}", spec.kind)],
+        "params": serde_json::to_value(&spec.preset.params).unwrap_or_default(),
+        "train": cfg,
+        "data": [set.name.clone(), format!("{:016x}", set.data.digest())],
+        "heldout": set.heldout.as_ref().map(|h| format!("{:016x}", h.digest())),
+        "replicate": set.replicate,
+        "eval": [eval.queries as f64, eval.query_seed as f64, eval.max_snap, eval.cm as u8 as f64],
+    })
+    .to_string()
+}
+
+/// The row's result from an earlier run into the same directory (its
+/// [`RESUME_EXT`] file), when it was written under `settings` and its checkpoint is there (anything else: `None`,
+/// the row is trained again).
+fn resumed(spec: &RowSpec, opts: &StudyOptions, stem: &str, settings: &str) -> Option<RowResult> {
+    let bytes = std::fs::read(opts.out_dir.join(format!("{stem}.{RESUME_EXT}"))).ok()?;
+    let mut r: RowResult = ciborium::from_reader(&bytes[..]).ok()?;
+    if r.settings != settings || !opts.out_dir.join(&r.checkpoint).is_file() {
+        return None;
+    }
+    (r.paper, r.reading, r.resumed) = (spec.paper, spec.reading, true);
+    Some(r)
+}
+
 /// Trains, checkpoints and evaluates one row with training seed index `seed_index`
-/// (0: the preset's seed).
+/// (0: the preset's seed); with [`StudyOptions::resume`], reads it back instead
+/// when an earlier run wrote it under the same settings.
 pub fn run_row(
     spec: &RowSpec,
     set: &DataSet,
@@ -159,6 +208,16 @@ pub fn run_row(
         cfg.runs = r;
     }
     cfg.seed += seed_index as u64;
+    // CM (costly on the 10,000-neuron lattices) on the first data seed only: the readings'
+    // noise needs its spread over training seeds; no verdict uses it.
+    let mut eval = opts.eval;
+    eval.cm &= replicate[0] == 0;
+    let settings = settings(spec, set, &cfg, &eval);
+    if opts.resume {
+        if let Some(r) = resumed(spec, opts, &stem(spec, &set.name, replicate), &settings) {
+            return Ok(r);
+        }
+    }
     let training = interpolate(data, cfg.interpolate);
     let total = cfg.runs as u64 * training.n_samples() as u64;
     let init = Init {
@@ -202,10 +261,6 @@ pub fn run_row(
         source,
     })?;
     let m = model.model();
-    // CM (costly on the 10,000-neuron lattices) on the first data seed only: the readings'
-    // noise needs its spread over training seeds; no verdict uses it.
-    let mut eval = opts.eval;
-    eval.cm &= replicate[0] == 0;
     let evaluation = evaluate_model(m, data, &eval);
     let som = matches!(
         spec.kind,
@@ -245,13 +300,15 @@ pub fn run_row(
         data_seed: set.seed,
         edge_median_deg: edge_median(&m.graph()).to_degrees(),
         verdict,
+        settings,
+        resumed: false,
     };
-    write_json(
-        &opts
-            .out_dir
-            .join(format!("{}.json", stem(spec, &set.name, replicate))),
-        &result,
-    )?;
+    let stem = stem(spec, &set.name, replicate);
+    write_json(&opts.out_dir.join(format!("{stem}.json")), &result)?;
+    // Last, so a run stopped before it trains the row again.
+    let mut bytes = Vec::new();
+    ciborium::into_writer(&result, &mut bytes).expect("study values serialise");
+    super::write_bytes(&opts.out_dir.join(format!("{stem}.{RESUME_EXT}")), &bytes)?;
     Ok(result)
 }
 

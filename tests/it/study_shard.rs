@@ -1,6 +1,7 @@
 //! `study --shard i/n` and `study merge`: two shards of a tiny study merge into what one
 //! run of it reports (every row, in the same order, with the same numbers and verdicts),
-//! and incomplete or mixed shard sets are refused with what to do.
+//! and incomplete or mixed shard sets are refused with what to do; a stopped run
+//! resumes from the rows it wrote (`--resume`).
 
 use serde_json::Value;
 
@@ -171,6 +172,32 @@ fn two_shards_merge_into_one_run_and_bad_sets_are_refused() {
     std::fs::write(&f, &bytes[..bytes.len() / 2]).unwrap();
     refused(&[&a, &b], "is not a study shard file");
     assert!(!std::path::Path::new(&p("never")).exists());
+}
+
+#[test]
+fn a_stopped_run_resumes_from_its_rows_and_trains_what_it_lacks() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("r").to_str().unwrap().to_string();
+    let read = || -> Value {
+        serde_json::from_str(&std::fs::read_to_string(format!("{out}/study.json")).unwrap())
+            .unwrap()
+    };
+    run(&["--out", &out]);
+    let first = read();
+    // The run stopped while it trained a row: that row's result is not there.
+    let ckpt = first["rows"][1]["checkpoint"].as_str().unwrap();
+    let stem = ckpt.strip_suffix(".ckpt").unwrap();
+    std::fs::remove_file(format!("{out}/{stem}.row.cbor")).unwrap();
+    let err = run(&["--resume", "--out", &out]);
+    assert!(err.contains("resumed: 3 of 4 rows read back"), "{err}");
+    assert!(
+        err.contains(") read back: #N") && err.contains(") done: #N"),
+        "{err}"
+    );
+    same(&first["rows"], &read()["rows"], "rows");
+    // Other settings: every row trained again.
+    let err = run(&["--resume", "--query-seed", "8", "--out", &out]);
+    assert!(err.contains("resumed: 0 of 4 rows read back"), "{err}");
 }
 
 #[test]

@@ -243,9 +243,10 @@ on the paper's hypotheses H1–H4 from those numbers by the rules stated in each
 # options: --data F.csv | --data-style paper|planner|both   --table gng-params|models|readings|all\n\
 #          --models gng,mgng,..  --queries N  --runs R (not the paper's setting)  --jobs J  --no-cm  --no-qualitative  --json\n\
 #          --seeds N (training seeds of the verdict rows)  --data-seeds M (generator seeds)  --trajectories N\n\
-#          --quick (CI: 300 trajectories, #R = 1, at most 2 x 2 seeds, 20 queries, no CM)\n```\n\n\
+#          --quick (CI: 300 trajectories, #R = 1, at most 2 x 2 seeds, 20 queries, no CM)\n\
+#          --resume (a stopped run into the same OUT continues: rows written by this build under the same settings are read back)\n```\n\n\
 Output in OUT: `data-<set>.csv`, per row `<set>-<table>-<row>.ckpt` (a normal checkpoint for `eval`, `export`, \
-`plot`) and `.json`, `study.json` (everything), `study.md` (this page), `study.png`, `qualitative-<set>-*.png`. \
+`plot`), `.json` and `.row.cbor` (what `--resume` reads back), `study.json` (everything), `study.md` (this page), `study.png`, `qualitative-<set>-*.png`. \
 Rows of both data sets run `--jobs` at a time (default: the CPUs), the longest first.\n"
     );
     let _ = writeln!(
