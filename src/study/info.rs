@@ -121,3 +121,52 @@ impl MachineInfo {
         }
     }
 }
+
+/// `--shard i/n`: the `index`-th (1-based) of `count` shards.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ShardSpec {
+    /// 1 ..= `count`.
+    pub index: u32,
+    /// Shards in all (≥ 1).
+    pub count: u32,
+}
+
+impl std::fmt::Display for ShardSpec {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}/{}", self.index, self.count)
+    }
+}
+
+/// One shard's run, as a merged report lists it.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct ShardRun {
+    /// Which shard.
+    pub shard: ShardSpec,
+    /// Its command line.
+    pub command: String,
+    /// Its machine and load.
+    pub machine: MachineInfo,
+    /// Its wall time (s).
+    pub seconds: f64,
+    /// Its process CPU time (s).
+    pub cpu_seconds: f64,
+    /// Grid items it ran.
+    pub items: usize,
+}
+
+/// The running build: the package version and a CRC-32 of the executable (two shards of
+/// one binary agree; any rebuild from changed sources differs).
+pub fn build_id() -> String {
+    let exe = std::env::current_exe()
+        .ok()
+        .and_then(|p| std::fs::read(p).ok());
+    match exe {
+        Some(bytes) => format!(
+            "sonnplan {} exe {:08x}/{}",
+            env!("CARGO_PKG_VERSION"),
+            crc32fast::hash(&bytes),
+            bytes.len()
+        ),
+        None => format!("sonnplan {} exe unknown", env!("CARGO_PKG_VERSION")),
+    }
+}

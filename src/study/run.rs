@@ -150,7 +150,7 @@ fn stem(spec: &RowSpec, data: &str, [d, s]: [u32; 2]) -> String {
 /// The build, once per process (reading the executable is not free).
 fn build() -> &'static str {
     static B: std::sync::OnceLock<String> = std::sync::OnceLock::new();
-    B.get_or_init(super::shard::build_id)
+    B.get_or_init(super::info::build_id)
 }
 
 /// The extension of a row's result as `--resume` reads it back: CBOR, which
@@ -348,7 +348,7 @@ pub struct StudyReport {
     pub cpu_seconds: f64,
     /// Merged from shards (`study merge`): each shard's run, by index; empty for one run.
     #[serde(default)]
-    pub shards: Vec<super::shard::ShardRun>,
+    pub shards: Vec<super::info::ShardRun>,
 }
 
 impl StudyReport {
