@@ -84,6 +84,8 @@ pub struct Smoothed {
     pub budget_spent: bool,
     /// The check budget of this run ([`Passes::max_checks`]).
     budget: u32,
+    /// The stage running (index into `stage_checks`).
+    stage: usize,
 }
 
 #[inline]
@@ -125,6 +127,7 @@ fn try_segment<C: MotionCheck + ?Sized>(
     let dof = a.len();
     let (wa, wb) = (widen(a), widen(b));
     out.checks += 1;
+    out.stage_checks[out.stage] += 1;
     Some(check.shortcut_free(&wa[..dof], &wb[..dof]).is_ok())
 }
 
@@ -320,10 +323,8 @@ pub fn smooth_with<C: MotionCheck + ?Sized>(
         if !binary && !passes.exact {
             break;
         }
-        let before = out.checks;
-        let r = shortcut_pass(rows, out.n, dof, until, binary, check, &mut out);
-        out.stage_checks[stage] = out.checks - before;
-        match r {
+        out.stage = stage;
+        match shortcut_pass(rows, out.n, dof, until, binary, check, &mut out) {
             Ok(m) => out.n = m,
             Err(m) => {
                 out.n = m;
@@ -331,7 +332,7 @@ pub fn smooth_with<C: MotionCheck + ?Sized>(
             }
         }
     }
-    let before = out.checks;
+    out.stage = 2;
     let mut n = out.n;
     for _ in 0..passes.cut {
         let mut cut_any = false;
@@ -374,21 +375,18 @@ pub fn smooth_with<C: MotionCheck + ?Sized>(
             break;
         }
     }
-    out.stage_checks[2] = out.checks - before;
-    let before = out.checks;
+    out.stage = 3;
     let mut st = RelaxState {
         stuck: [false; MAX_WAYPOINTS],
         min_gain: passes.min_gain,
     };
     for _ in 0..passes.relax {
-        out.stage_checks[3] = out.checks - before;
         match relax_pass(rows, n, dof, until, check, &mut out, &mut st) {
             None => return out,
             Some(false) => break,
             Some(true) => {}
         }
     }
-    out.stage_checks[3] = out.checks - before;
     out.finished = true;
     out
 }
