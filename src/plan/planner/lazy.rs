@@ -89,22 +89,32 @@ impl Verdicts {
         self.use_map = true;
     }
 
+    /// A verdict as `mark` and `node` store it: this request's stamp, then free.
+    #[inline]
+    fn stamped(&self, free: bool) -> u32 {
+        self.stamp << 1 | free as u32
+    }
+
+    /// The verdict a stored `m` holds for this request.
+    #[inline]
+    fn read(&self, m: u32) -> Option<bool> {
+        (m >> 1 == self.stamp).then_some(m & 1 == 1)
+    }
+
     #[inline]
     fn get(&self, e: u32) -> Option<bool> {
-        let m = self.mark[e as usize];
-        (m >> 1 == self.stamp).then_some(m & 1 == 1)
+        self.read(self.mark[e as usize])
     }
 
     /// What is known of neuron `i` in this request.
     #[inline]
     fn node_known(&self, i: u32) -> Option<bool> {
-        let m = self.node[i as usize];
-        (m >> 1 == self.stamp).then_some(m & 1 == 1)
+        self.read(self.node[i as usize])
     }
 
     #[inline]
     fn node_set(&mut self, i: u32, free: bool) {
-        self.node[i as usize] = self.stamp << 1 | free as u32;
+        self.node[i as usize] = self.stamped(free);
     }
 
     /// Whether neuron `i` is free, deciding it once per request.
@@ -121,12 +131,12 @@ impl Verdicts {
     /// Marks edge `e` free as the broad phase cleared it (no exact check).
     #[inline]
     fn clear(&mut self, e: u32) {
-        self.mark[e as usize] = self.stamp << 1 | 1;
+        self.mark[e as usize] = self.stamped(true);
     }
 
     #[inline]
     fn set(&mut self, e: u32, free: bool) {
-        self.mark[e as usize] = self.stamp << 1 | free as u32;
+        self.mark[e as usize] = self.stamped(free);
         self.checked += 1;
         self.blocked += !free as u32;
     }
