@@ -80,7 +80,7 @@ pub struct Args {
     /// feasible, about 1,300). The SOM lattices need 10,000 samples: N ≥ 300.
     #[arg(long)]
     pub trajectories: Option<usize>,
-    /// Continue a stopped run: a row whose JSON in --out was written by this build
+    /// Continue a stopped run: a row whose result in --out (its .row.cbor) was written by this build
     /// under the same settings (row, training, data, evaluation) is read back, not
     /// trained again; every other row is trained.
     #[arg(long)]
@@ -378,7 +378,7 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         let file = ShardFile {
             format: shard::FORMAT.into(),
             version: shard::VERSION,
-            build: shard::build_id(),
+            build: shard::build_id().to_string(),
             config: config(&a, &opts, data_seeds, &sets),
             shard: spec,
             grid: grid.iter().map(|&i| shard::key(i, &plan, &sets)).collect(),

@@ -155,8 +155,13 @@ pub struct ShardRun {
 }
 
 /// The running build: the package version and a CRC-32 of the executable (two shards of
-/// one binary agree; any rebuild from changed sources differs).
-pub fn build_id() -> String {
+/// one binary agree; any rebuild from changed sources differs). Read once per process.
+pub fn build_id() -> &'static str {
+    static ID: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+    ID.get_or_init(read_build_id)
+}
+
+fn read_build_id() -> String {
     let exe = std::env::current_exe()
         .ok()
         .and_then(|p| std::fs::read(p).ok());

@@ -32,8 +32,8 @@ pub struct StudyOptions {
     /// Training seeds per verdict row ([`super::rows::VERDICT_ROWS`]): the preset's
     /// seed, seed + 1, …; other rows train once, with the preset's seed.
     pub seeds: u32,
-    /// Read back a row whose JSON in `out_dir` was written under the same
-    /// [`RowResult::settings`] (a stopped run continues where it was).
+    /// Read back a row whose result in `out_dir` (its `.row.cbor`) was written
+    /// under the same [`RowResult::settings`] (a stopped run continues where it was).
     pub resume: bool,
 }
 
@@ -147,12 +147,6 @@ fn stem(spec: &RowSpec, data: &str, [d, s]: [u32; 2]) -> String {
     }
 }
 
-/// The build, once per process (reading the executable is not free).
-fn build() -> &'static str {
-    static B: std::sync::OnceLock<String> = std::sync::OnceLock::new();
-    B.get_or_init(super::info::build_id)
-}
-
 /// The extension of a row's result as `--resume` reads it back: CBOR, which
 /// keeps the NaN cells the row's JSON writes as `null`.
 const RESUME_EXT: &str = "row.cbor";
@@ -160,14 +154,14 @@ const RESUME_EXT: &str = "row.cbor";
 /// [`RowResult::settings`] of a row.
 fn settings(spec: &RowSpec, set: &DataSet, cfg: &TrainConfig, eval: &EvalOptions) -> String {
     serde_json::json!({
-        "build": build(),
+        "build": super::info::build_id(),
         "row": [spec.table.name(), spec.label(), format!("{:?}", spec.kind)],
         "params": serde_json::to_value(&spec.preset.params).unwrap_or_default(),
         "train": cfg,
         "data": [set.name.clone(), format!("{:016x}", set.data.digest())],
         "heldout": set.heldout.as_ref().map(|h| format!("{:016x}", h.digest())),
         "replicate": set.replicate,
-        "eval": [eval.queries as f64, eval.query_seed as f64, eval.max_snap, eval.cm as u8 as f64],
+        "eval": eval,
     })
     .to_string()
 }
