@@ -97,14 +97,13 @@ pub fn baseline(
             path
         })
         .collect();
-    times.sort_by(f64::total_cmp);
     SamplingBaseline {
         data: name.to_string(),
         replicate,
         nodes: NODES,
         paths,
         ends_in_collision,
-        plan_us_median: times.get(times.len() / 2).copied().unwrap_or(f64::NAN),
+        plan_us_median: crate::metrics::median(times),
     }
 }
 
