@@ -16,7 +16,7 @@ pub(crate) fn close(a: &Value, b: &Value, what: &str) {
     }
 }
 
-const FIXTURE: &str = "tests/data/study-8traj.csv";
+pub(crate) const FIXTURE: &str = "tests/data/study-8traj.csv";
 
 #[test]
 fn study_rows_agree_with_eval_on_their_checkpoints() {

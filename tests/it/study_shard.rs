@@ -11,7 +11,7 @@ use crate::support;
 const TINY: [&str; 15] = [
     "study",
     "--data",
-    "tests/data/study-8traj.csv",
+    crate::study::FIXTURE,
     "--table",
     "models",
     "--models",
