@@ -115,11 +115,7 @@ pub fn ensure_private_dir(dir: &Path) -> Result<(), RuntimeError> {
     };
     match std::fs::symlink_metadata(dir) {
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-            std::fs::DirBuilder::new()
-                .recursive(true)
-                .mode(0o700)
-                .create(dir)
-                .map_err(|e| io("create", e))?;
+            create_private(dir).map_err(|e| io("create", e))?;
         }
         Err(e) if e.kind() == std::io::ErrorKind::PermissionDenied => {
             return Err(match dir.parent().and_then(|p| std::fs::metadata(p).ok()) {
@@ -158,6 +154,26 @@ pub fn ensure_private_dir(dir: &Path) -> Result<(), RuntimeError> {
         });
     }
     Ok(())
+}
+
+/// Creates `dir` and its missing parents with mode 0700 each. The mode is
+/// set after creation because the umask applies to `mkdir` and may clear even
+/// the owner's bits; one made meanwhile by someone else is left to the caller's
+/// ownership and mode checks.
+fn create_private(dir: &Path) -> std::io::Result<()> {
+    use std::os::unix::fs::PermissionsExt as _;
+    if let Some(parent) = dir.parent().filter(|p| !p.as_os_str().is_empty()) {
+        if std::fs::symlink_metadata(parent)
+            .is_err_and(|e| e.kind() == std::io::ErrorKind::NotFound)
+        {
+            create_private(parent)?;
+        }
+    }
+    match std::fs::DirBuilder::new().mode(0o700).create(dir) {
+        Ok(()) => std::fs::set_permissions(dir, std::fs::Permissions::from_mode(0o700)),
+        Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => Ok(()),
+        Err(e) => Err(e),
+    }
 }
 
 /// The iceoryx2 root of `cfg` as a path.

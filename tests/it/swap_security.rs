@@ -249,13 +249,21 @@ fn huge_sparse_files_are_refused_from_their_header_without_being_read() {
 
 /// `sonnplan serve` with `SONNPLAN_RUNTIME_DIR=dir`: (success, stderr).
 fn serve_in(dir: &Path, prefix: &str, limit: Duration) -> (bool, String) {
-    let mut child = sonnplan()
-        .args(["serve", "--prefix", prefix, "--max-requests", "0"])
+    wait_for(serve_cmd(dir, prefix), limit)
+}
+
+fn serve_cmd(dir: &Path, prefix: &str) -> std::process::Command {
+    let mut cmd = sonnplan();
+    cmd.args(["serve", "--prefix", prefix, "--max-requests", "0"])
         .env(sonnplan_ipc::runtime::RUNTIME_DIR_ENV, dir)
         .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+        .stderr(Stdio::piped());
+    cmd
+}
+
+/// Runs `cmd`, killed after `limit`: (success, stderr).
+fn wait_for(mut cmd: std::process::Command, limit: Duration) -> (bool, String) {
+    let mut child = cmd.spawn().unwrap();
     let t0 = Instant::now();
     while child.try_wait().unwrap().is_none() {
         if t0.elapsed() > limit {
@@ -281,11 +289,22 @@ fn a_squatted_runtime_directory_is_refused() {
     let (ok, err) = serve_in(&open, &prefix, T);
     assert!(!ok);
     assert!(err.contains("mode 0755") && err.contains("0700"), "{err}");
-    // Created if missing, 0700.
-    let fresh = t.path().join("fresh");
-    let (_, _) = serve_in(&fresh, &prefix, Duration::from_millis(1500));
-    let mode = std::fs::metadata(&fresh).unwrap().permissions().mode() & 0o777;
-    assert_eq!(mode, 0o700);
+    // Created if missing, 0700 with its missing parent, even under a umask
+    // that clears the owner's search bit.
+    let fresh = t.path().join("fresh").join("rt");
+    let mut cmd = serve_cmd(&fresh, &prefix);
+    // SAFETY: umask is async-signal-safe and touches no memory.
+    unsafe {
+        cmd.pre_exec(|| {
+            libc::umask(0o177);
+            Ok(())
+        });
+    }
+    let (ok, err) = wait_for(cmd, Duration::from_millis(1500));
+    for d in [fresh.parent().unwrap(), &fresh] {
+        let mode = std::fs::metadata(d).unwrap().permissions().mode() & 0o777;
+        assert_eq!(mode, 0o700, "{}: {ok} {err}", d.display());
+    }
 }
 
 #[test]
