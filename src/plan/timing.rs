@@ -77,6 +77,9 @@ pub const SPLIT_ROOM: f64 = 1.1;
 pub const MAX_CHORD_CHECKS: u32 = 512;
 /// Passes of per-segment refitting before all segments are slowed together.
 pub const FIT_PASSES: usize = 8;
+/// Halvings of the bisection that fits one segment: its duration comes out
+/// at most about 2⁻²⁰ (1 ppm) longer than the least that fits.
+pub const FIT_BISECTIONS: usize = 20;
 
 /// What [`time_path`] did.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -153,6 +156,27 @@ impl Schedule {
         s
     }
 
+    /// For a path at rest on every waypoint: each moving segment at the
+    /// least duration whose two blends (from rest to its velocity and back)
+    /// fit, `T² ≥ max_j |Δq_j| / a_j` (and `T ≥` [`MIN_BLEND_S`]), so that
+    /// [`Self::fit`] needs no bisection: the fallback costs O(rows), not a
+    /// search per segment.
+    fn rest_to_rest(&mut self, rows: &[[f32; MAX_DOF]], lim: &Limits) {
+        for i in 0..rows.len().saturating_sub(1) {
+            if self.dur[i] <= 0.0 {
+                continue;
+            }
+            let t2 = (0..lim.dof)
+                .map(|j| {
+                    let d = (rows[i + 1][j] as f64 - rows[i][j] as f64).abs();
+                    d / (lim.acceleration[j] * ACCELERATION_SHARE)
+                })
+                .fold(0.0f64, f64::max);
+            // The factor absorbs the rounding of need()'s v / a.
+            self.dur[i] = self.dur[i].max(t2.sqrt()).max(MIN_BLEND_S) * (1.0 + 1e-12);
+        }
+    }
+
     fn fits(&self, i: usize) -> bool {
         self.dur[i] >= (self.blend[i] + self.blend[i + 1]) / 2.0
     }
@@ -193,7 +217,7 @@ impl Schedule {
                     hi *= 2.0;
                     k += 1;
                 }
-                for _ in 0..40 {
+                for _ in 0..FIT_BISECTIONS {
                     let mid = 0.5 * (lo + hi);
                     if over(self, mid) {
                         lo = mid;
@@ -309,6 +333,11 @@ pub fn time_path<C: MotionCheck + ?Sized>(
     };
     if n == 0 {
         return Some(out);
+    }
+    // No time left for any blend check: straight to the fallback, without
+    // fitting a non-stop schedule first.
+    if Instant::now() >= until {
+        return all_stops(rows, n, lim, times, blends, out);
     }
     let mut n = n;
     let mut s = Schedule::fastest(&rows[..n], lim);
@@ -516,6 +545,7 @@ fn all_stops(
     }
     let rows = &rows[..m];
     let mut s = Schedule::fastest(rows, lim);
+    s.rest_to_rest(rows, lim);
     s.fit(rows, lim);
     let duration = settle(&mut s, rows, lim, times, blends)?;
     let tr = Trajectory::new(rows, &times[..m], &blends[..m], dof).ok()?;
@@ -722,6 +752,33 @@ mod tests {
             let (v, a) = tr.peaks(j);
             assert!(v <= 1.0 && a <= 2.0);
         }
+    }
+
+    #[test]
+    fn the_all_stop_fallback_is_time_optimal_rest_to_rest_on_each_segment() {
+        // Long, short (triangle profile), diagonal and long again.
+        let pts = [[0.0, 0.0], [1.0, 0.0], [1.0, 0.1], [0.0, 1.1], [0.0, 3.0]];
+        let o = time(&pts, Instant::now(), &mut NoChecks);
+        assert!(o.t.all_stops, "{:?}", o.t);
+        // A straight joint motion from rest to rest is the scalar problem
+        // s: 0 → 1 with the tightest joint's velocity and acceleration.
+        let (v, a) = (VELOCITY_SHARE, 2.0 * ACCELERATION_SHARE);
+        let ideal: f64 = pts
+            .windows(2)
+            .map(|w| {
+                let d = (0..2)
+                    .map(|j| (w[1][j] - w[0][j]).abs() as f64)
+                    .fold(0.0, f64::max);
+                let (vs, as_) = (v / d, a / d);
+                if vs * vs / as_ <= 1.0 {
+                    1.0 / vs + vs / as_
+                } else {
+                    2.0 / as_.sqrt()
+                }
+            })
+            .sum();
+        let r = o.t.duration / ideal;
+        assert!((0.9999..1.011).contains(&r), "{} vs {ideal}", o.t.duration);
     }
 
     #[test]
