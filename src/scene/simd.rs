@@ -24,8 +24,10 @@
 //!
 //! # Order (the rake)
 //! The first pass holds states spread evenly along the whole motion, so a
-//! collision anywhere is met at once; each refinement is again one pass over
-//! a part's spread-out states. Each pass first compares every capsule's
+//! collision anywhere is met at once: a checked state whose spheres touch
+//! an obstacle without the part's inflation is a hit there and then (it is
+//! within the model's excess of touching); each refinement is again one
+//! pass over a part's spread-out states. Each pass first compares every capsule's
 //! axis-aligned box (grown by the part's motion) with each obstacle's, and
 //! tests the covering spheres only against the obstacles it could not clear.
 //!
@@ -151,6 +153,38 @@ fn dot3<S: Simd>(s: S, a: f32, b: f32, c: f32, x: V<S>, y: V<S>, z: V<S>) -> V<S
         x,
         s.mul_add_f32s(s.splat_f32s(b), y, s.mul_f32s(s.splat_f32s(c), z)),
     )
+}
+
+/// Per lane, the axis-aligned box of the segment `pa`–`pb` grown by `g`: (lo, hi).
+#[inline(always)]
+fn grown_box<S: Simd>(s: S, pa: [V<S>; 3], pb: [V<S>; 3], g: f32) -> [[V<S>; 3]; 2] {
+    let g = s.splat_f32s(g);
+    let mut b = [[s.splat_f32s(0.0); 3]; 2];
+    for k in 0..3 {
+        b[0][k] = s.sub_f32s(s.min_f32s(pa[k], pb[k]), g);
+        b[1][k] = s.add_f32s(s.max_f32s(pa[k], pb[k]), g);
+    }
+    b
+}
+
+/// Per lane, whether the box `b` ([`grown_box`]) meets the shape's box.
+#[inline(always)]
+#[allow(clippy::needless_range_loop)] // one axis index over both boxes' bounds
+fn boxes_meet<S: Simd>(s: S, b: &[[V<S>; 3]; 2], sh: &Shape) -> S::m32s {
+    let mut m = s.less_than_or_equal_f32s(b[0][0], s.splat_f32s(sh.hi[0]));
+    for k in 0..3 {
+        if k > 0 {
+            m = s.and_m32s(
+                m,
+                s.less_than_or_equal_f32s(b[0][k], s.splat_f32s(sh.hi[k])),
+            );
+        }
+        m = s.and_m32s(
+            m,
+            s.greater_than_or_equal_f32s(b[1][k], s.splat_f32s(sh.lo[k])),
+        );
+    }
+    m
 }
 
 /// A part of the motion still to test: `[t0, t0 + w]` and its touching pairs.
@@ -392,6 +426,7 @@ impl WithSimd for Pass<'_> {
         let dof = self.qa.len();
         let mut t = [0f32; 32];
         let mut frames = self.arm.new_frames(s);
+        let still = self.extra as f32;
         while let Some(part) = self.parts.pop() {
             let ws = part.w / BRANCH as f64;
             let mut child = [[0u32; MAX_CAPSULES]; BRANCH];
@@ -425,37 +460,13 @@ impl WithSimd for Pass<'_> {
                         self.arm.center(s, &frames, ea),
                         self.arm.center(s, &frames, eb),
                     );
-                    let g = s.splat_f32s(ea.r + grow);
-                    let lo = [
-                        s.sub_f32s(s.min_f32s(pa[0], pb[0]), g),
-                        s.sub_f32s(s.min_f32s(pa[1], pb[1]), g),
-                        s.sub_f32s(s.min_f32s(pa[2], pb[2]), g),
-                    ];
-                    let hi = [
-                        s.add_f32s(s.max_f32s(pa[0], pb[0]), g),
-                        s.add_f32s(s.max_f32s(pa[1], pb[1]), g),
-                        s.add_f32s(s.max_f32s(pa[2], pb[2]), g),
-                    ];
+                    let bx = grown_box(s, pa, pb, ea.r + grow);
                     let mut near = [0u32; MAX_SHAPES];
                     let mut any = 0u32;
                     while bits != 0 {
                         let o = bits.trailing_zeros() as usize;
                         bits &= bits - 1;
-                        let sh = &self.shapes[o];
-                        let mut m = s.less_than_or_equal_f32s(lo[0], s.splat_f32s(sh.hi[0]));
-                        for k in 0..3 {
-                            if k > 0 {
-                                m = s.and_m32s(
-                                    m,
-                                    s.less_than_or_equal_f32s(lo[k], s.splat_f32s(sh.hi[k])),
-                                );
-                            }
-                            m = s.and_m32s(
-                                m,
-                                s.greater_than_or_equal_f32s(hi[k], s.splat_f32s(sh.lo[k])),
-                            );
-                        }
-                        near[o] = lane_bits(s, m) & real;
+                        near[o] = lane_bits(s, boxes_meet(s, &bx, &self.shapes[o])) & real;
                         any |= near[o];
                     }
                     if any == 0 {
@@ -470,8 +481,30 @@ impl WithSimd for Pass<'_> {
                         while bits != 0 {
                             let o = bits.trailing_zeros() as usize;
                             bits &= bits - 1;
-                            if near[o] != 0 {
-                                hit[o] |= lane_bits(s, self.shapes[o].touches(s, &p, sph.r + grow));
+                            if near[o] == 0 {
+                                continue;
+                            }
+                            let h =
+                                lane_bits(s, self.shapes[o].touches(s, &p, sph.r + grow)) & near[o];
+                            if h == 0 {
+                                continue;
+                            }
+                            hit[o] |= h;
+                            // The checked state itself touches, without the
+                            // part's motion (both tests a refinement would
+                            // end with): a hit now, no refinement needed.
+                            let mut at =
+                                lane_bits(s, self.shapes[o].touches(s, &p, sph.r + still)) & h;
+                            if at != 0 {
+                                let b0 = grown_box(s, pa, pb, ea.r + still);
+                                at &= lane_bits(s, boxes_meet(s, &b0, &self.shapes[o]));
+                            }
+                            if at != 0 {
+                                return Err(SweepHit {
+                                    fraction: t[at.trailing_zeros() as usize] as f64,
+                                    capsule: c,
+                                    obstacle: o,
+                                });
                             }
                         }
                     }
