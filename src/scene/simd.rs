@@ -402,6 +402,15 @@ struct Pass<'a> {
 /// The lanes set in a mask, as bits.
 #[inline(always)]
 fn lane_bits<S: Simd>(s: S, m: S::m32s) -> u32 {
+    // Only AVX's 8-lane masks are 32 bytes (the scalar fallback's is a
+    // `bool`, AVX-512's a bit mask): one movemask instead of a loop.
+    #[cfg(target_arch = "x86_64")]
+    if size_of::<S::m32s>() == size_of::<std::arch::x86_64::__m256>() {
+        let v: std::arch::x86_64::__m256 = bytemuck::cast(m);
+        // SAFETY: a 32-byte mask exists only under pulp's AVX2 dispatch,
+        // so the CPU has AVX.
+        return unsafe { std::arch::x86_64::_mm256_movemask_ps(v) } as u32;
+    }
     // A mask is lane-sized on x86; the scalar fallback's is a `bool`.
     let u: <S as Simd>::u32s = if size_of::<S::m32s>() == size_of::<S::u32s>() {
         bytemuck::cast(m)
