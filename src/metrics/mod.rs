@@ -3,8 +3,9 @@
 //! of them for one graph (what `eval` and `study` report).
 //!
 //! All of them take the planning [`Graph`] (weights + edges), so every model is
-//! measured the same way. Nearest-neuron searches use [`Nearest`], an exact brute
-//! force over a structure-of-arrays copy of the weights (ties: lowest index).
+//! measured the same way. Nearest-neuron searches use [`Nearest`], exact (the
+//! brute force's answers, ties at the lowest index) over a copy of the weights
+//! sorted along their widest axis, which a query scans only near its own place.
 
 mod evaluate;
 mod paths;

@@ -7,50 +7,97 @@ use crate::graph::{Csr, Graph};
 use crate::plan::search::{self, Exclusion, Scratch};
 use crate::plan::IndexedGraph;
 
-/// Exact nearest-neuron search over a structure-of-arrays weight copy.
+/// Exact nearest-neuron search: the neurons sorted along the axis their
+/// weights spread most on (structure of arrays in that order), each query
+/// scanned outward from its place on that axis, nearer side first, until
+/// that axis alone puts the next neuron farther than the second best. The
+/// distances are the sums a brute force computes (same terms, same order),
+/// so the answers are the brute force's, ties included (lowest index).
 #[derive(Debug, Clone)]
 pub struct Nearest {
+    /// `cols[k][p]`: coordinate `k` of the neuron at sorted position `p`.
     cols: Vec<Vec<f64>>,
-    n: usize,
+    /// The neuron index at each sorted position.
+    order: Vec<usize>,
+    axis: usize,
 }
 
 impl Nearest {
     /// Indexes the weights of `g`.
     pub fn new(g: &Graph) -> Self {
-        let n = g.n_neurons();
-        let cols = (0..g.dof())
-            .map(|k| (0..n).map(|i| g.weight(i)[k]).collect())
-            .collect();
-        Nearest { cols, n }
-    }
-
-    /// Squared distances of `x` to every neuron into `buf`.
-    fn fill(&self, x: &[f64], buf: &mut Vec<f64>) {
-        buf.clear();
-        buf.resize(self.n, 0.0);
-        for (c, &xv) in self.cols.iter().zip(x) {
-            for (d, &w) in buf.iter_mut().zip(c) {
-                let t = xv - w;
-                *d += t * t;
-            }
+        let (n, dof) = (g.n_neurons(), g.dof());
+        let spread = |k: usize| {
+            let mean = (0..n).map(|i| g.weight(i)[k]).sum::<f64>() / n.max(1) as f64;
+            (0..n).map(|i| (g.weight(i)[k] - mean).powi(2)).sum::<f64>()
+        };
+        let axis = (0..dof)
+            .map(|k| (k, spread(k)))
+            .fold((0, f64::NEG_INFINITY), |b, c| if c.1 > b.1 { c } else { b })
+            .0;
+        let mut order: Vec<usize> = (0..n).collect();
+        if dof > 0 {
+            order.sort_by(|&a, &b| {
+                g.weight(a)[axis]
+                    .total_cmp(&g.weight(b)[axis])
+                    .then(a.cmp(&b))
+            });
         }
+        let cols = (0..dof)
+            .map(|k| order.iter().map(|&i| g.weight(i)[k]).collect())
+            .collect();
+        Nearest { cols, order, axis }
     }
 
     /// `(s1, ‖x − w_s1‖, s2)`: the two nearest neurons (ties: lowest index); `s2` is
     /// `usize::MAX` for a one-neuron graph.
-    pub fn nearest2(&self, x: &[f64], buf: &mut Vec<f64>) -> (usize, f64, usize) {
-        self.fill(x, buf);
+    pub fn nearest2(&self, x: &[f64]) -> (usize, f64, usize) {
+        let n = self.order.len();
         let (mut s1, mut d1, mut s2, mut d2) =
             (usize::MAX, f64::INFINITY, usize::MAX, f64::INFINITY);
-        for (i, &d) in buf.iter().enumerate() {
-            if d < d1 {
-                s2 = s1;
-                d2 = d1;
-                s1 = i;
-                d1 = d;
-            } else if d < d2 {
-                s2 = i;
-                d2 = d;
+        if self.cols.is_empty() {
+            // No coordinates: every neuron at distance 0, the lowest indices win.
+            return match n {
+                0 => (s1, d1, s2),
+                1 => (0, 0.0, usize::MAX),
+                _ => (0, 0.0, 1),
+            };
+        }
+        let along = &self.cols[self.axis];
+        let xa = x[self.axis];
+        let mid = along.partition_point(|&w| w < xa);
+        let (mut lo, mut hi) = (mid, mid);
+        while lo > 0 || hi < n {
+            let gap = |p: usize| {
+                let t = xa - along[p];
+                t * t
+            };
+            let (tl, tr) = (
+                if lo > 0 { gap(lo - 1) } else { f64::INFINITY },
+                if hi < n { gap(hi) } else { f64::INFINITY },
+            );
+            let (t2, p) = if lo > 0 && (hi == n || tl <= tr) {
+                lo -= 1;
+                (tl, lo)
+            } else {
+                hi += 1;
+                (tr, hi - 1)
+            };
+            // The sum over every axis is at least this axis's term (adding
+            // non-negative terms never rounds below it).
+            if t2 > d2 {
+                break;
+            }
+            let mut d = 0.0;
+            for (c, &xv) in self.cols.iter().zip(x) {
+                let t = xv - c[p];
+                d += t * t;
+            }
+            let i = self.order[p];
+            if d < d1 || (d == d1 && i < s1) {
+                (s2, d2) = (s1, d1);
+                (s1, d1) = (i, d);
+            } else if d < d2 || (d == d2 && i < s2) {
+                (s2, d2) = (i, d);
             }
         }
         (s1, d1.sqrt(), s2)
@@ -67,10 +114,10 @@ pub fn quantization_error(g: &Graph, data: &Dataset) -> f64 {
     let sum: f64 = data
         .flat()
         .par_chunks(dof * 256)
-        .map_init(Vec::new, |buf, block| {
+        .map(|block| {
             block
                 .chunks_exact(dof)
-                .map(|x| nn.nearest2(x, buf).1)
+                .map(|x| nn.nearest2(x).1)
                 .sum::<f64>()
         })
         .sum();
@@ -88,11 +135,11 @@ pub fn topographic_error(g: &Graph, data: &Dataset) -> f64 {
     let bad: usize = data
         .flat()
         .par_chunks(dof * 256)
-        .map_init(Vec::new, |buf, block| {
+        .map(|block| {
             block
                 .chunks_exact(dof)
                 .filter(|x| {
-                    let (s1, _, s2) = nn.nearest2(x, buf);
+                    let (s1, _, s2) = nn.nearest2(x);
                     csr.neighbors(s1).binary_search(&(s2 as u32)).is_err()
                 })
                 .count()
@@ -182,4 +229,55 @@ pub fn components(csr: &Csr) -> (Vec<u32>, usize) {
         count += 1;
     }
     (label, count as usize)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    /// The two smallest `(distance², index)` by looking at every neuron.
+    fn brute(g: &Graph, x: &[f64]) -> (usize, f64, usize) {
+        let mut all: Vec<(f64, usize)> = (0..g.n_neurons())
+            .map(|i| {
+                let d = g.weight(i).iter().zip(x).fold(0.0, |d, (w, v)| {
+                    let t = v - w;
+                    d + t * t
+                });
+                (d, i)
+            })
+            .collect();
+        all.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        let second = all.get(1).map_or(usize::MAX, |a| a.1);
+        (all[0].1, all[0].0.sqrt(), second)
+    }
+
+    #[test]
+    fn the_sorted_scan_answers_as_the_brute_force_ties_included() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        for (n, dof, grid) in [
+            (1, 3, false),
+            (2, 1, true),
+            (300, 6, false),
+            (400, 3, true),
+            (50, 2, true),
+        ] {
+            // On a coarse grid many neurons share coordinates and distances.
+            let coord = |rng: &mut rand_chacha::ChaCha8Rng| {
+                let v: f64 = rng.random_range(-1.0..1.0);
+                if grid {
+                    (v * 3.0).round() / 3.0
+                } else {
+                    v
+                }
+            };
+            let weights: Vec<f64> = (0..n * dof).map(|_| coord(&mut rng)).collect();
+            let g = Graph::new(dof, weights, vec![]).unwrap();
+            let nn = Nearest::new(&g);
+            for _ in 0..500 {
+                let x: Vec<f64> = (0..dof).map(|_| coord(&mut rng) * 1.2).collect();
+                assert_eq!(nn.nearest2(&x), brute(&g, &x), "n {n}, dof {dof}, x {x:?}");
+            }
+        }
+    }
 }

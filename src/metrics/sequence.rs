@@ -91,12 +91,12 @@ pub fn sequence_preservation(g: &Graph, data: &Dataset) -> SequenceStats {
     let per_traj: Vec<(usize, usize, usize, usize)> = (0..data.n_trajectories())
         .into_par_iter()
         .map_init(
-            || (Vec::new(), HopScratch::new(n)),
-            |(buf, scratch), t| {
+            || HopScratch::new(n),
+            |scratch, t| {
                 let tr = data.trajectory(t);
                 let bmu: Vec<usize> = tr
                     .chunks_exact(data.dof())
-                    .map(|q| near.nearest2(q, buf).0)
+                    .map(|q| near.nearest2(q).0)
                     .collect();
                 let (mut pairs, mut same, mut adj, mut far) = (0, 0, 0, 0);
                 for w in bmu.windows(2) {

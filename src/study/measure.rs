@@ -43,9 +43,9 @@ pub fn bmu_runs(g: &Graph, seq: &Dataset) -> (f64, f64) {
     // Per trajectory: (inputs, runs, distinct BMUs, length in rad).
     let per: Vec<(usize, usize, usize, f64)> = (0..seq.n_trajectories())
         .into_par_iter()
-        .map_init(Vec::new, |buf, t| {
+        .map(|t| {
             let pts: Vec<&[f64]> = seq.trajectory(t).chunks_exact(dof).collect();
-            let bmus: Vec<usize> = pts.iter().map(|x| nn.nearest2(x, buf).0).collect();
+            let bmus: Vec<usize> = pts.iter().map(|x| nn.nearest2(x).0).collect();
             let runs = 1 + bmus.windows(2).filter(|w| w[0] != w[1]).count();
             let mut distinct = bmus.clone();
             distinct.sort_unstable();
