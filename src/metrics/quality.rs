@@ -35,13 +35,12 @@ impl Nearest {
             .fold((0, f64::NEG_INFINITY), |b, c| if c.1 > b.1 { c } else { b })
             .0;
         let mut order: Vec<usize> = (0..n).collect();
-        if dof > 0 {
-            order.sort_by(|&a, &b| {
-                g.weight(a)[axis]
-                    .total_cmp(&g.weight(b)[axis])
-                    .then(a.cmp(&b))
-            });
-        }
+        // A graph has at least one coordinate (`Graph::new` refuses dof 0).
+        order.sort_by(|&a, &b| {
+            g.weight(a)[axis]
+                .total_cmp(&g.weight(b)[axis])
+                .then(a.cmp(&b))
+        });
         let cols = (0..dof)
             .map(|k| order.iter().map(|&i| g.weight(i)[k]).collect())
             .collect();
@@ -54,14 +53,6 @@ impl Nearest {
         let n = self.order.len();
         let (mut s1, mut d1, mut s2, mut d2) =
             (usize::MAX, f64::INFINITY, usize::MAX, f64::INFINITY);
-        if self.cols.is_empty() {
-            // No coordinates: every neuron at distance 0, the lowest indices win.
-            return match n {
-                0 => (s1, d1, s2),
-                1 => (0, 0.0, usize::MAX),
-                _ => (0, 0.0, 1),
-            };
-        }
         let along = &self.cols[self.axis];
         let xa = x[self.axis];
         let mid = along.partition_point(|&w| w < xa);
