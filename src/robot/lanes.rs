@@ -17,6 +17,8 @@
 //! `f64` chain for joint angles within ±4π (the test compares the two), and
 //! the checker adds it to every radius.
 
+use std::mem::MaybeUninit;
+
 use nalgebra::{Isometry3, Point3, UnitQuaternion, Vector3};
 use pulp::Simd;
 
@@ -55,9 +57,26 @@ pub struct LaneArm {
 }
 
 /// Frames after each joint for every lane: `r[frame]` row-major, `t[frame]`.
+/// Only the frames a check reads are written (by [`LaneArm::frames`]):
+/// filling all [`MAX_FRAMES`] up front cost about a tenth of a state check.
 pub struct Frames<S: Simd> {
-    r: [[V<S>; 9]; MAX_FRAMES],
-    t: [[V<S>; 3]; MAX_FRAMES],
+    r: [MaybeUninit<[V<S>; 9]>; MAX_FRAMES],
+    t: [MaybeUninit<[V<S>; 3]>; MAX_FRAMES],
+    /// Frames `0..set` are written.
+    set: usize,
+}
+
+impl<S: Simd> Frames<S> {
+    /// Frame `i` (rotation rows, translation).
+    ///
+    /// # Panics
+    /// If frame `i` was not written.
+    #[inline(always)]
+    fn get(&self, i: usize) -> (&[V<S>; 9], &[V<S>; 3]) {
+        assert!(i < self.set, "frame {i} read before it was computed");
+        // SAFETY: frames `0..set` were written (`new_frames`, `frames`).
+        unsafe { (self.r[i].assume_init_ref(), self.t[i].assume_init_ref()) }
+    }
 }
 
 /// Frames a [`LaneArm`] holds at most (the base and one per joint).
@@ -70,13 +89,30 @@ fn rot_to_z(axis: &Vector3<f64>) -> UnitQuaternion<f64> {
     })
 }
 
+/// Below this, a constant of the compiled chain is the rounding residue of
+/// an exact 0 (a URDF's `rpy` of ±π/2 gives cosines of 6e-17), and within it
+/// of ±1 an exact ±1: snapped, so that [`LaneArm::frames`] skips the term
+/// (half the multiplications of a UR's chain). The change is below 1e-12 m per metre
+/// of the chain, far under [`F32_SLACK_M`].
+const SNAP: f64 = 1e-12;
+
+fn snap(x: f64) -> f32 {
+    if x.abs() < SNAP {
+        0.0
+    } else if (x.abs() - 1.0).abs() < SNAP {
+        x.signum() as f32
+    } else {
+        x as f32
+    }
+}
+
 fn f32_iso(t: &Isometry3<f64>) -> ([f32; 9], [f32; 3]) {
     let m = t.rotation.to_rotation_matrix();
     let m = m.matrix();
     let v = t.translation.vector;
     (
-        std::array::from_fn(|k| m[(k / 3, k % 3)] as f32),
-        [v.x as f32, v.y as f32, v.z as f32],
+        std::array::from_fn(|k| snap(m[(k / 3, k % 3)])),
+        [snap(v.x), snap(v.y), snap(v.z)],
     )
 }
 
@@ -156,14 +192,14 @@ impl LaneArm {
         self.joints.len()
     }
 
-    /// Frames set to the identity, to be filled by [`LaneArm::frames`].
+    /// Room for the frames, filled by [`LaneArm::frames`] (none readable
+    /// before).
     #[inline(always)]
-    pub fn new_frames<S: Simd>(&self, s: S) -> Frames<S> {
-        let zero = s.splat_f32s(0.0);
-        let one = s.splat_f32s(1.0);
+    pub fn new_frames<S: Simd>(&self, _: S) -> Frames<S> {
         Frames {
-            r: [[one, zero, zero, zero, one, zero, zero, zero, one]; MAX_FRAMES],
-            t: [[zero; 3]; MAX_FRAMES],
+            r: [MaybeUninit::uninit(); MAX_FRAMES],
+            t: [MaybeUninit::uninit(); MAX_FRAMES],
+            set: 0,
         }
     }
 
@@ -172,11 +208,15 @@ impl LaneArm {
     #[inline(always)]
     pub fn frames<S: Simd>(&self, s: S, q: &[V<S>], f: &mut Frames<S>) {
         let zero = s.splat_f32s(0.0);
+        let one = s.splat_f32s(1.0);
+        f.r[0].write([one, zero, zero, zero, one, zero, zero, zero, one]);
+        f.t[0].write([zero; 3]);
+        f.set = 1;
         for (j, (cr, ct)) in self.joints.iter().enumerate() {
-            let pr = f.r[j];
-            let mut t = f.t[j];
+            let (pr, t) = f.get(j);
+            let (pr, mut t) = (*pr, *t);
             // R = P·C, t = P·c + p (terms of C that are 0 skipped: the UR's
-            // origins are mostly axis-aligned).
+            // origins are axis-aligned, so each row of `C` has one term).
             let mut r = [zero; 9];
             for row in 0..3 {
                 for col in 0..3 {
@@ -202,15 +242,16 @@ impl LaneArm {
                 r[row * 3] = s.mul_add_f32s(cs, a, s.mul_f32s(sn, b));
                 r[row * 3 + 1] = s.negate_mul_add_f32s(sn, a, s.mul_f32s(cs, b));
             }
-            f.r[j + 1] = r;
-            f.t[j + 1] = t;
+            f.r[j + 1].write(r);
+            f.t[j + 1].write(t);
+            f.set = j + 2;
         }
     }
 
     /// The world centre of `sphere` in every lane.
     #[inline(always)]
     pub fn center<S: Simd>(&self, s: S, f: &Frames<S>, sphere: &LaneSphere) -> [V<S>; 3] {
-        let (r, t) = (&f.r[sphere.frame], &f.t[sphere.frame]);
+        let (r, t) = f.get(sphere.frame);
         let (x, y, z) = (
             s.splat_f32s(sphere.p[0]),
             s.splat_f32s(sphere.p[1]),

@@ -436,9 +436,17 @@ impl WithSimd for Pass<'_> {
         let mut t = [0f32; 32];
         let mut frames = self.arm.new_frames(s);
         let still = self.extra as f32;
+        // Per pass and capsule only the entries of its pairs (and of the
+        // first `nc` capsules) are read, so only those are reset: zeroing the
+        // whole arrays per capsule cost more stores than the pass's tests.
+        let mut child = [[0u32; MAX_CAPSULES]; BRANCH];
+        let mut near = [0u32; MAX_SHAPES];
+        let mut hit = [0u32; MAX_SHAPES];
         while let Some(part) = self.parts.pop() {
             let ws = part.w / BRANCH as f64;
-            let mut child = [[0u32; MAX_CAPSULES]; BRANCH];
+            for c in &mut child {
+                c[..nc].fill(0);
+            }
             for b0 in (0..BRANCH).step_by(lanes) {
                 for (i, x) in t[..lanes].iter_mut().enumerate() {
                     let k = (b0 + i).min(BRANCH - 1);
@@ -470,12 +478,12 @@ impl WithSimd for Pass<'_> {
                         self.arm.center(s, &frames, eb),
                     );
                     let bx = grown_box(s, pa, pb, ea.r + grow);
-                    let mut near = [0u32; MAX_SHAPES];
                     let mut any = 0u32;
                     while bits != 0 {
                         let o = bits.trailing_zeros() as usize;
                         bits &= bits - 1;
                         near[o] = lane_bits(s, boxes_meet(s, &bx, &self.shapes[o])) & real;
+                        hit[o] = 0;
                         any |= near[o];
                     }
                     if any == 0 {
@@ -483,7 +491,6 @@ impl WithSimd for Pass<'_> {
                     }
                     // Each covering sphere placed once, tested against the near obstacles.
                     let (lo, hi) = self.arm.cover_range[c];
-                    let mut hit = [0u32; MAX_SHAPES];
                     for sph in &self.arm.cover[lo..hi] {
                         let p = self.arm.center(s, &frames, sph);
                         let mut bits = pairs;
