@@ -74,7 +74,7 @@ impl<S: Simd> Frames<S> {
     #[inline(always)]
     fn get(&self, i: usize) -> (&[V<S>; 9], &[V<S>; 3]) {
         assert!(i < self.set, "frame {i} read before it was computed");
-        // SAFETY: frames `0..set` were written (`new_frames`, `frames`).
+        // SAFETY: frames `0..set` were written (by `LaneArm::frames`).
         unsafe { (self.r[i].assume_init_ref(), self.t[i].assume_init_ref()) }
     }
 }
@@ -90,17 +90,16 @@ fn rot_to_z(axis: &Vector3<f64>) -> UnitQuaternion<f64> {
 }
 
 /// Below this, a constant of the compiled chain is the rounding residue of
-/// an exact 0 (a URDF's `rpy` of ±π/2 gives cosines of 6e-17), and within it
-/// of ±1 an exact ±1: snapped, so that [`LaneArm::frames`] skips the term
-/// (half the multiplications of a UR's chain). The change is below 1e-12 m per metre
-/// of the chain, far under [`F32_SLACK_M`].
+/// an exact 0 (a URDF's `rpy` of ±π/2 gives cosines of 6e-17, which `f32`
+/// keeps, where a residue next to ±1 rounds to ±1 by itself): snapped, so
+/// that [`LaneArm::frames`] skips the term (half the multiplications of a
+/// UR's chain). The change is below 1e-12 m per metre of the chain, far
+/// under [`F32_SLACK_M`].
 const SNAP: f64 = 1e-12;
 
 fn snap(x: f64) -> f32 {
     if x.abs() < SNAP {
         0.0
-    } else if (x.abs() - 1.0).abs() < SNAP {
-        x.signum() as f32
     } else {
         x as f32
     }
@@ -216,7 +215,7 @@ impl LaneArm {
             let (pr, t) = f.get(j);
             let (pr, mut t) = (*pr, *t);
             // R = P·C, t = P·c + p (terms of C that are 0 skipped: the UR's
-            // origins are axis-aligned, so each row of `C` has one term).
+            // origins are axis-aligned, so each column of `C` has one term).
             let mut r = [zero; 9];
             for row in 0..3 {
                 for col in 0..3 {
